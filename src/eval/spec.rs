@@ -1,0 +1,330 @@
+//! Layer 4 (eval) — the JSON mirror of SPEC §4 and its validation.
+//!
+//! The `*Spec` structs mirror the JSON one to one (`deny_unknown_fields`, `Option` for the
+//! optional keys); [`parse`] is the only place defaults are applied and values checked.
+
+use super::{InputError, Problem, RegionProblem};
+use crate::feasibility::{ComBox, Contact, ContactKind, FrictionModel, LegActuation, RegionConfig, RegionKind, Stance};
+use crate::geometry::ProjectionConfig;
+use crate::math::*;
+use serde::Deserialize;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RegionSpec {
+    kind: String,
+    mass: f64,
+    gravity: Option<[f64; 3]>,
+    external_force: Option<[f64; 3]>,
+    external_torque: Option<[f64; 3]>,
+    com_height: Option<f64>,
+    com: Option<[f64; 2]>,
+    friction: Option<FrictionSpec>,
+    tolerance: Option<ToleranceSpec>,
+    /// `[[x_min, y_min], [x_max, y_max]]`: the clip box of unbounded regions.
+    bounding_box: Option<[[f64; 2]; 2]>,
+    /// `"auto"` (default) or `"clarabel"`.
+    solver: Option<String>,
+    contacts: Vec<ContactSpec>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FrictionSpec {
+    model: Option<String>,
+    edges: Option<usize>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ToleranceSpec {
+    area: Option<f64>,
+    area_rel: Option<f64>,
+    distance: Option<f64>,
+    max_solves: Option<usize>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ContactSpec {
+    position: [f64; 3],
+    normal: Option<[f64; 3]>,
+    mu: f64,
+    kind: Option<String>,
+    max_normal_force: Option<f64>,
+    actuation: Option<ActuationSpec>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ActuationSpec {
+    jacobian: Vec<Vec<f64>>,
+    gravity_torque: Option<Vec<f64>>,
+    torque_max: Vec<f64>,
+    torque_min: Option<Vec<f64>>,
+}
+
+const REGION_KINDS: &str = "\"friction\", \"actuation\" or \"feasible\"";
+
+fn check_finite(path: &str, xs: &[f64]) -> Result<(), InputError> {
+    if xs.iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(InputError::new(path, "must be finite numbers (no NaN or infinity)"))
+    }
+}
+
+/// Parses and validates a problem (SPEC §4).
+pub fn parse(text: &str) -> Result<Problem, InputError> {
+    let value: serde_json::Value = serde_json::from_str(text).map_err(|e| {
+        InputError::new(
+            "(file)",
+            format!("not valid JSON ({e}); write the problem as one JSON object"),
+        )
+    })?;
+    let Some(obj) = value.as_object() else {
+        return Err(InputError::new("(file)", "the problem must be a JSON object with a \"kind\""));
+    };
+    let kind = match obj.get("kind") {
+        Some(serde_json::Value::String(k)) => k.clone(),
+        Some(_) => return Err(InputError::new("kind", format!("must be a string: {REGION_KINDS}"))),
+        None => return Err(InputError::new("kind", format!("missing; add \"kind\": {REGION_KINDS}"))),
+    };
+    let region_kind = match kind.as_str() {
+        "friction" => RegionKind::Friction,
+        "actuation" => RegionKind::Actuation,
+        "feasible" => RegionKind::Feasible,
+        "kinematics" | "fwp" | "limit_cycle" | "global_region" | "volume" => {
+            return Err(InputError::new(
+                "kind",
+                format!("\"{kind}\" problems are not implemented in this version; use {REGION_KINDS}"),
+            ))
+        }
+        other => {
+            return Err(InputError::new(
+                "kind",
+                format!("unknown kind \"{other}\"; use {REGION_KINDS}"),
+            ))
+        }
+    };
+    if obj.contains_key("model") {
+        return Err(InputError::new(
+            "model",
+            "model-based problems are not implemented in this version; give \"mass\" and per-contact \"actuation\" data instead",
+        ));
+    }
+    let spec: RegionSpec = serde_path_to_error::deserialize(value).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.into_inner().to_string();
+        let hint = if inner.starts_with("unknown field") {
+            "; remove it or fix its spelling"
+        } else {
+            ""
+        };
+        InputError::new(if path == "." { "(file)".into() } else { path }, format!("{inner}{hint}"))
+    })?;
+    resolve(region_kind, spec).map(Problem::Region)
+}
+
+fn resolve(kind: RegionKind, s: RegionSpec) -> Result<RegionProblem, InputError> {
+    if !(s.mass.is_finite() && s.mass > 0.0) {
+        return Err(InputError::new("mass", "must be a positive number of kilograms"));
+    }
+    let gravity = s.gravity.unwrap_or([0.0, 0.0, -STANDARD_GRAVITY]);
+    check_finite("gravity", &gravity)?;
+    let external_force = s.external_force.unwrap_or([0.0; 3]);
+    check_finite("external_force", &external_force)?;
+    let external_torque = s.external_torque.unwrap_or([0.0; 3]);
+    check_finite("external_torque", &external_torque)?;
+    let com_height = s.com_height.unwrap_or(0.0);
+    check_finite("com_height", &[com_height])?;
+    if let Some(c) = s.com {
+        check_finite("com", &c)?;
+    }
+    if norm3(gravity) == 0.0 && norm3(external_force) == 0.0 {
+        return Err(InputError::new(
+            "gravity",
+            "gravity and external_force are both zero: nothing to balance; give a non-zero gravity",
+        ));
+    }
+    let friction = match s.friction {
+        None => FrictionModel::default(),
+        Some(f) => {
+            let edges = f.edges.unwrap_or(4);
+            let model = f.model.as_deref().unwrap_or("pyramid_outer");
+            if model != "cone" && edges < 3 {
+                return Err(InputError::new("friction.edges", "a pyramid needs at least 3 edges"));
+            }
+            match model {
+                "pyramid_outer" => FrictionModel::PyramidOuter { edges },
+                "pyramid_inner" => FrictionModel::PyramidInner { edges },
+                "cone" => FrictionModel::Cone,
+                other => {
+                    return Err(InputError::new(
+                        "friction.model",
+                        format!("unknown model \"{other}\"; use \"pyramid_outer\", \"pyramid_inner\" or \"cone\""),
+                    ))
+                }
+            }
+        }
+    };
+    let mut config = RegionConfig::default();
+    let defaults = ProjectionConfig::default();
+    if let Some(t) = s.tolerance {
+        let nonneg = |path: &str, v: Option<f64>, d: f64| -> Result<f64, InputError> {
+            match v {
+                None => Ok(d),
+                Some(x) if x.is_finite() && x >= 0.0 => Ok(x),
+                Some(_) => Err(InputError::new(path, "must be a non-negative number")),
+            }
+        };
+        config.projection.area_abs = nonneg("tolerance.area", t.area, defaults.area_abs)?;
+        config.projection.area_rel = nonneg("tolerance.area_rel", t.area_rel, defaults.area_rel)?;
+        config.projection.distance = nonneg("tolerance.distance", t.distance, defaults.distance)?;
+        config.projection.max_solves = t.max_solves.unwrap_or(defaults.max_solves);
+        if config.projection.max_solves < 3 {
+            return Err(InputError::new("tolerance.max_solves", "must be at least 3 (the initial directions)"));
+        }
+    }
+    if let Some([lo, hi]) = s.bounding_box {
+        check_finite("bounding_box", &[lo[0], lo[1], hi[0], hi[1]])?;
+        if !(lo[0] < hi[0] && lo[1] < hi[1]) {
+            return Err(InputError::new(
+                "bounding_box",
+                "must be [[x_min, y_min], [x_max, y_max]] with x_min < x_max and y_min < y_max",
+            ));
+        }
+        config.clip_box = Some(ComBox { lo, hi });
+    }
+    config.backend = match s.solver.as_deref() {
+        None | Some("auto") => crate::feasibility::Backend::Auto,
+        Some("clarabel") => crate::feasibility::Backend::Clarabel,
+        Some(other) => {
+            return Err(InputError::new("solver", format!("unknown solver \"{other}\"; use \"auto\" or \"clarabel\"")))
+        }
+    };
+    if s.contacts.is_empty() {
+        return Err(InputError::new("contacts", "no contacts: give at least one contact"));
+    }
+    let mut contacts = Vec::with_capacity(s.contacts.len());
+    for (i, c) in s.contacts.into_iter().enumerate() {
+        let at = |k: &str| format!("contacts[{i}].{k}");
+        check_finite(&at("position"), &c.position)?;
+        let n = c.normal.unwrap_or([0.0, 0.0, 1.0]);
+        check_finite(&at("normal"), &n)?;
+        let len = norm3(n);
+        if len < 1e-9 {
+            return Err(InputError::new(
+                at("normal"),
+                "is zero; give a vector pointing from the surface into the robot (it is normalised)",
+            ));
+        }
+        if !(c.mu.is_finite() && c.mu >= 0.0) {
+            return Err(InputError::new(at("mu"), "must be a non-negative friction coefficient"));
+        }
+        let ckind = match c.kind.as_deref() {
+            None | Some("unilateral") => ContactKind::Unilateral,
+            Some("bilateral") => ContactKind::Bilateral,
+            Some(other) => {
+                return Err(InputError::new(
+                    at("kind"),
+                    format!("unknown contact kind \"{other}\"; use \"unilateral\" or \"bilateral\""),
+                ))
+            }
+        };
+        if let Some(f) = c.max_normal_force {
+            if !(f.is_finite() && f >= 0.0) {
+                return Err(InputError::new(at("max_normal_force"), "must be a non-negative force in newtons"));
+            }
+        }
+        let actuation = match c.actuation {
+            None if kind != RegionKind::Friction => {
+                return Err(InputError::new(
+                    at("actuation"),
+                    format!(
+                        "missing: a \"{}\" region needs the limb's jacobian and torque limits",
+                        kind.name()
+                    ),
+                ))
+            }
+            None => None,
+            Some(a) => Some(resolve_actuation(&at("actuation"), a)?),
+        };
+        contacts.push(Contact {
+            position: c.position,
+            normal: scale3(n, 1.0 / len),
+            mu: c.mu,
+            kind: ckind,
+            max_normal_force: c.max_normal_force,
+            actuation,
+        });
+    }
+    Ok(RegionProblem {
+        kind,
+        stance: Stance {
+            mass: s.mass,
+            gravity,
+            external_force,
+            external_torque,
+            com_height,
+            friction,
+            contacts,
+        },
+        config,
+        com: s.com,
+    })
+}
+
+fn resolve_actuation(at: &str, a: ActuationSpec) -> Result<LegActuation, InputError> {
+    let p = |k: &str| format!("{at}.{k}");
+    if a.jacobian.len() != 3 {
+        return Err(InputError::new(
+            p("jacobian"),
+            format!("has {} rows; it must have 3 rows (x, y, z) of n_l columns", a.jacobian.len()),
+        ));
+    }
+    let nl = a.jacobian[0].len();
+    if nl == 0 || a.jacobian.iter().any(|r| r.len() != nl) {
+        return Err(InputError::new(
+            p("jacobian"),
+            "rows must all have the same, non-zero length n_l (one column per joint)",
+        ));
+    }
+    for r in &a.jacobian {
+        check_finite(&p("jacobian"), r)?;
+    }
+    let len_ok = |name: &str, v: &[f64]| -> Result<(), InputError> {
+        if v.len() != nl {
+            return Err(InputError::new(
+                p(name),
+                format!("has {} entries; the jacobian has {nl} columns, so give {nl}", v.len()),
+            ));
+        }
+        check_finite(&p(name), v)
+    };
+    let gravity_torque = a.gravity_torque.unwrap_or_else(|| vec![0.0; nl]);
+    len_ok("gravity_torque", &gravity_torque)?;
+    len_ok("torque_max", &a.torque_max)?;
+    let torque_min = a.torque_min.unwrap_or_else(|| a.torque_max.iter().map(|t| -t).collect());
+    len_ok("torque_min", &torque_min)?;
+    for j in 0..nl {
+        if torque_min[j] > a.torque_max[j] {
+            return Err(InputError::new(
+                format!("{at}.torque_min[{j}]"),
+                format!(
+                    "{} exceeds torque_max[{j}] = {}; torque_min must not exceed torque_max",
+                    torque_min[j], a.torque_max[j]
+                ),
+            ));
+        }
+    }
+    let columns = (0..nl)
+        .map(|j| [a.jacobian[0][j], a.jacobian[1][j], a.jacobian[2][j]])
+        .collect();
+    Ok(LegActuation {
+        columns,
+        gravity_torque,
+        torque_max: a.torque_max,
+        torque_min,
+    })
+}

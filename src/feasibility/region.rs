@@ -1,0 +1,335 @@
+//! Layer 3 (feasibility) — may use: math, lp, geometry.
+//!
+//! One stance → the friction, actuation or feasible region, with its status.
+//!
+//! [`compute_region`] builds the equilibrium program once ([`super::stance::build_program`]),
+//! wraps the solver in a [`SupportOracle`] (one LP or SOCP per direction) and runs the
+//! iterative projection. Polyhedral programs go to the warm-started simplex, with Clarabel as
+//! the fallback for a direction the simplex cannot solve; cone programs go to Clarabel.
+//!
+//! Statuses (SPEC §2.3): `ok`; `degenerate` (a segment or a point, returned as such); `empty`;
+//! `unbounded` — the region reaches the clip box: the clipped polygon is returned with the
+//! recession directions of the region, computed by projecting the recession cone of the
+//! program (the same rows with zero right-hand sides) clipped to the unit box; `max_solves`;
+//! `solver_error`. Every outcome is a value; nothing here panics on numerical input.
+
+use super::stance::{build_program, ComBox, RegionKind, Stance};
+use crate::geometry::projection::{project, ProjectionConfig, ProjectionStatus, Support, SupportOracle};
+use crate::geometry::ConvexPolygon;
+use crate::lp::{conic::Conic, simplex::Simplex, LpSolver, LpStatus, Program};
+use crate::math::*;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RegionStatus {
+    Ok,
+    Degenerate,
+    Empty,
+    Unbounded,
+    MaxSolves,
+    SolverError,
+}
+
+impl RegionStatus {
+    pub fn name(self) -> &'static str {
+        match self {
+            RegionStatus::Ok => "ok",
+            RegionStatus::Degenerate => "degenerate",
+            RegionStatus::Empty => "empty",
+            RegionStatus::Unbounded => "unbounded",
+            RegionStatus::MaxSolves => "max_solves",
+            RegionStatus::SolverError => "solver_error",
+        }
+    }
+}
+
+/// Which solver answers the support queries.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Backend {
+    /// The simplex for polyhedral programs, Clarabel for cones (default).
+    #[default]
+    Auto,
+    /// Clarabel for everything (the reference path).
+    Clarabel,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RegionConfig {
+    pub projection: ProjectionConfig,
+    /// Clip box; `None`: the contacts' horizontal centroid ± [`RegionConfig::clip_half_width`].
+    pub clip_box: Option<ComBox>,
+    /// Half width (m) of the default clip box. Default 5.
+    pub clip_half_width: f64,
+    pub backend: Backend,
+}
+
+impl Default for RegionConfig {
+    fn default() -> Self {
+        RegionConfig {
+            projection: ProjectionConfig::default(),
+            clip_box: None,
+            clip_half_width: 5.0,
+            backend: Backend::Auto,
+        }
+    }
+}
+
+impl RegionConfig {
+    pub fn com_box(&self, stance: &Stance) -> ComBox {
+        self.clip_box.unwrap_or_else(|| {
+            let c = stance.contact_centroid();
+            let h = self.clip_half_width;
+            ComBox {
+                lo: [c[0] - h, c[1] - h],
+                hi: [c[0] + h, c[1] + h],
+            }
+        })
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct RegionOutcome {
+    pub status: RegionStatus,
+    /// The inner (conservative) polygon, CCW; clipped to the box when unbounded.
+    pub polygon: ConvexPolygon,
+    /// The outer polygon (empty when it is not bounded).
+    pub outer: ConvexPolygon,
+    pub area: f64,
+    pub outer_area: f64,
+    /// Support queries (LP/SOCP solves), the recession-cone queries included.
+    pub solves: usize,
+    /// Recession directions (unit vectors, CCW), non-empty only when unbounded.
+    pub rays: Vec<Vec2>,
+}
+
+/// Per-thread scratch: the solvers and the program buffer, reused across stances.
+#[derive(Default)]
+pub struct RegionWorkspace {
+    program: Program,
+    simplex: Simplex,
+    conic: Conic,
+}
+
+impl RegionWorkspace {
+    pub fn new() -> Self {
+        Self::default()
+    }
+}
+
+/// A support oracle backed by one LP/SOCP per direction over a loaded program.
+struct LpOracle<'a> {
+    ws: &'a mut RegionWorkspace,
+    ci: usize,
+    use_conic: bool,
+    conic_loaded: bool,
+    com_box: ComBox,
+    box_hit: bool,
+}
+
+impl<'a> LpOracle<'a> {
+    fn new(ws: &'a mut RegionWorkspace, ci: usize, backend: Backend, com_box: ComBox) -> Self {
+        let use_conic = backend == Backend::Clarabel || ws.program.is_conic();
+        if use_conic {
+            ws.conic.load(&ws.program);
+        } else {
+            ws.simplex.load(&ws.program);
+        }
+        LpOracle {
+            ws,
+            ci,
+            use_conic,
+            conic_loaded: use_conic,
+            com_box,
+            box_hit: false,
+        }
+    }
+
+    fn point(&mut self, x: &[f64]) -> Vec2 {
+        let p = [x[self.ci], x[self.ci + 1]];
+        let b = &self.com_box;
+        let eps = 1e-9 * (1.0 + b.hi[0].abs().max(b.lo[0].abs()));
+        if p[0] <= b.lo[0] + eps || p[0] >= b.hi[0] - eps || p[1] <= b.lo[1] + eps || p[1] >= b.hi[1] - eps {
+            self.box_hit = true;
+        }
+        p
+    }
+}
+
+impl SupportOracle for LpOracle<'_> {
+    fn support(&mut self, a: Vec2) -> Support {
+        let obj = [(self.ci, a[0]), (self.ci + 1, a[1])];
+        if !self.use_conic {
+            match self.ws.simplex.maximize(&obj) {
+                LpStatus::Optimal => {
+                    let x = self.ws.simplex.solution().to_vec();
+                    return Support::Point(self.point(&x));
+                }
+                LpStatus::Infeasible => return Support::Empty,
+                _ => {
+                    // Fall back to the interior point for this direction.
+                    if !self.conic_loaded {
+                        self.ws.conic.load(&self.ws.program);
+                        self.conic_loaded = true;
+                    }
+                }
+            }
+        }
+        match self.ws.conic.maximize(&obj) {
+            LpStatus::Optimal => {
+                let x = self.ws.conic.solution().to_vec();
+                Support::Point(self.point(&x))
+            }
+            LpStatus::Infeasible => Support::Empty,
+            _ => Support::Failed,
+        }
+    }
+}
+
+/// The default point tolerance of a backend: the simplex is exact to ~1e-12, Clarabel to
+/// its gap tolerance.
+fn point_tol(cfg: &RegionConfig, conic: bool) -> f64 {
+    if conic {
+        cfg.projection.point_tol.max(1e-7)
+    } else {
+        cfg.projection.point_tol
+    }
+}
+
+/// Computes the region of `kind` for `stance`.
+pub fn compute_region(
+    stance: &Stance,
+    kind: RegionKind,
+    cfg: &RegionConfig,
+    ws: &mut RegionWorkspace,
+) -> RegionOutcome {
+    let com_box = cfg.com_box(stance);
+    let ci = stance.com_index();
+    build_program(stance, kind, com_box, false, &mut ws.program);
+    let conic = cfg.backend == Backend::Clarabel || ws.program.is_conic();
+    let mut pcfg = cfg.projection;
+    pcfg.point_tol = point_tol(cfg, conic);
+    let (proj, box_hit) = {
+        let mut oracle = LpOracle::new(ws, ci, cfg.backend, com_box);
+        let proj = project(&mut oracle, &pcfg);
+        (proj, oracle.box_hit)
+    };
+    let mut solves = proj.solves;
+    let mut status = match proj.status {
+        ProjectionStatus::Converged => RegionStatus::Ok,
+        ProjectionStatus::MaxSolves => RegionStatus::MaxSolves,
+        ProjectionStatus::Empty => RegionStatus::Empty,
+        ProjectionStatus::Failed => RegionStatus::SolverError,
+    };
+    let mut rays = Vec::new();
+    if box_hit && matches!(status, RegionStatus::Ok | RegionStatus::MaxSolves) {
+        status = RegionStatus::Unbounded;
+        let (r, n) = recession_directions(stance, kind, cfg, ws, pcfg);
+        rays = r;
+        solves += n;
+    }
+    let polygon = proj.inner;
+    if status == RegionStatus::Ok && is_degenerate(&polygon, pcfg.point_tol) {
+        status = RegionStatus::Degenerate;
+    }
+    RegionOutcome {
+        status,
+        area: polygon.area(),
+        polygon,
+        outer: proj.outer,
+        outer_area: proj.outer_area,
+        solves,
+        rays,
+    }
+}
+
+/// A segment or a point: fewer than three vertices, or no width beyond the point tolerance.
+fn is_degenerate(p: &ConvexPolygon, tol: f64) -> bool {
+    p.len() < 3 || 2.0 * p.area() <= tol * p.perimeter()
+}
+
+/// The recession directions of the region: the projection of the program's recession cone
+/// (zero right-hand sides) clipped to the unit box, read as a 2-D cone.
+fn recession_directions(
+    stance: &Stance,
+    kind: RegionKind,
+    cfg: &RegionConfig,
+    ws: &mut RegionWorkspace,
+    pcfg: ProjectionConfig,
+) -> (Vec<Vec2>, usize) {
+    let unit = ComBox {
+        lo: [-1.0, -1.0],
+        hi: [1.0, 1.0],
+    };
+    build_program(stance, kind, unit, true, &mut ws.program);
+    let mut oracle = LpOracle::new(ws, stance.com_index(), cfg.backend, unit);
+    let mut rc = pcfg;
+    rc.area_abs = rc.area_abs.min(1e-9);
+    rc.area_rel = 0.0;
+    rc.distance = rc.distance.min(1e-7);
+    let proj = project(&mut oracle, &rc);
+    (cone_generators(&proj.inner, 1e-6), proj.solves)
+}
+
+/// Generators of the 2-D cone `cone(Q)` for a polygon `Q` containing the origin: the
+/// extreme directions, with the middle direction added when the cone is a half-plane and the
+/// four axes when it is the whole plane.
+pub fn cone_generators(q: &ConvexPolygon, tol: f64) -> Vec<Vec2> {
+    if q.len() >= 3 && q.signed_distance([0.0, 0.0]).is_some_and(|d| d > tol) {
+        return vec![[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]];
+    }
+    let mut angles: Vec<f64> = q
+        .vertices()
+        .iter()
+        .filter(|v| norm2(**v) > tol)
+        .map(|v| v[1].atan2(v[0]))
+        .collect();
+    if angles.is_empty() {
+        return Vec::new();
+    }
+    angles.sort_by(f64::total_cmp);
+    // The largest angular gap between consecutive directions is outside the cone.
+    let k = angles.len();
+    let mut gap_end = 0;
+    let mut best = -1.0;
+    for i in 0..k {
+        let next = if i + 1 < k { angles[i + 1] } else { angles[0] + std::f64::consts::TAU };
+        let g = next - angles[i];
+        if g > best {
+            best = g;
+            gap_end = (i + 1) % k;
+        }
+    }
+    let first = angles[gap_end];
+    let span = std::f64::consts::TAU - best;
+    let mut out = vec![unit_at(first)];
+    if span > 1e-6 {
+        if (span - std::f64::consts::PI).abs() <= 1e-6 {
+            out.push(unit_at(first + 0.5 * span));
+        }
+        out.push(unit_at(first + span));
+    }
+    out
+}
+
+/// Is the CoM position `c` feasible for the region of `kind`? `None` when the solver fails.
+pub fn is_feasible(
+    stance: &Stance,
+    kind: RegionKind,
+    c: Vec2,
+    cfg: &RegionConfig,
+    ws: &mut RegionWorkspace,
+) -> Option<bool> {
+    build_program(stance, kind, ComBox { lo: c, hi: c }, false, &mut ws.program);
+    let conic = cfg.backend == Backend::Clarabel || ws.program.is_conic();
+    let st = if conic {
+        ws.conic.load(&ws.program);
+        ws.conic.maximize(&[])
+    } else {
+        ws.simplex.load(&ws.program);
+        ws.simplex.maximize(&[])
+    };
+    match st {
+        LpStatus::Optimal => Some(true),
+        LpStatus::Infeasible => Some(false),
+        _ => None,
+    }
+}

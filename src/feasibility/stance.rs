@@ -1,0 +1,212 @@
+//! Layer 3 (feasibility) — may use: math, lp, geometry.
+//!
+//! A stance and its static-equilibrium program (Eq. 5-1, 5-12), in full 6-D.
+//!
+//! Variables `z = (f_1, …, f_nc, c_x, c_y)`, forces in **body-weight units** (`f / W` with
+//! `W = m‖g‖`): the program is then of order one, which every solver prefers (with forces in
+//! newtons ~1 % of interior-point solves end `InsufficientProgress`).
+//!
+//! With `G = m g + f_ext` the non-contact force at the CoM `c = (c_x, c_y, c_z)`
+//! (`c_z = com_height`), equilibrium is
+//! * `Σ f_i = −G`,
+//! * `Σ p_i × f_i + c × G + τ_ext = 0` (moments about the world origin),
+//!
+//! and the constraints of the region kind are added per contact: friction (pyramid rows or a
+//! second-order cone, `n·f ≤ f_max`) for unilateral contacts in the friction and feasible
+//! regions, the force polytope `Jᵀ f ≤ g − τ_min, −Jᵀ f ≤ τ_max − g` in the actuation and
+//! feasible regions. Bilateral contacts have no friction rows. The CoM is bounded by the clip
+//! box, which keeps every program bounded; a support point on the box means the region is
+//! unbounded in that direction.
+
+use super::contact::{pyramid_rows, tangent_basis, Contact, ContactKind, FrictionModel};
+use crate::lp::{Program, SocBlock};
+use crate::math::*;
+
+/// Which constraints the region honours (Eq. 5-14 … 5-16).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RegionKind {
+    /// `Y_f`: friction and unilaterality only.
+    Friction,
+    /// `Y_a`: torque limits only (feet may pull).
+    Actuation,
+    /// `Y_fa`: both.
+    Feasible,
+}
+
+impl RegionKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            RegionKind::Friction => "friction",
+            RegionKind::Actuation => "actuation",
+            RegionKind::Feasible => "feasible",
+        }
+    }
+    fn friction(self) -> bool {
+        self != RegionKind::Actuation
+    }
+    fn actuation(self) -> bool {
+        self != RegionKind::Friction
+    }
+}
+
+/// Everything that defines the set of feasible CoM positions.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Stance {
+    /// Total robot mass (kg).
+    pub mass: f64,
+    pub gravity: Vec3,
+    /// Force (N) and torque (N·m) applied at the CoM besides gravity.
+    pub external_force: Vec3,
+    pub external_torque: Vec3,
+    /// CoM height `c_z` (m): matters only when `G` is not vertical.
+    pub com_height: f64,
+    pub friction: FrictionModel,
+    pub contacts: Vec<Contact>,
+}
+
+impl Stance {
+    /// A stance with standard gravity, no external wrench and outer 4-edge pyramids.
+    pub fn new(mass: f64, contacts: Vec<Contact>) -> Self {
+        Stance {
+            mass,
+            gravity: [0.0, 0.0, -STANDARD_GRAVITY],
+            external_force: [0.0; 3],
+            external_torque: [0.0; 3],
+            com_height: 0.0,
+            friction: FrictionModel::default(),
+            contacts,
+        }
+    }
+
+    /// The force unit `W` (N): the weight `m‖g‖`, or the external force without gravity.
+    pub fn force_unit(&self) -> f64 {
+        let w = self.mass * norm3(self.gravity);
+        if w > 0.0 {
+            w
+        } else {
+            norm3(self.external_force).max(1.0)
+        }
+    }
+
+    /// Number of program variables: three per contact, then `c_x, c_y`.
+    pub fn n_vars(&self) -> usize {
+        3 * self.contacts.len() + 2
+    }
+
+    /// Index of `c_x` (`c_y` follows).
+    pub fn com_index(&self) -> usize {
+        3 * self.contacts.len()
+    }
+
+    /// The horizontal centroid of the contact points.
+    pub fn contact_centroid(&self) -> Vec2 {
+        let k = self.contacts.len().max(1) as f64;
+        let s = self
+            .contacts
+            .iter()
+            .fold([0.0, 0.0], |s, c| [s[0] + c.position[0], s[1] + c.position[1]]);
+        [s[0] / k, s[1] / k]
+    }
+}
+
+/// Bounds of the CoM variables: the clip box `[lo, hi]`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ComBox {
+    pub lo: Vec2,
+    pub hi: Vec2,
+}
+
+/// Builds the program of `kind` into `p` (reusing its allocations). With `homogeneous` every
+/// right-hand side is zero: the recession cone of the same set.
+pub fn build_program(stance: &Stance, kind: RegionKind, com_box: ComBox, homogeneous: bool, p: &mut Program) {
+    let n = stance.n_vars();
+    let ci = stance.com_index();
+    let w = stance.force_unit();
+    let h = if homogeneous { 0.0 } else { 1.0 };
+    p.n = n;
+    p.eq.clear();
+    p.eq_rhs.clear();
+    p.le.clear();
+    p.le_rhs.clear();
+    p.socs.clear();
+    p.lower.clear();
+    p.lower.resize(n, f64::NEG_INFINITY);
+    p.upper.clear();
+    p.upper.resize(n, f64::INFINITY);
+    p.lower[ci] = com_box.lo[0];
+    p.lower[ci + 1] = com_box.lo[1];
+    p.upper[ci] = com_box.hi[0];
+    p.upper[ci + 1] = com_box.hi[1];
+
+    let g = [
+        (stance.mass * stance.gravity[0] + stance.external_force[0]) / w,
+        (stance.mass * stance.gravity[1] + stance.external_force[1]) / w,
+        (stance.mass * stance.gravity[2] + stance.external_force[2]) / w,
+    ];
+    let cz = stance.com_height;
+    let t = scale3(stance.external_torque, 1.0 / w);
+    let mut row = vec![0.0; n];
+    // Force balance.
+    for k in 0..3 {
+        row.fill(0.0);
+        for i in 0..stance.contacts.len() {
+            row[3 * i + k] = 1.0;
+        }
+        p.push_eq(&row, -g[k] * h);
+    }
+    // Moment balance about the origin: Σ [p_i]× f_i + c × G = −τ_ext.
+    // c × G = (c_y G_z − c_z G_y, c_z G_x − c_x G_z, c_x G_y − c_y G_x).
+    let com_coef = [[0.0, g[2]], [-g[2], 0.0], [g[1], -g[0]]];
+    let com_const = [-cz * g[1], cz * g[0], 0.0];
+    for k in 0..3 {
+        row.fill(0.0);
+        for (i, c) in stance.contacts.iter().enumerate() {
+            let q = c.position;
+            let skew = [[0.0, -q[2], q[1]], [q[2], 0.0, -q[0]], [-q[1], q[0], 0.0]];
+            row[3 * i..3 * i + 3].copy_from_slice(&skew[k]);
+        }
+        row[ci] = com_coef[k][0];
+        row[ci + 1] = com_coef[k][1];
+        p.push_eq(&row, -(t[k] + com_const[k]) * h);
+    }
+    // Per-contact inequalities.
+    for (i, c) in stance.contacts.iter().enumerate() {
+        let mut push = |r: Vec3, rhs: f64, p: &mut Program| {
+            row.fill(0.0);
+            row[3 * i..3 * i + 3].copy_from_slice(&r);
+            p.push_le(&row, rhs * h);
+        };
+        if kind.friction() && c.kind == ContactKind::Unilateral {
+            let rows = pyramid_rows(c.normal, c.mu, stance.friction);
+            if stance.friction == FrictionModel::Cone {
+                let (tb, bb) = tangent_basis(c.normal);
+                let mut blk = SocBlock {
+                    u: vec![0.0; n],
+                    t: vec![0.0; n],
+                    b: vec![0.0; n],
+                };
+                blk.u[3 * i..3 * i + 3].copy_from_slice(&scale3(c.normal, c.mu));
+                blk.t[3 * i..3 * i + 3].copy_from_slice(&tb);
+                blk.b[3 * i..3 * i + 3].copy_from_slice(&bb);
+                p.socs.push(blk);
+            }
+            for r in rows {
+                push(r, 0.0, p);
+            }
+            // With μ = 0 the pyramid rows do not imply n·f ≥ 0.
+            if c.mu <= 1e-12 || stance.friction == FrictionModel::Cone {
+                push(scale3(c.normal, -1.0), 0.0, p);
+            }
+            if let Some(fmax) = c.max_normal_force {
+                push(c.normal, fmax / w, p);
+            }
+        }
+        if kind.actuation() {
+            if let Some(act) = &c.actuation {
+                for (r, b) in act.h_form() {
+                    push(r, b / w, p);
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,46 @@
+//! # legfeas — actuation-aware feasibility analysis of legged robots
+//!
+//! Where can a legged robot put its centre of mass without slipping or exceeding a joint
+//! torque limit? This crate computes the friction region `Y_f`, the actuation region `Y_a`
+//! and the local feasible region `Y_fa` of R. Orsolino's thesis (Alg. 1 and 2, §5-2, §5-3) by
+//! iterative projection of the static-equilibrium set onto the CoM plane.
+//!
+//! ## Architecture map
+//!
+//! Layers, lowest first; a module uses only modules of lower layers (numerics never depend on
+//! I/O):
+//!
+//! ```text
+//! math(0) ← lp(1) ← geometry(2) ← feasibility(3) ← eval(4) ← bin: main.rs + cli/(5)
+//! ```
+//!
+//! * [`math`] — the point types, vector helpers, tolerances and constants; SI units.
+//! * [`lp`] — the solvers behind one trait: a warm-started dense bounded simplex for
+//!   polyhedral programs (the fast path) and Clarabel for second-order cones and as the
+//!   reference.
+//! * [`geometry`] — pure convex 2-D geometry ([`geometry::ConvexPolygon`]: hull, area,
+//!   centroid, containment, signed distance, Chebyshev centre, scaling, clipping, closest
+//!   point, Hausdorff distance) and the iterative projection over any
+//!   [`geometry::SupportOracle`], testable against analytic shapes.
+//! * [`feasibility`] — contacts and friction models, leg force polytopes, the 6-D static
+//!   equilibrium program, and the region computation (`friction`, `actuation`, `feasible`)
+//!   with its statuses, recession directions and the point-feasibility check.
+//! * [`eval`] — the `legfeas eval` contract of SPEC §4: the JSON problem (unknown keys
+//!   rejected, bad input named by field), its validation into a resolved problem, and the
+//!   JSON result. Reads no files itself: it takes text and returns values.
+//! * `main.rs` and `src/cli/` (binary only) — argument parsing, file reading, printing, exit
+//!   codes (0 ok, 2 bad input).
+//!
+//! Conventions are in [`math`]'s doc: SI units, world z up, contact forces applied by the
+//! environment on the robot, polygons counter-clockwise without a repeated vertex.
+//!
+//! Determinism: no randomness, no hash-map iteration, fixed initial projection directions and
+//! single-threaded solvers, so the same input gives bit-identical output.
+
+#![deny(clippy::print_stdout, clippy::print_stderr)]
+
+pub mod eval;
+pub mod feasibility;
+pub mod geometry;
+pub mod lp;
+pub mod math;

@@ -1,0 +1,129 @@
+//! Layer 1 (lp) — may use: math.
+//!
+//! The solvers behind the support oracle, behind one small trait.
+//!
+//! A [`Program`] is `max cᵀz` over `z ∈ Rⁿ` subject to
+//! * equality rows `E z = e`,
+//! * inequality rows `A z ≤ b`,
+//! * variable bounds `lower ≤ z ≤ upper` (either side may be infinite),
+//! * second-order cones `‖(t·z, b·z)‖ ≤ u·z` (only the conic backend accepts these).
+//!
+//! Rows are stored dense and row-major: the programs of this crate have 10–40 variables and a
+//! few dozen rows, where dense kernels beat any sparse bookkeeping.
+//!
+//! Backends:
+//! * [`simplex::Simplex`] — a dense bounded-variable primal simplex that keeps its tableau
+//!   between calls. The projection loop changes only the objective from one call to the next,
+//!   so the previous optimal basis stays primal feasible and a re-solve takes a few pivots.
+//! * [`conic::Conic`] — Clarabel's interior point, for second-order cones and as the
+//!   independent reference every other backend is tested against.
+//!
+//! A solve that ends in anything but [`LpStatus::Optimal`] is reported as such; callers never
+//! read a solution after a non-optimal status.
+
+pub mod conic;
+pub mod simplex;
+
+/// The outcome of one solve. Numerical outcomes are data, never panics.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LpStatus {
+    Optimal,
+    Infeasible,
+    Unbounded,
+    IterationLimit,
+    NumericalError,
+}
+
+/// A second-order cone `‖(t·z, b·z)‖₂ ≤ u·z`, each of `u, t, b` a dense row of length `n`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SocBlock {
+    pub u: Vec<f64>,
+    pub t: Vec<f64>,
+    pub b: Vec<f64>,
+}
+
+/// A linear (or second-order-cone) program in the form described in the module doc.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Program {
+    pub n: usize,
+    /// Equality rows, `n_eq × n`, row-major.
+    pub eq: Vec<f64>,
+    pub eq_rhs: Vec<f64>,
+    /// Inequality rows `A z ≤ b`, `n_le × n`, row-major.
+    pub le: Vec<f64>,
+    pub le_rhs: Vec<f64>,
+    pub lower: Vec<f64>,
+    pub upper: Vec<f64>,
+    pub socs: Vec<SocBlock>,
+}
+
+impl Program {
+    /// A program in `n` free variables with no constraints.
+    pub fn new(n: usize) -> Self {
+        Program {
+            n,
+            lower: vec![f64::NEG_INFINITY; n],
+            upper: vec![f64::INFINITY; n],
+            ..Default::default()
+        }
+    }
+    pub fn n_eq(&self) -> usize {
+        self.eq_rhs.len()
+    }
+    pub fn n_le(&self) -> usize {
+        self.le_rhs.len()
+    }
+    /// Appends the equality `row · z = rhs`.
+    pub fn push_eq(&mut self, row: &[f64], rhs: f64) {
+        debug_assert_eq!(row.len(), self.n);
+        self.eq.extend_from_slice(row);
+        self.eq_rhs.push(rhs);
+    }
+    /// Appends the inequality `row · z ≤ rhs`.
+    pub fn push_le(&mut self, row: &[f64], rhs: f64) {
+        debug_assert_eq!(row.len(), self.n);
+        self.le.extend_from_slice(row);
+        self.le_rhs.push(rhs);
+    }
+    pub fn eq_row(&self, i: usize) -> &[f64] {
+        &self.eq[i * self.n..(i + 1) * self.n]
+    }
+    pub fn le_row(&self, i: usize) -> &[f64] {
+        &self.le[i * self.n..(i + 1) * self.n]
+    }
+    /// True when the program has cones and so needs the conic backend.
+    pub fn is_conic(&self) -> bool {
+        !self.socs.is_empty()
+    }
+
+    /// The largest violation of any constraint at `z` (0 when feasible): equalities in
+    /// absolute value, inequalities, bounds and cones by their positive excess.
+    pub fn max_violation(&self, z: &[f64]) -> f64 {
+        let dot = |r: &[f64]| r.iter().zip(z).map(|(a, b)| a * b).sum::<f64>();
+        let mut v: f64 = 0.0;
+        for i in 0..self.n_eq() {
+            v = v.max((dot(self.eq_row(i)) - self.eq_rhs[i]).abs());
+        }
+        for i in 0..self.n_le() {
+            v = v.max(dot(self.le_row(i)) - self.le_rhs[i]);
+        }
+        for j in 0..self.n {
+            v = v.max(self.lower[j] - z[j]).max(z[j] - self.upper[j]);
+        }
+        for s in &self.socs {
+            v = v.max(dot(&s.t).hypot(dot(&s.b)) - dot(&s.u));
+        }
+        v
+    }
+}
+
+/// What the support oracle needs of a solver: maximise a sparse objective over a loaded
+/// program, then read the solution.
+pub trait LpSolver {
+    /// Replaces the program. The next [`LpSolver::maximize`] starts from scratch.
+    fn load(&mut self, program: &Program);
+    /// Maximises `Σ c_j z_j` for the `(j, c_j)` pairs given.
+    fn maximize(&mut self, objective: &[(usize, f64)]) -> LpStatus;
+    /// The solution of the last optimal solve (length `n`).
+    fn solution(&self) -> &[f64];
+}

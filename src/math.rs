@@ -1,0 +1,104 @@
+//! Layer 0 (math) — may use: nothing but `std` and `nalgebra`.
+//!
+//! The one vocabulary module: the plain 2-D point type used by the geometry, small vector
+//! helpers, the tolerance type and the physical constants.
+//!
+//! Conventions (SPEC §1): SI units (m, kg, N, N·m, rad) everywhere; the world frame has z up;
+//! a contact force is the force the environment applies on the robot. Inside the core no name
+//! carries a unit suffix; user-facing keys do where they could be ambiguous.
+
+/// A point or a vector of the horizontal plane, `[x, y]` in metres.
+pub type Vec2 = [f64; 2];
+/// A point or a vector of space, `[x, y, z]`.
+pub type Vec3 = [f64; 3];
+
+/// Standard gravity (m/s²), the default of SPEC §1.
+pub const STANDARD_GRAVITY: f64 = 9.81;
+
+#[inline]
+pub fn sub2(a: Vec2, b: Vec2) -> Vec2 {
+    [a[0] - b[0], a[1] - b[1]]
+}
+#[inline]
+pub fn add2(a: Vec2, b: Vec2) -> Vec2 {
+    [a[0] + b[0], a[1] + b[1]]
+}
+#[inline]
+pub fn scale2(a: Vec2, s: f64) -> Vec2 {
+    [a[0] * s, a[1] * s]
+}
+#[inline]
+pub fn dot2(a: Vec2, b: Vec2) -> f64 {
+    a[0] * b[0] + a[1] * b[1]
+}
+/// z-component of the 3-D cross product of two plane vectors (positive: `b` is CCW of `a`).
+#[inline]
+pub fn cross2(a: Vec2, b: Vec2) -> f64 {
+    a[0] * b[1] - a[1] * b[0]
+}
+#[inline]
+pub fn norm2(a: Vec2) -> f64 {
+    a[0].hypot(a[1])
+}
+#[inline]
+pub fn dist2(a: Vec2, b: Vec2) -> f64 {
+    norm2(sub2(a, b))
+}
+/// The vector rotated by −90°: for an edge `b − a` of a CCW polygon, its outward normal.
+#[inline]
+pub fn right_normal(a: Vec2) -> Vec2 {
+    [a[1], -a[0]]
+}
+/// Unit vector at angle `theta` (rad) from +x, counter-clockwise.
+#[inline]
+pub fn unit_at(theta: f64) -> Vec2 {
+    [theta.cos(), theta.sin()]
+}
+/// Normalised copy, or `None` for a vector shorter than `min_norm`.
+#[inline]
+pub fn normalize2(a: Vec2, min_norm: f64) -> Option<Vec2> {
+    let n = norm2(a);
+    (n > min_norm).then(|| [a[0] / n, a[1] / n])
+}
+
+#[inline]
+pub fn dot3(a: Vec3, b: Vec3) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+#[inline]
+pub fn cross3(a: Vec3, b: Vec3) -> Vec3 {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+#[inline]
+pub fn norm3(a: Vec3) -> f64 {
+    dot3(a, a).sqrt()
+}
+#[inline]
+pub fn scale3(a: Vec3, s: f64) -> Vec3 {
+    [a[0] * s, a[1] * s, a[2] * s]
+}
+#[inline]
+pub fn sub3(a: Vec3, b: Vec3) -> Vec3 {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+/// A tolerance with an absolute and a relative part: `|a − b| ≤ abs + rel·max(|a|, |b|)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Tol {
+    pub abs: f64,
+    pub rel: f64,
+}
+
+impl Tol {
+    pub const fn new(abs: f64, rel: f64) -> Self {
+        Tol { abs, rel }
+    }
+    /// True when `a` and `b` agree within this tolerance.
+    pub fn eq(&self, a: f64, b: f64) -> bool {
+        (a - b).abs() <= self.abs + self.rel * a.abs().max(b.abs())
+    }
+}
