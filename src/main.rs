@@ -7,7 +7,11 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 #[derive(Parser)]
-#[command(name = "legfeas", version, about = "Feasible CoM regions of legged robots")]
+#[command(
+    name = "legfeas",
+    version,
+    about = "Feasible CoM regions of legged robots"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -28,7 +32,8 @@ enum Command {
 
 fn eval(path: &std::path::Path, repeat: Option<usize>) -> Result<serde_json::Value, String> {
     let name = path.display();
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{name}: cannot read the problem file: {e}"))?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("{name}: cannot read the problem file: {e}"))?;
     let problem = legfeas::eval::parse(&text).map_err(|e| format!("{name}: {e}"))?;
     let mut ws = legfeas::eval::Workspace::default();
     let solution = legfeas::eval::solve(&problem, &mut ws);
@@ -45,7 +50,11 @@ fn eval(path: &std::path::Path, repeat: Option<usize>) -> Result<serde_json::Val
             })
             .collect();
         times.sort_by(f64::total_cmp);
-        let median = if n % 2 == 1 { times[n / 2] } else { 0.5 * (times[n / 2 - 1] + times[n / 2]) };
+        let median = if n % 2 == 1 {
+            times[n / 2]
+        } else {
+            0.5 * (times[n / 2 - 1] + times[n / 2])
+        };
         out["timing"] = serde_json::json!({"runs": n, "median_us": median, "min_us": times[0]});
     }
     Ok(out)
@@ -56,7 +65,10 @@ fn main() -> ExitCode {
     match cli.command {
         Command::Eval { problem, repeat } => match eval(&problem, repeat) {
             Ok(v) => {
-                println!("{}", serde_json::to_string_pretty(&v).expect("JSON values serialise"));
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&v).expect("JSON values serialise")
+                );
                 ExitCode::SUCCESS
             }
             Err(e) => {

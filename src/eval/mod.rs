@@ -11,7 +11,9 @@
 
 mod spec;
 
-use crate::feasibility::{compute_region, RegionConfig, RegionKind, RegionOutcome, RegionStatus, RegionWorkspace, Stance};
+use crate::feasibility::{
+    compute_region, RegionConfig, RegionKind, RegionOutcome, RegionStatus, RegionWorkspace, Stance,
+};
 use crate::math::Vec2;
 use serde_json::{json, Value};
 
@@ -101,13 +103,16 @@ pub fn to_json(solution: &Solution) -> Value {
             m.insert("solves".into(), json!(outcome.solves));
             m.insert(
                 "centroid".into(),
-                poly.centroid().filter(|_| !empty).map_or(Value::Null, |c| json!(c)),
+                poly.centroid()
+                    .filter(|_| !empty)
+                    .map_or(Value::Null, |c| json!(c)),
             );
             m.insert(
                 "chebyshev".into(),
-                poly.chebyshev()
-                    .filter(|_| !empty)
-                    .map_or(Value::Null, |c| json!({"center": c.center, "radius": c.radius})),
+                poly.chebyshev().filter(|_| !empty).map_or(
+                    Value::Null,
+                    |c| json!({"center": c.center, "radius": c.radius}),
+                ),
             );
             if let Some(c) = com {
                 m.insert(

@@ -4,7 +4,9 @@
 //! optional keys); [`parse`] is the only place defaults are applied and values checked.
 
 use super::{InputError, Problem, RegionProblem};
-use crate::feasibility::{ComBox, Contact, ContactKind, FrictionModel, LegActuation, RegionConfig, RegionKind, Stance};
+use crate::feasibility::{
+    ComBox, Contact, ContactKind, FrictionModel, LegActuation, RegionConfig, RegionKind, Stance,
+};
 use crate::geometry::ProjectionConfig;
 use crate::math::*;
 use serde::Deserialize;
@@ -12,7 +14,8 @@ use serde::Deserialize;
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RegionSpec {
-    kind: String,
+    #[serde(rename = "kind")]
+    _kind: String,
     mass: f64,
     gravity: Option<[f64; 3]>,
     external_force: Option<[f64; 3]>,
@@ -70,7 +73,10 @@ fn check_finite(path: &str, xs: &[f64]) -> Result<(), InputError> {
     if xs.iter().all(|x| x.is_finite()) {
         Ok(())
     } else {
-        Err(InputError::new(path, "must be finite numbers (no NaN or infinity)"))
+        Err(InputError::new(
+            path,
+            "must be finite numbers (no NaN or infinity)",
+        ))
     }
 }
 
@@ -83,12 +89,25 @@ pub fn parse(text: &str) -> Result<Problem, InputError> {
         )
     })?;
     let Some(obj) = value.as_object() else {
-        return Err(InputError::new("(file)", "the problem must be a JSON object with a \"kind\""));
+        return Err(InputError::new(
+            "(file)",
+            "the problem must be a JSON object with a \"kind\"",
+        ));
     };
     let kind = match obj.get("kind") {
         Some(serde_json::Value::String(k)) => k.clone(),
-        Some(_) => return Err(InputError::new("kind", format!("must be a string: {REGION_KINDS}"))),
-        None => return Err(InputError::new("kind", format!("missing; add \"kind\": {REGION_KINDS}"))),
+        Some(_) => {
+            return Err(InputError::new(
+                "kind",
+                format!("must be a string: {REGION_KINDS}"),
+            ))
+        }
+        None => {
+            return Err(InputError::new(
+                "kind",
+                format!("missing; add \"kind\": {REGION_KINDS}"),
+            ))
+        }
     };
     let region_kind = match kind.as_str() {
         "friction" => RegionKind::Friction,
@@ -97,7 +116,9 @@ pub fn parse(text: &str) -> Result<Problem, InputError> {
         "kinematics" | "fwp" | "limit_cycle" | "global_region" | "volume" => {
             return Err(InputError::new(
                 "kind",
-                format!("\"{kind}\" problems are not implemented in this version; use {REGION_KINDS}"),
+                format!(
+                    "\"{kind}\" problems are not implemented in this version; use {REGION_KINDS}"
+                ),
             ))
         }
         other => {
@@ -121,14 +142,20 @@ pub fn parse(text: &str) -> Result<Problem, InputError> {
         } else {
             ""
         };
-        InputError::new(if path == "." { "(file)".into() } else { path }, format!("{inner}{hint}"))
+        InputError::new(
+            if path == "." { "(file)".into() } else { path },
+            format!("{inner}{hint}"),
+        )
     })?;
     resolve(region_kind, spec).map(Problem::Region)
 }
 
 fn resolve(kind: RegionKind, s: RegionSpec) -> Result<RegionProblem, InputError> {
     if !(s.mass.is_finite() && s.mass > 0.0) {
-        return Err(InputError::new("mass", "must be a positive number of kilograms"));
+        return Err(InputError::new(
+            "mass",
+            "must be a positive number of kilograms",
+        ));
     }
     let gravity = s.gravity.unwrap_or([0.0, 0.0, -STANDARD_GRAVITY]);
     check_finite("gravity", &gravity)?;
@@ -153,7 +180,10 @@ fn resolve(kind: RegionKind, s: RegionSpec) -> Result<RegionProblem, InputError>
             let edges = f.edges.unwrap_or(4);
             let model = f.model.as_deref().unwrap_or("pyramid_outer");
             if model != "cone" && edges < 3 {
-                return Err(InputError::new("friction.edges", "a pyramid needs at least 3 edges"));
+                return Err(InputError::new(
+                    "friction.edges",
+                    "a pyramid needs at least 3 edges",
+                ));
             }
             match model {
                 "pyramid_outer" => FrictionModel::PyramidOuter { edges },
@@ -183,7 +213,10 @@ fn resolve(kind: RegionKind, s: RegionSpec) -> Result<RegionProblem, InputError>
         config.projection.distance = nonneg("tolerance.distance", t.distance, defaults.distance)?;
         config.projection.max_solves = t.max_solves.unwrap_or(defaults.max_solves);
         if config.projection.max_solves < 3 {
-            return Err(InputError::new("tolerance.max_solves", "must be at least 3 (the initial directions)"));
+            return Err(InputError::new(
+                "tolerance.max_solves",
+                "must be at least 3 (the initial directions)",
+            ));
         }
     }
     if let Some([lo, hi]) = s.bounding_box {
@@ -200,11 +233,17 @@ fn resolve(kind: RegionKind, s: RegionSpec) -> Result<RegionProblem, InputError>
         None | Some("auto") => crate::feasibility::Backend::Auto,
         Some("clarabel") => crate::feasibility::Backend::Clarabel,
         Some(other) => {
-            return Err(InputError::new("solver", format!("unknown solver \"{other}\"; use \"auto\" or \"clarabel\"")))
+            return Err(InputError::new(
+                "solver",
+                format!("unknown solver \"{other}\"; use \"auto\" or \"clarabel\""),
+            ))
         }
     };
     if s.contacts.is_empty() {
-        return Err(InputError::new("contacts", "no contacts: give at least one contact"));
+        return Err(InputError::new(
+            "contacts",
+            "no contacts: give at least one contact",
+        ));
     }
     let mut contacts = Vec::with_capacity(s.contacts.len());
     for (i, c) in s.contacts.into_iter().enumerate() {
@@ -220,7 +259,10 @@ fn resolve(kind: RegionKind, s: RegionSpec) -> Result<RegionProblem, InputError>
             ));
         }
         if !(c.mu.is_finite() && c.mu >= 0.0) {
-            return Err(InputError::new(at("mu"), "must be a non-negative friction coefficient"));
+            return Err(InputError::new(
+                at("mu"),
+                "must be a non-negative friction coefficient",
+            ));
         }
         let ckind = match c.kind.as_deref() {
             None | Some("unilateral") => ContactKind::Unilateral,
@@ -228,13 +270,18 @@ fn resolve(kind: RegionKind, s: RegionSpec) -> Result<RegionProblem, InputError>
             Some(other) => {
                 return Err(InputError::new(
                     at("kind"),
-                    format!("unknown contact kind \"{other}\"; use \"unilateral\" or \"bilateral\""),
+                    format!(
+                        "unknown contact kind \"{other}\"; use \"unilateral\" or \"bilateral\""
+                    ),
                 ))
             }
         };
         if let Some(f) = c.max_normal_force {
             if !(f.is_finite() && f >= 0.0) {
-                return Err(InputError::new(at("max_normal_force"), "must be a non-negative force in newtons"));
+                return Err(InputError::new(
+                    at("max_normal_force"),
+                    "must be a non-negative force in newtons",
+                ));
             }
         }
         let actuation = match c.actuation {
@@ -280,7 +327,10 @@ fn resolve_actuation(at: &str, a: ActuationSpec) -> Result<LegActuation, InputEr
     if a.jacobian.len() != 3 {
         return Err(InputError::new(
             p("jacobian"),
-            format!("has {} rows; it must have 3 rows (x, y, z) of n_l columns", a.jacobian.len()),
+            format!(
+                "has {} rows; it must have 3 rows (x, y, z) of n_l columns",
+                a.jacobian.len()
+            ),
         ));
     }
     let nl = a.jacobian[0].len();
@@ -297,7 +347,10 @@ fn resolve_actuation(at: &str, a: ActuationSpec) -> Result<LegActuation, InputEr
         if v.len() != nl {
             return Err(InputError::new(
                 p(name),
-                format!("has {} entries; the jacobian has {nl} columns, so give {nl}", v.len()),
+                format!(
+                    "has {} entries; the jacobian has {nl} columns, so give {nl}",
+                    v.len()
+                ),
             ));
         }
         check_finite(&p(name), v)
@@ -305,7 +358,9 @@ fn resolve_actuation(at: &str, a: ActuationSpec) -> Result<LegActuation, InputEr
     let gravity_torque = a.gravity_torque.unwrap_or_else(|| vec![0.0; nl]);
     len_ok("gravity_torque", &gravity_torque)?;
     len_ok("torque_max", &a.torque_max)?;
-    let torque_min = a.torque_min.unwrap_or_else(|| a.torque_max.iter().map(|t| -t).collect());
+    let torque_min = a
+        .torque_min
+        .unwrap_or_else(|| a.torque_max.iter().map(|t| -t).collect());
     len_ok("torque_min", &torque_min)?;
     for j in 0..nl {
         if torque_min[j] > a.torque_max[j] {

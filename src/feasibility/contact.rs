@@ -111,17 +111,28 @@ mod tests {
         }
         // e_x is parallel to n = x, so e_y is projected instead.
         assert_eq!(tangent_basis([1.0, 0.0, 0.0]).0, [0.0, 1.0, 0.0]);
-        assert_eq!(tangent_basis([0.0, 0.0, 1.0]), ([1.0, 0.0, 0.0], [0.0, 1.0, 0.0]));
+        assert_eq!(
+            tangent_basis([0.0, 0.0, 1.0]),
+            ([1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
+        );
     }
 
     #[test]
     fn four_edge_pyramids() {
         // Outer: |f_x| ≤ μ f_z, |f_y| ≤ μ f_z; inner uses μ/√2.
-        let rows = pyramid_rows([0.0, 0.0, 1.0], 0.5, FrictionModel::PyramidOuter { edges: 4 });
+        let rows = pyramid_rows(
+            [0.0, 0.0, 1.0],
+            0.5,
+            FrictionModel::PyramidOuter { edges: 4 },
+        );
         let f_edge = [0.5, 0.0, 1.0];
         assert!(rows.iter().all(|r| dot3(*r, f_edge) <= 1e-15));
         assert!(rows.iter().any(|r| dot3(*r, f_edge).abs() <= 1e-15));
-        let rows = pyramid_rows([0.0, 0.0, 1.0], 0.5, FrictionModel::PyramidInner { edges: 4 });
+        let rows = pyramid_rows(
+            [0.0, 0.0, 1.0],
+            0.5,
+            FrictionModel::PyramidInner { edges: 4 },
+        );
         assert!(rows.iter().any(|r| dot3(*r, f_edge) > 0.1));
         let f_in = [0.5 / 2f64.sqrt(), 0.0, 1.0];
         assert!(rows.iter().all(|r| dot3(*r, f_in) <= 1e-15));

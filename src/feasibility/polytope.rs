@@ -59,7 +59,11 @@ impl LegActuation {
     /// finite limits; `None` otherwise (use the H form).
     pub fn vertices(&self) -> Option<Vec<Vec3>> {
         if self.joints() != 3
-            || self.torque_max.iter().chain(&self.torque_min).any(|t| !t.is_finite())
+            || self
+                .torque_max
+                .iter()
+                .chain(&self.torque_min)
+                .any(|t| !t.is_finite())
         {
             return None;
         }
@@ -92,7 +96,11 @@ mod tests {
     #[test]
     fn vertices_satisfy_the_h_form_with_three_active_limits() {
         let leg = LegActuation {
-            columns: vec![[0.0, -0.5, 0.007], [-0.42, 0.001, 0.073], [-0.25, -0.003, -0.232]],
+            columns: vec![
+                [0.0, -0.5, 0.007],
+                [-0.42, 0.001, 0.073],
+                [-0.25, -0.003, -0.232],
+            ],
             gravity_torque: vec![1.0, -2.0, 0.5],
             torque_max: vec![50.0, 100.0, 100.0],
             torque_min: vec![-40.0, -100.0, -90.0],

@@ -14,7 +14,9 @@
 //! `solver_error`. Every outcome is a value; nothing here panics on numerical input.
 
 use super::stance::{build_program, ComBox, RegionKind, Stance};
-use crate::geometry::projection::{project, ProjectionConfig, ProjectionStatus, Support, SupportOracle};
+use crate::geometry::projection::{
+    project, ProjectionConfig, ProjectionStatus, Support, SupportOracle,
+};
 use crate::geometry::ConvexPolygon;
 use crate::lp::{conic::Conic, simplex::Simplex, LpSolver, LpStatus, Program};
 use crate::math::*;
@@ -147,7 +149,11 @@ impl<'a> LpOracle<'a> {
         let p = [x[self.ci], x[self.ci + 1]];
         let b = &self.com_box;
         let eps = 1e-9 * (1.0 + b.hi[0].abs().max(b.lo[0].abs()));
-        if p[0] <= b.lo[0] + eps || p[0] >= b.hi[0] - eps || p[1] <= b.lo[1] + eps || p[1] >= b.hi[1] - eps {
+        if p[0] <= b.lo[0] + eps
+            || p[0] >= b.hi[0] - eps
+            || p[1] <= b.lo[1] + eps
+            || p[1] >= b.hi[1] - eps
+        {
             self.box_hit = true;
         }
         p
@@ -291,7 +297,11 @@ pub fn cone_generators(q: &ConvexPolygon, tol: f64) -> Vec<Vec2> {
     let mut gap_end = 0;
     let mut best = -1.0;
     for i in 0..k {
-        let next = if i + 1 < k { angles[i + 1] } else { angles[0] + std::f64::consts::TAU };
+        let next = if i + 1 < k {
+            angles[i + 1]
+        } else {
+            angles[0] + std::f64::consts::TAU
+        };
         let g = next - angles[i];
         if g > best {
             best = g;
@@ -318,7 +328,13 @@ pub fn is_feasible(
     cfg: &RegionConfig,
     ws: &mut RegionWorkspace,
 ) -> Option<bool> {
-    build_program(stance, kind, ComBox { lo: c, hi: c }, false, &mut ws.program);
+    build_program(
+        stance,
+        kind,
+        ComBox { lo: c, hi: c },
+        false,
+        &mut ws.program,
+    );
     let conic = cfg.backend == Backend::Clarabel || ws.program.is_conic();
     let st = if conic {
         ws.conic.load(&ws.program);

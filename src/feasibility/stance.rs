@@ -101,10 +101,9 @@ impl Stance {
     /// The horizontal centroid of the contact points.
     pub fn contact_centroid(&self) -> Vec2 {
         let k = self.contacts.len().max(1) as f64;
-        let s = self
-            .contacts
-            .iter()
-            .fold([0.0, 0.0], |s, c| [s[0] + c.position[0], s[1] + c.position[1]]);
+        let s = self.contacts.iter().fold([0.0, 0.0], |s, c| {
+            [s[0] + c.position[0], s[1] + c.position[1]]
+        });
         [s[0] / k, s[1] / k]
     }
 }
@@ -118,7 +117,13 @@ pub struct ComBox {
 
 /// Builds the program of `kind` into `p` (reusing its allocations). With `homogeneous` every
 /// right-hand side is zero: the recession cone of the same set.
-pub fn build_program(stance: &Stance, kind: RegionKind, com_box: ComBox, homogeneous: bool, p: &mut Program) {
+pub fn build_program(
+    stance: &Stance,
+    kind: RegionKind,
+    com_box: ComBox,
+    homogeneous: bool,
+    p: &mut Program,
+) {
     let n = stance.n_vars();
     let ci = stance.com_index();
     let w = stance.force_unit();

@@ -7,4 +7,6 @@ pub mod polygon;
 pub mod projection;
 
 pub use polygon::{Chebyshev, ConvexPolygon};
-pub use projection::{project, Projection, ProjectionConfig, ProjectionStatus, Support, SupportOracle};
+pub use projection::{
+    project, Projection, ProjectionConfig, ProjectionStatus, RefineOrder, Support, SupportOracle,
+};

@@ -58,8 +58,7 @@ pub fn convex_hull(points: &[Vec2], tol: f64) -> Vec<Vec2> {
             Box::new(p.iter().rev())
         };
         for &q in iter {
-            while hull.len() >= start + 2 && !keeps(hull[hull.len() - 2], hull[hull.len() - 1], q)
-            {
+            while hull.len() >= start + 2 && !keeps(hull[hull.len() - 2], hull[hull.len() - 1], q) {
                 hull.pop();
             }
             hull.push(q);
@@ -398,7 +397,10 @@ mod tests {
             [0.0, 1.0],
             [0.5, 0.5],
         ]);
-        assert_eq!(sq.vertices(), &[[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]);
+        assert_eq!(
+            sq.vertices(),
+            &[[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]]
+        );
         assert_eq!(sq.area(), 1.0);
         assert_eq!(sq.centroid(), Some([0.5, 0.5]));
         let ch = sq.chebyshev().unwrap();

@@ -7,10 +7,13 @@
 //! polygon, `conv ⊆ Y`), and for each point the range of directions known to be supported by
 //! it. Between two consecutive points the supporting lines of their outermost known
 //! directions meet at an apex: the triangle (point, next point, apex) is the part of the outer
-//! polygon (`Y ⊆ outer`) that the inner edge cuts off. Each step queries the normal of the
-//! edge with the largest cap; the answer is either a new vertex (inserted between the two) or
-//! confirms the edge (the cap closes). The loop stops when `area(outer) − area(inner)` is at
-//! most `max(abs, rel · area(outer))`, or when every cap is closed, or at `max_solves`.
+//! polygon (`Y ⊆ outer`) that the inner edge cuts off. Each step queries the normal of an
+//! open edge — the next one counter-clockwise ([`RefineOrder::Sweep`], default) or the one
+//! with the largest cap ([`RefineOrder::LargestCap`], thesis Alg. 1 step II); the answer is
+//! either a new vertex (inserted between the two) or confirms the edge (the cap closes). The
+//! loop stops when `area(outer) − area(inner)` is at most `max(abs, rel · area(outer))`, when
+//! no cap's apex is farther than `distance` from its edge, when every cap is closed, or at
+//! `max_solves`.
 //!
 //! Initial directions are fixed: [`INITIAL_DIRECTIONS`] unit vectors at angles
 //! `0.5 + 2πk/3` rad — deterministic, and off the coordinate axes so that the symmetric
@@ -21,7 +24,7 @@
 //! hull drops points lying on an edge (an LP vertex can project to the middle of an edge of
 //! `Y`).
 
-use super::polygon::{convex_hull, ConvexPolygon};
+use super::polygon::ConvexPolygon;
 use crate::math::*;
 
 /// Number of fixed initial directions.
@@ -44,6 +47,19 @@ pub trait SupportOracle {
     fn support(&mut self, a: Vec2) -> Support;
 }
 
+/// Which open edge the projection refines next.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum RefineOrder {
+    /// The next open edge counter-clockwise (default). Consecutive queries then have nearby
+    /// directions, so a warm-started simplex needs about half the pivots; on polygonal sets
+    /// the result is the same polygon.
+    #[default]
+    Sweep,
+    /// The edge whose cap is largest (thesis Alg. 1 step II): the fastest area convergence
+    /// per query.
+    LargestCap,
+}
+
 /// Stopping rule and tolerances of the projection.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ProjectionConfig {
@@ -61,6 +77,7 @@ pub struct ProjectionConfig {
     /// Points closer than this (m) are one; a support value within this of an edge's line
     /// confirms the edge. Default 1e-9 (the simplex is accurate to ~1e-12).
     pub point_tol: f64,
+    pub order: RefineOrder,
 }
 
 impl Default for ProjectionConfig {
@@ -71,6 +88,7 @@ impl Default for ProjectionConfig {
             distance: 2e-5,
             max_solves: 500,
             point_tol: 1e-9,
+            order: RefineOrder::Sweep,
         }
     }
 }
@@ -141,7 +159,10 @@ fn meet(a1: Vec2, b1: f64, a2: Vec2, b2: f64) -> Option<Vec2> {
     if det.abs() < 1e-300 {
         return None;
     }
-    Some([(b1 * a2[1] - b2 * a1[1]) / det, (a1[0] * b2 - a2[0] * b1) / det])
+    Some([
+        (b1 * a2[1] - b2 * a1[1]) / det,
+        (a1[0] * b2 - a2[0] * b1) / det,
+    ])
 }
 
 fn cap_of(v: &Vertex, w: &Vertex, single: bool, tol: f64) -> Cap {
@@ -186,7 +207,11 @@ fn cap_of(v: &Vertex, w: &Vertex, single: bool, tol: f64) -> Cap {
     let twice = cross2(sub2(apex, v.p), edge).max(0.0);
     let area = 0.5 * twice;
     let len = norm2(edge);
-    let height = if len > tol { twice / len } else { dist2(apex, v.p) };
+    let height = if len > tol {
+        twice / len
+    } else {
+        dist2(apex, v.p)
+    };
     // The edge normal, if it lies strictly inside the gap; else the bisector.
     let query = match normalize2(right_normal(edge), tol) {
         Some(nrm) if ccw_angle(v.hi, nrm) < gap && ccw_angle(v.hi, nrm) > 0.0 => nrm,
@@ -209,7 +234,8 @@ pub fn project(oracle: &mut dyn SupportOracle, cfg: &ProjectionConfig) -> Projec
 
     // Initial directions, CCW.
     for k in 0..INITIAL_DIRECTIONS {
-        let a = unit_at(INITIAL_ANGLE + std::f64::consts::TAU * k as f64 / INITIAL_DIRECTIONS as f64);
+        let a =
+            unit_at(INITIAL_ANGLE + std::f64::consts::TAU * k as f64 / INITIAL_DIRECTIONS as f64);
         solves += 1;
         match oracle.support(a) {
             Support::Point(p) => match verts.last_mut() {
@@ -241,11 +267,9 @@ pub fn project(oracle: &mut dyn SupportOracle, cfg: &ProjectionConfig) -> Projec
     for i in 0..verts.len() {
         caps.push(cap_at(&verts, i));
     }
-    let mut inner_area = ConvexPolygon::hull_with_tol(
-        &verts.iter().map(|v| v.p).collect::<Vec<_>>(),
-        tol,
-    )
-    .area();
+    let mut inner_area =
+        ConvexPolygon::hull_with_tol(&verts.iter().map(|v| v.p).collect::<Vec<_>>(), tol).area();
+    let mut cursor = 0usize;
     loop {
         let k = verts.len();
         let gap: f64 = caps.iter().map(|c| c.area).sum();
@@ -261,13 +285,26 @@ pub fn project(oracle: &mut dyn SupportOracle, cfg: &ProjectionConfig) -> Projec
             status = ProjectionStatus::MaxSolves;
             break;
         }
-        // The edge with the largest cap (first one on ties).
-        let mut e = 0;
-        for i in 1..k {
-            if caps[i].area > caps[e].area {
-                e = i;
+        let e = match cfg.order {
+            // The edge with the largest cap (first one on ties).
+            RefineOrder::LargestCap => {
+                let mut e = 0;
+                for i in 1..k {
+                    if caps[i].area > caps[e].area {
+                        e = i;
+                    }
+                }
+                e
             }
-        }
+            // The next open edge counter-clockwise from the last one refined.
+            RefineOrder::Sweep => (0..k)
+                .map(|off| (cursor + off) % k)
+                .find(|&i| caps[i].area > 0.0)
+                .unwrap_or(0),
+        };
+        // After an insertion at e + 1, the sweep continues after the new vertex's first
+        // edge, i.e. at the second half of the split edge.
+        cursor = e + 1;
         let a = caps[e].query;
         solves += 1;
         let p = match oracle.support(a) {
@@ -327,13 +364,6 @@ pub fn project(oracle: &mut dyn SupportOracle, cfg: &ProjectionConfig) -> Projec
     finish_with_caps(status, verts, &caps, tol, solves)
 }
 
-impl ConvexPolygon {
-    fn from_vertices_lenient(verts: &[Vertex], tol: f64) -> ConvexPolygon {
-        let pts: Vec<Vec2> = verts.iter().map(|v| v.p).collect();
-        ConvexPolygon::hull_with_tol(&pts, tol)
-    }
-}
-
 fn finish(status: ProjectionStatus, verts: Vec<Vertex>, tol: f64, solves: usize) -> Projection {
     let k = verts.len();
     let caps: Vec<Cap> = (0..k)
@@ -352,7 +382,8 @@ fn finish_with_caps(
     let pts: Vec<Vec2> = verts.iter().map(|v| v.p).collect();
     let inner = ConvexPolygon::hull_with_tol(&pts, tol);
     let inner_area = inner.area();
-    let open = verts.is_empty() || caps.len() != verts.len() || caps.iter().any(|c| c.area.is_infinite());
+    let open =
+        verts.is_empty() || caps.len() != verts.len() || caps.iter().any(|c| c.area.is_infinite());
     let (outer, outer_area) = if open {
         (ConvexPolygon::default(), f64::INFINITY)
     } else {
@@ -410,12 +441,6 @@ pub mod oracles {
     }
 }
 
-/// Re-export for callers that only need the hull of a point set with the projection's
-/// tolerance semantics.
-pub fn hull_points(points: &[Vec2], tol: f64) -> Vec<Vec2> {
-    convex_hull(points, tol)
-}
-
 #[cfg(test)]
 mod tests {
     use super::oracles::*;
@@ -433,7 +458,10 @@ mod tests {
 
     #[test]
     fn point_and_segment_sets() {
-        let r = project(&mut PolygonOracle(vec![[1.0, 1.0]]), &ProjectionConfig::default());
+        let r = project(
+            &mut PolygonOracle(vec![[1.0, 1.0]]),
+            &ProjectionConfig::default(),
+        );
         assert_eq!(r.status, ProjectionStatus::Converged);
         assert_eq!(r.inner.vertices(), &[[1.0, 1.0]]);
         let r = project(
@@ -453,6 +481,7 @@ mod tests {
             distance: 0.0,
             max_solves: 10_000,
             point_tol: 1e-12,
+            order: RefineOrder::LargestCap,
         };
         let r = project(
             &mut DiscOracle {

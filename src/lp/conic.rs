@@ -12,8 +12,7 @@
 use super::{LpSolver, LpStatus, Program};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
-    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus,
-    SupportedConeT,
+    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
 
 /// The Clarabel settings of every solve: silent, single-threaded, no presolve (so `update_q`
@@ -71,7 +70,12 @@ impl LpSolver for Conic {
         let (mut I, mut J, mut V) = (Vec::new(), Vec::new(), Vec::new());
         let mut b = Vec::new();
         let mut row = 0usize;
-        let mut push_row = |r: &[f64], sign: f64, I: &mut Vec<usize>, J: &mut Vec<usize>, V: &mut Vec<f64>, row: &mut usize| {
+        let push_row = |r: &[f64],
+                        sign: f64,
+                        I: &mut Vec<usize>,
+                        J: &mut Vec<usize>,
+                        V: &mut Vec<f64>,
+                        row: &mut usize| {
             for (j, &v) in r.iter().enumerate() {
                 if v != 0.0 {
                     I.push(*row);
@@ -187,6 +191,9 @@ mod tests {
         let a = [0.6, 0.8];
         assert_eq!(s.maximize(&[(0, a[0]), (1, a[1])]), LpStatus::Optimal);
         let x = s.solution();
-        assert!((x[0] - 0.6).abs() < 1e-7 && (x[1] - 0.8).abs() < 1e-7, "{x:?}");
+        assert!(
+            (x[0] - 0.6).abs() < 1e-7 && (x[1] - 0.8).abs() < 1e-7,
+            "{x:?}"
+        );
     }
 }

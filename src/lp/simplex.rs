@@ -59,23 +59,38 @@ enum Phase {
 }
 
 /// Solver workspace: one per thread, reused across programs of any size.
+///
+/// The tableau is kept in condensed (Tucker) form: only the nonbasic columns are stored,
+/// `x_B = β − T (x_N − x̄_N)`, so a pivot costs `rows × nonbasic` instead of
+/// `rows × (rows + nonbasic)`. In the equilibrium programs every free force variable is basic
+/// after phase 1, which leaves a handful of nonbasic columns.
 #[derive(Clone, Debug)]
 pub struct Simplex {
     program: Program,
     n: usize,
     rows: usize,
+    /// Number of nonbasic columns stored.
     cols: usize,
     stride: usize,
     tab: Vec<f64>,
+    /// Values of the basic variables, by row.
     beta: Vec<f64>,
+    /// Basic variable of each row.
     basis: Vec<usize>,
+    /// Nonbasic variable of each tableau column.
+    nonbasic: Vec<usize>,
+    /// Row (when basic) or column (when nonbasic) of each variable.
+    pos: Vec<usize>,
     state: Vec<State>,
     lo: Vec<f64>,
     hi: Vec<f64>,
     cost: Vec<f64>,
+    /// Reduced costs of the nonbasic columns.
     d: Vec<f64>,
     x: Vec<f64>,
     phase: Phase,
+    /// Number of variables that are not artificial.
+    n_real: usize,
     /// Pivots (and bound flips) done since the program was loaded, for statistics.
     pub pivots: usize,
     /// Iteration cap per solve.
@@ -99,6 +114,8 @@ impl Simplex {
             tab: Vec::new(),
             beta: Vec::new(),
             basis: Vec::new(),
+            nonbasic: Vec::new(),
+            pos: Vec::new(),
             state: Vec::new(),
             lo: Vec::new(),
             hi: Vec::new(),
@@ -106,16 +123,17 @@ impl Simplex {
             d: Vec::new(),
             x: Vec::new(),
             phase: Phase::Cold,
+            n_real: 0,
             pivots: 0,
             max_iterations: 5000,
         }
     }
 
     #[inline]
-    fn value_nonbasic(&self, j: usize) -> f64 {
-        match self.state[j] {
-            State::Lower => self.lo[j],
-            State::Upper => self.hi[j],
+    fn value_nonbasic(&self, v: usize) -> f64 {
+        match self.state[v] {
+            State::Lower => self.lo[v],
+            State::Upper => self.hi[v],
             _ => 0.0,
         }
     }
@@ -126,126 +144,140 @@ impl Simplex {
         let (n, ne, nl) = (p.n, p.n_eq(), p.n_le());
         self.n = n;
         self.rows = ne + nl;
-        // Columns: structural, one slack per inequality, then artificials (counted below).
+        self.n_real = n + nl;
         let mut x0 = vec![0.0; n];
-        let mut st = Vec::with_capacity(n + nl + self.rows);
-        for j in 0..n {
-            let (l, u) = (p.lower[j], p.upper[j]);
-            if l.is_finite() {
-                x0[j] = l;
-                st.push(State::Lower);
-            } else if u.is_finite() {
-                x0[j] = u;
-                st.push(State::Upper);
-            } else {
-                st.push(State::Zero);
-            }
-        }
-        let dot = |r: &[f64]| r.iter().zip(&x0).map(|(a, b)| a * b).sum::<f64>();
-        // Residual of each row at the starting point; rows that the slack cannot absorb
-        // get an artificial with coefficient sigma so that it starts at |residual|.
-        let mut resid = Vec::with_capacity(self.rows);
-        let mut needs_art = Vec::with_capacity(self.rows);
-        for i in 0..ne {
-            resid.push(p.eq_rhs[i] - dot(p.eq_row(i)));
-            needs_art.push(true);
-        }
-        for k in 0..nl {
-            let r = p.le_rhs[k] - dot(p.le_row(k));
-            resid.push(r);
-            needs_art.push(r < 0.0);
-        }
-        let n_art = needs_art.iter().filter(|&&a| a).count();
-        self.cols = n + nl + n_art;
-        self.stride = self.cols;
-        self.tab.clear();
-        self.tab.resize(self.rows * self.stride, 0.0);
-        self.beta.clear();
-        self.basis.clear();
+        self.state.clear();
         self.lo.clear();
         self.hi.clear();
         self.lo.extend_from_slice(&p.lower);
         self.hi.extend_from_slice(&p.upper);
+        for j in 0..n {
+            let (l, u) = (p.lower[j], p.upper[j]);
+            if l.is_finite() {
+                x0[j] = l;
+                self.state.push(State::Lower);
+            } else if u.is_finite() {
+                x0[j] = u;
+                self.state.push(State::Upper);
+            } else {
+                self.state.push(State::Zero);
+            }
+        }
         for _ in 0..nl {
             self.lo.push(0.0);
             self.hi.push(f64::INFINITY);
-            st.push(State::Lower);
+            self.state.push(State::Lower);
         }
+        let dot = |r: &[f64]| r.iter().zip(&x0).map(|(a, b)| a * b).sum::<f64>();
+        // Residual of each row at the starting point; a row whose slack cannot absorb it
+        // gets an artificial variable with coefficient sigma, starting at |residual|.
+        let mut resid = Vec::with_capacity(self.rows);
+        for i in 0..ne {
+            resid.push(p.eq_rhs[i] - dot(p.eq_row(i)));
+        }
+        for k in 0..nl {
+            resid.push(p.le_rhs[k] - dot(p.le_row(k)));
+        }
+        let needs_art = |i: usize| i < ne || resid[i] < 0.0;
+        self.basis.clear();
+        self.beta.clear();
         let mut art = n + nl;
         for i in 0..self.rows {
-            let src = if i < ne { p.eq_row(i) } else { p.le_row(i - ne) };
-            let sigma = if resid[i] < 0.0 { -1.0 } else { 1.0 };
-            // With an artificial, the basis entry of row i is sigma, so B⁻¹ scales the row
-            // by 1/sigma = sigma; without, the basis entry is the slack's +1.
-            let scale = if needs_art[i] { sigma } else { 1.0 };
-            let row = &mut self.tab[i * self.stride..(i + 1) * self.stride];
-            for j in 0..n {
-                row[j] = scale * src[j];
-            }
-            if i >= ne {
-                row[n + i - ne] = scale;
-            }
-            if needs_art[i] {
-                row[art] = 1.0;
+            if needs_art(i) {
                 self.basis.push(art);
                 self.lo.push(0.0);
                 self.hi.push(f64::INFINITY);
-                st.push(State::Basic);
+                self.state.push(State::Basic);
                 art += 1;
             } else {
                 self.basis.push(n + i - ne);
-                st[n + i - ne] = State::Basic;
+                self.state[n + i - ne] = State::Basic;
             }
             self.beta.push(resid[i].abs());
         }
-        self.state = st;
+        let n_vars = art;
+        self.nonbasic.clear();
+        self.nonbasic
+            .extend((0..n_vars).filter(|&v| self.state[v] != State::Basic));
+        self.cols = self.nonbasic.len();
+        self.stride = self.cols;
+        self.pos.clear();
+        self.pos.resize(n_vars, 0);
+        for (i, &b) in self.basis.iter().enumerate() {
+            self.pos[b] = i;
+        }
+        for (k, &v) in self.nonbasic.iter().enumerate() {
+            self.pos[v] = k;
+        }
+        // T[i][k]: with an artificial the basis entry of row i is sigma, so B⁻¹ scales the
+        // row by sigma; a slack-basic row is taken as is.
+        self.tab.clear();
+        self.tab.resize(self.rows * self.stride, 0.0);
+        for i in 0..self.rows {
+            let src = if i < ne {
+                p.eq_row(i)
+            } else {
+                p.le_row(i - ne)
+            };
+            let scale = if needs_art(i) && resid[i] < 0.0 {
+                -1.0
+            } else {
+                1.0
+            };
+            let row = &mut self.tab[i * self.stride..(i + 1) * self.stride];
+            for (k, &v) in self.nonbasic.iter().enumerate() {
+                if v < n {
+                    row[k] = scale * src[v];
+                } else if i >= ne && v == n + i - ne {
+                    row[k] = scale; // this row's own slack, nonbasic because of its artificial
+                }
+            }
+        }
         self.cost.clear();
-        self.cost.resize(self.cols, 0.0);
+        self.cost.resize(n_vars, 0.0);
         for c in &mut self.cost[n + nl..] {
             *c = -1.0;
         }
-        self.reduced_costs_dense();
+        self.reduced_costs();
     }
 
-    /// `d = c − c_Bᵀ T` for the dense cost vector.
-    fn reduced_costs_dense(&mut self) {
+    /// `d_k = c_{N_k} − Σ_i c_{B_i} T[i][k]`.
+    fn reduced_costs(&mut self) {
         self.d.clear();
-        self.d.extend_from_slice(&self.cost[..self.cols]);
+        self.d.extend(self.nonbasic.iter().map(|&v| self.cost[v]));
         for i in 0..self.rows {
             let cb = self.cost[self.basis[i]];
             if cb != 0.0 {
                 let row = &self.tab[i * self.stride..i * self.stride + self.cols];
-                for (dj, tj) in self.d.iter_mut().zip(row) {
-                    *dj -= cb * tj;
+                for (dk, tk) in self.d.iter_mut().zip(row) {
+                    *dk -= cb * tk;
                 }
             }
         }
-        for i in 0..self.rows {
-            self.d[self.basis[i]] = 0.0;
-        }
     }
 
-    fn pivot(&mut self, p: usize, q: usize) {
+    /// Exchanges the basic variable of row `p` with the nonbasic variable of column `k`.
+    fn pivot(&mut self, p: usize, k: usize) {
         let s = self.stride;
         let cols = self.cols;
-        let inv = 1.0 / self.tab[p * s + q];
+        let inv = 1.0 / self.tab[p * s + k];
         {
             let row = &mut self.tab[p * s..p * s + cols];
             for v in row.iter_mut() {
                 *v *= inv;
             }
-            row[q] = 1.0;
+            row[k] = inv;
         }
         let (before, rest) = self.tab.split_at_mut(p * s);
         let (prow, after) = rest.split_at_mut(s);
         let prow = &prow[..cols];
         let eliminate = |row: &mut [f64]| {
-            let f = row[q];
+            let f = row[k];
             if f != 0.0 {
                 for (v, pv) in row[..cols].iter_mut().zip(prow) {
                     *v -= f * pv;
                 }
-                row[q] = 0.0;
+                row[k] = -f * inv;
             }
         };
         for row in before.chunks_exact_mut(s) {
@@ -254,48 +286,57 @@ impl Simplex {
         for row in after.chunks_exact_mut(s) {
             eliminate(row);
         }
-        let f = self.d[q];
+        let f = self.d[k];
         if f != 0.0 {
             for (v, pv) in self.d.iter_mut().zip(prow) {
                 *v -= f * pv;
             }
-            self.d[q] = 0.0;
+            self.d[k] = -f * inv;
         }
+        let (e, l) = (self.nonbasic[k], self.basis[p]);
+        self.basis[p] = e;
+        self.nonbasic[k] = l;
+        self.pos[e] = p;
+        self.pos[l] = k;
         self.pivots += 1;
     }
 
-    /// Primal simplex iterations on the current cost row until optimal.
+    /// Primal simplex iterations on the current reduced costs until optimal.
     fn iterate(&mut self) -> LpStatus {
         let mut degenerate = 0usize;
         for _ in 0..self.max_iterations {
             let bland = degenerate >= DEGENERATE_RUN;
-            // Pricing.
+            // Pricing (Dantzig; Bland's smallest index after a degenerate run).
             let mut q = usize::MAX;
             let mut best = OPT_TOL;
-            for j in 0..self.cols {
-                let dj = self.d[j];
-                let score = match self.state[j] {
-                    State::Basic => continue,
-                    State::Lower if self.hi[j] > self.lo[j] => dj,
-                    State::Upper if self.hi[j] > self.lo[j] => -dj,
-                    State::Zero => dj.abs(),
+            for k in 0..self.cols {
+                let v = self.nonbasic[k];
+                let dk = self.d[k];
+                let score = match self.state[v] {
+                    State::Lower if self.hi[v] > self.lo[v] => dk,
+                    State::Upper if self.hi[v] > self.lo[v] => -dk,
+                    State::Zero => dk.abs(),
                     _ => continue,
                 };
                 if score > best {
-                    q = j;
-                    best = score;
                     if bland {
-                        break;
+                        if q == usize::MAX || v < self.nonbasic[q] {
+                            q = k;
+                        }
+                    } else {
+                        q = k;
+                        best = score;
                     }
                 }
             }
             if q == usize::MAX {
                 return LpStatus::Optimal;
             }
+            let ev = self.nonbasic[q];
             let sigma = if self.d[q] > 0.0 { 1.0 } else { -1.0 };
-            // Ratio test, pass 1: the largest step with every basic variable within its
-            // bounds relaxed by FEAS_TOL.
             let s = self.stride;
+            // Ratio test, pass 1 (Harris): the largest step keeping every basic variable
+            // within its bounds relaxed by FEAS_TOL.
             let mut relaxed = f64::INFINITY;
             for i in 0..self.rows {
                 let a = self.tab[i * s + q];
@@ -317,15 +358,16 @@ impl Simplex {
                 };
                 relaxed = relaxed.min(r);
             }
-            let flip = if self.state[q] == State::Zero {
+            let flip = if self.state[ev] == State::Zero {
                 f64::INFINITY
             } else {
-                self.hi[q] - self.lo[q]
+                self.hi[ev] - self.lo[ev]
             };
             if relaxed == f64::INFINITY && flip == f64::INFINITY {
                 return LpStatus::Unbounded;
             }
-            // Pass 2: among the rows blocking within `relaxed`, the largest pivot.
+            // Pass 2: among the rows blocking within `relaxed`, the largest pivot (Bland:
+            // the smallest ratio, then the smallest variable index).
             let mut p = usize::MAX;
             let mut theta = f64::INFINITY;
             let mut best_piv = 0.0;
@@ -363,10 +405,9 @@ impl Simplex {
             if flip <= theta || p == usize::MAX {
                 // Bound flip: the entering variable crosses to its other bound.
                 for i in 0..self.rows {
-                    let a = self.tab[i * s + q];
-                    self.beta[i] -= sigma * a * flip;
+                    self.beta[i] -= sigma * self.tab[i * s + q] * flip;
                 }
-                self.state[q] = if self.state[q] == State::Lower {
+                self.state[ev] = if self.state[ev] == State::Lower {
                     State::Upper
                 } else {
                     State::Lower
@@ -375,10 +416,9 @@ impl Simplex {
                 degenerate = 0;
                 continue;
             }
-            let entering = self.value_nonbasic(q) + sigma * theta;
+            let entering = self.value_nonbasic(ev) + sigma * theta;
             for i in 0..self.rows {
-                let a = self.tab[i * s + q];
-                self.beta[i] -= sigma * a * theta;
+                self.beta[i] -= sigma * self.tab[i * s + q] * theta;
             }
             let leaving = self.basis[p];
             let delta_p = -sigma * self.tab[p * s + q];
@@ -388,9 +428,8 @@ impl Simplex {
                 State::Upper
             };
             self.beta[p] = entering;
+            self.state[ev] = State::Basic;
             self.pivot(p, q);
-            self.basis[p] = q;
-            self.state[q] = State::Basic;
             if theta <= 1e-12 {
                 degenerate += 1;
             } else {
@@ -400,54 +439,63 @@ impl Simplex {
         LpStatus::IterationLimit
     }
 
-    /// Phase 1, then the removal of the artificial columns.
+    /// Phase 1, then the removal of the artificial variables.
     fn phase1(&mut self) -> LpStatus {
         self.setup();
-        let n_real = self.n + self.program.n_le();
-        if self.cols > n_real {
-            match self.iterate() {
-                LpStatus::Optimal => {}
-                LpStatus::Unbounded => return LpStatus::NumericalError,
-                other => return other,
+        let n_real = self.n_real;
+        if self.basis.iter().all(|&b| b < n_real) {
+            return LpStatus::Optimal;
+        }
+        match self.iterate() {
+            LpStatus::Optimal => {}
+            LpStatus::Unbounded => return LpStatus::NumericalError,
+            other => return other,
+        }
+        let infeas: f64 = (0..self.rows)
+            .filter(|&i| self.basis[i] >= n_real)
+            .map(|i| self.beta[i])
+            .sum();
+        if infeas > INFEAS_TOL {
+            return LpStatus::Infeasible;
+        }
+        // Pivot the remaining (zero) artificials out of the basis; delete the rows where
+        // that is impossible (linearly dependent rows).
+        let mut i = 0;
+        while i < self.rows {
+            if self.basis[i] < n_real {
+                i += 1;
+                continue;
             }
-            let infeas: f64 = (0..self.rows)
-                .filter(|&i| self.basis[i] >= n_real)
-                .map(|i| self.beta[i])
-                .sum();
-            if infeas > INFEAS_TOL {
-                return LpStatus::Infeasible;
-            }
-            // Pivot the remaining (zero) artificials out of the basis; delete the rows where
-            // that is impossible (linearly dependent rows).
-            let mut i = 0;
-            while i < self.rows {
-                if self.basis[i] < n_real {
-                    i += 1;
-                    continue;
-                }
-                let s = self.stride;
-                let mut q = usize::MAX;
-                let mut best = 1e-7;
-                for j in 0..n_real {
-                    if self.state[j] != State::Basic && self.tab[i * s + j].abs() > best {
-                        best = self.tab[i * s + j].abs();
-                        q = j;
-                    }
-                }
-                if q != usize::MAX {
-                    let v = self.value_nonbasic(q);
-                    let art = self.basis[i];
-                    self.state[art] = State::Lower;
-                    self.pivot(i, q);
-                    self.basis[i] = q;
-                    self.state[q] = State::Basic;
-                    self.beta[i] = v;
-                    i += 1;
-                } else {
-                    self.delete_row(i);
+            let s = self.stride;
+            let mut q = usize::MAX;
+            let mut best = 1e-7;
+            for k in 0..self.cols {
+                if self.nonbasic[k] < n_real && self.tab[i * s + k].abs() > best {
+                    best = self.tab[i * s + k].abs();
+                    q = k;
                 }
             }
-            self.cols = n_real;
+            if q != usize::MAX {
+                let ev = self.nonbasic[q];
+                let v = self.value_nonbasic(ev);
+                let art = self.basis[i];
+                self.state[art] = State::Lower;
+                self.state[ev] = State::Basic;
+                self.pivot(i, q);
+                self.beta[i] = v;
+                i += 1;
+            } else {
+                self.delete_row(i);
+            }
+        }
+        // Drop the (now nonbasic) artificial columns.
+        let mut k = 0;
+        while k < self.cols {
+            if self.nonbasic[k] >= n_real {
+                self.delete_col(k);
+            } else {
+                k += 1;
+            }
         }
         LpStatus::Optimal
     }
@@ -460,22 +508,38 @@ impl Simplex {
             a[i * s..(i + 1) * s].copy_from_slice(&b[..s]);
             self.basis[i] = self.basis[last];
             self.beta[i] = self.beta[last];
+            self.pos[self.basis[i]] = i;
         }
         self.rows = last;
         self.basis.truncate(last);
         self.beta.truncate(last);
     }
 
+    fn delete_col(&mut self, k: usize) {
+        let last = self.cols - 1;
+        if k != last {
+            let s = self.stride;
+            for i in 0..self.rows {
+                self.tab[i * s + k] = self.tab[i * s + last];
+            }
+            self.nonbasic[k] = self.nonbasic[last];
+            self.d[k] = self.d[last];
+            self.pos[self.nonbasic[k]] = k;
+        }
+        self.cols = last;
+        self.nonbasic.truncate(last);
+        self.d.truncate(last);
+    }
+
     fn extract(&mut self) {
         self.x.clear();
         for j in 0..self.n {
-            self.x.push(self.value_nonbasic(j));
-        }
-        for i in 0..self.rows {
-            let b = self.basis[i];
-            if b < self.n {
-                self.x[b] = self.beta[i];
-            }
+            let v = if self.state[j] == State::Basic {
+                self.beta[self.pos[j]]
+            } else {
+                self.value_nonbasic(j)
+            };
+            self.x.push(v);
         }
     }
 
@@ -493,29 +557,30 @@ impl Simplex {
         if self.phase == Phase::Infeasible {
             return LpStatus::Infeasible;
         }
-        // Phase 2 cost row from the sparse objective.
-        self.cost.clear();
-        self.cost.resize(self.cols, 0.0);
+        // Phase 2 reduced costs from the sparse objective: only the rows of basic
+        // variables with a cost contribute.
+        self.cost.fill(0.0);
         for &(j, c) in objective {
             self.cost[j] += c;
         }
         self.d.clear();
-        self.d.extend_from_slice(&self.cost);
-        for &(j, _) in objective {
+        self.d.extend(self.nonbasic.iter().map(|&v| self.cost[v]));
+        for (idx, &(j, _)) in objective.iter().enumerate() {
+            // A variable named twice in the objective counts once here (its cost is summed).
+            if objective[..idx].iter().any(|&(jj, _)| jj == j) {
+                continue;
+            }
             if self.state[j] == State::Basic {
-                let i = self.basis.iter().position(|&b| b == j).unwrap_or(usize::MAX);
-                if i == usize::MAX {
+                let i = self.pos[j];
+                let cb = self.cost[j];
+                if cb == 0.0 {
                     continue;
                 }
-                let cb = self.cost[j];
                 let row = &self.tab[i * self.stride..i * self.stride + self.cols];
-                for (dj, tj) in self.d.iter_mut().zip(row) {
-                    *dj -= cb * tj;
+                for (dk, tk) in self.d.iter_mut().zip(row) {
+                    *dk -= cb * tk;
                 }
             }
-        }
-        for i in 0..self.rows {
-            self.d[self.basis[i]] = 0.0;
         }
         let st = self.iterate();
         if st != LpStatus::Optimal {
