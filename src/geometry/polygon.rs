@@ -23,8 +23,13 @@ pub struct Chebyshev {
 }
 
 /// Convex hull, counter-clockwise, starting from the lowest-x (then lowest-y) point. Points
-/// within `tol` of one another are merged and a point within `tol` of the line through its
-/// neighbours is dropped, so the result has neither near-duplicates nor mid-edge points.
+/// within `tol` of one another are merged and a vertex within `tol` of the segment joining
+/// its neighbours is dropped, so the result has neither near-duplicates nor mid-edge points.
+///
+/// The chain itself uses exact orientation tests; the tolerance is applied afterwards along
+/// the hull, where "the middle point" is the geometric one. (Applied inside the chain, it
+/// would drop whichever of three nearly collinear points comes second in x order — on a
+/// near-vertical edge with 1e-10 m of noise, possibly the true corner.)
 pub fn convex_hull(points: &[Vec2], tol: f64) -> Vec<Vec2> {
     let mut p: Vec<Vec2> = points
         .iter()
@@ -32,40 +37,32 @@ pub fn convex_hull(points: &[Vec2], tol: f64) -> Vec<Vec2> {
         .filter(|q| q[0].is_finite() && q[1].is_finite())
         .collect();
     p.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
-    p.dedup_by(|a, b| dist2(*a, *b) <= tol);
-    if p.len() <= 2 {
-        if p.len() == 2 && dist2(p[0], p[1]) <= tol {
-            p.truncate(1);
-        }
-        return p;
-    }
-    // Andrew's monotone chain; `keeps` is true when `c` turns strictly left of a→b by more
-    // than `tol` (distance of c from the line through a and b).
-    let keeps = |a: Vec2, b: Vec2, c: Vec2| {
-        let ab = sub2(b, a);
-        let len = norm2(ab);
-        if len <= tol {
-            return false;
-        }
-        cross2(ab, sub2(c, a)) / len > tol
-    };
+    p.dedup();
     let mut hull: Vec<Vec2> = Vec::with_capacity(2 * p.len());
-    for pass in 0..2 {
-        let start = hull.len();
-        let iter: Box<dyn Iterator<Item = &Vec2>> = if pass == 0 {
-            Box::new(p.iter())
-        } else {
-            Box::new(p.iter().rev())
-        };
-        for &q in iter {
-            while hull.len() >= start + 2 && !keeps(hull[hull.len() - 2], hull[hull.len() - 1], q) {
-                hull.pop();
+    if p.len() <= 2 {
+        hull = p;
+    } else {
+        // Andrew's monotone chain with exact left-turn tests.
+        let left = |a: Vec2, b: Vec2, c: Vec2| cross2(sub2(b, a), sub2(c, a)) > 0.0;
+        for pass in 0..2 {
+            let start = hull.len();
+            for idx in 0..p.len() {
+                let q = if pass == 0 {
+                    p[idx]
+                } else {
+                    p[p.len() - 1 - idx]
+                };
+                while hull.len() >= start + 2
+                    && !left(hull[hull.len() - 2], hull[hull.len() - 1], q)
+                {
+                    hull.pop();
+                }
+                hull.push(q);
             }
-            hull.push(q);
+            hull.pop();
         }
-        hull.pop();
     }
-    // Remove duplicates introduced at the chain joints and collinear leftovers.
+    // Tolerance clean-up along the hull: merge near-duplicates, drop mid-edge points.
     let mut out: Vec<Vec2> = Vec::with_capacity(hull.len());
     for q in hull {
         if out.last().is_none_or(|l| dist2(*l, q) > tol) {
@@ -75,25 +72,20 @@ pub fn convex_hull(points: &[Vec2], tol: f64) -> Vec<Vec2> {
     while out.len() > 1 && dist2(out[0], *out.last().unwrap()) <= tol {
         out.pop();
     }
-    if out.len() >= 3 {
-        loop {
-            let k = out.len();
-            if k < 3 {
-                break;
+    loop {
+        let k = out.len();
+        if k < 3 {
+            break;
+        }
+        let mid = (0..k).find(|&i| {
+            let (a, b, c) = (out[(i + k - 1) % k], out[i], out[(i + 1) % k]);
+            dist2(closest_on_segment(a, c, b), b) <= tol
+        });
+        match mid {
+            Some(i) => {
+                out.remove(i);
             }
-            let mut removed = false;
-            for i in 0..k {
-                let (a, b, c) = (out[(i + k - 1) % k], out[i], out[(i + 1) % k]);
-                if !keeps(a, c, b) && !keeps(c, a, b) {
-                    // b lies on segment a–c within tol: a mid-edge point.
-                    out.remove(i);
-                    removed = true;
-                    break;
-                }
-            }
-            if !removed {
-                break;
-            }
+            None => break,
         }
     }
     if out.len() == 2 && dist2(out[0], out[1]) <= tol {

@@ -89,12 +89,26 @@ impl LpSolver for Conic {
             push_row(p.eq_row(i), 1.0, &mut I, &mut J, &mut V, &mut row);
             b.push(p.eq_rhs[i]);
         }
+        // A fixed variable is an equality: two opposite inequalities would leave the
+        // interior point no strictly feasible interior.
+        for j in 0..n {
+            if p.lower[j] == p.upper[j] {
+                I.push(row);
+                J.push(j);
+                V.push(1.0);
+                row += 1;
+                b.push(p.upper[j]);
+            }
+        }
         let n_zero = row;
         for i in 0..p.n_le() {
             push_row(p.le_row(i), 1.0, &mut I, &mut J, &mut V, &mut row);
             b.push(p.le_rhs[i]);
         }
         for j in 0..n {
+            if p.lower[j] == p.upper[j] {
+                continue;
+            }
             if p.upper[j].is_finite() {
                 I.push(row);
                 J.push(j);

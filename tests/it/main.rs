@@ -1,1 +1,15 @@
+//! The single integration-test binary. What goes where:
+//! * `geometry` — convex polygons and the iterative projection against analytic shapes;
+//! * `lp` — the warm-started simplex against Clarabel on random programs;
+//! * `regions` — physical invariants of the friction, actuation and feasible regions, with
+//!   property tests over random stances (near-degenerate ones included);
+//! * `reference` — agreement with data computed independently of legfeas
+//!   (`tests/reference/`, see the PROVENANCE files there);
+//! * `cli` — `legfeas eval` as a subprocess: results, timing, bad input and exit codes.
 
+mod cli;
+mod common;
+mod geometry;
+mod lp;
+mod reference;
+mod regions;

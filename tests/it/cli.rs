@@ -1,0 +1,122 @@
+//! `legfeas eval` as a user runs it: a subprocess, JSON on stdout, messages on stderr.
+
+use crate::common::repo;
+use std::process::Command;
+
+fn run(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_legfeas"))
+        .args(args)
+        .current_dir(repo())
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn run_text(text: &str) -> (i32, String, String) {
+    let dir = std::env::temp_dir().join(format!("legfeas-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(format!(
+        "p{:x}.json",
+        text.len() * 31 + text.bytes().map(|b| b as usize).sum::<usize>()
+    ));
+    std::fs::write(&path, text).unwrap();
+    run(&["eval", path.to_str().unwrap()])
+}
+
+#[test]
+fn example_problem_and_timing() {
+    let (code, out, err) = run(&["eval", "--repeat", "5", "jobs/hyq_feasible.json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["status"], "ok");
+    assert_eq!(v["timing"]["runs"], 5);
+    assert!(v["timing"]["median_us"].as_f64().unwrap() >= v["timing"]["min_us"].as_f64().unwrap());
+    for key in [
+        "vertices",
+        "area",
+        "outer_vertices",
+        "outer_area",
+        "solves",
+        "centroid",
+        "chebyshev",
+        "margin",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}");
+    }
+    assert!(v["margin"].as_f64().unwrap() > 0.0);
+}
+
+const GOOD: &str = r#"{"kind": "friction", "mass": 10, "contacts": [
+  {"position": [0.3, 0.2, 0], "mu": 0.5}, {"position": [-0.3, 0.2, 0], "mu": 0.5},
+  {"position": [0, -0.3, 0], "mu": 0.5}]}"#;
+
+#[test]
+fn good_problem_runs() {
+    let (code, out, _) = run_text(GOOD);
+    assert_eq!(code, 0);
+    assert!(out.contains("\"status\": \"ok\""));
+}
+
+/// Each bad input exits 2 before any work, with a message naming the field.
+#[test]
+fn bad_input_is_named() {
+    let cases: Vec<(String, &str)> = vec![
+        ("{not json".into(), "not valid JSON"),
+        (GOOD.replace("\"mass\": 10", "\"mass\": 10, \"colour\": 1"), "unknown field `colour`"),
+        (GOOD.replace("\"mu\": 0.5}, {\"position\": [-0.3", "\"mu\": -0.5}, {\"position\": [-0.3"), "contacts[0].mu"),
+        (GOOD.replace("[0.3, 0.2, 0], \"mu\"", "[0.3, 0.2, 0], \"normal\": [0, 0, 0], \"mu\""), "contacts[0].normal"),
+        (GOOD.replace("\"mass\": 10", "\"mass\": -1"), "mass"),
+        (GOOD.replace("\"kind\": \"friction\"", "\"kind\": \"feasible\""), "contacts[0].actuation"),
+        (GOOD.replace("\"kind\": \"friction\"", "\"kind\": \"squares\""), "kind"),
+        (GOOD.replace("[0.3, 0.2, 0]", "[0.3, 0.2]"), "contacts[0].position"),
+        (r#"{"kind": "friction", "mass": 10, "contacts": []}"#.into(), "contacts"),
+        (GOOD.replace("\"mass\": 10", "\"mass\": 10, \"friction\": {\"model\": \"pyramid_outer\", \"edges\": 2}"), "friction.edges"),
+        (GOOD.replace("\"mass\": 10", "\"mass\": 10, \"tolerance\": {\"area\": -1}"), "tolerance.area"),
+        (
+            r#"{"kind": "actuation", "mass": 10, "contacts": [{"position": [0, 0, 0], "mu": 0.5,
+               "actuation": {"jacobian": [[1, 0], [0, 1]], "torque_max": [1, 1]}}]}"#.into(),
+            "contacts[0].actuation.jacobian",
+        ),
+        (
+            r#"{"kind": "actuation", "mass": 10, "contacts": [{"position": [0, 0, 0], "mu": 0.5,
+               "actuation": {"jacobian": [[1, 0], [0, 1], [0, 0]], "torque_max": [1, 1, 1]}}]}"#.into(),
+            "contacts[0].actuation.torque_max",
+        ),
+        (
+            r#"{"kind": "actuation", "mass": 10, "contacts": [{"position": [0, 0, 0], "mu": 0.5,
+               "actuation": {"jacobian": [[1, 0], [0, 1], [0, 0]], "torque_max": [1, 1], "torque_min": [0, 2]}}]}"#.into(),
+            "contacts[0].actuation.torque_min[1]",
+        ),
+    ];
+    for (text, needle) in cases {
+        let (code, out, err) = run_text(&text);
+        assert_eq!(code, 2, "{text}\n{out}{err}");
+        assert!(out.is_empty());
+        assert!(err.contains(needle), "expected '{needle}' in: {err}");
+    }
+    let (code, _, err) = run(&["eval", "no/such/file.json"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("no/such/file.json"));
+}
+
+#[test]
+fn numeric_outcomes_are_answers() {
+    // Unbounded and empty regions exit 0 with their status.
+    let (code, out, _) = run(&[
+        "eval",
+        "tests/reference/shared/friction_ladder4_mu10.problem.json",
+    ]);
+    assert_eq!(code, 0);
+    assert!(out.contains("\"status\": \"unbounded\"") && out.contains("\"rays\""));
+    let heavy = GOOD.replace(
+        "\"mass\": 10",
+        "\"mass\": 10, \"external_force\": [100, 0, 0]",
+    );
+    let (code, out, _) = run_text(&heavy);
+    assert_eq!(code, 0);
+    assert!(out.contains("\"status\": \"empty\""));
+}
