@@ -38,6 +38,8 @@
 //! single-threaded solvers, so the same input gives bit-identical output.
 
 #![deny(clippy::print_stdout, clippy::print_stderr)]
+// Index loops read better than iterator chains in the dense numerical kernels.
+#![allow(clippy::needless_range_loop)]
 
 pub mod eval;
 pub mod feasibility;

@@ -1,3 +1,4 @@
+#![allow(clippy::needless_range_loop)]
 //! The single integration-test binary. What goes where:
 //! * `geometry` — convex polygons and the iterative projection against analytic shapes;
 //! * `lp` — the warm-started simplex against Clarabel on random programs;
