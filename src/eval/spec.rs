@@ -80,14 +80,60 @@ fn check_finite(path: &str, xs: &[f64]) -> Result<(), InputError> {
     }
 }
 
+/// JSON has no NaN or infinity, but Python's `json.dump` writes them as bare `NaN`,
+/// `Infinity` and `-Infinity`. Those tokens (outside strings) are turned into the strings
+/// [`NON_FINITE`]`<token>` so that the typed pass can name the field that holds one.
+fn quote_non_finite(text: &str) -> Option<String> {
+    let mut out = String::with_capacity(text.len() + 16);
+    let (mut in_str, mut escaped, mut changed) = (false, false, false);
+    let mut rest = text;
+    while let Some(ch) = rest.chars().next() {
+        if in_str {
+            out.push(ch);
+            if escaped {
+                escaped = false;
+            } else if ch == '\\' {
+                escaped = true;
+            } else if ch == '"' {
+                in_str = false;
+            }
+            rest = &rest[ch.len_utf8()..];
+            continue;
+        }
+        if ch == '"' {
+            in_str = true;
+        }
+        let token = ["-Infinity", "Infinity", "NaN"]
+            .into_iter()
+            .find(|t| rest.starts_with(t));
+        if let Some(t) = token {
+            out.push_str(&format!("\"{NON_FINITE}{t}\""));
+            rest = &rest[t.len()..];
+            changed = true;
+        } else {
+            out.push(ch);
+            rest = &rest[ch.len_utf8()..];
+        }
+    }
+    changed.then_some(out)
+}
+
+const NON_FINITE: &str = "legfeas:non-finite:";
+
 /// Parses and validates a problem (SPEC §4).
 pub fn parse(text: &str) -> Result<Problem, InputError> {
-    let value: serde_json::Value = serde_json::from_str(text).map_err(|e| {
-        InputError::new(
-            "(file)",
-            format!("not valid JSON ({e}); write the problem as one JSON object"),
-        )
-    })?;
+    let value: serde_json::Value = match serde_json::from_str(text) {
+        Ok(v) => v,
+        Err(e) => match quote_non_finite(text).and_then(|t| serde_json::from_str(&t).ok()) {
+            Some(v) => v,
+            None => {
+                return Err(InputError::new(
+                    "(file)",
+                    format!("not valid JSON ({e}); write the problem as one JSON object"),
+                ))
+            }
+        },
+    };
     let Some(obj) = value.as_object() else {
         return Err(InputError::new(
             "(file)",
@@ -136,9 +182,16 @@ pub fn parse(text: &str) -> Result<Problem, InputError> {
     }
     let spec: RegionSpec = serde_path_to_error::deserialize(value).map_err(|e| {
         let path = e.path().to_string();
-        let inner = e.into_inner().to_string();
+        let mut inner = e.into_inner().to_string();
         let hint = if inner.starts_with("unknown field") {
             "; remove it or fix its spelling"
+        } else if let Some(i) = inner.find(NON_FINITE) {
+            let token: String = inner[i + NON_FINITE.len()..]
+                .chars()
+                .take_while(|c| *c != '"')
+                .collect();
+            inner = format!("is {token}");
+            "; give a finite number"
         } else {
             ""
         };

@@ -145,8 +145,7 @@ impl<'a> LpOracle<'a> {
         }
     }
 
-    fn point(&mut self, x: &[f64]) -> Vec2 {
-        let p = [x[self.ci], x[self.ci + 1]];
+    fn point(&mut self, p: Vec2) -> Vec2 {
         let b = &self.com_box;
         let eps = 1e-9 * (1.0 + b.hi[0].abs().max(b.lo[0].abs()));
         if p[0] <= b.lo[0] + eps
@@ -166,8 +165,9 @@ impl SupportOracle for LpOracle<'_> {
         if !self.use_conic {
             match self.ws.simplex.maximize(&obj) {
                 LpStatus::Optimal => {
-                    let x = self.ws.simplex.solution().to_vec();
-                    return Support::Point(self.point(&x));
+                    let x = self.ws.simplex.solution();
+                    let p = [x[self.ci], x[self.ci + 1]];
+                    return Support::Point(self.point(p));
                 }
                 LpStatus::Infeasible => return Support::Empty,
                 _ => {
@@ -181,8 +181,9 @@ impl SupportOracle for LpOracle<'_> {
         }
         match self.ws.conic.maximize(&obj) {
             LpStatus::Optimal => {
-                let x = self.ws.conic.solution().to_vec();
-                Support::Point(self.point(&x))
+                let x = self.ws.conic.solution();
+                let p = [x[self.ci], x[self.ci + 1]];
+                Support::Point(self.point(p))
             }
             LpStatus::Infeasible => Support::Empty,
             _ => Support::Failed,

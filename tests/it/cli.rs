@@ -70,6 +70,8 @@ fn bad_input_is_named() {
         (GOOD.replace("\"mu\": 0.5}, {\"position\": [-0.3", "\"mu\": -0.5}, {\"position\": [-0.3"), "contacts[0].mu"),
         (GOOD.replace("[0.3, 0.2, 0], \"mu\"", "[0.3, 0.2, 0], \"normal\": [0, 0, 0], \"mu\""), "contacts[0].normal"),
         (GOOD.replace("\"mass\": 10", "\"mass\": -1"), "mass"),
+        (GOOD.replacen("\"mu\": 0.5", "\"mu\": NaN", 1), "contacts[0].mu: is NaN"),
+        (GOOD.replacen("[0.3, 0.2, 0]", "[0.3, -Infinity, 0]", 1), "contacts[0].position[1]: is -Infinity"),
         (GOOD.replace("\"kind\": \"friction\"", "\"kind\": \"feasible\""), "contacts[0].actuation"),
         (GOOD.replace("\"kind\": \"friction\"", "\"kind\": \"squares\""), "kind"),
         (GOOD.replace("[0.3, 0.2, 0]", "[0.3, 0.2]"), "contacts[0].position"),

@@ -138,3 +138,43 @@ fn area_and_centroid_of_a_triangle() {
     let ch = t.chebyshev().unwrap();
     assert!((ch.radius - 3.0 / (2.0 + 2f64.sqrt())).abs() < 1e-12);
 }
+
+/// An oracle that fails after `ok` answers: the projection stops with `Failed` and keeps
+/// what it found.
+struct Failing {
+    inner: PolygonOracle,
+    ok: usize,
+}
+impl SupportOracle for Failing {
+    fn support(&mut self, a: Vec2) -> Support {
+        if self.ok == 0 {
+            return Support::Failed;
+        }
+        self.ok -= 1;
+        self.inner.support(a)
+    }
+}
+
+#[test]
+fn failures_and_budgets_are_statuses() {
+    let sq = vec![[0.0, 0.0], [2.0, 0.0], [2.0, 1.0], [0.0, 1.0]];
+    let r = project(
+        &mut Failing {
+            inner: PolygonOracle(sq.clone()),
+            ok: 4,
+        },
+        &ProjectionConfig::default(),
+    );
+    assert_eq!(r.status, ProjectionStatus::Failed);
+    assert_eq!(r.solves, 5);
+    assert!(r.inner.len() >= 3);
+    let cfg = ProjectionConfig {
+        max_solves: 4,
+        ..Default::default()
+    };
+    let r = project(&mut PolygonOracle(sq), &cfg);
+    assert_eq!(r.status, ProjectionStatus::MaxSolves);
+    assert_eq!(r.solves, 4);
+    let r = project(&mut PolygonOracle(Vec::new()), &ProjectionConfig::default());
+    assert_eq!(r.status, ProjectionStatus::Empty);
+}

@@ -138,6 +138,8 @@ fn scipy_support_values() {
         "steps4_feasible_push",
         "steps4_friction_inner8",
         "flat4_friction_fmax",
+        "climb_bilateral_feasible",
+        "climb_bilateral_actuation",
     ];
     for name in names {
         let out = eval_file(&format!("tests/reference/scipy/{name}.problem.json"));

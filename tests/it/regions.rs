@@ -264,6 +264,51 @@ fn cone_lies_between_the_pyramids() {
     );
 }
 
+/// Default tolerances on a curved (cone) boundary: within 0.5 mm of the exact region, which
+/// is bracketed by the 256-edge inscribed and circumscribed pyramids (exact polygons, ~3e-5 m
+/// apart).
+#[test]
+fn cone_accuracy_with_default_tolerances() {
+    let mut s = hyq3();
+    for (c, n) in s
+        .contacts
+        .iter_mut()
+        .zip([[0.3, 0.0, 1.0], [0.0, -0.4, 1.0], [-0.2, 0.2, 1.0]])
+    {
+        c.normal = scale3(n, 1.0 / norm3(n));
+        c.mu = 0.4;
+    }
+    let with = |m: FrictionModel| {
+        let mut t = s.clone();
+        t.friction = m;
+        region(&t, RegionKind::Friction)
+    };
+    let cone = with(FrictionModel::Cone);
+    assert_eq!(cone.status, RegionStatus::Ok);
+    let inner = with(FrictionModel::PyramidInner { edges: 256 }).polygon;
+    let outer = with(FrictionModel::PyramidOuter { edges: 256 }).polygon;
+    assert!(support_gap(&inner, &outer, 256) < 1e-4);
+    assert!(
+        cone.polygon.hausdorff(&inner) < 5e-4,
+        "{}",
+        cone.polygon.hausdorff(&inner)
+    );
+    for v in cone.polygon.vertices() {
+        assert!(outer.contains(*v, 1e-7));
+    }
+}
+
+/// A solve budget that is too small ends as `max_solves`, with a valid inner polygon.
+#[test]
+fn solve_budget_is_a_status() {
+    let mut cfg = RegionConfig::default();
+    cfg.projection.max_solves = 6;
+    let r = region_with(&hyq4(), RegionKind::Feasible, &cfg);
+    assert_eq!(r.status, RegionStatus::MaxSolves);
+    assert_eq!(r.solves, 6);
+    certify(&hyq4(), RegionKind::Feasible, &r).unwrap();
+}
+
 /// One contact: a point (under the foot); two contacts: the segment between them.
 #[test]
 fn degenerate_regions() {

@@ -50,6 +50,16 @@ cases['flat4_friction_fmax'] = dict(kind='friction', mass=90.0, contacts=[
     dict(position=[-0.36, 0.21, 0.0], mu=0.5, max_normal_force=250.0),
     dict(position=[-0.36, -0.21, 0.0], mu=0.5, max_normal_force=400.0)])
 
+# 4. A climbing stance: two feet on a rung, one bilateral hand gripping a higher rung
+#    (no friction limit, can pull, torque-limited).
+hand = dict(position=[0.35, 0.0, 0.6], normal=[-1.0, 0.0, 0.0], mu=0.5, kind='bilateral',
+            actuation=dict(jacobian=[[0.0, -0.3, -0.2], [0.4, 0.0, 0.05], [0.1, 0.35, -0.1]],
+                           torque_max=[40.0, 60.0, 50.0], gravity_torque=[0.0, 1.0, 0.5]))
+feet = [dict(position=[-0.1, 0.2, 0.0], mu=0.6, actuation=leg(0, (50, 100, 100))),
+        dict(position=[-0.1, -0.2, 0.0], mu=0.6, actuation=leg(1, (50, 100, 100)))]
+cases['climb_bilateral_feasible'] = dict(kind='feasible', mass=40.0, contacts=feet + [hand])
+cases['climb_bilateral_actuation'] = dict(kind='actuation', mass=40.0, contacts=feet + [hand])
+
 for name, prob in cases.items():
     out = []
     for k in range(64):
