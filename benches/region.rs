@@ -19,7 +19,9 @@ fn hyq(legs: usize) -> Stance {
         env!("CARGO_MANIFEST_DIR"),
         "/tests/reference/shared/hyq_flat4_mu08_feasible.problem.json"
     );
-    let Problem::Region(p) = parse(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let Problem::Region(p) = parse(&std::fs::read_to_string(path).unwrap()).unwrap() else {
+        unreachable!("a raw region problem")
+    };
     let mut s = p.stance;
     s.contacts.truncate(legs);
     s

@@ -44,5 +44,7 @@
 pub mod eval;
 pub mod feasibility;
 pub mod geometry;
+pub mod io;
 pub mod lp;
 pub mod math;
+pub mod robot;

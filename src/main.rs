@@ -34,7 +34,9 @@ fn eval(path: &std::path::Path, repeat: Option<usize>) -> Result<serde_json::Val
     let name = path.display();
     let text = std::fs::read_to_string(path)
         .map_err(|e| format!("{name}: cannot read the problem file: {e}"))?;
-    let problem = legfeas::eval::parse(&text).map_err(|e| format!("{name}: {e}"))?;
+    let base = path.parent().map(|p| p.to_path_buf()).unwrap_or_default();
+    let problem = legfeas::eval::parse_with(&text, &legfeas::io::FileModels { base })
+        .map_err(|e| format!("{name}: {e}"))?;
     let mut ws = legfeas::eval::Workspace::default();
     let solution = legfeas::eval::solve(&problem, &mut ws);
     let mut out = legfeas::eval::to_json(&solution);

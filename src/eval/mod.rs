@@ -15,9 +15,14 @@ use crate::feasibility::{
     compute_region, RegionConfig, RegionKind, RegionOutcome, RegionStatus, RegionWorkspace, Stance,
 };
 use crate::math::Vec2;
+use crate::robot::kinematics::{limb_kinematics, whole_body_com, IkOutcome, IkStatus};
+use crate::robot::stance::{build_stance, ModelStance, ModelStanceSpec, StanceOutcome};
+use crate::robot::RobotModel;
+use nalgebra::Vector3;
 use serde_json::{json, Value};
+use std::sync::Arc;
 
-pub use spec::parse;
+pub use spec::{model_error, parse, parse_with, ModelSource, ShippedModels};
 
 /// Bad input: the field (a JSON path such as `contacts[2].normal`) and what to do about it.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -40,6 +45,25 @@ impl InputError {
 #[derive(Clone, Debug, PartialEq)]
 pub enum Problem {
     Region(RegionProblem),
+    ModelRegion(ModelRegionProblem),
+    Kinematics(KinematicsProblem),
+}
+
+/// A region problem on a robot model (SPEC §4.2).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelRegionProblem {
+    pub kind: RegionKind,
+    pub model: Arc<RobotModel>,
+    pub spec: ModelStanceSpec,
+    pub config: RegionConfig,
+}
+
+/// The kinematics of a model at joint positions (SPEC §4.3), trunk at the identity.
+#[derive(Clone, Debug, PartialEq)]
+pub struct KinematicsProblem {
+    pub model: Arc<RobotModel>,
+    /// Per limb, chain order (defaults where the problem gave none).
+    pub joint_positions: Vec<Vec<f64>>,
 }
 
 /// A region problem from raw limb data (SPEC §4.1).
@@ -60,6 +84,14 @@ pub enum Solution {
         outcome: RegionOutcome,
         com: Option<Vec2>,
     },
+    ModelRegion {
+        kind: RegionKind,
+        model: Arc<RobotModel>,
+        /// `Err` when IK failed for a stance limb (no region is computed then).
+        stance: Result<(ModelStance, RegionOutcome), (Vec<IkOutcome>, Vec<Vec<f64>>)>,
+        spec: ModelStanceSpec,
+    },
+    Kinematics(KinematicsProblem),
 }
 
 /// Per-thread scratch for [`solve`].
@@ -76,7 +108,55 @@ pub fn solve(problem: &Problem, ws: &mut Workspace) -> Solution {
             outcome: compute_region(&p.stance, p.kind, &p.config, &mut ws.region),
             com: p.com,
         },
+        Problem::ModelRegion(p) => {
+            let stance = match build_stance(&p.model, &p.spec) {
+                StanceOutcome::Ready(ms) => {
+                    let r = compute_region(&ms.stance, p.kind, &p.config, &mut ws.region);
+                    Ok((ms, r))
+                }
+                StanceOutcome::IkFailed {
+                    ik,
+                    joint_positions,
+                } => Err((ik, joint_positions)),
+            };
+            Solution::ModelRegion {
+                kind: p.kind,
+                model: p.model.clone(),
+                stance,
+                spec: p.spec.clone(),
+            }
+        }
+        Problem::Kinematics(p) => Solution::Kinematics(p.clone()),
     }
+}
+
+fn ik_json(model: &RobotModel, spec: &ModelStanceSpec, ik: &[IkOutcome]) -> Value {
+    let mut m = serde_json::Map::new();
+    for (c, k) in spec.contacts.iter().zip(ik) {
+        let mut e =
+            json!({"status": k.status.name(), "iterations": k.iterations, "residual": k.residual});
+        if let IkStatus::JointLimit {
+            joint,
+            position,
+            lower,
+            upper,
+        } = &k.status
+        {
+            e["joint"] = json!(joint);
+            e["position"] = json!(position);
+            e["limits"] = json!([lower, upper]);
+        }
+        m.insert(model.limbs[c.limb].name.clone(), e);
+    }
+    Value::Object(m)
+}
+
+fn joints_json(model: &RobotModel, q: &[Vec<f64>]) -> Value {
+    let mut m = serde_json::Map::new();
+    for (l, q) in model.limbs.iter().zip(q) {
+        m.insert(l.name.clone(), json!(q));
+    }
+    Value::Object(m)
 }
 
 fn finite_or_null(x: f64) -> Value {
@@ -124,6 +204,73 @@ pub fn to_json(solution: &Solution) -> Value {
                 m.insert("rays".into(), json!(outcome.rays));
             }
             Value::Object(m)
+        }
+        Solution::ModelRegion {
+            kind,
+            model,
+            stance,
+            spec,
+        } => match stance {
+            Ok((ms, outcome)) => {
+                let com = [ms.com[0], ms.com[1]];
+                let mut v = to_json(&Solution::Region {
+                    kind: *kind,
+                    outcome: outcome.clone(),
+                    com: Some(com),
+                });
+                v["model"] = json!(model.name);
+                v["mass"] = json!(ms.stance.mass);
+                v["com"] = json!(ms.com);
+                v["joint_positions"] = joints_json(model, &ms.joint_positions);
+                let mut lim = serde_json::Map::new();
+                for (c, sc) in spec.contacts.iter().zip(&ms.stance.contacts) {
+                    let l = &model.limbs[c.limb];
+                    let a = sc
+                        .actuation
+                        .as_ref()
+                        .expect("model contacts carry actuation");
+                    lim.insert(l.name.clone(), json!({"joints": l.joint_names(), "torque_max": a.torque_max, "torque_min": a.torque_min, "gravity_torque": a.gravity_torque}));
+                }
+                v["torque_limits"] = Value::Object(lim);
+                v["torque_limits_source"] = json!(model.torque_source);
+                v["ik"] = ik_json(model, spec, &ms.ik);
+                v
+            }
+            Err((ik, q)) => {
+                let unreachable = ik
+                    .iter()
+                    .any(|k| matches!(k.status, IkStatus::Unreachable { .. }));
+                json!({
+                    "kind": kind.name(),
+                    "model": model.name,
+                    "status": if unreachable { "ik_unreachable" } else { "ik_joint_limit" },
+                    "ik": ik_json(model, spec, ik),
+                    "joint_positions": joints_json(model, q),
+                })
+            }
+        },
+        Solution::Kinematics(p) => {
+            let g = Vector3::new(0.0, 0.0, -crate::math::STANDARD_GRAVITY);
+            let (mass, com) = whole_body_com(&p.model, &p.joint_positions, &[]);
+            let mut limbs = serde_json::Map::new();
+            for (l, q) in p.model.limbs.iter().zip(&p.joint_positions) {
+                let k = limb_kinematics(l, q, &g);
+                let rows: Vec<Vec<f64>> = (0..3)
+                    .map(|r| k.columns.iter().map(|c| c[r]).collect())
+                    .collect();
+                limbs.insert(l.name.clone(), json!({
+                    "joints": l.joint_names(),
+                    "foot_frame": l.foot_link,
+                    "joint_positions": q,
+                    "foot_position": k.foot,
+                    "jacobian": rows,
+                    "gravity_torque": k.gravity_torque,
+                    "torque_max": l.joints.iter().map(|j| j.torque_max).collect::<Vec<_>>(),
+                    "torque_min": l.joints.iter().map(|j| j.torque_min).collect::<Vec<_>>(),
+                    "position_limits": l.joints.iter().map(|j| [finite_or_null(j.lower), finite_or_null(j.upper)]).collect::<Vec<_>>(),
+                }));
+            }
+            json!({"kind": "kinematics", "model": p.model.name, "mass": mass, "com": [com.x, com.y, com.z], "limbs": limbs, "torque_limits_source": p.model.torque_source})
         }
     }
 }

@@ -3,13 +3,19 @@
 //! The `*Spec` structs mirror the JSON one to one (`deny_unknown_fields`, `Option` for the
 //! optional keys); [`parse`] is the only place defaults are applied and values checked.
 
-use super::{InputError, Problem, RegionProblem};
+use super::{InputError, KinematicsProblem, ModelRegionProblem, Problem, RegionProblem};
 use crate::feasibility::{
-    ComBox, Contact, ContactKind, FrictionModel, LegActuation, RegionConfig, RegionKind, Stance,
+    Backend, ComBox, Contact, ContactKind, FrictionModel, LegActuation, RegionConfig, RegionKind,
+    Stance,
 };
 use crate::geometry::ProjectionConfig;
 use crate::math::*;
+use crate::robot::model::did_you_mean;
+use crate::robot::stance::{LimbContact, ModelStanceSpec, Payload, TrunkPose};
+use crate::robot::{shipped, ModelError, Overrides, RobotModel};
 use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::sync::Arc;
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -67,7 +73,62 @@ struct ActuationSpec {
     torque_min: Option<Vec<f64>>,
 }
 
-const REGION_KINDS: &str = "\"friction\", \"actuation\" or \"feasible\"";
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct KinematicsSpec {
+    #[serde(rename = "kind")]
+    _kind: String,
+    model: String,
+    overrides: Option<Overrides>,
+    #[serde(default)]
+    joint_positions: BTreeMap<String, f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ModelRegionSpec {
+    #[serde(rename = "kind")]
+    _kind: String,
+    model: String,
+    overrides: Option<Overrides>,
+    trunk: TrunkSpec,
+    payload: Option<PayloadSpec>,
+    gravity: Option<[f64; 3]>,
+    external_force: Option<[f64; 3]>,
+    external_torque: Option<[f64; 3]>,
+    friction: Option<FrictionSpec>,
+    tolerance: Option<ToleranceSpec>,
+    bounding_box: Option<[[f64; 2]; 2]>,
+    solver: Option<String>,
+    contacts: Vec<LimbContactSpec>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TrunkSpec {
+    position: [f64; 3],
+    rpy: Option<[f64; 3]>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PayloadSpec {
+    mass: f64,
+    position: Option<[f64; 3]>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LimbContactSpec {
+    limb: String,
+    position: [f64; 3],
+    normal: Option<[f64; 3]>,
+    mu: f64,
+    kind: Option<String>,
+    max_normal_force: Option<f64>,
+}
+
+const KINDS: &str = "\"friction\", \"actuation\", \"feasible\" or \"kinematics\"";
 
 fn check_finite(path: &str, xs: &[f64]) -> Result<(), InputError> {
     if xs.iter().all(|x| x.is_finite()) {
@@ -120,8 +181,76 @@ fn quote_non_finite(text: &str) -> Option<String> {
 
 const NON_FINITE: &str = "legfeas:non-finite:";
 
-/// Parses and validates a problem (SPEC §4).
+/// Parses and validates a problem (SPEC §4) with the shipped models only.
 pub fn parse(text: &str) -> Result<Problem, InputError> {
+    parse_with(text, &ShippedModels)
+}
+
+/// Where model names in problems are looked up.
+pub trait ModelSource {
+    fn load(&self, name: &str, overrides: &Overrides) -> Result<RobotModel, InputError>;
+}
+
+/// The models compiled into the library (`models/`).
+pub struct ShippedModels;
+
+impl ModelSource for ShippedModels {
+    fn load(&self, name: &str, overrides: &Overrides) -> Result<RobotModel, InputError> {
+        match shipped::shipped(name, overrides) {
+            Some(r) => r.map_err(model_error),
+            None => Err(InputError::new(
+                "model",
+                format!(
+                    "no shipped model \"{name}\"{}; use one of {:?} or the path of a model.toml",
+                    did_you_mean(
+                        name,
+                        &shipped::names()
+                            .iter()
+                            .map(|s| s.to_string())
+                            .collect::<Vec<_>>()
+                    ),
+                    shipped::names()
+                ),
+            )),
+        }
+    }
+}
+
+/// A model error inside a problem: reported under `model` (or `overrides.…`).
+pub fn model_error(e: ModelError) -> InputError {
+    let path = if e.key.starts_with("overrides") {
+        e.key.clone()
+    } else {
+        "model".to_string()
+    };
+    InputError::new(path, e.to_string())
+}
+
+fn typed<T: serde::de::DeserializeOwned>(value: serde_json::Value) -> Result<T, InputError> {
+    serde_path_to_error::deserialize(value).map_err(|e| {
+        let path = e.path().to_string();
+        let mut inner = e.into_inner().to_string();
+        let hint = if inner.starts_with("unknown field") {
+            "; remove it or fix its spelling"
+        } else if let Some(i) = inner.find(NON_FINITE) {
+            let token: String = inner[i + NON_FINITE.len()..]
+                .chars()
+                .take_while(|c| *c != '"')
+                .collect();
+            inner = format!("is {token}");
+            "; give a finite number"
+        } else {
+            ""
+        };
+        InputError::new(
+            if path == "." { "(file)".into() } else { path },
+            format!("{inner}{hint}"),
+        )
+    })
+}
+
+/// Parses and validates a problem (SPEC §4), looking models up in `models`.
+pub fn parse_with(text: &str, models: &dyn ModelSource) -> Result<Problem, InputError> {
     let value: serde_json::Value = match serde_json::from_str(text) {
         Ok(v) => v,
         Err(e) => match quote_non_finite(text).and_then(|t| serde_json::from_str(&t).ok()) {
@@ -145,89 +274,207 @@ pub fn parse(text: &str) -> Result<Problem, InputError> {
         Some(_) => {
             return Err(InputError::new(
                 "kind",
-                format!("must be a string: {REGION_KINDS}"),
+                format!("must be a string: {KINDS}"),
             ))
         }
         None => {
             return Err(InputError::new(
                 "kind",
-                format!("missing; add \"kind\": {REGION_KINDS}"),
+                format!("missing; add \"kind\": {KINDS}"),
             ))
         }
     };
+    let has_model = obj.contains_key("model");
     let region_kind = match kind.as_str() {
         "friction" => RegionKind::Friction,
         "actuation" => RegionKind::Actuation,
         "feasible" => RegionKind::Feasible,
-        "kinematics" | "fwp" | "limit_cycle" | "global_region" | "volume" => {
+        "kinematics" => return resolve_kinematics(typed(value)?, models).map(Problem::Kinematics),
+        "fwp" | "limit_cycle" | "global_region" | "volume" => {
             return Err(InputError::new(
                 "kind",
-                format!(
-                    "\"{kind}\" problems are not implemented in this version; use {REGION_KINDS}"
-                ),
+                format!("\"{kind}\" problems are not implemented in this version; use {KINDS}"),
             ))
         }
         other => {
             return Err(InputError::new(
                 "kind",
-                format!("unknown kind \"{other}\"; use {REGION_KINDS}"),
+                format!("unknown kind \"{other}\"; use {KINDS}"),
             ))
         }
     };
-    if obj.contains_key("model") {
-        return Err(InputError::new(
-            "model",
-            "model-based problems are not implemented in this version; give \"mass\" and per-contact \"actuation\" data instead",
-        ));
+    if has_model {
+        resolve_model_region(region_kind, typed(value)?, models).map(Problem::ModelRegion)
+    } else {
+        resolve(region_kind, typed(value)?).map(Problem::Region)
     }
-    let spec: RegionSpec = serde_path_to_error::deserialize(value).map_err(|e| {
-        let path = e.path().to_string();
-        let mut inner = e.into_inner().to_string();
-        let hint = if inner.starts_with("unknown field") {
-            "; remove it or fix its spelling"
-        } else if let Some(i) = inner.find(NON_FINITE) {
-            let token: String = inner[i + NON_FINITE.len()..]
-                .chars()
-                .take_while(|c| *c != '"')
-                .collect();
-            inner = format!("is {token}");
-            "; give a finite number"
-        } else {
-            ""
-        };
-        InputError::new(
-            if path == "." { "(file)".into() } else { path },
-            format!("{inner}{hint}"),
-        )
-    })?;
-    resolve(region_kind, spec).map(Problem::Region)
 }
 
-fn resolve(kind: RegionKind, s: RegionSpec) -> Result<RegionProblem, InputError> {
-    if !(s.mass.is_finite() && s.mass > 0.0) {
+fn resolve_kinematics(
+    s: KinematicsSpec,
+    models: &dyn ModelSource,
+) -> Result<KinematicsProblem, InputError> {
+    let overrides = s.overrides.unwrap_or_default();
+    let model = models.load(&s.model, &overrides)?;
+    let mut q: Vec<Vec<f64>> = model.limbs.iter().map(|l| l.default.clone()).collect();
+    let names = model.joint_names();
+    for (jn, v) in &s.joint_positions {
+        let at = format!("joint_positions.{jn}");
+        check_finite(&at, &[*v])?;
+        let found = model
+            .limbs
+            .iter()
+            .enumerate()
+            .find_map(|(li, l)| l.joints.iter().position(|j| &j.name == jn).map(|k| (li, k)));
+        let Some((li, k)) = found else {
+            return Err(InputError::new(
+                at,
+                format!(
+                    "no limb joint \"{jn}\" in the model{}",
+                    did_you_mean(jn, &names)
+                ),
+            ));
+        };
+        q[li][k] = *v;
+    }
+    Ok(KinematicsProblem {
+        model: Arc::new(model),
+        joint_positions: q,
+    })
+}
+
+fn resolve_model_region(
+    kind: RegionKind,
+    s: ModelRegionSpec,
+    models: &dyn ModelSource,
+) -> Result<ModelRegionProblem, InputError> {
+    let overrides = s.overrides.unwrap_or_default();
+    let model = models.load(&s.model, &overrides)?;
+    let common = resolve_common(
+        s.gravity,
+        s.external_force,
+        s.external_torque,
+        s.friction,
+        s.tolerance,
+        s.bounding_box,
+        s.solver,
+    )?;
+    check_finite("trunk.position", &s.trunk.position)?;
+    let rpy = s.trunk.rpy.unwrap_or([0.0; 3]);
+    check_finite("trunk.rpy", &rpy)?;
+    let payload = match s.payload {
+        None => None,
+        Some(p) => {
+            if !(p.mass.is_finite() && p.mass >= 0.0) {
+                return Err(InputError::new(
+                    "payload.mass",
+                    "must be a non-negative mass in kilograms",
+                ));
+            }
+            let position = p.position.unwrap_or([0.0; 3]);
+            check_finite("payload.position", &position)?;
+            Some(Payload {
+                mass: p.mass,
+                position,
+            })
+        }
+    };
+    if s.contacts.is_empty() {
         return Err(InputError::new(
-            "mass",
-            "must be a positive number of kilograms",
+            "contacts",
+            "no contacts: give at least one stance limb",
         ));
     }
-    let gravity = s.gravity.unwrap_or([0.0, 0.0, -STANDARD_GRAVITY]);
-    check_finite("gravity", &gravity)?;
-    let external_force = s.external_force.unwrap_or([0.0; 3]);
-    check_finite("external_force", &external_force)?;
-    let external_torque = s.external_torque.unwrap_or([0.0; 3]);
-    check_finite("external_torque", &external_torque)?;
-    let com_height = s.com_height.unwrap_or(0.0);
-    check_finite("com_height", &[com_height])?;
-    if let Some(c) = s.com {
-        check_finite("com", &c)?;
+    let limb_names: Vec<String> = model.limbs.iter().map(|l| l.name.clone()).collect();
+    let mut contacts: Vec<LimbContact> = Vec::new();
+    for (i, c) in s.contacts.into_iter().enumerate() {
+        let at = |k: &str| format!("contacts[{i}].{k}");
+        let Some(limb) = model.limb_index(&c.limb) else {
+            return Err(InputError::new(
+                at("limb"),
+                format!(
+                    "no limb \"{}\" in model \"{}\"{}; its limbs are {:?}",
+                    c.limb,
+                    model.name,
+                    did_you_mean(&c.limb, &limb_names),
+                    limb_names
+                ),
+            ));
+        };
+        if contacts.iter().any(|o| o.limb == limb) {
+            return Err(InputError::new(
+                at("limb"),
+                format!("limb \"{}\" is in contact twice", c.limb),
+            ));
+        }
+        let (normal, kind_c) = resolve_contact_common(
+            &at,
+            c.position,
+            c.normal,
+            c.mu,
+            c.kind.as_deref(),
+            c.max_normal_force,
+        )?;
+        contacts.push(LimbContact {
+            limb,
+            position: c.position,
+            normal,
+            mu: c.mu,
+            kind: kind_c,
+            max_normal_force: c.max_normal_force,
+        });
     }
+    Ok(ModelRegionProblem {
+        kind,
+        model: Arc::new(model),
+        spec: ModelStanceSpec {
+            trunk: TrunkPose {
+                position: s.trunk.position,
+                rpy,
+            },
+            contacts,
+            payload,
+            gravity: common.gravity,
+            external_force: common.external_force,
+            external_torque: common.external_torque,
+            friction: common.friction,
+        },
+        config: common.config,
+    })
+}
+
+/// The keys shared by raw and model-based region problems, resolved.
+struct Common {
+    gravity: Vec3,
+    external_force: Vec3,
+    external_torque: Vec3,
+    friction: FrictionModel,
+    config: RegionConfig,
+}
+
+#[allow(clippy::too_many_arguments)]
+fn resolve_common(
+    gravity: Option<[f64; 3]>,
+    external_force: Option<[f64; 3]>,
+    external_torque: Option<[f64; 3]>,
+    friction: Option<FrictionSpec>,
+    tolerance: Option<ToleranceSpec>,
+    bounding_box: Option<[[f64; 2]; 2]>,
+    solver: Option<String>,
+) -> Result<Common, InputError> {
+    let gravity = gravity.unwrap_or([0.0, 0.0, -STANDARD_GRAVITY]);
+    check_finite("gravity", &gravity)?;
+    let external_force = external_force.unwrap_or([0.0; 3]);
+    check_finite("external_force", &external_force)?;
+    let external_torque = external_torque.unwrap_or([0.0; 3]);
+    check_finite("external_torque", &external_torque)?;
     if norm3(gravity) == 0.0 && norm3(external_force) == 0.0 {
         return Err(InputError::new(
             "gravity",
             "gravity and external_force are both zero: nothing to balance; give a non-zero gravity",
         ));
     }
-    let friction = match s.friction {
+    let friction = match friction {
         None => FrictionModel::default(),
         Some(f) => {
             let edges = f.edges.unwrap_or(4);
@@ -253,7 +500,7 @@ fn resolve(kind: RegionKind, s: RegionSpec) -> Result<RegionProblem, InputError>
     };
     let mut config = RegionConfig::default();
     let defaults = ProjectionConfig::default();
-    if let Some(t) = s.tolerance {
+    if let Some(t) = tolerance {
         let nonneg = |path: &str, v: Option<f64>, d: f64| -> Result<f64, InputError> {
             match v {
                 None => Ok(d),
@@ -272,7 +519,7 @@ fn resolve(kind: RegionKind, s: RegionSpec) -> Result<RegionProblem, InputError>
             ));
         }
     }
-    if let Some([lo, hi]) = s.bounding_box {
+    if let Some([lo, hi]) = bounding_box {
         check_finite("bounding_box", &[lo[0], lo[1], hi[0], hi[1]])?;
         if !(lo[0] < hi[0] && lo[1] < hi[1]) {
             return Err(InputError::new(
@@ -282,9 +529,9 @@ fn resolve(kind: RegionKind, s: RegionSpec) -> Result<RegionProblem, InputError>
         }
         config.clip_box = Some(ComBox { lo, hi });
     }
-    config.backend = match s.solver.as_deref() {
-        None | Some("auto") => crate::feasibility::Backend::Auto,
-        Some("clarabel") => crate::feasibility::Backend::Clarabel,
+    config.backend = match solver.as_deref() {
+        None | Some("auto") => Backend::Auto,
+        Some("clarabel") => Backend::Clarabel,
         Some(other) => {
             return Err(InputError::new(
                 "solver",
@@ -292,6 +539,82 @@ fn resolve(kind: RegionKind, s: RegionSpec) -> Result<RegionProblem, InputError>
             ))
         }
     };
+    Ok(Common {
+        gravity,
+        external_force,
+        external_torque,
+        friction,
+        config,
+    })
+}
+
+/// Checks a contact's position, normal, μ, kind and force cap; returns the unit normal.
+fn resolve_contact_common(
+    at: &dyn Fn(&str) -> String,
+    position: [f64; 3],
+    normal: Option<[f64; 3]>,
+    mu: f64,
+    kind: Option<&str>,
+    max_normal_force: Option<f64>,
+) -> Result<(Vec3, ContactKind), InputError> {
+    check_finite(&at("position"), &position)?;
+    let n = normal.unwrap_or([0.0, 0.0, 1.0]);
+    check_finite(&at("normal"), &n)?;
+    let len = norm3(n);
+    if len < 1e-9 {
+        return Err(InputError::new(
+            at("normal"),
+            "is zero; give a vector pointing from the surface into the robot (it is normalised)",
+        ));
+    }
+    if !(mu.is_finite() && mu >= 0.0) {
+        return Err(InputError::new(
+            at("mu"),
+            "must be a non-negative friction coefficient",
+        ));
+    }
+    let ckind = match kind {
+        None | Some("unilateral") => ContactKind::Unilateral,
+        Some("bilateral") => ContactKind::Bilateral,
+        Some(other) => {
+            return Err(InputError::new(
+                at("kind"),
+                format!("unknown contact kind \"{other}\"; use \"unilateral\" or \"bilateral\""),
+            ))
+        }
+    };
+    if let Some(f) = max_normal_force {
+        if !(f.is_finite() && f >= 0.0) {
+            return Err(InputError::new(
+                at("max_normal_force"),
+                "must be a non-negative force in newtons",
+            ));
+        }
+    }
+    Ok((scale3(n, 1.0 / len), ckind))
+}
+
+fn resolve(kind: RegionKind, s: RegionSpec) -> Result<RegionProblem, InputError> {
+    if !(s.mass.is_finite() && s.mass > 0.0) {
+        return Err(InputError::new(
+            "mass",
+            "must be a positive number of kilograms",
+        ));
+    }
+    let com_height = s.com_height.unwrap_or(0.0);
+    check_finite("com_height", &[com_height])?;
+    if let Some(c) = s.com {
+        check_finite("com", &c)?;
+    }
+    let common = resolve_common(
+        s.gravity,
+        s.external_force,
+        s.external_torque,
+        s.friction,
+        s.tolerance,
+        s.bounding_box,
+        s.solver,
+    )?;
     if s.contacts.is_empty() {
         return Err(InputError::new(
             "contacts",
@@ -301,42 +624,14 @@ fn resolve(kind: RegionKind, s: RegionSpec) -> Result<RegionProblem, InputError>
     let mut contacts = Vec::with_capacity(s.contacts.len());
     for (i, c) in s.contacts.into_iter().enumerate() {
         let at = |k: &str| format!("contacts[{i}].{k}");
-        check_finite(&at("position"), &c.position)?;
-        let n = c.normal.unwrap_or([0.0, 0.0, 1.0]);
-        check_finite(&at("normal"), &n)?;
-        let len = norm3(n);
-        if len < 1e-9 {
-            return Err(InputError::new(
-                at("normal"),
-                "is zero; give a vector pointing from the surface into the robot (it is normalised)",
-            ));
-        }
-        if !(c.mu.is_finite() && c.mu >= 0.0) {
-            return Err(InputError::new(
-                at("mu"),
-                "must be a non-negative friction coefficient",
-            ));
-        }
-        let ckind = match c.kind.as_deref() {
-            None | Some("unilateral") => ContactKind::Unilateral,
-            Some("bilateral") => ContactKind::Bilateral,
-            Some(other) => {
-                return Err(InputError::new(
-                    at("kind"),
-                    format!(
-                        "unknown contact kind \"{other}\"; use \"unilateral\" or \"bilateral\""
-                    ),
-                ))
-            }
-        };
-        if let Some(f) = c.max_normal_force {
-            if !(f.is_finite() && f >= 0.0) {
-                return Err(InputError::new(
-                    at("max_normal_force"),
-                    "must be a non-negative force in newtons",
-                ));
-            }
-        }
+        let (normal, ckind) = resolve_contact_common(
+            &at,
+            c.position,
+            c.normal,
+            c.mu,
+            c.kind.as_deref(),
+            c.max_normal_force,
+        )?;
         let actuation = match c.actuation {
             None if kind != RegionKind::Friction => {
                 return Err(InputError::new(
@@ -352,7 +647,7 @@ fn resolve(kind: RegionKind, s: RegionSpec) -> Result<RegionProblem, InputError>
         };
         contacts.push(Contact {
             position: c.position,
-            normal: scale3(n, 1.0 / len),
+            normal,
             mu: c.mu,
             kind: ckind,
             max_normal_force: c.max_normal_force,
@@ -363,14 +658,14 @@ fn resolve(kind: RegionKind, s: RegionSpec) -> Result<RegionProblem, InputError>
         kind,
         stance: Stance {
             mass: s.mass,
-            gravity,
-            external_force,
-            external_torque,
+            gravity: common.gravity,
+            external_force: common.external_force,
+            external_torque: common.external_torque,
             com_height,
-            friction,
+            friction: common.friction,
             contacts,
         },
-        config,
+        config: common.config,
         com: s.com,
     })
 }

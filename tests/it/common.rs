@@ -16,6 +16,7 @@ pub fn reference_problem(sub: &str, name: &str) -> RegionProblem {
     let text = std::fs::read_to_string(&path).unwrap();
     match parse(&text).unwrap() {
         Problem::Region(p) => p,
+        other => panic!("{name} is not a raw region problem: {other:?}"),
     }
 }
 

@@ -6,6 +6,7 @@
 //!   property tests over random stances (near-degenerate ones included);
 //! * `reference` — agreement with data computed independently of legfeas
 //!   (`tests/reference/`, see the PROVENANCE files there);
+//! * `robot` — models from URDF: kinematics against Pinocchio, IK, overrides, model-based regions;
 //! * `cli` — `legfeas eval` as a subprocess: results, timing, bad input and exit codes.
 
 mod cli;
@@ -14,3 +15,4 @@ mod geometry;
 mod lp;
 mod reference;
 mod regions;
+mod robot;

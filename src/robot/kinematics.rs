@@ -1,0 +1,307 @@
+//! Layer 4 (robot). Limb kinematics in the trunk frame.
+//!
+//! * [`limb_forward`] — joint origins, axes and body CoMs, and the contact point, for joint
+//!   positions `q`, into a stack-allocated [`LimbState`];
+//! * [`LimbState::jacobian`] — the translational contact Jacobian: column `k` is
+//!   `a_k × (p − o_k)` (revolute) or `a_k` (prismatic);
+//! * [`LimbState::gravity_torques`] — `g_k = −Σ_{bodies b below k} m_b γ·(a_k × (c_b − o_k))`
+//!   for gravity `γ` in the trunk frame: the torques that hold the limb's own weight (SPEC §1,
+//!   Eq. 4-16), Pinocchio's generalised gravity restricted to the limb;
+//! * [`whole_body_com`] — mass and CoM of a configuration;
+//! * [`limb_ik`] — damped Newton on the contact point, from the default pose, projected onto
+//!   the joint limits when the free solution violates them. Unreachable targets and limit
+//!   violations are statuses.
+
+use super::model::{JointKind, LimbModel, RobotModel, MAX_LIMB_JOINTS};
+use crate::math::Vec3;
+use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Point3, Vector3};
+
+/// Per-limb scratch of [`limb_forward`]: everything in the trunk frame.
+#[derive(Clone, Debug)]
+pub struct LimbState {
+    pub n: usize,
+    pub origin: [Vector3<f64>; MAX_LIMB_JOINTS],
+    pub axis: [Vector3<f64>; MAX_LIMB_JOINTS],
+    /// CoM of the body moved by joint k.
+    pub com: [Vector3<f64>; MAX_LIMB_JOINTS],
+    pub prismatic: [bool; MAX_LIMB_JOINTS],
+    pub foot: Vector3<f64>,
+}
+
+impl Default for LimbState {
+    fn default() -> Self {
+        LimbState {
+            n: 0,
+            origin: [Vector3::zeros(); MAX_LIMB_JOINTS],
+            axis: [Vector3::zeros(); MAX_LIMB_JOINTS],
+            com: [Vector3::zeros(); MAX_LIMB_JOINTS],
+            prismatic: [false; MAX_LIMB_JOINTS],
+            foot: Vector3::zeros(),
+        }
+    }
+}
+
+/// Forward kinematics of one limb at `q` (chain order).
+pub fn limb_forward(limb: &LimbModel, q: &[f64], st: &mut LimbState) {
+    let mut t = Isometry3::identity();
+    st.n = limb.joints.len();
+    for (k, j) in limb.joints.iter().enumerate() {
+        t *= j.placement;
+        st.origin[k] = t.translation.vector;
+        st.axis[k] = t.rotation * j.axis;
+        st.prismatic[k] = j.kind == JointKind::Prismatic;
+        t *= match j.kind {
+            JointKind::Revolute => Isometry3::rotation(j.axis * q[k]),
+            JointKind::Prismatic => {
+                Isometry3::translation(j.axis.x * q[k], j.axis.y * q[k], j.axis.z * q[k])
+            }
+        };
+        st.com[k] = (t * Point3::from(j.com)).coords;
+    }
+    st.foot = (t * Point3::from(limb.foot)).coords;
+}
+
+impl LimbState {
+    /// Column `k` of the contact Jacobian.
+    #[inline]
+    pub fn column(&self, k: usize) -> Vector3<f64> {
+        if self.prismatic[k] {
+            self.axis[k]
+        } else {
+            self.axis[k].cross(&(self.foot - self.origin[k]))
+        }
+    }
+
+    /// Gravity torques for gravity `g` (trunk frame) into `out[..n]`.
+    pub fn gravity_torques(&self, limb: &LimbModel, g: &Vector3<f64>, out: &mut [f64]) {
+        for k in 0..self.n {
+            let mut tau = 0.0;
+            for b in k..self.n {
+                let m = limb.joints[b].mass;
+                if m == 0.0 {
+                    continue;
+                }
+                let lever = if self.prismatic[k] {
+                    self.axis[k]
+                } else {
+                    self.axis[k].cross(&(self.com[b] - self.origin[k]))
+                };
+                tau -= m * g.dot(&lever);
+            }
+            out[k] = tau;
+        }
+    }
+}
+
+/// Contact point, Jacobian columns and gravity torques of a limb: plain output values.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LimbKinematics {
+    pub foot: Vec3,
+    /// Columns of the 3 × n Jacobian.
+    pub columns: Vec<Vec3>,
+    pub gravity_torque: Vec<f64>,
+}
+
+/// [`limb_forward`] plus Jacobian and gravity torques, as values.
+pub fn limb_kinematics(limb: &LimbModel, q: &[f64], g: &Vector3<f64>) -> LimbKinematics {
+    let mut st = LimbState::default();
+    limb_forward(limb, q, &mut st);
+    let mut gt = vec![0.0; st.n];
+    st.gravity_torques(limb, g, &mut gt);
+    LimbKinematics {
+        foot: [st.foot.x, st.foot.y, st.foot.z],
+        columns: (0..st.n)
+            .map(|k| {
+                let c = st.column(k);
+                [c.x, c.y, c.z]
+            })
+            .collect(),
+        gravity_torque: gt,
+    }
+}
+
+/// Total mass and CoM (trunk frame) with limb `i` at `qs[i]`, plus point masses
+/// `(mass, position in the trunk frame)`.
+pub fn whole_body_com(
+    model: &RobotModel,
+    qs: &[Vec<f64>],
+    extra: &[(f64, Vector3<f64>)],
+) -> (f64, Vector3<f64>) {
+    let mut m = model.trunk_mass;
+    let mut s = model.trunk_mass * model.trunk_com;
+    let mut st = LimbState::default();
+    for (limb, q) in model.limbs.iter().zip(qs) {
+        limb_forward(limb, q, &mut st);
+        for (k, j) in limb.joints.iter().enumerate() {
+            m += j.mass;
+            s += j.mass * st.com[k];
+        }
+    }
+    for (em, ep) in extra {
+        m += em;
+        s += *em * ep;
+    }
+    (m, if m > 0.0 { s / m } else { Vector3::zeros() })
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum IkStatus {
+    Converged,
+    /// No joint positions put the contact point there: the residual (m) where it stopped.
+    Unreachable {
+        residual: f64,
+    },
+    /// The target is reachable only with this joint beyond its limits.
+    JointLimit {
+        joint: String,
+        position: f64,
+        lower: f64,
+        upper: f64,
+    },
+}
+
+impl IkStatus {
+    pub fn name(&self) -> &'static str {
+        match self {
+            IkStatus::Converged => "converged",
+            IkStatus::Unreachable { .. } => "unreachable",
+            IkStatus::JointLimit { .. } => "joint_limit",
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct IkOutcome {
+    pub status: IkStatus,
+    pub q: Vec<f64>,
+    pub iterations: usize,
+    pub residual: f64,
+}
+
+/// Contact-point error (m) at which IK has converged.
+pub const IK_TOL: f64 = 1e-11;
+const IK_MAX_ITERATIONS: usize = 100;
+const IK_MAX_STEP: f64 = 0.4;
+
+fn newton(
+    limb: &LimbModel,
+    target: &Vector3<f64>,
+    q: &mut [f64],
+    clamp: bool,
+    st: &mut LimbState,
+) -> (usize, f64) {
+    let n = limb.dof();
+    let mut err = f64::INFINITY;
+    for it in 0..IK_MAX_ITERATIONS {
+        limb_forward(limb, q, st);
+        let e = target - st.foot;
+        err = e.norm();
+        if err <= IK_TOL {
+            return (it, err);
+        }
+        // Damped least squares: dq = Jᵀ (J Jᵀ + λ² I)⁻¹ e, with λ → 0 as the error vanishes
+        // (quadratic convergence away from singularities, bounded steps near them).
+        let mut jjt = Matrix3::zeros();
+        let mut cols = [Vector3::zeros(); MAX_LIMB_JOINTS];
+        for k in 0..n {
+            cols[k] = st.column(k);
+            jjt += cols[k] * cols[k].transpose();
+        }
+        let lambda2 = (1e-3 * err).min(1e-4) * (1e-3 * err).min(1e-4) + 1e-14;
+        let w = (jjt + Matrix3::identity() * lambda2)
+            .lu()
+            .solve(&e)
+            .unwrap_or_else(Vector3::zeros);
+        let mut dq = [0.0; MAX_LIMB_JOINTS];
+        let mut big: f64 = 0.0;
+        for k in 0..n {
+            dq[k] = cols[k].dot(&w);
+            big = big.max(dq[k].abs());
+        }
+        let s = if big > IK_MAX_STEP {
+            IK_MAX_STEP / big
+        } else {
+            1.0
+        };
+        for k in 0..n {
+            q[k] += s * dq[k];
+            if clamp {
+                let j = &limb.joints[k];
+                q[k] = q[k].clamp(j.lower, j.upper);
+            }
+        }
+    }
+    limb_forward(limb, q, st);
+    (IK_MAX_ITERATIONS, (target - st.foot).norm().min(err))
+}
+
+/// Joint positions that put the limb's contact point at `target` (trunk frame), starting
+/// from the default pose.
+pub fn limb_ik(limb: &LimbModel, target: &Vector3<f64>) -> IkOutcome {
+    let mut st = LimbState::default();
+    let mut q = limb.default.clone();
+    let (it, res) = newton(limb, target, &mut q, false, &mut st);
+    if res > IK_TOL * 100.0 {
+        return IkOutcome {
+            status: IkStatus::Unreachable { residual: res },
+            q,
+            iterations: it,
+            residual: res,
+        };
+    }
+    let violated = limb
+        .joints
+        .iter()
+        .zip(&q)
+        .position(|(j, &v)| v < j.lower - 1e-12 || v > j.upper + 1e-12);
+    let Some(bad) = violated else {
+        return IkOutcome {
+            status: IkStatus::Converged,
+            q,
+            iterations: it,
+            residual: res,
+        };
+    };
+    // Another branch may be within the limits: retry projected onto them.
+    let mut qc = limb.default.clone();
+    let (it2, res2) = newton(limb, target, &mut qc, true, &mut st);
+    if res2 <= IK_TOL * 100.0 {
+        return IkOutcome {
+            status: IkStatus::Converged,
+            q: qc,
+            iterations: it + it2,
+            residual: res2,
+        };
+    }
+    let j = &limb.joints[bad];
+    IkOutcome {
+        status: IkStatus::JointLimit {
+            joint: j.name.clone(),
+            position: q[bad],
+            lower: j.lower,
+            upper: j.upper,
+        },
+        q,
+        iterations: it + it2,
+        residual: res,
+    }
+}
+
+/// The 3 × n Jacobian by central finite differences of the contact point, for tests.
+pub fn jacobian_fd(limb: &LimbModel, q: &[f64], h: f64) -> DMatrix<f64> {
+    let n = limb.dof();
+    let mut st = LimbState::default();
+    let mut jac = DMatrix::zeros(3, n);
+    let mut qq = q.to_vec();
+    for k in 0..n {
+        qq[k] = q[k] + h;
+        limb_forward(limb, &qq, &mut st);
+        let p = st.foot;
+        qq[k] = q[k] - h;
+        limb_forward(limb, &qq, &mut st);
+        let d = (p - st.foot) / (2.0 * h);
+        jac.set_column(k, &DVector::from_column_slice(d.as_slice()));
+        qq[k] = q[k];
+    }
+    jac
+}

@@ -1,0 +1,36 @@
+//! Layer 4 (robot). The models shipped in `models/`, compiled into the library so that a
+//! model name works from any directory.
+
+use super::{load_model, ModelError, Overrides, RobotModel};
+
+/// `(name, sidecar text, URDF text)` of each shipped model.
+pub const SHIPPED: [(&str, &str, &str); 3] = [
+    (
+        "hyq",
+        include_str!("../../models/hyq/model.toml"),
+        include_str!("../../models/hyq/hyq_no_sensors.urdf"),
+    ),
+    (
+        "anymal_b",
+        include_str!("../../models/anymal_b/model.toml"),
+        include_str!("../../models/anymal_b/anymal.urdf"),
+    ),
+    (
+        "solo12",
+        include_str!("../../models/solo12/model.toml"),
+        include_str!("../../models/solo12/solo12.urdf"),
+    ),
+];
+
+/// Names of the shipped models.
+pub fn names() -> Vec<&'static str> {
+    SHIPPED.iter().map(|s| s.0).collect()
+}
+
+/// A shipped model by name, with design overrides; `None` when there is no such model.
+pub fn shipped(name: &str, overrides: &Overrides) -> Option<Result<RobotModel, ModelError>> {
+    SHIPPED
+        .iter()
+        .find(|s| s.0 == name)
+        .map(|s| load_model(s.1, s.2, overrides, &format!("models/{}/model.toml", s.0)))
+}

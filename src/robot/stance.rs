@@ -1,0 +1,154 @@
+//! Layer 4 (robot). Model-based stances (SPEC §2.4, §4.2): the trunk pose and the world
+//! contact positions → IK per stance limb → Jacobians in world axes, gravity torques, torque
+//! limits and the whole-body CoM → a [`Stance`] for the region computation.
+//!
+//! The trunk orientation is roll/pitch/yaw, `R = R_z(yaw) R_y(pitch) R_x(roll)` (URDF's
+//! convention). A stance limb's target in the trunk frame is `Rᵀ (p − t)`; its Jacobian in
+//! world axes is `R J`; its gravity torques use gravity in the trunk frame, `Rᵀ γ`. Limbs not
+//! in contact keep their default pose (they count in the CoM). A payload is a point mass on
+//! the trunk (trunk frame). The stance's mass is the model's plus the payload, its
+//! `com_height` the whole-body CoM height.
+
+use super::kinematics::{limb_forward, limb_ik, whole_body_com, IkOutcome, IkStatus, LimbState};
+use super::model::RobotModel;
+use crate::feasibility::{Contact, ContactKind, FrictionModel, LegActuation, Stance};
+use crate::math::Vec3;
+use nalgebra::{Rotation3, Vector3};
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrunkPose {
+    pub position: Vec3,
+    /// Roll, pitch, yaw (rad).
+    pub rpy: Vec3,
+}
+
+impl TrunkPose {
+    pub fn rotation(&self) -> Rotation3<f64> {
+        Rotation3::from_euler_angles(self.rpy[0], self.rpy[1], self.rpy[2])
+    }
+}
+
+/// A point mass carried by the trunk.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Payload {
+    pub mass: f64,
+    /// Trunk frame (m).
+    pub position: Vec3,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct LimbContact {
+    /// Index of the limb in the model.
+    pub limb: usize,
+    /// World frame.
+    pub position: Vec3,
+    pub normal: Vec3,
+    pub mu: f64,
+    pub kind: ContactKind,
+    pub max_normal_force: Option<f64>,
+}
+
+/// Everything a model-based stance needs besides the model.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelStanceSpec {
+    pub trunk: TrunkPose,
+    pub contacts: Vec<LimbContact>,
+    pub payload: Option<Payload>,
+    pub gravity: Vec3,
+    pub external_force: Vec3,
+    pub external_torque: Vec3,
+    pub friction: FrictionModel,
+}
+
+/// A built model-based stance.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelStance {
+    pub stance: Stance,
+    /// Joint positions of every limb (model order).
+    pub joint_positions: Vec<Vec<f64>>,
+    /// Whole-body CoM, world frame.
+    pub com: Vec3,
+    /// IK of each stance limb, in contact order.
+    pub ik: Vec<IkOutcome>,
+}
+
+/// The outcome of building a stance: IK failures are data.
+#[derive(Clone, Debug, PartialEq)]
+pub enum StanceOutcome {
+    Ready(ModelStance),
+    /// At least one stance limb has no IK solution within its limits; `ik` as in
+    /// [`ModelStance::ik`], `joint_positions` where IK stopped.
+    IkFailed {
+        ik: Vec<IkOutcome>,
+        joint_positions: Vec<Vec<f64>>,
+    },
+}
+
+/// Builds the stance of `spec` on `model`.
+pub fn build_stance(model: &RobotModel, spec: &ModelStanceSpec) -> StanceOutcome {
+    let r = spec.trunk.rotation();
+    let t = Vector3::from(spec.trunk.position);
+    let g_trunk = r.inverse() * Vector3::from(spec.gravity);
+    let mut qs: Vec<Vec<f64>> = model.limbs.iter().map(|l| l.default.clone()).collect();
+    let mut iks = Vec::with_capacity(spec.contacts.len());
+    for c in &spec.contacts {
+        let target = r.inverse() * (Vector3::from(c.position) - t);
+        let ik = limb_ik(&model.limbs[c.limb], &target);
+        qs[c.limb] = ik.q.clone();
+        iks.push(ik);
+    }
+    if iks.iter().any(|k| k.status != IkStatus::Converged) {
+        return StanceOutcome::IkFailed {
+            ik: iks,
+            joint_positions: qs,
+        };
+    }
+    let extra: Vec<(f64, Vector3<f64>)> = spec
+        .payload
+        .iter()
+        .map(|p| (p.mass, Vector3::from(p.position)))
+        .collect();
+    let (mass, com_t) = whole_body_com(model, &qs, &extra);
+    let com_w = t + r * com_t;
+    let mut st = LimbState::default();
+    let mut contacts = Vec::with_capacity(spec.contacts.len());
+    for c in &spec.contacts {
+        let limb = &model.limbs[c.limb];
+        limb_forward(limb, &qs[c.limb], &mut st);
+        let mut gt = vec![0.0; limb.dof()];
+        st.gravity_torques(limb, &g_trunk, &mut gt);
+        let columns = (0..limb.dof())
+            .map(|k| {
+                let v = r * st.column(k);
+                [v.x, v.y, v.z]
+            })
+            .collect();
+        contacts.push(Contact {
+            position: c.position,
+            normal: c.normal,
+            mu: c.mu,
+            kind: c.kind,
+            max_normal_force: c.max_normal_force,
+            actuation: Some(LegActuation {
+                columns,
+                gravity_torque: gt,
+                torque_max: limb.joints.iter().map(|j| j.torque_max).collect(),
+                torque_min: limb.joints.iter().map(|j| j.torque_min).collect(),
+            }),
+        });
+    }
+    StanceOutcome::Ready(ModelStance {
+        stance: Stance {
+            mass,
+            gravity: spec.gravity,
+            external_force: spec.external_force,
+            external_torque: spec.external_torque,
+            com_height: com_w.z,
+            friction: spec.friction,
+            contacts,
+        },
+        joint_positions: qs,
+        com: [com_w.x, com_w.y, com_w.z],
+        ik: iks,
+    })
+}
