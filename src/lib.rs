@@ -11,7 +11,7 @@
 //! I/O):
 //!
 //! ```text
-//! math(0) ← lp(1) ← geometry(2) ← feasibility(3) ← eval(4) ← bin: main.rs + cli/(5)
+//! math(0) ← lp(1) ← geometry(2) ← feasibility(3) ← robot(4) ← eval(5) ← io(6) ← bin: main.rs(7)
 //! ```
 //!
 //! * [`math`] — the point types, vector helpers, tolerances and constants; SI units.
@@ -25,11 +25,17 @@
 //! * [`feasibility`] — contacts and friction models, leg force polytopes, the 6-D static
 //!   equilibrium program, and the region computation (`friction`, `actuation`, `feasible`)
 //!   with its statuses, recession directions and the point-feasibility check.
+//! * [`robot`] — robot models from URDF and a sidecar (the immutable
+//!   [`robot::RobotModel`], shared by threads), design overrides, limb kinematics (forward
+//!   kinematics, contact Jacobians, gravity torques, whole-body CoM, IK with statuses) and
+//!   model-based stances (trunk pose + footholds → a [`feasibility::Stance`]). The shipped
+//!   models are compiled in.
 //! * [`eval`] — the `legfeas eval` contract of SPEC §4: the JSON problem (unknown keys
 //!   rejected, bad input named by field), its validation into a resolved problem, and the
-//!   JSON result. Reads no files itself: it takes text and returns values.
-//! * `main.rs` and `src/cli/` (binary only) — argument parsing, file reading, printing, exit
-//!   codes (0 ok, 2 bad input).
+//!   JSON result. Reads no files itself: it takes text and a [`eval::ModelSource`].
+//! * [`io`] — the edge that reads files: models given by the path of their sidecar.
+//! * `main.rs` (binary only) — argument parsing, file reading, timing, printing, exit codes
+//!   (0 answer, 2 bad input).
 //!
 //! Conventions are in [`math`]'s doc: SI units, world z up, contact forces applied by the
 //! environment on the robot, polygons counter-clockwise without a repeated vertex.

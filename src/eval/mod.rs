@@ -1,4 +1,4 @@
-//! Layer 4 (eval) — may use: math, lp, geometry, feasibility, serde, serde_json.
+//! Layer 5 (eval) — may use: math, lp, geometry, feasibility, robot, serde, serde_json.
 //!
 //! The `legfeas eval` contract (SPEC §4): a JSON problem in, a JSON result out. This module
 //! takes text and returns values; reading files, timing and printing are the binary's.

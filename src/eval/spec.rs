@@ -1,4 +1,4 @@
-//! Layer 4 (eval) — the JSON mirror of SPEC §4 and its validation.
+//! Layer 5 (eval) — the JSON mirror of SPEC §4 and its validation.
 //!
 //! The `*Spec` structs mirror the JSON one to one (`deny_unknown_fields`, `Option` for the
 //! optional keys); [`parse`] is the only place defaults are applied and values checked.

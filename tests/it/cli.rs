@@ -122,3 +122,96 @@ fn numeric_outcomes_are_answers() {
     assert_eq!(code, 0);
     assert!(out.contains("\"status\": \"empty\""));
 }
+
+#[test]
+fn model_problems() {
+    let (code, out, err) = run(&["eval", "jobs/hyq_model_feasible.json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["status"], "ok");
+    assert_eq!(v["model"], "hyq");
+    for key in [
+        "joint_positions",
+        "com",
+        "mass",
+        "torque_limits",
+        "margin",
+        "ik",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}");
+    }
+    let (code, out, _) = run(&[
+        "eval",
+        "tests/reference/shared/kinematics_hyq_standing.problem.json",
+    ]);
+    assert_eq!(code, 0);
+    assert!(out.contains("\"foot_position\""));
+}
+
+#[test]
+fn model_problem_bad_input_is_named() {
+    let good = std::fs::read_to_string(repo().join("jobs/hyq_model_feasible.json")).unwrap();
+    for (text, needle) in [
+        (
+            good.replace("\"model\": \"hyq\"", "\"model\": \"hyk\""),
+            "did you mean \"hyq\"",
+        ),
+        (
+            good.replace("\"limb\": \"lf\"", "\"limb\": \"lff\""),
+            "contacts[0].limb",
+        ),
+        (
+            good.replace("\"kfe\": 0.35", "\"kfee\": 0.35"),
+            "overrides.torque_scale.kfee",
+        ),
+        (
+            good.replace("\"torque_scale\"", "\"torque_scal\""),
+            "unknown field `torque_scal`",
+        ),
+        (
+            good.replace("\"limb\": \"rf\"", "\"limb\": \"lf\""),
+            "contacts[1].limb",
+        ),
+        (
+            good.replace("\"mass\": 30.0", "\"mass\": -30.0"),
+            "payload.mass",
+        ),
+        (
+            good.replace("\"rpy\": [0.0, 0.05, 0.0]", "\"rpy\": [0.0, NaN, 0.0]"),
+            "trunk.rpy[1]: is NaN",
+        ),
+    ] {
+        let (code, out, err) = run_text(&text);
+        assert_eq!(code, 2, "{out}{err}");
+        assert!(err.contains(needle), "expected '{needle}' in: {err}");
+    }
+    let k = r#"{"kind": "kinematics", "model": "hyq", "joint_positions": {"lf_kfe": 0.1}}"#;
+    let (code, _, err) = run_text(k);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("joint_positions.lf_kfe") && err.contains("did you mean \"lf_kfe_joint\""),
+        "{err}"
+    );
+}
+
+/// A model given by the path of its sidecar, relative to the problem file.
+#[test]
+fn model_by_path() {
+    let dir = std::env::temp_dir().join(format!("legfeas-model-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("robot")).unwrap();
+    for f in ["model.toml", "hyq_no_sensors.urdf"] {
+        std::fs::copy(repo().join("models/hyq").join(f), dir.join("robot").join(f)).unwrap();
+    }
+    let text = std::fs::read_to_string(repo().join("jobs/hyq_model_feasible.json"))
+        .unwrap()
+        .replace("\"model\": \"hyq\"", "\"model\": \"robot/model.toml\"");
+    std::fs::write(dir.join("p.json"), &text).unwrap();
+    let (code, out, err) = run(&["eval", dir.join("p.json").to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let (_, shipped_out, _) = run(&["eval", "jobs/hyq_model_feasible.json"]);
+    assert_eq!(out, shipped_out);
+    std::fs::remove_file(dir.join("robot/hyq_no_sensors.urdf")).unwrap();
+    let (code, _, err) = run(&["eval", dir.join("p.json").to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(err.contains("hyq_no_sensors.urdf"), "{err}");
+}

@@ -480,7 +480,7 @@ fn model_problem_is_consistent_with_its_raw_problem() {
         out["vertices"],
         serde_json::json!(direct.polygon.vertices())
     );
-    assert!((out["mass"].as_f64().unwrap() - (p.model.mass() + 10.0)).abs() < 1e-9);
+    assert!((out["mass"].as_f64().unwrap() - (p.model.mass() + 30.0)).abs() < 1e-9);
     let margin = direct
         .polygon
         .signed_distance([s.com[0], s.com[1]])
