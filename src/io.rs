@@ -4,7 +4,7 @@
 //! a model sidecar from a path (its URDF relative to it).
 
 use crate::eval::{model_error, InputError, ModelSource, ShippedModels};
-use crate::robot::{load_model, shipped, Overrides, RobotModel, Sidecar};
+use crate::robot::{shipped, ModelDescription, Sidecar};
 use std::path::{Path, PathBuf};
 
 /// Shipped models by name; anything else is a path to a `model.toml`, relative to `base`.
@@ -13,13 +13,13 @@ pub struct FileModels {
 }
 
 impl ModelSource for FileModels {
-    fn load(&self, name: &str, overrides: &Overrides) -> Result<RobotModel, InputError> {
+    fn describe(&self, name: &str) -> Result<ModelDescription, InputError> {
         if shipped::names().contains(&name) {
-            return ShippedModels.load(name, overrides);
+            return ShippedModels.describe(name);
         }
         let path = self.base.join(name);
         if !(name.ends_with(".toml") || path.is_file()) {
-            return ShippedModels.load(name, overrides);
+            return ShippedModels.describe(name);
         }
         let shown = path.display().to_string();
         let side_text = std::fs::read_to_string(&path).map_err(|e| {
@@ -39,6 +39,6 @@ impl ModelSource for FileModels {
                 ),
             )
         })?;
-        load_model(&side_text, &urdf, overrides, &shown).map_err(model_error)
+        ModelDescription::parse(&side_text, &urdf, &shown).map_err(model_error)
     }
 }

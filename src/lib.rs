@@ -47,10 +47,14 @@
 // Index loops read better than iterator chains in the dense numerical kernels.
 #![allow(clippy::needless_range_loop)]
 
+pub mod app;
 pub mod eval;
+pub mod exec;
 pub mod feasibility;
 pub mod geometry;
 pub mod io;
+pub mod job;
 pub mod lp;
 pub mod math;
 pub mod robot;
+pub mod store;

@@ -1,9 +1,17 @@
-//! The `legfeas` binary: argument parsing, file reading, timing, printing and exit codes
-//! over the library's [`legfeas::eval`] contract. Exit 0 on an answer (an empty or
-//! unbounded region is an answer), 2 on bad input or an I/O error.
+//! The `legfeas` binary: argument parsing, file reading, timing, progress, printing and exit
+//! codes over the library ([`legfeas::eval`], [`legfeas::app`]).
+//!
+//! Exit codes: 0 — an answer or a completed run (empty or unbounded regions are answers);
+//! 1 — a run completed but too many rows ended in solver failures; 2 — bad input or a fatal
+//! error (nothing computed is lost: finished chunks stay, and the run resumes).
 
 use clap::{Parser, Subcommand};
+use legfeas::app::{plan_job, run_job, RunOptions};
+use legfeas::exec::{Counts, Progress};
+use legfeas::store::Shard;
+use std::io::{IsTerminal, Write};
 use std::process::ExitCode;
+use std::sync::Mutex;
 use std::time::Instant;
 
 #[derive(Parser)]
@@ -27,6 +35,35 @@ enum Command {
         /// "timing": {"runs", "median_us", "min_us"} to the result.
         #[arg(long, value_name = "N")]
         repeat: Option<usize>,
+    },
+    /// Print what a job would run, without computing.
+    Plan {
+        /// The job file (TOML).
+        job: std::path::PathBuf,
+    },
+    /// Run a job (or resume it), writing its Parquet dataset.
+    Run {
+        /// The job file (TOML).
+        job: std::path::PathBuf,
+        /// Worker threads (default: all cores).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Output directory (default: the job's `output`).
+        #[arg(long)]
+        output: Option<std::path::PathBuf>,
+        /// This run's shard (default: from SLURM_ARRAY_TASK_ID, JOB_COMPLETION_INDEX,
+        /// AWS_BATCH_JOB_ARRAY_INDEX or HQ_TASK_ID when --shard-count is given, else 0).
+        #[arg(long)]
+        shard_index: Option<u64>,
+        /// Number of shards the job is split into.
+        #[arg(long, default_value_t = 1)]
+        shard_count: u64,
+        /// Replace the results of a different job in the output directory.
+        #[arg(long)]
+        restart: bool,
+        /// No progress and no summary.
+        #[arg(long)]
+        quiet: bool,
     },
 }
 
@@ -62,6 +99,73 @@ fn eval(path: &std::path::Path, repeat: Option<usize>) -> Result<serde_json::Val
     Ok(out)
 }
 
+/// Progress on stderr: a line rewritten in place on a terminal, plain log lines every few
+/// seconds otherwise, nothing with --quiet.
+struct Printer {
+    tty: bool,
+    quiet: bool,
+    start: Instant,
+    total_tasks: u64,
+    state: Mutex<(Counts, Instant)>,
+}
+
+impl Printer {
+    fn line(&self, c: &Counts) -> String {
+        let el = self.start.elapsed().as_secs_f64();
+        let rate = c.tasks as f64 / el.max(1e-9);
+        let eta = if rate > 0.0 {
+            (self.total_tasks.saturating_sub(c.tasks)) as f64 / rate
+        } else {
+            f64::NAN
+        };
+        let st: Vec<String> = c
+            .by_status
+            .iter()
+            .map(|(k, v)| format!("{k} {v}"))
+            .collect();
+        format!(
+            "{}/{} tasks, {:.0} tasks/s, ETA {:.0} s [{}]",
+            c.tasks,
+            self.total_tasks,
+            rate,
+            eta,
+            st.join(", ")
+        )
+    }
+}
+
+impl Progress for Printer {
+    fn chunk_done(&self, _chunk: u64, counts: &Counts) {
+        if self.quiet {
+            return;
+        }
+        let mut s = self.state.lock().unwrap();
+        s.0.add(counts);
+        let every = if self.tty { 0.2 } else { 5.0 };
+        if s.1.elapsed().as_secs_f64() >= every {
+            s.1 = Instant::now();
+            let l = self.line(&s.0);
+            if self.tty {
+                eprint!("\r\x1b[2K{l}");
+                let _ = std::io::stderr().flush();
+            } else {
+                eprintln!("legfeas: {l}");
+            }
+        }
+    }
+}
+
+fn shard_from_env() -> Option<u64> {
+    [
+        "SLURM_ARRAY_TASK_ID",
+        "JOB_COMPLETION_INDEX",
+        "AWS_BATCH_JOB_ARRAY_INDEX",
+        "HQ_TASK_ID",
+    ]
+    .iter()
+    .find_map(|v| std::env::var(v).ok().and_then(|s| s.trim().parse().ok()))
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
@@ -78,5 +182,95 @@ fn main() -> ExitCode {
                 ExitCode::from(2)
             }
         },
+        Command::Plan { job } => match plan_job(&job) {
+            Ok(p) => {
+                print!("{}", p.describe());
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("legfeas: {e}");
+                ExitCode::from(2)
+            }
+        },
+        Command::Run {
+            job,
+            threads,
+            output,
+            shard_index,
+            shard_count,
+            restart,
+            quiet,
+        } => {
+            let index = shard_index
+                .or_else(|| {
+                    if shard_count > 1 {
+                        shard_from_env()
+                    } else {
+                        None
+                    }
+                })
+                .unwrap_or(0);
+            let opts = RunOptions {
+                threads,
+                shard: Shard {
+                    index,
+                    count: shard_count,
+                },
+                output,
+                restart,
+            };
+            let total = plan_job(&job).map(|p| {
+                let r = p.shard_chunks(index, shard_count.max(1));
+                (r.start * p.chunk_size as u64).min(p.n_tasks)
+                    ..(r.end * p.chunk_size as u64).min(p.n_tasks)
+            });
+            let printer = Printer {
+                tty: std::io::stderr().is_terminal(),
+                quiet,
+                start: Instant::now(),
+                total_tasks: total.map(|r| r.end - r.start).unwrap_or(0),
+                state: Mutex::new((Counts::default(), Instant::now())),
+            };
+            match run_job(&job, &opts, &printer) {
+                Ok(s) => {
+                    if !quiet {
+                        if printer.tty {
+                            eprintln!();
+                        }
+                        let st: Vec<String> = s
+                            .counts
+                            .by_status
+                            .iter()
+                            .map(|(k, v)| format!("{k} {v}"))
+                            .collect();
+                        eprintln!(
+                            "legfeas: {} chunks ({} already done), {} tasks, {} rows in {:.1} s [{}] -> {}",
+                            s.chunks,
+                            s.skipped,
+                            s.counts.tasks,
+                            s.counts.rows,
+                            printer.start.elapsed().as_secs_f64(),
+                            st.join(", "),
+                            s.output.display()
+                        );
+                    }
+                    if s.too_many_failures {
+                        eprintln!(
+                            "legfeas: too many solver failures (above run.max_failed_fraction)"
+                        );
+                        ExitCode::from(1)
+                    } else {
+                        ExitCode::SUCCESS
+                    }
+                }
+                Err(e) => {
+                    if printer.tty && !quiet {
+                        eprintln!();
+                    }
+                    eprintln!("legfeas: {e}");
+                    ExitCode::from(2)
+                }
+            }
+        }
     }
 }

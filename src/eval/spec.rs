@@ -12,7 +12,7 @@ use crate::geometry::ProjectionConfig;
 use crate::math::*;
 use crate::robot::model::did_you_mean;
 use crate::robot::stance::{LimbContact, ModelStanceSpec, Payload, TrunkPose};
-use crate::robot::{shipped, ModelError, Overrides, RobotModel};
+use crate::robot::{shipped, ModelDescription, ModelError, Overrides, RobotModel};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -188,16 +188,22 @@ pub fn parse(text: &str) -> Result<Problem, InputError> {
 
 /// Where model names in problems are looked up.
 pub trait ModelSource {
-    fn load(&self, name: &str, overrides: &Overrides) -> Result<RobotModel, InputError>;
+    /// The parsed sidecar and URDF of a model (no overrides applied yet).
+    fn describe(&self, name: &str) -> Result<ModelDescription, InputError>;
+    /// The model with design overrides.
+    fn load(&self, name: &str, overrides: &Overrides) -> Result<RobotModel, InputError> {
+        self.describe(name)?.build(overrides).map_err(model_error)
+    }
 }
 
 /// The models compiled into the library (`models/`).
 pub struct ShippedModels;
 
 impl ModelSource for ShippedModels {
-    fn load(&self, name: &str, overrides: &Overrides) -> Result<RobotModel, InputError> {
-        match shipped::shipped(name, overrides) {
-            Some(r) => r.map_err(model_error),
+    fn describe(&self, name: &str) -> Result<ModelDescription, InputError> {
+        match shipped::SHIPPED.iter().find(|s| s.0 == name) {
+            Some(s) => ModelDescription::parse(s.1, s.2, &format!("models/{}/model.toml", s.0))
+                .map_err(model_error),
             None => Err(InputError::new(
                 "model",
                 format!(

@@ -43,6 +43,49 @@ impl ModelError {
     }
 }
 
+/// A parsed model description: the sidecar and the URDF, from which model variants (design
+/// overrides) are built without parsing again.
+#[derive(Clone, Debug)]
+pub struct ModelDescription {
+    pub sidecar: Sidecar,
+    pub urdf: urdf_rs::Robot,
+    /// The sidecar's file name, for errors.
+    pub file: String,
+    /// SHA-256 (hex) of the sidecar and URDF texts: identifies the model in outputs.
+    pub hash: String,
+}
+
+impl ModelDescription {
+    /// Parses the sidecar text and the URDF text. `file` names the sidecar in errors.
+    pub fn parse(sidecar: &str, urdf: &str, file: &str) -> Result<Self, ModelError> {
+        use sha2::{Digest, Sha256};
+        let side = Sidecar::parse(sidecar, file)?;
+        let robot = urdf_rs::read_from_string(urdf).map_err(|e| {
+            ModelError::new(
+                &side.urdf,
+                "",
+                format!("the URDF does not parse: {e}; check that it is a valid URDF file"),
+            )
+        })?;
+        let mut h = Sha256::new();
+        h.update(sidecar.as_bytes());
+        h.update([0u8]);
+        h.update(urdf.as_bytes());
+        let hash = h.finalize().iter().map(|b| format!("{b:02x}")).collect();
+        Ok(ModelDescription {
+            sidecar: side,
+            urdf: robot,
+            file: file.to_string(),
+            hash,
+        })
+    }
+
+    /// Builds the model with design overrides.
+    pub fn build(&self, overrides: &Overrides) -> Result<RobotModel, ModelError> {
+        model::build(&self.urdf, &self.sidecar, overrides, &self.file)
+    }
+}
+
 /// Builds a model from the sidecar text and the URDF text. `file` names the sidecar in
 /// errors.
 pub fn load_model(
@@ -51,13 +94,5 @@ pub fn load_model(
     overrides: &Overrides,
     file: &str,
 ) -> Result<RobotModel, ModelError> {
-    let side = Sidecar::parse(sidecar, file)?;
-    let robot = urdf_rs::read_from_string(urdf).map_err(|e| {
-        ModelError::new(
-            &side.urdf,
-            "",
-            format!("the URDF does not parse: {e}; check that it is a valid URDF file"),
-        )
-    })?;
-    model::build(&robot, &side, overrides, file)
+    ModelDescription::parse(sidecar, urdf, file)?.build(overrides)
 }

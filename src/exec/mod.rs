@@ -1,0 +1,269 @@
+//! Layer 7 (exec) — may use: everything below, rayon.
+//!
+//! Runs a [`Plan`]: chunks in parallel with rayon (one [`Worker`] per thread: its solver
+//! workspace and a cache of the last model variant), every task of a chunk in order, the
+//! chunk's records pushed into a [`ChunkSink`] and counted for [`Progress`]. The engine never
+//! names Parquet or the terminal: the sink and the progress are the edges' traits.
+//!
+//! Determinism: a chunk's records depend only on the plan and the chunk, never on the thread
+//! that ran it or on what ran before (the workspace holds scratch, not state that changes
+//! answers), so 1 and N threads, or any sharding, give the same rows.
+
+use crate::feasibility::{compute_region, RegionStatus, RegionWorkspace};
+use crate::job::Plan;
+use crate::robot::stance::{build_stance, StanceOutcome};
+use crate::robot::{IkStatus, Overrides, RobotModel};
+use rayon::prelude::*;
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+/// One output row of the `regions` table: a task's inputs, one analysis' result.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RegionRecord {
+    pub task_id: u64,
+    pub chunk_id: u32,
+    pub analysis: &'static str,
+    /// Trunk x, y, z (m), roll, pitch, yaw (rad).
+    pub trunk: [f64; 6],
+    pub mu: f64,
+    pub payload_kg: f64,
+    pub terrain: [f64; 2],
+    /// Values of the plan's job-specific parameter columns.
+    pub extra: Vec<f64>,
+    pub sample_id: Option<u32>,
+    pub stance_legs: String,
+    pub friction_model: &'static str,
+    /// `ok`, `degenerate`, `empty`, `unbounded`, `max_solves`, `solver_error`, or the stance
+    /// failures `ik_unreachable`, `ik_joint_limit`, `model_error`.
+    pub status: String,
+    /// For IK failures: `limb: status (joint)` of the failing limbs.
+    pub detail: Option<String>,
+    pub area: Option<f64>,
+    pub margin: Option<f64>,
+    pub com: Option<[f64; 3]>,
+    pub mass: Option<f64>,
+    pub centroid: Option<[f64; 2]>,
+    pub chebyshev: Option<([f64; 2], f64)>,
+    pub vertices: Vec<[f64; 2]>,
+    pub solves: u32,
+    /// Computation time (µs): the stance build (IK, Jacobians) is counted in the task's
+    /// first analysis row.
+    pub compute_time_us: f64,
+}
+
+/// Counts by status.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Counts {
+    pub tasks: u64,
+    pub rows: u64,
+    pub by_status: std::collections::BTreeMap<String, u64>,
+}
+
+impl Counts {
+    pub fn add(&mut self, o: &Counts) {
+        self.tasks += o.tasks;
+        self.rows += o.rows;
+        for (k, v) in &o.by_status {
+            *self.by_status.entry(k.clone()).or_default() += v;
+        }
+    }
+    /// Rows that ended in a solver failure.
+    pub fn failures(&self) -> u64 {
+        self.by_status.get("solver_error").copied().unwrap_or(0)
+    }
+}
+
+/// Where the records of a finished chunk go (the Parquet dataset, or memory in tests).
+pub trait ChunkSink: Sync {
+    fn write_chunk(&self, chunk: u64, records: &[RegionRecord]) -> Result<(), String>;
+}
+
+/// Progress of a run, called from the worker threads.
+pub trait Progress: Sync {
+    fn chunk_done(&self, _chunk: u64, _counts: &Counts) {}
+}
+
+/// A progress that shows nothing.
+pub struct NoProgress;
+impl Progress for NoProgress {}
+
+/// A sink that keeps records in memory (tests, small runs).
+#[derive(Default)]
+pub struct MemorySink(pub Mutex<Vec<(u64, Vec<RegionRecord>)>>);
+impl ChunkSink for MemorySink {
+    fn write_chunk(&self, chunk: u64, records: &[RegionRecord]) -> Result<(), String> {
+        self.0.lock().unwrap().push((chunk, records.to_vec()));
+        Ok(())
+    }
+}
+
+/// Per-thread state: scratch and the last model variant.
+#[derive(Default)]
+pub struct Worker {
+    region: RegionWorkspace,
+    model: Option<(Overrides, Result<Arc<RobotModel>, String>)>,
+}
+
+impl Worker {
+    fn model(&mut self, plan: &Plan, o: &Overrides) -> Result<Arc<RobotModel>, String> {
+        if self.model.as_ref().is_none_or(|(k, _)| k != o) {
+            let m = plan.model.build(o).map(Arc::new).map_err(|e| e.to_string());
+            self.model = Some((o.clone(), m));
+        }
+        self.model.as_ref().unwrap().1.clone()
+    }
+}
+
+fn opt(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
+}
+
+/// Computes every task of chunk `c`.
+pub fn run_chunk(plan: &Plan, c: u64, w: &mut Worker) -> Vec<RegionRecord> {
+    let mut out = Vec::with_capacity(plan.chunk_size * plan.analyses.len());
+    for t in plan.chunk_range(c) {
+        let tp = plan.task(t);
+        let base = |analysis: &'static str, status: String, detail: Option<String>, time: f64| {
+            RegionRecord {
+                task_id: t,
+                chunk_id: c as u32,
+                analysis,
+                trunk: tp.trunk,
+                mu: tp.mu,
+                payload_kg: tp.payload_kg,
+                terrain: tp.terrain,
+                extra: tp.extra.clone(),
+                sample_id: tp.sample_id,
+                stance_legs: plan.legs_text(&tp.legs),
+                friction_model: Plan::friction_text(&tp.friction),
+                status,
+                detail,
+                area: None,
+                margin: None,
+                com: None,
+                mass: None,
+                centroid: None,
+                chebyshev: None,
+                vertices: Vec::new(),
+                solves: 0,
+                compute_time_us: time,
+            }
+        };
+        let t0 = Instant::now();
+        let model = match w.model(plan, &tp.overrides) {
+            Ok(m) => m,
+            Err(e) => {
+                for a in &plan.analyses {
+                    out.push(base(
+                        a.kind.name(),
+                        "model_error".into(),
+                        Some(e.clone()),
+                        0.0,
+                    ));
+                }
+                continue;
+            }
+        };
+        let spec = plan.stance_spec(&tp);
+        let built = build_stance(&model, &spec);
+        let mut stance_time = t0.elapsed().as_secs_f64() * 1e6;
+        match built {
+            StanceOutcome::IkFailed { ik, .. } => {
+                let unreachable = ik
+                    .iter()
+                    .any(|k| matches!(k.status, IkStatus::Unreachable { .. }));
+                let detail = spec
+                    .contacts
+                    .iter()
+                    .zip(&ik)
+                    .filter(|(_, k)| k.status != IkStatus::Converged)
+                    .map(|(c, k)| match &k.status {
+                        IkStatus::JointLimit { joint, .. } => {
+                            format!("{}: joint_limit ({joint})", model.limbs[c.limb].name)
+                        }
+                        s => format!("{}: {}", model.limbs[c.limb].name, s.name()),
+                    })
+                    .collect::<Vec<_>>()
+                    .join("; ");
+                let status = if unreachable {
+                    "ik_unreachable"
+                } else {
+                    "ik_joint_limit"
+                };
+                for a in &plan.analyses {
+                    out.push(base(
+                        a.kind.name(),
+                        status.into(),
+                        Some(detail.clone()),
+                        stance_time,
+                    ));
+                    stance_time = 0.0;
+                }
+            }
+            StanceOutcome::Ready(ms) => {
+                for a in &plan.analyses {
+                    let t1 = Instant::now();
+                    let r = compute_region(&ms.stance, a.kind, &a.config, &mut w.region);
+                    let time = t1.elapsed().as_secs_f64() * 1e6 + stance_time;
+                    stance_time = 0.0;
+                    let mut rec = base(a.kind.name(), r.status.name().into(), None, time);
+                    let empty = r.status == RegionStatus::Empty;
+                    rec.com = Some(ms.com);
+                    rec.mass = Some(ms.stance.mass);
+                    rec.solves = r.solves as u32;
+                    if !empty {
+                        rec.area = opt(r.area);
+                        rec.margin = r.polygon.signed_distance([ms.com[0], ms.com[1]]);
+                        rec.centroid = r.polygon.centroid();
+                        rec.chebyshev = r.polygon.chebyshev().map(|c| (c.center, c.radius));
+                        rec.vertices = r.polygon.into_vertices();
+                    }
+                    out.push(rec);
+                }
+            }
+        }
+    }
+    out
+}
+
+fn count(records: &[RegionRecord], tasks: u64) -> Counts {
+    let mut c = Counts {
+        tasks,
+        rows: records.len() as u64,
+        ..Default::default()
+    };
+    for r in records {
+        *c.by_status.entry(r.status.clone()).or_default() += 1;
+    }
+    c
+}
+
+/// Runs `chunks` of `plan` on `threads` threads (0: rayon's default), pushing each finished
+/// chunk into `sink`. Stops at the first sink error; chunks already written stay valid.
+pub fn run(
+    plan: &Plan,
+    chunks: &[u64],
+    threads: usize,
+    sink: &dyn ChunkSink,
+    progress: &dyn Progress,
+) -> Result<Counts, String> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| format!("cannot start {threads} threads: {e}"))?;
+    let total = Mutex::new(Counts::default());
+    pool.install(|| {
+        chunks
+            .par_iter()
+            .try_for_each_init(Worker::default, |w, &c| {
+                let recs = run_chunk(plan, c, w);
+                sink.write_chunk(c, &recs)?;
+                let n = plan.chunk_range(c).count() as u64;
+                let cnt = count(&recs, n);
+                progress.chunk_done(c, &cnt);
+                total.lock().unwrap().add(&cnt);
+                Ok::<(), String>(())
+            })
+    })?;
+    Ok(total.into_inner().unwrap())
+}

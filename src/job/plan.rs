@@ -1,0 +1,1063 @@
+//! Layer 6 (job) — [`resolve`]: a parsed job → a validated [`Plan`] (the only place job
+//! defaults are applied), and the pure task arithmetic of a plan: the task grid, its
+//! mixed-radix decoding into [`TaskParams`], chunks, shards and fingerprints.
+//!
+//! Tasks are the product `points × axes × samples` in that order, the axes sorted by key;
+//! task ids are the row-major index of that product, so they are stable for a given job.
+//! Chunks are contiguous id ranges of `chunk_size` tasks; shard `i` of `n` runs the
+//! contiguous block of chunks `[i·C/n, (i+1)·C/n)`.
+
+use super::spec::{AnalysisSpec, JobSpec, JOB_SCHEMA_VERSION};
+use super::JobError;
+use crate::eval::ModelSource;
+use crate::feasibility::{Backend, ContactKind, FrictionModel, RegionConfig, RegionKind};
+use crate::geometry::ProjectionConfig;
+use crate::math::*;
+use crate::robot::model::did_you_mean;
+use crate::robot::stance::{LimbContact, ModelStanceSpec, Payload, TrunkPose};
+use crate::robot::{ModelDescription, Overrides, RobotModel};
+use nalgebra::Rotation3;
+use std::collections::BTreeMap;
+
+/// Version of the output schema (columns, types, units).
+pub const OUTPUT_SCHEMA_VERSION: u32 = 1;
+/// Default upper bound on the number of tasks of a job (a grid larger than this is almost
+/// certainly a mistake).
+pub const DEFAULT_MAX_TASKS: u64 = 100_000_000;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OverrideKind {
+    TorqueScale,
+    TorqueMax,
+    TorqueMin,
+    LinkScale,
+    MassScale,
+}
+
+/// What an axis (or a point) sets.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Param {
+    PayloadKg,
+    Mu,
+    /// Trunk x, y, z (m), roll, pitch, yaw (rad): absolute values.
+    Trunk(usize),
+    /// Terrain roll, pitch (rad): tilts every contact normal.
+    Terrain(usize),
+    /// dx, dy, dz (m) of every stance foot.
+    FeetOffset(usize),
+    /// dx, dy, dz (m) of one limb's foot.
+    FootOffset(usize, usize),
+    Override(OverrideKind, String),
+    Friction,
+    Legs,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum Value {
+    Num(f64),
+    Friction(FrictionModel),
+    Legs(Vec<usize>),
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Axis {
+    /// The key as written in the job.
+    pub key: String,
+    pub param: Param,
+    pub values: Vec<Value>,
+}
+
+/// One analysis run on every task.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Analysis {
+    pub kind: RegionKind,
+    pub config: RegionConfig,
+}
+
+/// The nominal stance that axes and points modify.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BaseStance {
+    pub trunk: [f64; 6],
+    pub legs: Vec<usize>,
+    /// Foothold of each model limb (world), where the job gives one.
+    pub feet: Vec<Option<Vec3>>,
+    pub mu: f64,
+    pub friction: FrictionModel,
+    pub payload_kg: f64,
+    pub payload_position: Vec3,
+    pub terrain: [f64; 2],
+}
+
+/// A validated job, ready to run: everything the engine needs and nothing it must default.
+#[derive(Clone, Debug)]
+pub struct Plan {
+    pub name: String,
+    pub output: String,
+    pub seed: u64,
+    pub job_text: String,
+    /// The job in canonical JSON (sorted keys, no `output`): compared on resume.
+    pub canonical: serde_json::Value,
+    /// SHA-256 of the canonical job, the model hash, the engine and schema versions.
+    pub fingerprint: String,
+    pub model_name: String,
+    pub model: ModelDescription,
+    pub base_overrides: Overrides,
+    /// The model with the base overrides (limb names, validation).
+    pub base_model: RobotModel,
+    pub base: BaseStance,
+    pub points: Vec<Vec<(Param, Value)>>,
+    pub axes: Vec<Axis>,
+    /// Seeded horizontal trunk offsets, `None` without `[samples]`.
+    pub samples: Option<Vec<[f64; 2]>>,
+    pub analyses: Vec<Analysis>,
+    pub chunk_size: usize,
+    pub n_tasks: u64,
+    pub max_failed_fraction: f64,
+    /// Names of the job-specific parameter columns (override and foot-offset parameters).
+    pub extra_columns: Vec<String>,
+}
+
+/// A task's resolved inputs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TaskParams {
+    pub task_id: u64,
+    pub trunk: [f64; 6],
+    pub legs: Vec<usize>,
+    pub mu: f64,
+    pub friction: FrictionModel,
+    pub payload_kg: f64,
+    pub terrain: [f64; 2],
+    pub feet_offset: Vec<Vec3>,
+    pub overrides: Overrides,
+    /// Values of [`Plan::extra_columns`].
+    pub extra: Vec<f64>,
+    pub sample_id: Option<u32>,
+}
+
+fn err(file: &str, key: &str, msg: impl Into<String>) -> JobError {
+    JobError {
+        file: file.to_string(),
+        key: key.to_string(),
+        message: msg.into(),
+    }
+}
+
+fn num(file: &str, key: &str, v: &toml::Value) -> Result<f64, JobError> {
+    let x = match v {
+        toml::Value::Float(f) => *f,
+        toml::Value::Integer(i) => *i as f64,
+        other => {
+            return Err(err(
+                file,
+                key,
+                format!("expected a number, found {}", other.type_str()),
+            ))
+        }
+    };
+    if !x.is_finite() {
+        return Err(err(
+            file,
+            key,
+            format!("{x} is not finite; give a finite number"),
+        ));
+    }
+    Ok(x)
+}
+
+fn friction_of(file: &str, key: &str, name: &str, edges: usize) -> Result<FrictionModel, JobError> {
+    match name {
+        "pyramid_outer" => Ok(FrictionModel::PyramidOuter { edges }),
+        "pyramid_inner" => Ok(FrictionModel::PyramidInner { edges }),
+        "cone" => Ok(FrictionModel::Cone),
+        other => Err(err(file, key, format!("unknown friction model \"{other}\"; use \"pyramid_outer\", \"pyramid_inner\" or \"cone\""))),
+    }
+}
+
+fn friction_name(f: &FrictionModel) -> &'static str {
+    match f {
+        FrictionModel::PyramidOuter { .. } => "pyramid_outer",
+        FrictionModel::PyramidInner { .. } => "pyramid_inner",
+        FrictionModel::Cone => "cone",
+    }
+}
+
+/// The column name of a parameter (units in the name).
+pub fn column_of(param: &Param, model: &RobotModel) -> String {
+    let xyz = ["x", "y", "z"];
+    match param {
+        Param::PayloadKg => "payload_kg".into(),
+        Param::Mu => "mu".into(),
+        Param::Trunk(i) => [
+            "trunk_x_m",
+            "trunk_y_m",
+            "trunk_z_m",
+            "trunk_roll_rad",
+            "trunk_pitch_rad",
+            "trunk_yaw_rad",
+        ][*i]
+            .into(),
+        Param::Terrain(i) => ["terrain_roll_rad", "terrain_pitch_rad"][*i].into(),
+        Param::FeetOffset(i) => format!("feet_d{}_m", xyz[*i]),
+        Param::FootOffset(l, i) => format!("foot_{}_d{}_m", model.limbs[*l].name, xyz[*i]),
+        Param::Override(k, n) => match k {
+            OverrideKind::TorqueScale => format!("torque_scale_{n}"),
+            OverrideKind::TorqueMax => format!("torque_max_{n}_nm"),
+            OverrideKind::TorqueMin => format!("torque_min_{n}_nm"),
+            OverrideKind::LinkScale => format!("link_scale_{n}"),
+            OverrideKind::MassScale => format!("mass_scale_{n}"),
+        },
+        Param::Friction => "friction_model".into(),
+        Param::Legs => "stance_legs".into(),
+    }
+}
+
+/// Whether a parameter has its own job-specific column (the fixed columns cover the rest).
+fn is_extra(p: &Param) -> bool {
+    matches!(
+        p,
+        Param::FeetOffset(_) | Param::FootOffset(..) | Param::Override(..)
+    )
+}
+
+fn param_of(file: &str, at: &str, key: &str, model: &RobotModel) -> Result<Param, JobError> {
+    let trunk = [
+        "trunk.x",
+        "trunk.y",
+        "trunk.z",
+        "trunk.roll",
+        "trunk.pitch",
+        "trunk.yaw",
+    ];
+    if let Some(i) = trunk.iter().position(|t| *t == key) {
+        return Ok(Param::Trunk(i));
+    }
+    match key {
+        "payload_kg" => return Ok(Param::PayloadKg),
+        "mu" => return Ok(Param::Mu),
+        "friction" => return Ok(Param::Friction),
+        "legs" => return Ok(Param::Legs),
+        "terrain.roll" => return Ok(Param::Terrain(0)),
+        "terrain.pitch" => return Ok(Param::Terrain(1)),
+        "feet.dx" => return Ok(Param::FeetOffset(0)),
+        "feet.dy" => return Ok(Param::FeetOffset(1)),
+        "feet.dz" => return Ok(Param::FeetOffset(2)),
+        _ => {}
+    }
+    let parts: Vec<&str> = key.splitn(2, '.').collect();
+    if parts.len() == 2 {
+        let kind = match parts[0] {
+            "torque_scale" => Some(OverrideKind::TorqueScale),
+            "torque_max" => Some(OverrideKind::TorqueMax),
+            "torque_min" => Some(OverrideKind::TorqueMin),
+            "link_scale" => Some(OverrideKind::LinkScale),
+            "mass_scale" => Some(OverrideKind::MassScale),
+            _ => None,
+        };
+        if let Some(k) = kind {
+            return Ok(Param::Override(k, parts[1].to_string()));
+        }
+        if parts[0] == "feet" {
+            let sub: Vec<&str> = parts[1].split('.').collect();
+            if sub.len() == 2 {
+                let names: Vec<String> = model.limbs.iter().map(|l| l.name.clone()).collect();
+                let Some(l) = model.limb_index(sub[0]) else {
+                    return Err(err(
+                        file,
+                        at,
+                        format!("no limb \"{}\"{}", sub[0], did_you_mean(sub[0], &names)),
+                    ));
+                };
+                if let Some(i) = ["dx", "dy", "dz"].iter().position(|d| *d == sub[1]) {
+                    return Ok(Param::FootOffset(l, i));
+                }
+            }
+        }
+    }
+    let known = [
+        "payload_kg",
+        "mu",
+        "friction",
+        "legs",
+        "trunk.x",
+        "trunk.y",
+        "trunk.z",
+        "trunk.roll",
+        "trunk.pitch",
+        "trunk.yaw",
+        "terrain.roll",
+        "terrain.pitch",
+        "feet.dx",
+        "feet.dy",
+        "feet.dz",
+        "feet.<limb>.dx|dy|dz",
+        "torque_scale.<joint or class>",
+        "torque_max.<joint or class>",
+        "torque_min.<joint or class>",
+        "link_scale.<joint or class>",
+        "mass_scale.<link>",
+    ];
+    Err(err(
+        file,
+        at,
+        format!(
+            "unknown parameter \"{key}\"; use one of {}",
+            known.join(", ")
+        ),
+    ))
+}
+
+fn legs_of(
+    file: &str,
+    key: &str,
+    names: &[String],
+    model: &RobotModel,
+    base_feet: &[Option<Vec3>],
+) -> Result<Vec<usize>, JobError> {
+    if names.is_empty() {
+        return Err(err(file, key, "no stance legs; give at least one"));
+    }
+    let limb_names: Vec<String> = model.limbs.iter().map(|l| l.name.clone()).collect();
+    let mut out = Vec::new();
+    for n in names {
+        let Some(l) = model.limb_index(n) else {
+            return Err(err(
+                file,
+                key,
+                format!(
+                    "no limb \"{n}\" in model \"{}\"{}; its limbs are {:?}",
+                    model.name,
+                    did_you_mean(n, &limb_names),
+                    limb_names
+                ),
+            ));
+        };
+        if out.contains(&l) {
+            return Err(err(file, key, format!("limb \"{n}\" listed twice")));
+        }
+        if base_feet[l].is_none() {
+            return Err(err(
+                file,
+                key,
+                format!("limb \"{n}\" has no foothold; add it to [stance.feet]"),
+            ));
+        }
+        out.push(l);
+    }
+    Ok(out)
+}
+
+fn value_of(
+    file: &str,
+    key: &str,
+    p: &Param,
+    v: &toml::Value,
+    model: &RobotModel,
+    base: &BaseStance,
+    edges: usize,
+) -> Result<Value, JobError> {
+    match p {
+        Param::Friction => match v {
+            toml::Value::String(s) => Ok(Value::Friction(friction_of(file, key, s, edges)?)),
+            other => Err(err(
+                file,
+                key,
+                format!("expected a friction model name, found {}", other.type_str()),
+            )),
+        },
+        Param::Legs => match v {
+            toml::Value::Array(a) => {
+                let names: Result<Vec<String>, JobError> = a
+                    .iter()
+                    .map(|x| {
+                        x.as_str()
+                            .map(str::to_string)
+                            .ok_or_else(|| err(file, key, "each value is a list of limb names"))
+                    })
+                    .collect();
+                Ok(Value::Legs(legs_of(file, key, &names?, model, &base.feet)?))
+            }
+            other => Err(err(
+                file,
+                key,
+                format!("expected a list of limb names, found {}", other.type_str()),
+            )),
+        },
+        _ => {
+            let x = num(file, key, v)?;
+            match p {
+                Param::Mu if x < 0.0 => {
+                    Err(err(file, key, format!("μ = {x} is negative; give μ ≥ 0")))
+                }
+                Param::PayloadKg if x < 0.0 => {
+                    Err(err(file, key, format!("payload {x} kg is negative")))
+                }
+                Param::Override(
+                    OverrideKind::TorqueScale | OverrideKind::LinkScale | OverrideKind::MassScale,
+                    _,
+                ) if x < 0.0 => Err(err(
+                    file,
+                    key,
+                    format!("factor {x} is negative; give a factor ≥ 0"),
+                )),
+                _ => Ok(Value::Num(x)),
+            }
+        }
+    }
+}
+
+fn set_override(o: &mut Overrides, k: OverrideKind, name: &str, x: f64) {
+    let t = match k {
+        OverrideKind::TorqueScale => &mut o.torque_scale,
+        OverrideKind::TorqueMax => &mut o.torque_max,
+        OverrideKind::TorqueMin => &mut o.torque_min,
+        OverrideKind::LinkScale => &mut o.link_scale,
+        OverrideKind::MassScale => &mut o.mass_scale,
+    };
+    t.insert(name.to_string(), x);
+}
+
+/// A deterministic generator (SplitMix64) for the seeded samples: no global state, the same
+/// sequence on every platform.
+pub struct SplitMix64(pub u64);
+impl SplitMix64 {
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in `[lo, hi)`.
+    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * ((self.next_u64() >> 11) as f64 / (1u64 << 53) as f64)
+    }
+}
+
+fn analysis_of(file: &str, i: usize, a: &AnalysisSpec) -> Result<Analysis, JobError> {
+    let key = |k: &str| format!("analysis[{i}].{k}");
+    let kind = match a.kind.as_str() {
+        "friction" => RegionKind::Friction,
+        "actuation" => RegionKind::Actuation,
+        "feasible" => RegionKind::Feasible,
+        "global_region" | "volume" | "wrench_polytope" | "limit_cycle" => {
+            return Err(err(file, &key("kind"), format!("\"{}\" analyses are not implemented in this version; use \"friction\", \"actuation\" or \"feasible\"", a.kind)))
+        }
+        other => return Err(err(file, &key("kind"), format!("unknown analysis \"{other}\"; use \"friction\", \"actuation\" or \"feasible\""))),
+    };
+    let mut config = RegionConfig::default();
+    let d = ProjectionConfig::default();
+    if let Some(t) = &a.tolerance {
+        let nonneg = |k: &str, v: Option<f64>, dflt: f64| match v {
+            None => Ok(dflt),
+            Some(x) if x.is_finite() && x >= 0.0 => Ok(x),
+            Some(x) => Err(err(
+                file,
+                &key(&format!("tolerance.{k}")),
+                format!("{x} must be a non-negative number"),
+            )),
+        };
+        config.projection.area_abs = nonneg("area", t.area, d.area_abs)?;
+        config.projection.area_rel = nonneg("area_rel", t.area_rel, d.area_rel)?;
+        config.projection.distance = nonneg("distance", t.distance, d.distance)?;
+        config.projection.max_solves = t.max_solves.unwrap_or(d.max_solves);
+        if config.projection.max_solves < 3 {
+            return Err(err(
+                file,
+                &key("tolerance.max_solves"),
+                "must be at least 3",
+            ));
+        }
+    }
+    config.backend = match a.solver.as_deref() {
+        None | Some("auto") => Backend::Auto,
+        Some("clarabel") => Backend::Clarabel,
+        Some(other) => {
+            return Err(err(
+                file,
+                &key("solver"),
+                format!("unknown solver \"{other}\"; use \"auto\" or \"clarabel\""),
+            ))
+        }
+    };
+    Ok(Analysis { kind, config })
+}
+
+fn toml_to_json(v: &toml::Value) -> serde_json::Value {
+    match v {
+        toml::Value::String(s) => serde_json::json!(s),
+        toml::Value::Integer(i) => serde_json::json!(i),
+        toml::Value::Float(f) => serde_json::json!(f),
+        toml::Value::Boolean(b) => serde_json::json!(b),
+        toml::Value::Datetime(d) => serde_json::json!(d.to_string()),
+        toml::Value::Array(a) => serde_json::Value::Array(a.iter().map(toml_to_json).collect()),
+        toml::Value::Table(t) => serde_json::Value::Object(
+            t.iter()
+                .map(|(k, v)| (k.clone(), toml_to_json(v)))
+                .collect(),
+        ),
+    }
+}
+
+/// Parses and validates a job. `file` names it in errors; `models` resolves the model.
+pub fn resolve(
+    text: &str,
+    file: &str,
+    default_name: &str,
+    models: &dyn ModelSource,
+) -> Result<Plan, JobError> {
+    let raw: toml::Table = toml::from_str(text).map_err(|e| {
+        let line = e
+            .span()
+            .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
+        err(
+            &format!("{file}{}", line.map_or(String::new(), |l| format!(":{l}"))),
+            "",
+            format!("{}; fix the TOML syntax", e.message().trim()),
+        )
+    })?;
+    let spec: JobSpec =
+        serde_path_to_error::deserialize(toml::Value::Table(raw.clone())).map_err(|e| {
+            let path = e.path().to_string();
+            let inner = e.into_inner().to_string();
+            let hint = if inner.contains("unknown field") {
+                "; remove it or fix its spelling"
+            } else {
+                ""
+            };
+            err(
+                file,
+                if path == "." { "" } else { &path },
+                format!("{}{hint}", inner.trim()),
+            )
+        })?;
+    if spec.schema_version != JOB_SCHEMA_VERSION {
+        return Err(err(
+            file,
+            "schema_version",
+            format!(
+                "this engine reads schema_version = {JOB_SCHEMA_VERSION}, the job says {}",
+                spec.schema_version
+            ),
+        ));
+    }
+    let name = spec
+        .name
+        .clone()
+        .unwrap_or_else(|| default_name.to_string());
+    if name.is_empty() || name.contains('/') {
+        return Err(err(file, "name", "give a non-empty name without '/'"));
+    }
+    let model = models
+        .describe(&spec.model.name)
+        .map_err(|e| err(file, &format!("model.name ({})", e.path), e.message))?;
+    let base_overrides = spec.model.overrides.clone().unwrap_or_default();
+    let base_model = model
+        .build(&base_overrides)
+        .map_err(|e| err(file, "model.overrides", e.to_string()))?;
+    // The nominal stance.
+    let st = &spec.stance;
+    let at = |k: &str| format!("stance.{k}");
+    let mut trunk = [0.0; 6];
+    for i in 0..3 {
+        trunk[i] = st.trunk_position[i];
+    }
+    let rpy = st.trunk_rpy.unwrap_or([0.0; 3]);
+    for i in 0..3 {
+        trunk[3 + i] = rpy[i];
+    }
+    if trunk.iter().any(|x| !x.is_finite()) {
+        return Err(err(file, &at("trunk_position"), "must be finite"));
+    }
+    let limb_names: Vec<String> = base_model.limbs.iter().map(|l| l.name.clone()).collect();
+    let mut feet = vec![None; base_model.limbs.len()];
+    for (l, p) in &st.feet {
+        let Some(i) = base_model.limb_index(l) else {
+            return Err(err(
+                file,
+                &format!("stance.feet.{l}"),
+                format!(
+                    "no limb \"{l}\" in model \"{}\"{}",
+                    base_model.name,
+                    did_you_mean(l, &limb_names)
+                ),
+            ));
+        };
+        if p.iter().any(|x| !x.is_finite()) {
+            return Err(err(file, &format!("stance.feet.{l}"), "must be finite"));
+        }
+        feet[i] = Some(*p);
+    }
+    if !(st.mu.is_finite() && st.mu >= 0.0) {
+        return Err(err(
+            file,
+            &at("mu"),
+            format!("μ = {} is negative or not finite; give μ ≥ 0", st.mu),
+        ));
+    }
+    let edges = st.friction_edges.unwrap_or(4);
+    if edges < 3 {
+        return Err(err(
+            file,
+            &at("friction_edges"),
+            "a pyramid needs at least 3 edges",
+        ));
+    }
+    let friction = friction_of(
+        file,
+        &at("friction"),
+        st.friction.as_deref().unwrap_or("pyramid_outer"),
+        edges,
+    )?;
+    let payload_kg = st.payload_kg.unwrap_or(0.0);
+    if !(payload_kg.is_finite() && payload_kg >= 0.0) {
+        return Err(err(file, &at("payload_kg"), "must be a non-negative mass"));
+    }
+    let mut base = BaseStance {
+        trunk,
+        legs: Vec::new(),
+        feet,
+        mu: st.mu,
+        friction,
+        payload_kg,
+        payload_position: st.payload_position.unwrap_or([0.0; 3]),
+        terrain: [
+            st.terrain_roll.unwrap_or(0.0),
+            st.terrain_pitch.unwrap_or(0.0),
+        ],
+    };
+    base.legs = legs_of(file, &at("legs"), &st.legs, &base_model, &base.feet)?;
+    // Axes, points, samples.
+    let mut axes = Vec::new();
+    for (k, v) in &spec.axes {
+        let key = format!("axes.\"{k}\"");
+        let param = param_of(file, &key, k, &base_model)?;
+        let toml::Value::Array(vals) = v else {
+            return Err(err(
+                file,
+                &key,
+                format!("an axis is a list of values, found {}", v.type_str()),
+            ));
+        };
+        if vals.is_empty() {
+            return Err(err(file, &key, "empty axis: give at least one value"));
+        }
+        let values = vals
+            .iter()
+            .enumerate()
+            .map(|(i, x)| {
+                value_of(
+                    file,
+                    &format!("{key}[{i}]"),
+                    &param,
+                    x,
+                    &base_model,
+                    &base,
+                    edges,
+                )
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        axes.push(Axis {
+            key: k.clone(),
+            param,
+            values,
+        });
+    }
+    let mut points = Vec::new();
+    for (i, pt) in spec.points.iter().enumerate() {
+        let mut set = Vec::new();
+        for (k, v) in pt {
+            let key = format!("points[{i}].\"{k}\"");
+            let param = param_of(file, &key, k, &base_model)?;
+            if axes.iter().any(|a| a.param == param) {
+                return Err(err(
+                    file,
+                    &key,
+                    format!("\"{k}\" is also an axis; set it in one place"),
+                ));
+            }
+            set.push((
+                param.clone(),
+                value_of(file, &key, &param, v, &base_model, &base, edges)?,
+            ));
+        }
+        points.push(set);
+    }
+    if points.is_empty() {
+        points.push(Vec::new());
+    }
+    let seed = spec.seed.unwrap_or(0);
+    let samples: Option<Vec<[f64; 2]>> = match &spec.samples {
+        None => None,
+        Some(s) => {
+            if s.n == 0 {
+                return Err(err(file, "samples.n", "give at least one sample"));
+            }
+            if !(s.x[0] <= s.x[1] && s.y[0] <= s.y[1])
+                || s.x.iter().chain(&s.y).any(|v| !v.is_finite())
+            {
+                return Err(err(
+                    file,
+                    "samples",
+                    "x and y are [low, high] ranges (m) with low ≤ high",
+                ));
+            }
+            let mut rng = SplitMix64(s.seed.unwrap_or(seed));
+            Some(
+                (0..s.n)
+                    .map(|_| [rng.uniform(s.x[0], s.x[1]), rng.uniform(s.y[0], s.y[1])])
+                    .collect(),
+            )
+        }
+    };
+    if spec.analyses.is_empty() {
+        return Err(err(file, "analysis", "no analysis: add at least one [[analysis]] with kind = \"feasible\" (or friction, actuation)"));
+    }
+    let analyses = spec
+        .analyses
+        .iter()
+        .enumerate()
+        .map(|(i, a)| analysis_of(file, i, a))
+        .collect::<Result<Vec<_>, _>>()?;
+    // Every override value must build: validate each one alone on top of the base.
+    let mut extra_params: Vec<Param> = Vec::new();
+    for a in &axes {
+        if is_extra(&a.param) && !extra_params.contains(&a.param) {
+            extra_params.push(a.param.clone());
+        }
+    }
+    for p in points.iter().flatten() {
+        if is_extra(&p.0) && !extra_params.contains(&p.0) {
+            extra_params.push(p.0.clone());
+        }
+    }
+    let check_override = |key: &str, p: &Param, v: &Value| -> Result<(), JobError> {
+        if let (Param::Override(k, n), Value::Num(x)) = (p, v) {
+            let mut o = base_overrides.clone();
+            set_override(&mut o, *k, n, *x);
+            model.build(&o).map_err(|e| err(file, key, e.message))?;
+        }
+        Ok(())
+    };
+    for a in &axes {
+        for v in &a.values {
+            check_override(&format!("axes.\"{}\"", a.key), &a.param, v)?;
+        }
+    }
+    for (i, pt) in points.iter().enumerate() {
+        for (p, v) in pt {
+            check_override(&format!("points[{i}]"), p, v)?;
+        }
+    }
+    let run = spec.run.clone();
+    let max_tasks = run
+        .as_ref()
+        .and_then(|r| r.max_tasks)
+        .unwrap_or(DEFAULT_MAX_TASKS);
+    let mut n_tasks: u64 = points.len() as u64;
+    let mut sizes = vec![format!("{} point(s)", points.len())];
+    for a in &axes {
+        n_tasks = n_tasks.saturating_mul(a.values.len() as u64);
+        sizes.push(format!("{} × {}", a.key, a.values.len()));
+    }
+    if let Some(s) = &samples {
+        n_tasks = n_tasks.saturating_mul(s.len() as u64);
+        sizes.push(format!("samples × {}", s.len()));
+    }
+    if n_tasks > max_tasks {
+        return Err(err(file, "axes", format!("the grid has {n_tasks} tasks ({}), more than run.max_tasks = {max_tasks}; shrink the axes or raise run.max_tasks", sizes.join(", "))));
+    }
+    let chunk_size = run.as_ref().and_then(|r| r.chunk_size).unwrap_or(64);
+    if chunk_size == 0 {
+        return Err(err(file, "run.chunk_size", "must be at least 1"));
+    }
+    let max_failed_fraction = run
+        .as_ref()
+        .and_then(|r| r.max_failed_fraction)
+        .unwrap_or(0.01);
+    if !(0.0..=1.0).contains(&max_failed_fraction) {
+        return Err(err(
+            file,
+            "run.max_failed_fraction",
+            "must be between 0 and 1",
+        ));
+    }
+    let output = spec.output.clone().unwrap_or_else(|| format!("out/{name}"));
+    // Canonical form and fingerprint.
+    let mut canonical = toml_to_json(&toml::Value::Table(raw));
+    if let Some(o) = canonical.as_object_mut() {
+        o.remove("output");
+        if let Some(r) = o.get_mut("run").and_then(|r| r.as_object_mut()) {
+            r.remove("max_failed_fraction");
+        }
+    }
+    let fingerprint = {
+        use sha2::{Digest, Sha256};
+        let mut h = Sha256::new();
+        h.update(serde_json::to_string(&canonical).unwrap().as_bytes());
+        h.update(model.hash.as_bytes());
+        h.update(env!("CARGO_PKG_VERSION").as_bytes());
+        h.update(OUTPUT_SCHEMA_VERSION.to_le_bytes());
+        h.finalize()
+            .iter()
+            .map(|b| format!("{b:02x}"))
+            .collect::<String>()
+    };
+    let extra_columns = extra_params
+        .iter()
+        .map(|p| column_of(p, &base_model))
+        .collect();
+    Ok(Plan {
+        name,
+        output,
+        seed,
+        job_text: text.to_string(),
+        canonical,
+        fingerprint,
+        model_name: base_model.name.clone(),
+        model,
+        base_overrides,
+        base_model,
+        base,
+        points,
+        axes,
+        samples,
+        analyses,
+        chunk_size,
+        n_tasks,
+        max_failed_fraction,
+        extra_columns,
+    })
+}
+
+impl Plan {
+    pub fn n_chunks(&self) -> u64 {
+        self.n_tasks.div_ceil(self.chunk_size as u64)
+    }
+    /// Task ids of chunk `c`.
+    pub fn chunk_range(&self, c: u64) -> std::ops::Range<u64> {
+        let lo = c * self.chunk_size as u64;
+        lo..(lo + self.chunk_size as u64).min(self.n_tasks)
+    }
+    /// The block of chunks of shard `i` of `n`.
+    pub fn shard_chunks(&self, i: u64, n: u64) -> std::ops::Range<u64> {
+        let c = self.n_chunks();
+        (i * c / n)..((i + 1) * c / n)
+    }
+    /// The fingerprint of a chunk: the job's and the chunk's task range.
+    pub fn chunk_fingerprint(&self, c: u64) -> String {
+        use sha2::{Digest, Sha256};
+        let r = self.chunk_range(c);
+        let mut h = Sha256::new();
+        h.update(self.fingerprint.as_bytes());
+        h.update(c.to_le_bytes());
+        h.update(r.start.to_le_bytes());
+        h.update(r.end.to_le_bytes());
+        h.finalize()
+            .iter()
+            .take(16)
+            .map(|b| format!("{b:02x}"))
+            .collect()
+    }
+
+    /// The inputs of task `t`.
+    pub fn task(&self, t: u64) -> TaskParams {
+        let mut rem = t;
+        let n_s = self.samples.as_ref().map_or(1, |s| s.len() as u64);
+        let s_idx = rem % n_s;
+        rem /= n_s;
+        let mut idx = vec![0usize; self.axes.len()];
+        for (k, a) in self.axes.iter().enumerate().rev() {
+            let n = a.values.len() as u64;
+            idx[k] = (rem % n) as usize;
+            rem /= n;
+        }
+        let p_idx = rem as usize;
+        let b = &self.base;
+        let mut tp = TaskParams {
+            task_id: t,
+            trunk: b.trunk,
+            legs: b.legs.clone(),
+            mu: b.mu,
+            friction: b.friction,
+            payload_kg: b.payload_kg,
+            terrain: b.terrain,
+            feet_offset: vec![[0.0; 3]; self.base_model.limbs.len()],
+            overrides: self.base_overrides.clone(),
+            extra: Vec::new(),
+            sample_id: None,
+        };
+        let mut extra: BTreeMap<String, f64> = BTreeMap::new();
+        let sets = self.points[p_idx].iter().cloned().chain(
+            self.axes
+                .iter()
+                .zip(&idx)
+                .map(|(a, &i)| (a.param.clone(), a.values[i].clone())),
+        );
+        let mut feet_all = [0.0; 3];
+        for (p, v) in sets {
+            let x = if let Value::Num(x) = v { x } else { f64::NAN };
+            match (&p, v) {
+                (Param::PayloadKg, _) => tp.payload_kg = x,
+                (Param::Mu, _) => tp.mu = x,
+                (Param::Trunk(i), _) => tp.trunk[*i] = x,
+                (Param::Terrain(i), _) => tp.terrain[*i] = x,
+                (Param::FeetOffset(i), _) => feet_all[*i] = x,
+                (Param::FootOffset(l, i), _) => tp.feet_offset[*l][*i] += x,
+                (Param::Override(k, n), _) => set_override(&mut tp.overrides, *k, n, x),
+                (Param::Friction, Value::Friction(f)) => tp.friction = f,
+                (Param::Legs, Value::Legs(l)) => tp.legs = l,
+                _ => {}
+            }
+            if is_extra(&p) {
+                extra.insert(column_of(&p, &self.base_model), x);
+            }
+        }
+        for off in &mut tp.feet_offset {
+            for i in 0..3 {
+                off[i] += feet_all[i];
+            }
+        }
+        if let Some(s) = &self.samples {
+            tp.trunk[0] += s[s_idx as usize][0];
+            tp.trunk[1] += s[s_idx as usize][1];
+            tp.sample_id = Some(s_idx as u32);
+        }
+        tp.extra = self
+            .extra_columns
+            .iter()
+            .map(|c| extra.get(c).copied().unwrap_or(f64::NAN))
+            .collect();
+        tp
+    }
+
+    /// The model-based stance of a task (footholds offset, normals tilted by the terrain).
+    pub fn stance_spec(&self, tp: &TaskParams) -> ModelStanceSpec {
+        let tilt = Rotation3::from_euler_angles(tp.terrain[0], tp.terrain[1], 0.0);
+        let n = tilt * nalgebra::Vector3::z();
+        ModelStanceSpec {
+            trunk: TrunkPose {
+                position: [tp.trunk[0], tp.trunk[1], tp.trunk[2]],
+                rpy: [tp.trunk[3], tp.trunk[4], tp.trunk[5]],
+            },
+            contacts: tp
+                .legs
+                .iter()
+                .map(|&l| {
+                    let f = self.base.feet[l].expect("validated: stance legs have footholds");
+                    let o = tp.feet_offset[l];
+                    LimbContact {
+                        limb: l,
+                        position: [f[0] + o[0], f[1] + o[1], f[2] + o[2]],
+                        normal: [n.x, n.y, n.z],
+                        mu: tp.mu,
+                        kind: ContactKind::Unilateral,
+                        max_normal_force: None,
+                    }
+                })
+                .collect(),
+            payload: (tp.payload_kg > 0.0).then_some(Payload {
+                mass: tp.payload_kg,
+                position: self.base.payload_position,
+            }),
+            gravity: [0.0, 0.0, -STANDARD_GRAVITY],
+            external_force: [0.0; 3],
+            external_torque: [0.0; 3],
+            friction: tp.friction,
+        }
+    }
+
+    /// Stance legs as text, e.g. `"lf,rf,lh"`.
+    pub fn legs_text(&self, legs: &[usize]) -> String {
+        legs.iter()
+            .map(|&l| self.base_model.limbs[l].name.as_str())
+            .collect::<Vec<_>>()
+            .join(",")
+    }
+
+    pub fn friction_text(f: &FrictionModel) -> &'static str {
+        friction_name(f)
+    }
+
+    /// The human-readable plan (`legfeas plan`).
+    pub fn describe(&self) -> String {
+        let mut s = String::new();
+        s.push_str(&format!("job        {}\n", self.name));
+        s.push_str(&format!(
+            "model      {} ({}, sha256 {})\n",
+            self.model_name,
+            self.model.file,
+            &self.model.hash[..16]
+        ));
+        s.push_str(&format!(
+            "stance     legs {}, μ {}, friction {}, trunk {:?}\n",
+            self.legs_text(&self.base.legs),
+            self.base.mu,
+            friction_name(&self.base.friction),
+            self.base.trunk
+        ));
+        s.push_str(&format!("points     {}\n", self.points.len()));
+        for a in &self.axes {
+            s.push_str(&format!(
+                "axis       {} × {}  (column {})\n",
+                a.key,
+                a.values.len(),
+                column_of(&a.param, &self.base_model)
+            ));
+        }
+        if let Some(smp) = &self.samples {
+            s.push_str(&format!(
+                "samples    {} trunk offsets (seeded)\n",
+                smp.len()
+            ));
+        }
+        for a in &self.analyses {
+            let p = &a.config.projection;
+            s.push_str(&format!(
+                "analysis   {} (area {:e} m², area_rel {:e}, distance {:e} m, max_solves {}, solver {:?})\n",
+                a.kind.name(), p.area_abs, p.area_rel, p.distance, p.max_solves, a.config.backend
+            ));
+        }
+        s.push_str(&format!(
+            "tasks      {} ({} rows per task)\n",
+            self.n_tasks,
+            self.analyses.len()
+        ));
+        s.push_str(&format!(
+            "chunks     {} of {} tasks\n",
+            self.n_chunks(),
+            self.chunk_size
+        ));
+        s.push_str(&format!("output     {}/regions/\n", self.output));
+        s.push_str(&format!("fingerprint {}\n", &self.fingerprint[..16]));
+        s
+    }
+}
+
+/// Paths where two canonical jobs differ, with both values (for "the job changed" errors).
+pub fn differences(old: &serde_json::Value, new: &serde_json::Value) -> Vec<String> {
+    fn walk(path: &str, a: &serde_json::Value, b: &serde_json::Value, out: &mut Vec<String>) {
+        match (a, b) {
+            (serde_json::Value::Object(x), serde_json::Value::Object(y)) => {
+                let keys: std::collections::BTreeSet<&String> = x.keys().chain(y.keys()).collect();
+                for k in keys {
+                    let p = if path.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{path}.{k}")
+                    };
+                    match (x.get(k), y.get(k)) {
+                        (Some(u), Some(v)) => walk(&p, u, v, out),
+                        (Some(u), None) => out.push(format!("{p} removed (was {u})")),
+                        (None, Some(v)) => out.push(format!("{p} added ({v})")),
+                        (None, None) => {}
+                    }
+                }
+            }
+            _ if a != b => out.push(format!("{path} changed from {a} to {b}")),
+            _ => {}
+        }
+    }
+    let mut out = Vec::new();
+    walk("", old, new, &mut out);
+    out
+}

@@ -1,0 +1,85 @@
+//! Layer 6 (job) — the job file (TOML) mirrored one to one: `deny_unknown_fields`,
+//! `Option` for optional keys. Only [`super::plan::resolve`] applies defaults.
+
+use crate::robot::Overrides;
+use serde::Deserialize;
+use std::collections::BTreeMap;
+
+/// The schema version this engine reads.
+pub const JOB_SCHEMA_VERSION: u32 = 1;
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JobSpec {
+    pub schema_version: u32,
+    pub name: Option<String>,
+    pub output: Option<String>,
+    pub seed: Option<u64>,
+    pub model: ModelSpec,
+    pub stance: StanceSpec,
+    #[serde(default)]
+    pub axes: BTreeMap<String, toml::Value>,
+    #[serde(default)]
+    pub points: Vec<BTreeMap<String, toml::Value>>,
+    pub samples: Option<SamplesSpec>,
+    #[serde(rename = "analysis", default)]
+    pub analyses: Vec<AnalysisSpec>,
+    pub run: Option<RunSpec>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelSpec {
+    pub name: String,
+    pub overrides: Option<Overrides>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StanceSpec {
+    pub trunk_position: [f64; 3],
+    pub trunk_rpy: Option<[f64; 3]>,
+    pub legs: Vec<String>,
+    pub feet: BTreeMap<String, [f64; 3]>,
+    pub mu: f64,
+    pub friction: Option<String>,
+    pub friction_edges: Option<usize>,
+    pub payload_kg: Option<f64>,
+    pub payload_position: Option<[f64; 3]>,
+    pub terrain_roll: Option<f64>,
+    pub terrain_pitch: Option<f64>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SamplesSpec {
+    pub n: usize,
+    pub x: [f64; 2],
+    pub y: [f64; 2],
+    pub seed: Option<u64>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AnalysisSpec {
+    pub kind: String,
+    pub tolerance: Option<ToleranceSpec>,
+    pub solver: Option<String>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ToleranceSpec {
+    pub area: Option<f64>,
+    pub area_rel: Option<f64>,
+    pub distance: Option<f64>,
+    pub max_solves: Option<usize>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunSpec {
+    pub chunk_size: Option<usize>,
+    pub max_tasks: Option<u64>,
+    pub max_failed_fraction: Option<f64>,
+}

@@ -1,0 +1,321 @@
+//! Layer 8 (store, edge) — may use: everything below, arrow, parquet, serde_json, `std::fs`.
+//!
+//! The output dataset of a job (SPEC §3):
+//!
+//! ```text
+//! <output>/job.json                      the canonical job, its fingerprint (what resume compares)
+//! <output>/job.toml                      the job file as given
+//! <output>/regions/part-<chunk>.parquet  one part per chunk, one fixed schema ([`schema`])
+//! <output>/manifest/shard-<i>-of-<n>.jsonl  one line per finished chunk, per shard
+//! <output>/.staging/shard-<i>-of-<n>/     part files being written (outside the scanned tree)
+//! <output>/.lock/shard-<i>-of-<n>         "pid host" of the run holding the shard
+//! ```
+//!
+//! A part is written under `.staging`, synced, renamed into `regions/` and only then recorded
+//! in the manifest (also synced), so a reader never sees a partial file and a chunk counts as
+//! finished only when both its part and its manifest line exist with the right fingerprint.
+//! A kill at any moment leaves at worst a stray staging file (deleted at the next start) or a
+//! part without a manifest line (recomputed, and renamed over with identical content).
+
+pub mod schema;
+
+use crate::exec::{ChunkSink, RegionRecord};
+use crate::job::plan::{differences, OUTPUT_SCHEMA_VERSION};
+use crate::job::Plan;
+use parquet::arrow::ArrowWriter;
+use parquet::basic::{Compression, ZstdLevel};
+use parquet::file::metadata::KeyValue;
+use parquet::file::properties::WriterProperties;
+use std::collections::BTreeMap;
+use std::fs::{self, File, OpenOptions};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// A problem with the output directory or a write: the path and what to do.
+#[derive(Debug, thiserror::Error)]
+#[error("{path}: {message}")]
+pub struct StoreError {
+    pub path: String,
+    pub message: String,
+}
+
+fn serr(path: &Path, message: impl Into<String>) -> StoreError {
+    StoreError {
+        path: path.display().to_string(),
+        message: message.into(),
+    }
+}
+
+/// The shard a run covers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    pub index: u64,
+    pub count: u64,
+}
+
+impl Shard {
+    pub fn tag(&self) -> String {
+        format!("shard-{}-of-{}", self.index, self.count)
+    }
+}
+
+/// An open output dataset for one shard of one plan.
+pub struct Dataset {
+    pub root: PathBuf,
+    shard: Shard,
+    staging: PathBuf,
+    lock: PathBuf,
+    manifest: Mutex<File>,
+    props: WriterProperties,
+    plan_fingerprints: Vec<String>,
+    schema: std::sync::Arc<arrow_schema::Schema>,
+    extra_columns: Vec<String>,
+    model_name: String,
+}
+
+fn fsync_dir(p: &Path) {
+    if let Ok(d) = File::open(p) {
+        let _ = d.sync_all();
+    }
+}
+
+fn hostname() -> String {
+    fs::read_to_string("/proc/sys/kernel/hostname")
+        .map(|s| s.trim().to_string())
+        .unwrap_or_default()
+}
+
+/// Reads the finished chunks of every shard's manifest: chunk → fingerprint. A torn last
+/// line (a kill during the append) is ignored.
+pub fn finished_chunks(root: &Path) -> BTreeMap<u64, String> {
+    let mut done = BTreeMap::new();
+    let Ok(entries) = fs::read_dir(root.join("manifest")) else {
+        return done;
+    };
+    let mut files: Vec<PathBuf> = entries.filter_map(|e| e.ok().map(|e| e.path())).collect();
+    files.sort();
+    for f in files {
+        let Ok(text) = fs::read_to_string(&f) else {
+            continue;
+        };
+        for line in text.lines() {
+            if let Ok(v) = serde_json::from_str::<serde_json::Value>(line) {
+                if let (Some(c), Some(fp)) = (v["chunk"].as_u64(), v["fingerprint"].as_str()) {
+                    done.insert(c, fp.to_string());
+                }
+            }
+        }
+    }
+    done
+}
+
+pub fn part_path(root: &Path, chunk: u64) -> PathBuf {
+    root.join("regions")
+        .join(format!("part-{chunk:07}.parquet"))
+}
+
+impl Dataset {
+    /// Opens (or creates) the output of `plan` for `shard`. Refuses, before touching anything,
+    /// a directory that holds another job's results (naming the differences) or files that are
+    /// not a legfeas output, unless `restart` (which deletes the previous results of this
+    /// output). Takes the shard's lock.
+    pub fn open(
+        plan: &Plan,
+        root: &Path,
+        shard: Shard,
+        restart: bool,
+    ) -> Result<Dataset, StoreError> {
+        let job_json = root.join("job.json");
+        if root.exists() {
+            let nonempty = fs::read_dir(root)
+                .map(|mut d| d.next().is_some())
+                .unwrap_or(false);
+            if job_json.exists() {
+                let old: serde_json::Value = fs::read_to_string(&job_json)
+                    .ok()
+                    .and_then(|t| serde_json::from_str(&t).ok())
+                    .ok_or_else(|| serr(&job_json, "unreadable; it is not a legfeas output (choose another output, or remove it)"))?;
+                if old["fingerprint"].as_str() != Some(plan.fingerprint.as_str()) {
+                    if !restart {
+                        let mut diff = differences(&old["job"], &plan.canonical);
+                        if diff.is_empty() {
+                            diff.push(
+                                "the model files, the engine version or the output schema changed"
+                                    .into(),
+                            );
+                        }
+                        return Err(serr(
+                            root,
+                            format!(
+                                "holds the results of another job ({}); run with --restart to replace them, or choose another output",
+                                diff.join("; ")
+                            ),
+                        ));
+                    }
+                    for d in ["regions", "manifest", ".staging"] {
+                        let _ = fs::remove_dir_all(root.join(d));
+                    }
+                    let _ = fs::remove_file(&job_json);
+                }
+            } else if nonempty {
+                return Err(serr(
+                    root,
+                    "exists and is not a legfeas output (no job.json); choose another output",
+                ));
+            }
+        }
+        for d in ["regions", "manifest", ".staging", ".lock"] {
+            fs::create_dir_all(root.join(d))
+                .map_err(|e| serr(&root.join(d), format!("cannot create: {e}")))?;
+        }
+        // The lock of this shard.
+        let lock = root.join(".lock").join(shard.tag());
+        let me = format!("{} {}", std::process::id(), hostname());
+        match OpenOptions::new().write(true).create_new(true).open(&lock) {
+            Ok(mut f) => {
+                let _ = f.write_all(me.as_bytes());
+            }
+            Err(_) => {
+                let held = fs::read_to_string(&lock).unwrap_or_default();
+                let mut it = held.split_whitespace();
+                let pid = it.next().unwrap_or("");
+                let host = it.next().unwrap_or("");
+                let alive = host == hostname()
+                    && !pid.is_empty()
+                    && Path::new(&format!("/proc/{pid}")).exists();
+                if alive || host != hostname() {
+                    return Err(serr(
+                        &lock,
+                        format!("{} of this output is held by another run (pid {pid} on {host}); wait for it, or delete the lock if no run is active", shard.tag()),
+                    ));
+                }
+                fs::write(&lock, me.as_bytes())
+                    .map_err(|e| serr(&lock, format!("cannot take the lock: {e}")))?;
+            }
+        }
+        if !job_json.exists() {
+            let v = serde_json::json!({
+                "name": plan.name,
+                "fingerprint": plan.fingerprint,
+                "engine_version": env!("CARGO_PKG_VERSION"),
+                "schema_version": OUTPUT_SCHEMA_VERSION,
+                "job": plan.canonical,
+            });
+            write_atomic(
+                &job_json,
+                serde_json::to_string_pretty(&v).unwrap().as_bytes(),
+            )?;
+            write_atomic(&root.join("job.toml"), plan.job_text.as_bytes())?;
+        }
+        // Stray staging files of this shard (a kill during a write).
+        let staging = root.join(".staging").join(shard.tag());
+        let _ = fs::remove_dir_all(&staging);
+        fs::create_dir_all(&staging).map_err(|e| serr(&staging, format!("cannot create: {e}")))?;
+        let mpath = root.join("manifest").join(format!("{}.jsonl", shard.tag()));
+        let manifest = OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&mpath)
+            .map_err(|e| serr(&mpath, format!("cannot open: {e}")))?;
+        let meta = vec![
+            KeyValue::new("legfeas.job".into(), plan.job_text.clone()),
+            KeyValue::new(
+                "legfeas.engine_version".into(),
+                env!("CARGO_PKG_VERSION").to_string(),
+            ),
+            KeyValue::new(
+                "legfeas.schema_version".into(),
+                OUTPUT_SCHEMA_VERSION.to_string(),
+            ),
+            KeyValue::new("legfeas.model".into(), plan.model_name.clone()),
+            KeyValue::new("legfeas.model_sha256".into(), plan.model.hash.clone()),
+            KeyValue::new("legfeas.seed".into(), plan.seed.to_string()),
+            KeyValue::new("legfeas.job_fingerprint".into(), plan.fingerprint.clone()),
+        ];
+        let props = WriterProperties::builder()
+            .set_compression(Compression::ZSTD(
+                ZstdLevel::try_new(3).expect("valid level"),
+            ))
+            .set_created_by(format!("legfeas {}", env!("CARGO_PKG_VERSION")))
+            .set_key_value_metadata(Some(meta))
+            .build();
+        Ok(Dataset {
+            root: root.to_path_buf(),
+            shard,
+            staging,
+            lock,
+            manifest: Mutex::new(manifest),
+            props,
+            plan_fingerprints: (0..plan.n_chunks())
+                .map(|c| plan.chunk_fingerprint(c))
+                .collect(),
+            schema: schema::regions_schema(&plan.extra_columns),
+            extra_columns: plan.extra_columns.clone(),
+            model_name: plan.model_name.clone(),
+        })
+    }
+
+    /// Chunks of this shard still to run: those without both a manifest line with the right
+    /// fingerprint and their part file.
+    pub fn pending(&self, plan: &Plan) -> Vec<u64> {
+        let done = finished_chunks(&self.root);
+        plan.shard_chunks(self.shard.index, self.shard.count)
+            .filter(|c| {
+                !(done.get(c) == Some(&self.plan_fingerprints[*c as usize])
+                    && part_path(&self.root, *c).exists())
+            })
+            .collect()
+    }
+
+    /// Releases the shard's lock.
+    pub fn close(self) {
+        let _ = fs::remove_file(&self.lock);
+        let _ = fs::remove_dir(&self.staging);
+    }
+}
+
+fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), StoreError> {
+    let tmp = path.with_extension("tmp");
+    let mut f = File::create(&tmp).map_err(|e| serr(&tmp, format!("cannot write: {e}")))?;
+    f.write_all(bytes)
+        .and_then(|_| f.sync_all())
+        .map_err(|e| serr(&tmp, format!("cannot write: {e}")))?;
+    fs::rename(&tmp, path).map_err(|e| serr(path, format!("cannot rename into place: {e}")))?;
+    if let Some(p) = path.parent() {
+        fsync_dir(p);
+    }
+    Ok(())
+}
+
+impl ChunkSink for Dataset {
+    fn write_chunk(&self, chunk: u64, records: &[RegionRecord]) -> Result<(), String> {
+        let batch =
+            schema::to_record_batch(&self.schema, &self.model_name, &self.extra_columns, records)
+                .map_err(|e| format!("building the chunk {chunk} batch: {e}"))?;
+        let tmp = self.staging.join(format!("part-{chunk:07}.parquet.tmp"));
+        let file =
+            File::create(&tmp).map_err(|e| format!("{}: cannot write: {e}", tmp.display()))?;
+        let mut w = ArrowWriter::try_new(file, self.schema.clone(), Some(self.props.clone()))
+            .map_err(|e| e.to_string())?;
+        w.write(&batch).map_err(|e| e.to_string())?;
+        let file = w
+            .into_inner()
+            .map_err(|e| format!("{}: {e}", tmp.display()))?;
+        file.sync_all()
+            .map_err(|e| format!("{}: cannot sync: {e}", tmp.display()))?;
+        let dest = part_path(&self.root, chunk);
+        fs::rename(&tmp, &dest)
+            .map_err(|e| format!("{}: cannot rename into place: {e}", dest.display()))?;
+        fsync_dir(&self.root.join("regions"));
+        let line = format!(
+            "{}\n",
+            serde_json::json!({"chunk": chunk, "fingerprint": self.plan_fingerprints[chunk as usize], "rows": records.len()})
+        );
+        let mut m = self.manifest.lock().unwrap();
+        m.write_all(line.as_bytes())
+            .and_then(|_| m.sync_data())
+            .map_err(|e| format!("manifest: {e}"))?;
+        Ok(())
+    }
+}

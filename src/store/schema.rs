@@ -1,0 +1,210 @@
+//! Layer 8 (store). The one place where output columns, types and units are defined
+//! (output schema version [`crate::job::plan::OUTPUT_SCHEMA_VERSION`]).
+//!
+//! `regions` table, one row per task and analysis, columns in this order:
+//!
+//! | column | type | meaning |
+//! |---|---|---|
+//! | `task_id` | u64 | stable task id (row-major index of points × axes × samples) |
+//! | `chunk_id` | u32 | the chunk (and part file) of the task |
+//! | `analysis` | string | `friction`, `actuation` or `feasible` |
+//! | `model` | string | model name |
+//! | `stance_legs` | string | stance limbs, e.g. `lf,rf,lh` |
+//! | `friction_model` | string | `pyramid_outer`, `pyramid_inner`, `cone` |
+//! | `mu`, `payload_kg` | f64 | friction coefficient, payload mass |
+//! | `trunk_x_m` … `trunk_z_m`, `trunk_roll_rad` … `trunk_yaw_rad` | f64 | trunk pose |
+//! | `terrain_roll_rad`, `terrain_pitch_rad` | f64 | terrain tilt of the contact normals |
+//! | `sample_id` | u32, null | the seeded sample, null without `[samples]` |
+//! | *job-specific parameters* | f64, null | one per override or foot-offset parameter of the job's axes and points, e.g. `torque_scale_kfe`, `foot_lf_dz_m`; null where the task does not set it |
+//! | `status` | string | `ok`, `degenerate`, `empty`, `unbounded`, `max_solves`, `solver_error`, `ik_unreachable`, `ik_joint_limit`, `model_error` |
+//! | `detail` | string, null | what failed (IK: the limbs and joints) |
+//! | `area_m2`, `margin_m` | f64, null | region area; signed distance of the CoM to its boundary (positive inside) |
+//! | `com_x_m`, `com_y_m`, `com_z_m`, `mass_kg` | f64, null | whole-body CoM and mass of the configuration |
+//! | `centroid_x_m`, `centroid_y_m`, `chebyshev_x_m`, `chebyshev_y_m`, `chebyshev_radius_m` | f64, null | region centroid, largest inscribed disc |
+//! | `n_vertices`, `solves` | u32 | polygon size, LP/SOCP solves |
+//! | `vertices` | list<struct<x_m: f64, y_m: f64>> | the region, counter-clockwise |
+//! | `compute_time_us` | f64 | computation time of the row (the stance build counts in a task's first row) |
+
+use crate::exec::RegionRecord;
+use arrow_array::{
+    ArrayRef, Float64Array, ListArray, RecordBatch, StringArray, StructArray, UInt32Array,
+    UInt64Array,
+};
+use arrow_buffer::OffsetBuffer;
+use arrow_schema::{DataType, Field, Fields, Schema};
+use std::sync::Arc;
+
+const FIXED_PARAMS: [&str; 10] = [
+    "mu",
+    "payload_kg",
+    "trunk_x_m",
+    "trunk_y_m",
+    "trunk_z_m",
+    "trunk_roll_rad",
+    "trunk_pitch_rad",
+    "trunk_yaw_rad",
+    "terrain_roll_rad",
+    "terrain_pitch_rad",
+];
+const RESULTS: [&str; 12] = [
+    "area_m2",
+    "margin_m",
+    "com_x_m",
+    "com_y_m",
+    "com_z_m",
+    "mass_kg",
+    "centroid_x_m",
+    "centroid_y_m",
+    "chebyshev_x_m",
+    "chebyshev_y_m",
+    "chebyshev_radius_m",
+    "compute_time_us",
+];
+
+fn vertex_fields() -> Fields {
+    Fields::from(vec![
+        Field::new("x_m", DataType::Float64, false),
+        Field::new("y_m", DataType::Float64, false),
+    ])
+}
+
+/// The schema of the `regions` table for a job with these job-specific parameter columns.
+pub fn regions_schema(extra: &[String]) -> Arc<Schema> {
+    let mut f = vec![
+        Field::new("task_id", DataType::UInt64, false),
+        Field::new("chunk_id", DataType::UInt32, false),
+        Field::new("analysis", DataType::Utf8, false),
+        Field::new("model", DataType::Utf8, false),
+        Field::new("stance_legs", DataType::Utf8, false),
+        Field::new("friction_model", DataType::Utf8, false),
+    ];
+    for c in FIXED_PARAMS {
+        f.push(Field::new(c, DataType::Float64, false));
+    }
+    f.push(Field::new("sample_id", DataType::UInt32, true));
+    for c in extra {
+        f.push(Field::new(c, DataType::Float64, true));
+    }
+    f.push(Field::new("status", DataType::Utf8, false));
+    f.push(Field::new("detail", DataType::Utf8, true));
+    for c in &RESULTS[..11] {
+        f.push(Field::new(*c, DataType::Float64, true));
+    }
+    f.push(Field::new("n_vertices", DataType::UInt32, false));
+    f.push(Field::new("solves", DataType::UInt32, false));
+    f.push(Field::new(
+        "vertices",
+        DataType::List(Arc::new(Field::new(
+            "item",
+            DataType::Struct(vertex_fields()),
+            false,
+        ))),
+        false,
+    ));
+    f.push(Field::new("compute_time_us", DataType::Float64, false));
+    Arc::new(Schema::new(f))
+}
+
+fn f64s(it: impl Iterator<Item = Option<f64>>) -> ArrayRef {
+    Arc::new(
+        it.map(|x| x.filter(|v| v.is_finite()))
+            .collect::<Float64Array>(),
+    )
+}
+
+/// Records → one Arrow batch of `schema` (pure: no files).
+pub fn to_record_batch(
+    schema: &Arc<Schema>,
+    model: &str,
+    extra: &[String],
+    r: &[RegionRecord],
+) -> Result<RecordBatch, arrow_schema::ArrowError> {
+    let mut cols: Vec<ArrayRef> = vec![
+        Arc::new(r.iter().map(|x| x.task_id).collect::<UInt64Array>()),
+        Arc::new(r.iter().map(|x| x.chunk_id).collect::<UInt32Array>()),
+        Arc::new(r.iter().map(|x| Some(x.analysis)).collect::<StringArray>()),
+        Arc::new(r.iter().map(|_| Some(model)).collect::<StringArray>()),
+        Arc::new(
+            r.iter()
+                .map(|x| Some(x.stance_legs.as_str()))
+                .collect::<StringArray>(),
+        ),
+        Arc::new(
+            r.iter()
+                .map(|x| Some(x.friction_model))
+                .collect::<StringArray>(),
+        ),
+    ];
+    let fixed = |x: &RegionRecord, i: usize| match i {
+        0 => x.mu,
+        1 => x.payload_kg,
+        2..=7 => x.trunk[i - 2],
+        _ => x.terrain[i - 8],
+    };
+    for i in 0..FIXED_PARAMS.len() {
+        cols.push(Arc::new(
+            r.iter().map(|x| fixed(x, i)).collect::<Float64Array>(),
+        ));
+    }
+    cols.push(Arc::new(
+        r.iter().map(|x| x.sample_id).collect::<UInt32Array>(),
+    ));
+    for k in 0..extra.len() {
+        cols.push(f64s(r.iter().map(|x| Some(x.extra[k]))));
+    }
+    cols.push(Arc::new(
+        r.iter()
+            .map(|x| Some(x.status.as_str()))
+            .collect::<StringArray>(),
+    ));
+    cols.push(Arc::new(
+        r.iter()
+            .map(|x| x.detail.as_deref())
+            .collect::<StringArray>(),
+    ));
+    let com = |x: &RegionRecord, i: usize| x.com.map(|c| c[i]);
+    cols.push(f64s(r.iter().map(|x| x.area)));
+    cols.push(f64s(r.iter().map(|x| x.margin)));
+    for i in 0..3 {
+        cols.push(f64s(r.iter().map(|x| com(x, i))));
+    }
+    cols.push(f64s(r.iter().map(|x| x.mass)));
+    for i in 0..2 {
+        cols.push(f64s(r.iter().map(|x| x.centroid.map(|c| c[i]))));
+    }
+    for i in 0..2 {
+        cols.push(f64s(r.iter().map(|x| x.chebyshev.map(|c| c.0[i]))));
+    }
+    cols.push(f64s(r.iter().map(|x| x.chebyshev.map(|c| c.1))));
+    cols.push(Arc::new(
+        r.iter()
+            .map(|x| x.vertices.len() as u32)
+            .collect::<UInt32Array>(),
+    ));
+    cols.push(Arc::new(
+        r.iter().map(|x| x.solves).collect::<UInt32Array>(),
+    ));
+    let xs: Float64Array = r
+        .iter()
+        .flat_map(|x| x.vertices.iter().map(|v| v[0]))
+        .collect();
+    let ys: Float64Array = r
+        .iter()
+        .flat_map(|x| x.vertices.iter().map(|v| v[1]))
+        .collect();
+    let points = StructArray::try_new(vertex_fields(), vec![Arc::new(xs), Arc::new(ys)], None)?;
+    let offsets = OffsetBuffer::<i32>::from_lengths(r.iter().map(|x| x.vertices.len()));
+    let item = Arc::new(Field::new("item", DataType::Struct(vertex_fields()), false));
+    cols.push(Arc::new(ListArray::try_new(
+        item,
+        offsets,
+        Arc::new(points),
+        None,
+    )?));
+    cols.push(Arc::new(
+        r.iter()
+            .map(|x| x.compute_time_us)
+            .collect::<Float64Array>(),
+    ));
+    RecordBatch::try_new(schema.clone(), cols)
+}
