@@ -97,18 +97,43 @@ impl ChunkSink for MemorySink {
     }
 }
 
-/// Per-thread state: scratch and the last model variant.
+type Variant = Result<Arc<RobotModel>, String>;
+
+/// Model variants (design overrides) built so far, shared by the workers: a variant is built
+/// once, whichever thread first needs it. Bounded: the oldest are dropped beyond
+/// [`ModelCache::CAPACITY`].
+#[derive(Default)]
+pub struct ModelCache(Mutex<Vec<(Overrides, Variant)>>);
+
+impl ModelCache {
+    pub const CAPACITY: usize = 64;
+
+    pub fn get(&self, plan: &Plan, o: &Overrides) -> Variant {
+        if let Some((_, m)) = self.0.lock().unwrap().iter().find(|(k, _)| k == o) {
+            return m.clone();
+        }
+        // Built outside the lock; two threads may build the same variant once each.
+        let m = plan.model.build(o).map(Arc::new).map_err(|e| e.to_string());
+        let mut c = self.0.lock().unwrap();
+        if c.len() >= Self::CAPACITY {
+            let _ = c.remove(0);
+        }
+        c.push((o.clone(), m.clone()));
+        m
+    }
+}
+
+/// Per-thread state: scratch and the last model variant used.
 #[derive(Default)]
 pub struct Worker {
     region: RegionWorkspace,
-    model: Option<(Overrides, Result<Arc<RobotModel>, String>)>,
+    model: Option<(Overrides, Variant)>,
 }
 
 impl Worker {
-    fn model(&mut self, plan: &Plan, o: &Overrides) -> Result<Arc<RobotModel>, String> {
+    fn model(&mut self, plan: &Plan, cache: &ModelCache, o: &Overrides) -> Variant {
         if self.model.as_ref().is_none_or(|(k, _)| k != o) {
-            let m = plan.model.build(o).map(Arc::new).map_err(|e| e.to_string());
-            self.model = Some((o.clone(), m));
+            self.model = Some((o.clone(), cache.get(plan, o)));
         }
         self.model.as_ref().unwrap().1.clone()
     }
@@ -119,7 +144,7 @@ fn opt(x: f64) -> Option<f64> {
 }
 
 /// Computes every task of chunk `c`.
-pub fn run_chunk(plan: &Plan, c: u64, w: &mut Worker) -> Vec<RegionRecord> {
+pub fn run_chunk(plan: &Plan, c: u64, w: &mut Worker, cache: &ModelCache) -> Vec<RegionRecord> {
     let mut out = Vec::with_capacity(plan.chunk_size * plan.analyses.len());
     for t in plan.chunk_range(c) {
         let tp = plan.task(t);
@@ -150,7 +175,7 @@ pub fn run_chunk(plan: &Plan, c: u64, w: &mut Worker) -> Vec<RegionRecord> {
             }
         };
         let t0 = Instant::now();
-        let model = match w.model(plan, &tp.overrides) {
+        let model = match w.model(plan, cache, &tp.overrides) {
             Ok(m) => m,
             Err(e) => {
                 for a in &plan.analyses {
@@ -204,20 +229,20 @@ pub fn run_chunk(plan: &Plan, c: u64, w: &mut Worker) -> Vec<RegionRecord> {
                 for a in &plan.analyses {
                     let t1 = Instant::now();
                     let r = compute_region(&ms.stance, a.kind, &a.config, &mut w.region);
-                    let time = t1.elapsed().as_secs_f64() * 1e6 + stance_time;
-                    stance_time = 0.0;
-                    let mut rec = base(a.kind.name(), r.status.name().into(), None, time);
-                    let empty = r.status == RegionStatus::Empty;
+                    let mut rec = base(a.kind.name(), r.status.name().into(), None, 0.0);
                     rec.com = Some(ms.com);
                     rec.mass = Some(ms.stance.mass);
                     rec.solves = r.solves as u32;
-                    if !empty {
+                    if r.status != RegionStatus::Empty {
+                        // The derived quantities are part of the analysis (and of its time).
                         rec.area = opt(r.area);
                         rec.margin = r.polygon.signed_distance([ms.com[0], ms.com[1]]);
                         rec.centroid = r.polygon.centroid();
                         rec.chebyshev = r.polygon.chebyshev().map(|c| (c.center, c.radius));
                         rec.vertices = r.polygon.into_vertices();
                     }
+                    rec.compute_time_us = t1.elapsed().as_secs_f64() * 1e6 + stance_time;
+                    stance_time = 0.0;
                     out.push(rec);
                 }
             }
@@ -252,11 +277,12 @@ pub fn run(
         .build()
         .map_err(|e| format!("cannot start {threads} threads: {e}"))?;
     let total = Mutex::new(Counts::default());
+    let cache = ModelCache::default();
     pool.install(|| {
         chunks
             .par_iter()
             .try_for_each_init(Worker::default, |w, &c| {
-                let recs = run_chunk(plan, c, w);
+                let recs = run_chunk(plan, c, w, &cache);
                 sink.write_chunk(c, &recs)?;
                 let n = plan.chunk_range(c).count() as u64;
                 let cnt = count(&recs, n);

@@ -17,7 +17,6 @@ use crate::robot::model::did_you_mean;
 use crate::robot::stance::{LimbContact, ModelStanceSpec, Payload, TrunkPose};
 use crate::robot::{ModelDescription, Overrides, RobotModel};
 use nalgebra::Rotation3;
-use std::collections::BTreeMap;
 
 /// Version of the output schema (columns, types, units).
 pub const OUTPUT_SCHEMA_VERSION: u32 = 1;
@@ -115,6 +114,8 @@ pub struct Plan {
     pub max_failed_fraction: f64,
     /// Names of the job-specific parameter columns (override and foot-offset parameters).
     pub extra_columns: Vec<String>,
+    /// The parameters behind [`Plan::extra_columns`], in the same order.
+    pub extra_params: Vec<Param>,
 }
 
 /// A task's resolved inputs.
@@ -826,6 +827,7 @@ pub fn resolve(
         n_tasks,
         max_failed_fraction,
         extra_columns,
+        extra_params,
     })
 }
 
@@ -886,7 +888,7 @@ impl Plan {
             extra: Vec::new(),
             sample_id: None,
         };
-        let mut extra: BTreeMap<String, f64> = BTreeMap::new();
+        let mut extra = vec![f64::NAN; self.extra_params.len()];
         let sets = self.points[p_idx].iter().cloned().chain(
             self.axes
                 .iter()
@@ -909,7 +911,9 @@ impl Plan {
                 _ => {}
             }
             if is_extra(&p) {
-                extra.insert(column_of(&p, &self.base_model), x);
+                if let Some(k) = self.extra_params.iter().position(|e| *e == p) {
+                    extra[k] = x;
+                }
             }
         }
         for off in &mut tp.feet_offset {
@@ -922,11 +926,7 @@ impl Plan {
             tp.trunk[1] += s[s_idx as usize][1];
             tp.sample_id = Some(s_idx as u32);
         }
-        tp.extra = self
-            .extra_columns
-            .iter()
-            .map(|c| extra.get(c).copied().unwrap_or(f64::NAN))
-            .collect();
+        tp.extra = extra;
         tp
     }
 

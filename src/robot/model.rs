@@ -213,8 +213,16 @@ pub fn build(
     file: &str,
 ) -> Result<RobotModel, ModelError> {
     let err = |key: &str, msg: String| ModelError::new(file, key, msg);
-    let mut robot = robot.clone();
-    overrides.apply_to_urdf(&mut robot, &side.joint_classes, file)?;
+    // Geometry and mass overrides edit a copy of the URDF; torque overrides need none.
+    let edited;
+    let robot = if overrides.link_scale.is_empty() && overrides.mass_scale.is_empty() {
+        robot
+    } else {
+        let mut r = robot.clone();
+        overrides.apply_to_urdf(&mut r, &side.joint_classes, file)?;
+        edited = r;
+        &edited
+    };
     let link_names: Vec<String> = robot.links.iter().map(|l| l.name.clone()).collect();
     let joint_names: Vec<String> = robot.joints.iter().map(|j| j.name.clone()).collect();
     let link_idx = |n: &str| link_names.iter().position(|l| l == n);

@@ -235,9 +235,13 @@ impl Dataset {
         ];
         let props = WriterProperties::builder()
             .set_compression(Compression::ZSTD(
-                ZstdLevel::try_new(3).expect("valid level"),
+                ZstdLevel::try_new(1).expect("valid level"),
             ))
             .set_created_by(format!("legfeas {}", env!("CARGO_PKG_VERSION")))
+            // Chunk-level statistics are what readers prune on; page-level ones cost more
+            // than they save on parts of a few thousand rows.
+            .set_statistics_enabled(parquet::file::properties::EnabledStatistics::Chunk)
+            .set_dictionary_enabled(false)
             .set_key_value_metadata(Some(meta))
             .build();
         Ok(Dataset {

@@ -7,8 +7,10 @@
 //! * `reference` — agreement with data computed independently of legfeas
 //!   (`tests/reference/`, see the PROVENANCE files there);
 //! * `robot` — models from URDF: kinematics against Pinocchio, IK, overrides, model-based regions;
+//! * `batch` — `legfeas plan` / `run` on job files: crash safety, determinism, bad jobs, locks;
 //! * `cli` — `legfeas eval` as a subprocess: results, timing, bad input and exit codes.
 
+mod batch;
 mod cli;
 mod common;
 mod geometry;

@@ -1,0 +1,546 @@
+//! The batch engine as users run it: `legfeas plan` / `legfeas run` subprocesses on job
+//! files, the Parquet dataset read back with the parquet crate.
+
+use crate::common::repo;
+use arrow_array::{
+    Array, Float64Array, ListArray, StringArray, StructArray, UInt32Array, UInt64Array,
+};
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_legfeas"));
+    c.current_dir(repo());
+    c
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("legfeas-batch-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn run(args: &[&str]) -> (i32, String) {
+    let out = bin().args(args).output().unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// A job of 2048 HyQ tasks (a few seconds in a debug build).
+const JOB: &str = r#"
+schema_version = 1
+name = "crash"
+
+[model]
+name = "hyq"
+overrides = { torque_scale = { hfe = 0.6 } }
+
+[stance]
+trunk_position = [0.0, 0.0, 0.58]
+legs = ["lf", "rf", "lh", "rh"]
+mu = 0.7
+
+[stance.feet]
+lf = [0.37, 0.33, 0.0]
+rf = [0.37, -0.33, 0.0]
+lh = [-0.37, 0.33, 0.0]
+rh = [-0.37, -0.33, 0.0]
+
+[axes]
+payload_kg = [0.0, 15.0, 30.0, 45.0]
+"torque_scale.kfe" = [1.0, 0.7, 0.5, 0.35]
+"feet.lf.dz" = [0.0, 0.1]
+legs = [["lf", "rf", "lh", "rh"], ["lf", "rf", "lh"]]
+
+[samples]
+n = 32
+x = [-0.05, 0.05]
+y = [-0.05, 0.05]
+seed = 7
+
+[[analysis]]
+kind = "feasible"
+
+[run]
+chunk_size = 16
+"#;
+
+fn write_job(dir: &Path, text: &str) -> PathBuf {
+    let p = dir.join("job.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// Every row of a dataset as text (all columns but the timing), sorted by task and
+/// analysis; floats by their bits.
+fn rows(root: &Path) -> Vec<String> {
+    let mut parts: Vec<PathBuf> = std::fs::read_dir(root.join("regions"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    parts.sort();
+    let mut out = Vec::new();
+    for p in parts {
+        assert_eq!(p.extension().unwrap(), "parquet", "stray file {p:?}");
+        let reader = ParquetRecordBatchReaderBuilder::try_new(std::fs::File::open(&p).unwrap())
+            .unwrap()
+            .build()
+            .unwrap();
+        for batch in reader {
+            let b = batch.unwrap();
+            let schema = b.schema();
+            for r in 0..b.num_rows() {
+                let mut cells = Vec::new();
+                for (c, f) in schema.fields().iter().enumerate() {
+                    if f.name() == "compute_time_us" {
+                        continue;
+                    }
+                    let a = b.column(c);
+                    let cell = if a.is_null(r) {
+                        "null".to_string()
+                    } else if let Some(x) = a.as_any().downcast_ref::<UInt64Array>() {
+                        format!("{:020}", x.value(r))
+                    } else if let Some(x) = a.as_any().downcast_ref::<UInt32Array>() {
+                        x.value(r).to_string()
+                    } else if let Some(x) = a.as_any().downcast_ref::<StringArray>() {
+                        x.value(r).to_string()
+                    } else if let Some(x) = a.as_any().downcast_ref::<Float64Array>() {
+                        format!("{:x}", x.value(r).to_bits())
+                    } else if let Some(x) = a.as_any().downcast_ref::<ListArray>() {
+                        let v = x.value(r);
+                        let s = v.as_any().downcast_ref::<StructArray>().unwrap();
+                        let xs = s.column(0).as_any().downcast_ref::<Float64Array>().unwrap();
+                        let ys = s.column(1).as_any().downcast_ref::<Float64Array>().unwrap();
+                        (0..xs.len())
+                            .map(|i| {
+                                format!("{:x}/{:x}", xs.value(i).to_bits(), ys.value(i).to_bits())
+                            })
+                            .collect::<Vec<_>>()
+                            .join(";")
+                    } else {
+                        panic!("unexpected column type {:?}", f.data_type())
+                    };
+                    cells.push(format!("{}={}", f.name(), cell));
+                }
+                out.push(cells.join(" "));
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// Killed with SIGKILL at random moments, resumed each time, the run ends with exactly the
+/// rows of an uninterrupted run: same ids and values, no duplicates, no partial files.
+#[test]
+fn kill_and_resume_gives_the_uninterrupted_dataset() {
+    let dir = tmp("crash");
+    let job = write_job(&dir, JOB);
+    let reference = dir.join("reference");
+    let (code, err) = run(&[
+        "run",
+        job.to_str().unwrap(),
+        "--threads",
+        "1",
+        "--quiet",
+        "--output",
+        reference.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let want = rows(&reference);
+    assert_eq!(want.len(), 2048);
+    let out = dir.join("killed");
+    // A fixed pseudo-random schedule of kill times (ms).
+    let mut s: u64 = 0x2545_F491_4F6C_DD1D;
+    let mut kills = 0;
+    for _ in 0..40 {
+        if kills >= 12 {
+            break;
+        }
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        let ms = 30 + s % 200;
+        let mut child = bin()
+            .args([
+                "run",
+                job.to_str().unwrap(),
+                "--threads",
+                "2",
+                "--quiet",
+                "--output",
+                out.to_str().unwrap(),
+            ])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(ms));
+        if child.try_wait().unwrap().is_none() {
+            child.kill().unwrap(); // SIGKILL
+            kills += 1;
+        }
+        child.wait().unwrap();
+    }
+    assert!(
+        kills >= 10,
+        "only {kills} runs were still going when killed"
+    );
+    let (code, err) = run(&[
+        "run",
+        job.to_str().unwrap(),
+        "--threads",
+        "2",
+        "--quiet",
+        "--output",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let got = rows(&out);
+    assert_eq!(got.len(), want.len(), "row count");
+    assert!(got == want, "rows differ from the uninterrupted run");
+    let mut ids: Vec<&str> = got.iter().map(|r| &r[..30]).collect();
+    ids.dedup();
+    assert_eq!(ids.len(), 2048, "duplicated task ids");
+}
+
+/// 1 and 2 threads, and 3 shards merged into one directory, give identical rows.
+#[test]
+fn threads_and_shards_agree() {
+    let dir = tmp("det");
+    let job = write_job(&dir, &JOB.replace("n = 32", "n = 2"));
+    let one = dir.join("one");
+    let two = dir.join("two");
+    let shards = dir.join("shards");
+    for (d, t) in [(&one, "1"), (&two, "2")] {
+        let (code, err) = run(&[
+            "run",
+            job.to_str().unwrap(),
+            "--threads",
+            t,
+            "--quiet",
+            "--output",
+            d.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "{err}");
+    }
+    for i in 0..3 {
+        let (code, err) = run(&[
+            "run",
+            job.to_str().unwrap(),
+            "--threads",
+            "1",
+            "--quiet",
+            "--output",
+            shards.to_str().unwrap(),
+            "--shard-index",
+            &i.to_string(),
+            "--shard-count",
+            "3",
+        ]);
+        assert_eq!(code, 0, "{err}");
+    }
+    let a = rows(&one);
+    assert_eq!(a.len(), 128);
+    assert!(a == rows(&two));
+    assert!(a == rows(&shards));
+    // The shard index can come from a scheduler's array variable.
+    let env = dir.join("env");
+    for i in 0..2 {
+        let out = bin()
+            .args([
+                "run",
+                job.to_str().unwrap(),
+                "--quiet",
+                "--output",
+                env.to_str().unwrap(),
+                "--shard-count",
+                "2",
+            ])
+            .env("SLURM_ARRAY_TASK_ID", i.to_string())
+            .output()
+            .unwrap();
+        assert!(out.status.success());
+    }
+    assert!(a == rows(&env));
+}
+
+fn snapshot(root: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    let mut out = Vec::new();
+    let mut stack = vec![root.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                out.push((p.clone(), std::fs::read(&p).unwrap()));
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+const SMALL: &str = r#"
+schema_version = 1
+name = "small"
+
+[model]
+name = "hyq"
+
+[stance]
+trunk_position = [0.0, 0.0, 0.58]
+legs = ["lf", "rf", "lh", "rh"]
+mu = 0.7
+
+[stance.feet]
+lf = [0.37, 0.33, 0.0]
+rf = [0.37, -0.33, 0.0]
+lh = [-0.37, 0.33, 0.0]
+rh = [-0.37, -0.33, 0.0]
+
+[axes]
+payload_kg = [0.0, 20.0]
+"torque_scale.kfe" = [1.0, 0.5]
+
+[[analysis]]
+kind = "feasible"
+"#;
+
+/// Malformed or wrong job files fail before any work with exit 2 and a message naming the
+/// file, the key and the fix; the results already in the output directory are untouched.
+#[test]
+fn bad_jobs_are_rejected_before_any_work() {
+    let dir = tmp("bad");
+    let good = write_job(&dir, SMALL);
+    let out = dir.join("out");
+    let (code, err) = run(&[
+        "run",
+        good.to_str().unwrap(),
+        "--quiet",
+        "--output",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let before = snapshot(&out);
+    let cases: Vec<(String, &str)> = vec![
+        (SMALL.replace("[model]", "[model"), "fix the TOML syntax"),
+        (SMALL.replace("name = \"small\"", "name = \"small\"\ncolour = 3"), "unknown field `colour`"),
+        (SMALL.replace("mu = 0.7", "mu = \"high\""), "stance.mu"),
+        (SMALL.replace("[model]\nname = \"hyq\"", "[model]"), "missing field `name`"),
+        (SMALL.replace("name = \"hyq\"", "name = \"hyk\""), "did you mean \"hyq\""),
+        (SMALL.replace("\"torque_scale.kfe\"", "\"torque_scale.kfee\""), "did you mean \"kfe\""),
+        (SMALL.replace("payload_kg = [0.0, 20.0]", "payload_kg = []"), "empty axis"),
+        (SMALL.replace("mu = 0.7", "mu = -0.7"), "stance.mu"),
+        (SMALL.replace("payload_kg = [0.0, 20.0]", "mu = [0.5, -0.2]"), "axes.\"mu\"[1]"),
+        (
+            format!(
+                "{}\n[samples]\nn = 100000000\nx = [0.0, 0.1]\ny = [0.0, 0.1]\n",
+                SMALL.replace("payload_kg = [0.0, 20.0]", "payload_kg = [0.0, 20.0]\n\"trunk.x\" = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9]\n\"trunk.y\" = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9]\n\"trunk.z\" = [0.5, 0.51, 0.52, 0.53, 0.54, 0.55, 0.56, 0.57, 0.58, 0.59]")
+            ),
+            "more than run.max_tasks",
+        ),
+        (SMALL.replace("schema_version = 1", "schema_version = 7"), "schema_version"),
+        (SMALL.replace("legs = [\"lf\", \"rf\", \"lh\", \"rh\"]", "legs = [\"lf\", \"rf\", \"lh\", \"rx\"]"), "stance.legs"),
+        (SMALL.replace("rh = [-0.37, -0.33, 0.0]", ""), "has no foothold"),
+        (SMALL.replace("kind = \"feasible\"", "kind = \"feasibel\""), "analysis[0].kind"),
+        (SMALL.replace("[[analysis]]\nkind = \"feasible\"", ""), "no analysis"),
+        (SMALL.replace("mu = 0.7", "mu = 0.7\nfriction = \"pyramid\""), "stance.friction"),
+        (format!("{SMALL}\n[run]\nchunk_size = 0\n"), "run.chunk_size"),
+        (format!("{SMALL}\n[samples]\nn = 0\nx = [0.0, 0.1]\ny = [0.0, 0.1]\n"), "samples.n"),
+        (format!("{SMALL}\n[samples]\nn = 4\nx = [0.1, 0.0]\ny = [0.0, 0.1]\n"), "samples"),
+        (SMALL.replace("payload_kg = [0.0, 20.0]", "\"trunk.height\" = [0.5]"), "unknown parameter \"trunk.height\""),
+        (SMALL.replace("payload_kg = [0.0, 20.0]", "payload_kg = [0.0, \"heavy\"]"), "axes.\"payload_kg\"[1]"),
+        (SMALL.replace("payload_kg = [0.0, 20.0]", "\"mass_scale.trunkk\" = [1.0, 1.1]"), "did you mean \"trunk\""),
+        (SMALL.replace("payload_kg = [0.0, 20.0]", "payload_kg = [0.0, nan]"), "not finite"),
+        (SMALL.replace("[model]\nname = \"hyq\"", "[model]\nname = \"hyq\"\noverrides = { torque_max = { lf_kfe = 10.0 } }"), "overrides.torque_max.lf_kfe"),
+        (SMALL.replace("payload_kg = [0.0, 20.0]", "legs = [[\"lf\", \"lf\"]]"), "listed twice"),
+        (format!("{SMALL}\n[[points]]\npayload_kg = 5.0\n"), "also an axis"),
+        (SMALL.replace("name = \"hyq\"", "name = \"no/such/model.toml\""), "model.name"),
+    ];
+    assert!(cases.len() >= 20);
+    for (i, (text, needle)) in cases.iter().enumerate() {
+        let job = dir.join(format!("bad{i}.toml"));
+        std::fs::write(&job, text).unwrap();
+        let (code, err) = run(&[
+            "run",
+            job.to_str().unwrap(),
+            "--quiet",
+            "--output",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 2, "case {i}: {err}");
+        assert!(
+            err.contains(&format!("bad{i}.toml")),
+            "case {i}: file not named: {err}"
+        );
+        assert!(
+            err.contains(needle),
+            "case {i}: expected '{needle}' in: {err}"
+        );
+        let (code, _) = run(&["plan", job.to_str().unwrap()]);
+        assert_eq!(code, 2, "plan, case {i}");
+    }
+    // A valid job of a different content cannot write into the results of another job.
+    let other = dir.join("other.toml");
+    std::fs::write(
+        &other,
+        SMALL.replace("payload_kg = [0.0, 20.0]", "payload_kg = [0.0, 25.0]"),
+    )
+    .unwrap();
+    let (code, err) = run(&[
+        "run",
+        other.to_str().unwrap(),
+        "--quiet",
+        "--output",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("holds the results of another job") && err.contains("axes.payload_kg changed"),
+        "{err}"
+    );
+    // A directory that is not a legfeas output is never written into.
+    let foreign = dir.join("foreign");
+    std::fs::create_dir_all(&foreign).unwrap();
+    std::fs::write(foreign.join("thesis.tex"), "mine").unwrap();
+    let (code, err) = run(&[
+        "run",
+        good.to_str().unwrap(),
+        "--quiet",
+        "--output",
+        foreign.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("not a legfeas output"), "{err}");
+    assert_eq!(std::fs::read_dir(&foreign).unwrap().count(), 1);
+    assert_eq!(snapshot(&out), before, "existing results were modified");
+    // Asked explicitly, the other job replaces them.
+    let (code, err) = run(&[
+        "run",
+        other.to_str().unwrap(),
+        "--quiet",
+        "--restart",
+        "--output",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(rows(&out).len(), 4);
+}
+
+/// A second run on the same shard of an output is refused while the first holds it.
+#[test]
+fn a_lock_stops_two_runs() {
+    let dir = tmp("lock");
+    let job = write_job(&dir, SMALL);
+    let out = dir.join("out");
+    let (code, _) = run(&[
+        "run",
+        job.to_str().unwrap(),
+        "--quiet",
+        "--output",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0);
+    // Pretend this test process is a live run holding shard 0 of 1.
+    let host = std::fs::read_to_string("/proc/sys/kernel/hostname").unwrap_or_default();
+    std::fs::write(
+        out.join(".lock/shard-0-of-1"),
+        format!("{} {}", std::process::id(), host.trim()),
+    )
+    .unwrap();
+    let (code, err) = run(&[
+        "run",
+        job.to_str().unwrap(),
+        "--quiet",
+        "--output",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("held by another run"), "{err}");
+    // A stale lock (a dead pid) is taken over.
+    std::fs::write(
+        out.join(".lock/shard-0-of-1"),
+        format!("999999999 {}", host.trim()),
+    )
+    .unwrap();
+    let (code, err) = run(&[
+        "run",
+        job.to_str().unwrap(),
+        "--quiet",
+        "--output",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+}
+
+#[test]
+fn plan_prints_what_would_run() {
+    let out = bin()
+        .args(["plan", "jobs/hyq_payload_knee.toml"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    for needle in [
+        "tasks      60",
+        "payload_kg × 6",
+        "torque_scale.kfe × 5",
+        "legs × 2",
+        "analysis   feasible",
+        "chunks     8 of 8 tasks",
+    ] {
+        assert!(text.contains(needle), "'{needle}' not in:\n{text}");
+    }
+}
+
+/// The values in the dataset are those of `legfeas eval` on the same stance.
+#[test]
+fn dataset_values_match_eval() {
+    let dir = tmp("values");
+    let job = write_job(&dir, SMALL);
+    let out = dir.join("out");
+    let (code, err) = run(&[
+        "run",
+        job.to_str().unwrap(),
+        "--quiet",
+        "--output",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let problem = serde_json::json!({
+        "kind": "feasible", "model": "hyq",
+        "overrides": {"torque_scale": {"kfe": 0.5}},
+        "trunk": {"position": [0.0, 0.0, 0.58]},
+        "payload": {"mass": 20.0},
+        "contacts": [
+            {"limb": "lf", "position": [0.37, 0.33, 0.0], "mu": 0.7},
+            {"limb": "rf", "position": [0.37, -0.33, 0.0], "mu": 0.7},
+            {"limb": "lh", "position": [-0.37, 0.33, 0.0], "mu": 0.7},
+            {"limb": "rh", "position": [-0.37, -0.33, 0.0], "mu": 0.7}
+        ]
+    });
+    let p = dir.join("p.json");
+    std::fs::write(&p, problem.to_string()).unwrap();
+    let o = bin().args(["eval", p.to_str().unwrap()]).output().unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    // Task 3 = payload 20 (index 1) × kfe 0.5 (index 1).
+    let row = rows(&out)
+        .into_iter()
+        .find(|r| r.starts_with("task_id=00000000000000000003"))
+        .unwrap();
+    let area = v["area"].as_f64().unwrap();
+    assert!(
+        row.contains(&format!("area_m2={:x}", area.to_bits())),
+        "{row}\narea {area}"
+    );
+    assert!(row.contains(&format!(
+        "n_vertices={}",
+        v["vertices"].as_array().unwrap().len()
+    )));
+}
