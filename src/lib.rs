@@ -11,7 +11,8 @@
 //! I/O):
 //!
 //! ```text
-//! math(0) ← lp(1) ← geometry(2) ← feasibility(3) ← robot(4) ← eval(5) ← io(6) ← bin: main.rs(7)
+//! math(0) ← lp(1) ← geometry(2) ← feasibility(3), cycle(3) ← robot(4) ← eval(5)
+//!   ← job(6) ← exec(7) ← io, store(8) ← app(9) ← bin: main.rs(10)
 //! ```
 //!
 //! * [`math`] — the point types, vector helpers, tolerances and constants; SI units.
@@ -25,6 +26,9 @@
 //! * [`feasibility`] — contacts and friction models, leg force polytopes, the 6-D static
 //!   equilibrium program, and the region computation (`friction`, `actuation`, `feasible`)
 //!   with its statuses, recession directions and the point-feasibility check.
+//! * [`cycle`] — the planar bounding model of thesis Ch. 3 (`shared/specs/limit-cycle.md`):
+//!   periodic orbits per stance time, the Poincaré map's exact and finite-difference
+//!   Jacobians, spectra, conservation checks; parallel sweeps over stance times.
 //! * [`robot`] — robot models from URDF and a sidecar (the immutable
 //!   [`robot::RobotModel`], shared by threads), design overrides, limb kinematics (forward
 //!   kinematics, contact Jacobians, gravity torques, whole-body CoM, IK with statuses) and
@@ -33,7 +37,15 @@
 //! * [`eval`] — the `legfeas eval` contract of SPEC §4: the JSON problem (unknown keys
 //!   rejected, bad input named by field), its validation into a resolved problem, and the
 //!   JSON result. Reads no files itself: it takes text and a [`eval::ModelSource`].
+//! * [`job`] — job files (TOML): the spec mirror, validation into a [`job::Plan`] (the task
+//!   grid of design axes × stance variations × samples, chunks, shards, fingerprints). Pure.
+//! * [`exec`] — runs a plan: rayon over chunks, one worker (solver workspace, model
+//!   variants) per thread, records pushed into a [`exec::ChunkSink`]; never names Parquet or
+//!   the terminal.
 //! * [`io`] — the edge that reads files: models given by the path of their sidecar.
+//! * [`store`] — the edge that writes files: the Parquet dataset (one fixed schema,
+//!   [`store::schema`]), staging and atomic renames, the manifest, locks, resume.
+//! * [`app`] — use cases (plan a job, run a job) over the layers, for the binary and tests.
 //! * `main.rs` (binary only) — argument parsing, file reading, timing, printing, exit codes
 //!   (0 answer, 2 bad input).
 //!
@@ -48,6 +60,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod app;
+pub mod cycle;
 pub mod eval;
 pub mod exec;
 pub mod feasibility;

@@ -11,6 +11,7 @@
 
 mod spec;
 
+use crate::cycle::{self, BoundingParams, CycleSolution};
 use crate::feasibility::{
     compute_region, RegionConfig, RegionKind, RegionOutcome, RegionStatus, RegionWorkspace, Stance,
 };
@@ -47,6 +48,15 @@ pub enum Problem {
     Region(RegionProblem),
     ModelRegion(ModelRegionProblem),
     Kinematics(KinematicsProblem),
+    LimitCycle(LimitCycleProblem),
+}
+
+/// Limit cycles of the bounding model for a list of stance times (SPEC §4.5).
+#[derive(Clone, Debug, PartialEq)]
+pub struct LimitCycleProblem {
+    pub parameters: BoundingParams,
+    pub stance_times: Vec<f64>,
+    pub fd_epsilon: Option<f64>,
 }
 
 /// A region problem on a robot model (SPEC §4.2).
@@ -92,6 +102,10 @@ pub enum Solution {
         spec: ModelStanceSpec,
     },
     Kinematics(KinematicsProblem),
+    LimitCycle {
+        problem: LimitCycleProblem,
+        cycles: Vec<CycleSolution>,
+    },
 }
 
 /// Per-thread scratch for [`solve`].
@@ -127,7 +141,48 @@ pub fn solve(problem: &Problem, ws: &mut Workspace) -> Solution {
             }
         }
         Problem::Kinematics(p) => Solution::Kinematics(p.clone()),
+        Problem::LimitCycle(p) => Solution::LimitCycle {
+            problem: p.clone(),
+            cycles: cycle::sweep(&p.parameters, &p.stance_times),
+        },
     }
+}
+
+fn eig_json(ev: &[nalgebra::Complex<f64>]) -> Value {
+    json!(ev.iter().map(|e| [e.re, e.im]).collect::<Vec<_>>())
+}
+
+/// One limit-cycle result (SPEC §4.5).
+pub fn cycle_json(p: &BoundingParams, c: &CycleSolution, fd_epsilon: Option<f64>) -> Value {
+    let a = c.amplitudes;
+    let mut v = json!({
+        "stance_time": c.stance_time,
+        "status": c.status.name(),
+        "theta0": c.theta0,
+        "theta_dot0": c.theta_dot0,
+        "amplitudes": {"front_x": a.fx, "front_z": a.fz, "hind_x": a.hx, "hind_z": a.hz},
+        "residual": c.residual,
+        "cost": c.cost,
+        "iterations": {"outer": c.iterations.0, "inner": c.iterations.1},
+        "eigenvalues": eig_json(&c.eigenvalues),
+        "max_abs_eigenvalue": c.max_abs_eigenvalue,
+        "pitch_determinant": c.pitch_determinant,
+        "conservation": {
+            "vertical": c.conservation_vertical,
+            "vertical_relative": c.conservation_vertical_relative,
+            "vertical_applied": c.conservation_vertical_applied,
+            "horizontal": c.conservation_horizontal,
+        },
+        "stable": c.stable,
+    });
+    if let Some(eps) = fd_epsilon {
+        let fd = cycle::section_jacobian_fd(p, c, eps);
+        let (ev, max) = cycle::spectrum(&fd);
+        v["eigenvalues_fd"] = eig_json(&ev);
+        v["max_abs_eigenvalue_fd"] = json!(max);
+        v["jacobian_fd_max_difference"] = json!((c.dp4 - fd).amax());
+    }
+    v
 }
 
 fn ik_json(model: &RobotModel, spec: &ModelStanceSpec, ik: &[IkOutcome]) -> Value {
@@ -272,5 +327,9 @@ pub fn to_json(solution: &Solution) -> Value {
             }
             json!({"kind": "kinematics", "model": p.model.name, "mass": mass, "com": [com.x, com.y, com.z], "limbs": limbs, "torque_limits_source": p.model.torque_source})
         }
+        Solution::LimitCycle { problem, cycles } => json!({
+            "kind": "limit_cycle",
+            "cycles": cycles.iter().map(|c| cycle_json(&problem.parameters, c, problem.fd_epsilon)).collect::<Vec<_>>(),
+        }),
     }
 }

@@ -3,7 +3,10 @@
 //! The `*Spec` structs mirror the JSON one to one (`deny_unknown_fields`, `Option` for the
 //! optional keys); [`parse`] is the only place defaults are applied and values checked.
 
-use super::{InputError, KinematicsProblem, ModelRegionProblem, Problem, RegionProblem};
+use super::{
+    InputError, KinematicsProblem, LimitCycleProblem, ModelRegionProblem, Problem, RegionProblem,
+};
+use crate::cycle::BoundingParams;
 use crate::feasibility::{
     Backend, ComBox, Contact, ContactKind, FrictionModel, LegActuation, RegionConfig, RegionKind,
     Stance,
@@ -128,7 +131,78 @@ struct LimbContactSpec {
     max_normal_force: Option<f64>,
 }
 
-const KINDS: &str = "\"friction\", \"actuation\", \"feasible\" or \"kinematics\"";
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LimitCycleSpec {
+    #[serde(rename = "kind")]
+    _kind: String,
+    stance_times: Vec<f64>,
+    parameters: Option<CycleParamsSpec>,
+    /// Also compute the map's Jacobian by central differences with this step.
+    fd_epsilon: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CycleParamsSpec {
+    mass: Option<f64>,
+    gravity: Option<f64>,
+    radius_of_gyration: Option<f64>,
+    hip_spacing: Option<f64>,
+    com_offset: Option<f64>,
+    foot_depth: Option<f64>,
+    apex_height: Option<f64>,
+    bezier: Option<[f64; 5]>,
+    dt: Option<f64>,
+}
+
+fn resolve_limit_cycle(s: LimitCycleSpec) -> Result<LimitCycleProblem, InputError> {
+    let mut p = BoundingParams::default();
+    if let Some(q) = s.parameters {
+        macro_rules! set {
+            ($($f:ident),*) => { $( if let Some(v) = q.$f { p.$f = v; } )* };
+        }
+        set!(
+            mass,
+            gravity,
+            radius_of_gyration,
+            hip_spacing,
+            com_offset,
+            foot_depth,
+            apex_height,
+            bezier,
+            dt
+        );
+    }
+    p.validate()
+        .map_err(|(k, m)| InputError::new(format!("parameters.{k}"), m))?;
+    if s.stance_times.is_empty() {
+        return Err(InputError::new(
+            "stance_times",
+            "give at least one stance time (s)",
+        ));
+    }
+    for (i, t) in s.stance_times.iter().enumerate() {
+        if !(t.is_finite() && *t > 0.0 && *t < 10.0) {
+            return Err(InputError::new(
+                format!("stance_times[{i}]"),
+                format!("{t} is not a stance time; give seconds in (0, 10)"),
+            ));
+        }
+    }
+    if let Some(e) = s.fd_epsilon {
+        if !(e.is_finite() && e > 0.0) {
+            return Err(InputError::new("fd_epsilon", "must be a positive step"));
+        }
+    }
+    Ok(LimitCycleProblem {
+        parameters: p,
+        stance_times: s.stance_times,
+        fd_epsilon: s.fd_epsilon,
+    })
+}
+
+const KINDS: &str = "\"friction\", \"actuation\", \"feasible\", \"kinematics\" or \"limit_cycle\"";
 
 fn check_finite(path: &str, xs: &[f64]) -> Result<(), InputError> {
     if xs.iter().all(|x| x.is_finite()) {
@@ -296,7 +370,8 @@ pub fn parse_with(text: &str, models: &dyn ModelSource) -> Result<Problem, Input
         "actuation" => RegionKind::Actuation,
         "feasible" => RegionKind::Feasible,
         "kinematics" => return resolve_kinematics(typed(value)?, models).map(Problem::Kinematics),
-        "fwp" | "limit_cycle" | "global_region" | "volume" => {
+        "limit_cycle" => return resolve_limit_cycle(typed(value)?).map(Problem::LimitCycle),
+        "fwp" | "global_region" | "volume" => {
             return Err(InputError::new(
                 "kind",
                 format!("\"{kind}\" problems are not implemented in this version; use {KINDS}"),

@@ -215,3 +215,55 @@ fn model_by_path() {
     assert_eq!(code, 2);
     assert!(err.contains("hyq_no_sensors.urdf"), "{err}");
 }
+
+#[test]
+fn limit_cycle_problems() {
+    let (code, out, err) = run(&["eval", "jobs/limit_cycle_sweep.json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let cycles = v["cycles"].as_array().unwrap();
+    assert_eq!(cycles.len(), 11);
+    for c in cycles {
+        for key in [
+            "stance_time",
+            "status",
+            "theta0",
+            "theta_dot0",
+            "amplitudes",
+            "residual",
+            "cost",
+            "eigenvalues",
+            "max_abs_eigenvalue",
+            "pitch_determinant",
+            "conservation",
+            "stable",
+        ] {
+            assert!(c.get(key).is_some(), "missing {key}");
+        }
+        assert_eq!(c["status"], "converged");
+        assert!(c["max_abs_eigenvalue"].as_f64().unwrap() > 1.0);
+        assert!(c["jacobian_fd_max_difference"].as_f64().unwrap() < 1e-6);
+    }
+    for (text, needle) in [
+        (
+            r#"{"kind": "limit_cycle", "stance_times": []}"#,
+            "stance_times",
+        ),
+        (
+            r#"{"kind": "limit_cycle", "stance_times": [0.1], "parameters": {"radius_of_gyration": 0}}"#,
+            "parameters.radius_of_gyration",
+        ),
+        (
+            r#"{"kind": "limit_cycle", "stance_times": [0.1], "parameters": {"mas": 80}}"#,
+            "unknown field `mas`",
+        ),
+        (
+            r#"{"kind": "limit_cycle", "stance_times": [-0.1]}"#,
+            "stance_times[0]",
+        ),
+    ] {
+        let (code, _, err) = run_text(text);
+        assert_eq!(code, 2);
+        assert!(err.contains(needle), "expected '{needle}' in: {err}");
+    }
+}

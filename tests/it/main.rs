@@ -13,6 +13,7 @@
 mod batch;
 mod cli;
 mod common;
+mod cycle;
 mod geometry;
 mod lp;
 mod reference;
