@@ -464,7 +464,7 @@ pub fn solve(p: &BoundingParams, stance_time: f64) -> CycleSolution {
         }
         let d1 = (l[2] - l[0]) / (2.0 * delta);
         let d2 = (l[2] - 2.0 * l[1] + l[0]) / (delta * delta);
-        if !(d2 > 0.0) {
+        if d2.is_nan() || d2 <= 0.0 {
             ok = false;
             break;
         }

@@ -88,6 +88,7 @@ pub struct RegionProblem {
 
 /// The answer to a [`Problem`].
 #[derive(Clone, Debug, PartialEq)]
+#[allow(clippy::large_enum_variant)] // one per solve: boxing buys nothing
 pub enum Solution {
     Region {
         kind: RegionKind,
@@ -98,7 +99,7 @@ pub enum Solution {
         kind: RegionKind,
         model: Arc<RobotModel>,
         /// `Err` when IK failed for a stance limb (no region is computed then).
-        stance: Result<(ModelStance, RegionOutcome), (Vec<IkOutcome>, Vec<Vec<f64>>)>,
+        stance: Result<(ModelStance, RegionOutcome), IkFailure>,
         spec: ModelStanceSpec,
     },
     Kinematics(KinematicsProblem),
@@ -107,6 +108,9 @@ pub enum Solution {
         cycles: Vec<CycleSolution>,
     },
 }
+
+/// The IK outcomes of the stance limbs and the joint positions where IK stopped.
+pub type IkFailure = (Vec<IkOutcome>, Vec<Vec<f64>>);
 
 /// Per-thread scratch for [`solve`].
 #[derive(Default)]

@@ -7,6 +7,7 @@ use super::{
     InputError, KinematicsProblem, LimitCycleProblem, ModelRegionProblem, Problem, RegionProblem,
 };
 use crate::cycle::BoundingParams;
+use crate::feasibility::contact::FRICTION_MODELS;
 use crate::feasibility::{
     Backend, ComBox, Contact, ContactKind, FrictionModel, LegActuation, RegionConfig, RegionKind,
     Stance,
@@ -559,46 +560,27 @@ fn resolve_common(
         None => FrictionModel::default(),
         Some(f) => {
             let edges = f.edges.unwrap_or(4);
-            let model = f.model.as_deref().unwrap_or("pyramid_outer");
-            if model != "cone" && edges < 3 {
+            let name = f.model.as_deref().unwrap_or("pyramid_outer");
+            let model = FrictionModel::parse(name, edges).ok_or_else(|| {
+                InputError::new(
+                    "friction.model",
+                    format!("unknown model \"{name}\"; use {FRICTION_MODELS}"),
+                )
+            })?;
+            if model != FrictionModel::Cone && edges < 3 {
                 return Err(InputError::new(
                     "friction.edges",
                     "a pyramid needs at least 3 edges",
                 ));
             }
-            match model {
-                "pyramid_outer" => FrictionModel::PyramidOuter { edges },
-                "pyramid_inner" => FrictionModel::PyramidInner { edges },
-                "cone" => FrictionModel::Cone,
-                other => {
-                    return Err(InputError::new(
-                        "friction.model",
-                        format!("unknown model \"{other}\"; use \"pyramid_outer\", \"pyramid_inner\" or \"cone\""),
-                    ))
-                }
-            }
+            model
         }
     };
     let mut config = RegionConfig::default();
-    let defaults = ProjectionConfig::default();
     if let Some(t) = tolerance {
-        let nonneg = |path: &str, v: Option<f64>, d: f64| -> Result<f64, InputError> {
-            match v {
-                None => Ok(d),
-                Some(x) if x.is_finite() && x >= 0.0 => Ok(x),
-                Some(_) => Err(InputError::new(path, "must be a non-negative number")),
-            }
-        };
-        config.projection.area_abs = nonneg("tolerance.area", t.area, defaults.area_abs)?;
-        config.projection.area_rel = nonneg("tolerance.area_rel", t.area_rel, defaults.area_rel)?;
-        config.projection.distance = nonneg("tolerance.distance", t.distance, defaults.distance)?;
-        config.projection.max_solves = t.max_solves.unwrap_or(defaults.max_solves);
-        if config.projection.max_solves < 3 {
-            return Err(InputError::new(
-                "tolerance.max_solves",
-                "must be at least 3 (the initial directions)",
-            ));
-        }
+        config.projection =
+            ProjectionConfig::with_tolerances(t.area, t.area_rel, t.distance, t.max_solves)
+                .map_err(|(k, m)| InputError::new(format!("tolerance.{k}"), m))?;
     }
     if let Some([lo, hi]) = bounding_box {
         check_finite("bounding_box", &[lo[0], lo[1], hi[0], hi[1]])?;
@@ -610,16 +592,14 @@ fn resolve_common(
         }
         config.clip_box = Some(ComBox { lo, hi });
     }
-    config.backend = match solver.as_deref() {
-        None | Some("auto") => Backend::Auto,
-        Some("clarabel") => Backend::Clarabel,
-        Some(other) => {
-            return Err(InputError::new(
+    if let Some(name) = solver.as_deref() {
+        config.backend = Backend::parse(name).ok_or_else(|| {
+            InputError::new(
                 "solver",
-                format!("unknown solver \"{other}\"; use \"auto\" or \"clarabel\""),
-            ))
-        }
-    };
+                format!("unknown solver \"{name}\"; use \"auto\" or \"clarabel\""),
+            )
+        })?;
+    }
     Ok(Common {
         gravity,
         external_force,

@@ -160,7 +160,7 @@ pub fn run_chunk(plan: &Plan, c: u64, w: &mut Worker, cache: &ModelCache) -> Vec
                 extra: tp.extra.clone(),
                 sample_id: tp.sample_id,
                 stance_legs: plan.legs_text(&tp.legs),
-                friction_model: Plan::friction_text(&tp.friction),
+                friction_model: tp.friction.name(),
                 status,
                 detail,
                 area: None,

@@ -33,6 +33,28 @@ impl Default for FrictionModel {
     }
 }
 
+/// The accepted friction model names, for messages.
+pub const FRICTION_MODELS: &str = "\"pyramid_outer\", \"pyramid_inner\" or \"cone\"";
+
+impl FrictionModel {
+    /// The model of this name with `edges` pyramid edges; `None` for an unknown name.
+    pub fn parse(name: &str, edges: usize) -> Option<FrictionModel> {
+        match name {
+            "pyramid_outer" => Some(FrictionModel::PyramidOuter { edges }),
+            "pyramid_inner" => Some(FrictionModel::PyramidInner { edges }),
+            "cone" => Some(FrictionModel::Cone),
+            _ => None,
+        }
+    }
+    pub fn name(&self) -> &'static str {
+        match self {
+            FrictionModel::PyramidOuter { .. } => "pyramid_outer",
+            FrictionModel::PyramidInner { .. } => "pyramid_inner",
+            FrictionModel::Cone => "cone",
+        }
+    }
+}
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct Contact {
     pub position: Vec3,

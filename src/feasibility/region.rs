@@ -54,6 +54,17 @@ pub enum Backend {
     Clarabel,
 }
 
+impl Backend {
+    /// `"auto"` or `"clarabel"`; `None` otherwise.
+    pub fn parse(name: &str) -> Option<Backend> {
+        match name {
+            "auto" => Some(Backend::Auto),
+            "clarabel" => Some(Backend::Clarabel),
+            _ => None,
+        }
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RegionConfig {
     pub projection: ProjectionConfig,

@@ -93,6 +93,39 @@ impl Default for ProjectionConfig {
     }
 }
 
+impl ProjectionConfig {
+    /// The default configuration with the given tolerances replaced, each checked: the area
+    /// and distance tolerances are finite and ≥ 0, `max_solves` ≥ 3 (the initial
+    /// directions). An error names the key (`area`, `area_rel`, `distance`, `max_solves`).
+    pub fn with_tolerances(
+        area: Option<f64>,
+        area_rel: Option<f64>,
+        distance: Option<f64>,
+        max_solves: Option<usize>,
+    ) -> Result<Self, (&'static str, String)> {
+        let d = ProjectionConfig::default();
+        let nonneg = |k: &'static str, v: Option<f64>, dflt: f64| match v {
+            None => Ok(dflt),
+            Some(x) if x.is_finite() && x >= 0.0 => Ok(x),
+            Some(x) => Err((k, format!("{x} must be a non-negative number"))),
+        };
+        let max_solves = max_solves.unwrap_or(d.max_solves);
+        if max_solves < INITIAL_DIRECTIONS {
+            return Err((
+                "max_solves",
+                format!("must be at least {INITIAL_DIRECTIONS} (the initial directions)"),
+            ));
+        }
+        Ok(ProjectionConfig {
+            area_abs: nonneg("area", area, d.area_abs)?,
+            area_rel: nonneg("area_rel", area_rel, d.area_rel)?,
+            distance: nonneg("distance", distance, d.distance)?,
+            max_solves,
+            ..d
+        })
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ProjectionStatus {
     /// The area gap met the tolerance (or every edge was confirmed).

@@ -10,6 +10,7 @@
 use super::spec::{AnalysisSpec, JobSpec, JOB_SCHEMA_VERSION};
 use super::JobError;
 use crate::eval::ModelSource;
+use crate::feasibility::contact::FRICTION_MODELS;
 use crate::feasibility::{Backend, ContactKind, FrictionModel, RegionConfig, RegionKind};
 use crate::geometry::ProjectionConfig;
 use crate::math::*;
@@ -166,20 +167,13 @@ fn num(file: &str, key: &str, v: &toml::Value) -> Result<f64, JobError> {
 }
 
 fn friction_of(file: &str, key: &str, name: &str, edges: usize) -> Result<FrictionModel, JobError> {
-    match name {
-        "pyramid_outer" => Ok(FrictionModel::PyramidOuter { edges }),
-        "pyramid_inner" => Ok(FrictionModel::PyramidInner { edges }),
-        "cone" => Ok(FrictionModel::Cone),
-        other => Err(err(file, key, format!("unknown friction model \"{other}\"; use \"pyramid_outer\", \"pyramid_inner\" or \"cone\""))),
-    }
-}
-
-fn friction_name(f: &FrictionModel) -> &'static str {
-    match f {
-        FrictionModel::PyramidOuter { .. } => "pyramid_outer",
-        FrictionModel::PyramidInner { .. } => "pyramid_inner",
-        FrictionModel::Cone => "cone",
-    }
+    FrictionModel::parse(name, edges).ok_or_else(|| {
+        err(
+            file,
+            key,
+            format!("unknown friction model \"{name}\"; use {FRICTION_MODELS}"),
+        )
+    })
 }
 
 /// The column name of a parameter (units in the name).
@@ -446,40 +440,20 @@ fn analysis_of(file: &str, i: usize, a: &AnalysisSpec) -> Result<Analysis, JobEr
         other => return Err(err(file, &key("kind"), format!("unknown analysis \"{other}\"; use \"friction\", \"actuation\" or \"feasible\""))),
     };
     let mut config = RegionConfig::default();
-    let d = ProjectionConfig::default();
     if let Some(t) = &a.tolerance {
-        let nonneg = |k: &str, v: Option<f64>, dflt: f64| match v {
-            None => Ok(dflt),
-            Some(x) if x.is_finite() && x >= 0.0 => Ok(x),
-            Some(x) => Err(err(
-                file,
-                &key(&format!("tolerance.{k}")),
-                format!("{x} must be a non-negative number"),
-            )),
-        };
-        config.projection.area_abs = nonneg("area", t.area, d.area_abs)?;
-        config.projection.area_rel = nonneg("area_rel", t.area_rel, d.area_rel)?;
-        config.projection.distance = nonneg("distance", t.distance, d.distance)?;
-        config.projection.max_solves = t.max_solves.unwrap_or(d.max_solves);
-        if config.projection.max_solves < 3 {
-            return Err(err(
-                file,
-                &key("tolerance.max_solves"),
-                "must be at least 3",
-            ));
-        }
+        config.projection =
+            ProjectionConfig::with_tolerances(t.area, t.area_rel, t.distance, t.max_solves)
+                .map_err(|(k, m)| err(file, &key(&format!("tolerance.{k}")), m))?;
     }
-    config.backend = match a.solver.as_deref() {
-        None | Some("auto") => Backend::Auto,
-        Some("clarabel") => Backend::Clarabel,
-        Some(other) => {
-            return Err(err(
+    if let Some(name) = a.solver.as_deref() {
+        config.backend = Backend::parse(name).ok_or_else(|| {
+            err(
                 file,
                 &key("solver"),
-                format!("unknown solver \"{other}\"; use \"auto\" or \"clarabel\""),
-            ))
-        }
-    };
+                format!("unknown solver \"{name}\"; use \"auto\" or \"clarabel\""),
+            )
+        })?;
+    }
     Ok(Analysis { kind, config })
 }
 
@@ -559,13 +533,9 @@ pub fn resolve(
     let st = &spec.stance;
     let at = |k: &str| format!("stance.{k}");
     let mut trunk = [0.0; 6];
-    for i in 0..3 {
-        trunk[i] = st.trunk_position[i];
-    }
+    trunk[..3].copy_from_slice(&st.trunk_position);
     let rpy = st.trunk_rpy.unwrap_or([0.0; 3]);
-    for i in 0..3 {
-        trunk[3 + i] = rpy[i];
-    }
+    trunk[3..].copy_from_slice(&rpy);
     if trunk.iter().any(|x| !x.is_finite()) {
         return Err(err(file, &at("trunk_position"), "must be finite"));
     }
@@ -974,10 +944,6 @@ impl Plan {
             .join(",")
     }
 
-    pub fn friction_text(f: &FrictionModel) -> &'static str {
-        friction_name(f)
-    }
-
     /// The human-readable plan (`legfeas plan`).
     pub fn describe(&self) -> String {
         let mut s = String::new();
@@ -992,7 +958,7 @@ impl Plan {
             "stance     legs {}, μ {}, friction {}, trunk {:?}\n",
             self.legs_text(&self.base.legs),
             self.base.mu,
-            friction_name(&self.base.friction),
+            self.base.friction.name(),
             self.base.trunk
         ));
         s.push_str(&format!("points     {}\n", self.points.len()));

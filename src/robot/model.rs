@@ -57,7 +57,7 @@ impl Sidecar {
     /// Parses a sidecar; `file` names it in errors.
     pub fn parse(text: &str, file: &str) -> Result<Self, ModelError> {
         toml::from_str(text).map_err(|e| {
-            ModelError::new(file, "", format!("{}", e.message()))
+            ModelError::new(file, "", e.message().to_string())
                 .with_span(e.span().map(|s| line_of(text, s.start)))
         })
     }
