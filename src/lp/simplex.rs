@@ -91,6 +91,10 @@ pub struct Simplex {
     phase: Phase,
     /// Number of variables that are not artificial.
     n_real: usize,
+    /// The program's rows in compressed sparse form (equalities, then inequalities), for
+    /// verifying solutions: most rows touch three of the variables.
+    csr_start: Vec<usize>,
+    csr: Vec<(usize, f64)>,
     /// Pivots (and bound flips) done since the program was loaded, for statistics.
     pub pivots: usize,
     /// Iteration cap per solve.
@@ -124,6 +128,8 @@ impl Simplex {
             x: Vec::new(),
             phase: Phase::Cold,
             n_real: 0,
+            csr_start: Vec::new(),
+            csr: Vec::new(),
             pivots: 0,
             max_iterations: 5000,
         }
@@ -587,10 +593,30 @@ impl Simplex {
             return st;
         }
         self.extract();
-        if self.program.max_violation(&self.x) > VERIFY_TOL {
+        if self.violation() > VERIFY_TOL {
             return LpStatus::NumericalError;
         }
         LpStatus::Optimal
+    }
+
+    /// [`Program::max_violation`] of the current solution, on the sparse rows.
+    fn violation(&self) -> f64 {
+        let p = &self.program;
+        let ne = p.n_eq();
+        let mut v: f64 = 0.0;
+        for i in 0..self.csr_start.len() - 1 {
+            let row = &self.csr[self.csr_start[i]..self.csr_start[i + 1]];
+            let ax: f64 = row.iter().map(|&(j, a)| a * self.x[j]).sum();
+            v = if i < ne {
+                v.max((ax - p.eq_rhs[i]).abs())
+            } else {
+                v.max(ax - p.le_rhs[i - ne])
+            };
+        }
+        for j in 0..p.n {
+            v = v.max(p.lower[j] - self.x[j]).max(self.x[j] - p.upper[j]);
+        }
+        v
     }
 }
 
@@ -601,6 +627,21 @@ impl LpSolver for Simplex {
             "the simplex backend takes linear programs only"
         );
         self.program.clone_from(program);
+        self.csr_start.clear();
+        self.csr.clear();
+        self.csr_start.push(0);
+        let rows = (0..program.n_eq())
+            .map(|i| program.eq_row(i))
+            .chain((0..program.n_le()).map(|i| program.le_row(i)));
+        for row in rows {
+            self.csr.extend(
+                row.iter()
+                    .enumerate()
+                    .filter(|(_, a)| **a != 0.0)
+                    .map(|(j, a)| (j, *a)),
+            );
+            self.csr_start.push(self.csr.len());
+        }
         self.phase = Phase::Cold;
         self.pivots = 0;
     }
