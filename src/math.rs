@@ -1,7 +1,7 @@
 //! Layer 0 (math) — may use: nothing but `std` and `nalgebra`.
 //!
-//! The one vocabulary module: the plain 2-D point type used by the geometry, small vector
-//! helpers, the tolerance type and the physical constants.
+//! The one vocabulary module: the plain 2-D and 3-D point types used by the geometry and the
+//! physics, small vector helpers and the physical constants.
 //!
 //! Conventions (SPEC §1): SI units (m, kg, N, N·m, rad) everywhere; the world frame has z up;
 //! a contact force is the force the environment applies on the robot. Inside the core no name
@@ -84,21 +84,4 @@ pub fn scale3(a: Vec3, s: f64) -> Vec3 {
 #[inline]
 pub fn sub3(a: Vec3, b: Vec3) -> Vec3 {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-/// A tolerance with an absolute and a relative part: `|a − b| ≤ abs + rel·max(|a|, |b|)`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Tol {
-    pub abs: f64,
-    pub rel: f64,
-}
-
-impl Tol {
-    pub const fn new(abs: f64, rel: f64) -> Self {
-        Tol { abs, rel }
-    }
-    /// True when `a` and `b` agree within this tolerance.
-    pub fn eq(&self, a: f64, b: f64) -> bool {
-        (a - b).abs() <= self.abs + self.rel * a.abs().max(b.abs())
-    }
 }

@@ -1,5 +1,6 @@
 #![allow(clippy::needless_range_loop)]
 //! The single integration-test binary. What goes where:
+//! * `architecture` — the layer rule of the crate doc;
 //! * `geometry` — convex polygons and the iterative projection against analytic shapes;
 //! * `lp` — the warm-started simplex against Clarabel on random programs;
 //! * `regions` — physical invariants of the friction, actuation and feasible regions, with
@@ -10,6 +11,7 @@
 //! * `batch` — `legfeas plan` / `run` on job files: crash safety, determinism, bad jobs, locks;
 //! * `cli` — `legfeas eval` as a subprocess: results, timing, bad input and exit codes.
 
+mod architecture;
 mod batch;
 mod cli;
 mod common;
