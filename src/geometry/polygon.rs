@@ -104,13 +104,6 @@ impl ConvexPolygon {
             v: convex_hull(points, tol),
         }
     }
-    /// Wraps vertices that are already CCW, convex and without repeats (checked in debug
-    /// builds with [`ConvexPolygon::check`]).
-    pub fn from_ccw_unchecked(v: Vec<Vec2>) -> Self {
-        let p = ConvexPolygon { v };
-        debug_assert!(p.check(1e-9).is_ok(), "{:?}", p.check(1e-9));
-        p
-    }
     /// The axis-aligned box `[lo, hi]`.
     pub fn rectangle(lo: Vec2, hi: Vec2) -> Self {
         Self::hull(&[lo, [hi[0], lo[1]], hi, [lo[0], hi[1]]])
@@ -323,30 +316,38 @@ impl ConvexPolygon {
         Self::hull(&out)
     }
 
-    /// Intersection with another convex polygon.
+    /// Intersection with another convex polygon (either may be degenerate).
     pub fn intersection(&self, other: &ConvexPolygon) -> Self {
-        if other.v.len() < 3 {
-            // Clip a degenerate `other` by keeping those of its points inside self.
-            let pts: Vec<Vec2> = match other.v.len() {
-                2 => {
-                    let seg = ConvexPolygon::from_ccw_unchecked(other.v.clone());
-                    let mut s = seg;
-                    for (a, b) in self.halfplanes() {
-                        s = s.clip_halfplane(a, b);
-                    }
-                    return s;
-                }
-                _ => other
+        let (clipped, by) = match (self.v.len() >= 3, other.v.len() >= 3) {
+            (_, true) => (self, other),
+            (true, false) => (other, self),
+            (false, false) => {
+                // Points and segments: the vertices of each lying on the other, and the
+                // crossing point of two segments.
+                let tol = DEFAULT_POINT_TOL;
+                let mut pts: Vec<Vec2> = self
                     .v
                     .iter()
                     .copied()
-                    .filter(|p| self.contains(*p, DEFAULT_POINT_TOL))
-                    .collect(),
-            };
-            return Self::hull(&pts);
-        }
-        let mut r = self.clone();
-        for (a, b) in other.halfplanes() {
+                    .filter(|p| other.contains(*p, tol))
+                    .collect();
+                pts.extend(other.v.iter().copied().filter(|p| self.contains(*p, tol)));
+                if let ([a, b], [c, d]) = (self.v.as_slice(), other.v.as_slice()) {
+                    let (r, q) = (sub2(*b, *a), sub2(*d, *c));
+                    let den = cross2(r, q);
+                    if den.abs() > 1e-300 {
+                        let t = cross2(sub2(*c, *a), q) / den;
+                        let u = cross2(sub2(*c, *a), r) / den;
+                        if (0.0..=1.0).contains(&t) && (0.0..=1.0).contains(&u) {
+                            pts.push(add2(*a, scale2(r, t)));
+                        }
+                    }
+                }
+                return Self::hull(&pts);
+            }
+        };
+        let mut r = clipped.clone();
+        for (a, b) in by.halfplanes() {
             r = r.clip_halfplane(a, b);
         }
         r
@@ -404,6 +405,10 @@ mod tests {
         let half = sq.clip_halfplane([1.0, 0.0], 0.5);
         assert!((half.area() - 0.5).abs() < 1e-15);
         let tri = ConvexPolygon::hull(&[[0.5, 0.5], [2.0, 0.5], [0.5, 2.0]]);
+        let diag = ConvexPolygon::hull(&[[-1.0, -1.0], [2.0, 2.0]]);
+        assert_eq!(sq.intersection(&diag).vertices(), &[[0.0, 0.0], [1.0, 1.0]]);
+        let cross = ConvexPolygon::hull(&[[0.0, 1.0], [1.0, 0.0]]);
+        assert_eq!(diag.intersection(&cross).vertices(), &[[0.5, 0.5]]);
         assert!((sq.intersection(&tri).area() - 0.25).abs() < 1e-15);
         assert!((sq.scaled(2.0, [0.5, 0.5]).area() - 4.0).abs() < 1e-12);
         assert!((sq.hausdorff(&sq.scaled(2.0, [0.5, 0.5])) - 0.5 * 2f64.sqrt()).abs() < 1e-12);

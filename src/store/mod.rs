@@ -280,7 +280,9 @@ impl Dataset {
 }
 
 fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), StoreError> {
-    let tmp = path.with_extension("tmp");
+    let mut name = path.file_name().unwrap_or_default().to_os_string();
+    name.push(".tmp");
+    let tmp = path.with_file_name(name);
     let mut f = File::create(&tmp).map_err(|e| serr(&tmp, format!("cannot write: {e}")))?;
     f.write_all(bytes)
         .and_then(|_| f.sync_all())
