@@ -23,15 +23,16 @@ fn benches(c: &mut Criterion) {
         "/benches/engine/hyq_feasible_4k.toml"
     ));
     let plan = plan_job(job).unwrap();
-    let model = plan.model.build(&plan.base_overrides).unwrap();
+    let r = plan.regions();
+    let model = r.model.build(&r.base_overrides).unwrap();
     let tasks: Vec<_> = (0..plan.n_tasks).map(|t| plan.task(t)).collect();
     let models: Vec<_> = tasks
         .iter()
-        .map(|t| plan.model.build(&t.overrides).unwrap())
+        .map(|t| r.model.build(&t.overrides).unwrap())
         .collect();
     let specs: Vec<_> = tasks.iter().map(|t| plan.stance_spec(t)).collect();
     drop(model);
-    let a = &plan.analyses[0];
+    let a = &r.analyses[0];
     let mut g = c.benchmark_group("engine_4096_tasks");
     g.sample_size(10).measurement_time(Duration::from_secs(10));
     g.bench_function("compute_only", |b| {

@@ -49,7 +49,46 @@ impl Default for BoundingParams {
     }
 }
 
+/// The scalar parameters, by name (`bezier` is the only non-scalar one).
+pub const SCALAR_PARAMETERS: [&str; 8] = [
+    "mass",
+    "gravity",
+    "radius_of_gyration",
+    "hip_spacing",
+    "com_offset",
+    "foot_depth",
+    "apex_height",
+    "dt",
+];
+
 impl BoundingParams {
+    /// Sets the scalar parameter `i` of [`SCALAR_PARAMETERS`].
+    pub fn set(&mut self, i: usize, v: f64) {
+        match i {
+            0 => self.mass = v,
+            1 => self.gravity = v,
+            2 => self.radius_of_gyration = v,
+            3 => self.hip_spacing = v,
+            4 => self.com_offset = v,
+            5 => self.foot_depth = v,
+            6 => self.apex_height = v,
+            _ => self.dt = v,
+        }
+    }
+    /// The scalar parameter `i` of [`SCALAR_PARAMETERS`].
+    pub fn get(&self, i: usize) -> f64 {
+        [
+            self.mass,
+            self.gravity,
+            self.radius_of_gyration,
+            self.hip_spacing,
+            self.com_offset,
+            self.foot_depth,
+            self.apex_height,
+            self.dt,
+        ][i]
+    }
+
     /// Checks every value; returns the name of the first bad one with the reason.
     pub fn validate(&self) -> Result<(), (&'static str, String)> {
         let pos = [

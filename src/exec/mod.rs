@@ -1,15 +1,18 @@
 //! Layer 7 (exec) — may use: everything below, rayon.
 //!
 //! Runs a [`Plan`]: chunks in parallel with rayon (one [`Worker`] per thread: its solver
-//! workspace and a cache of the last model variant), every task of a chunk in order, the
-//! chunk's records pushed into a [`ChunkSink`] and counted for [`Progress`]. The engine never
+//! workspace and a cache of the last model variant), every task of a chunk in order — a
+//! stance and its regions, or a limit cycle — the chunk's [`Records`] pushed into a
+//! [`ChunkSink`] and counted for [`Progress`]. The engine never
 //! names Parquet or the terminal: the sink and the progress are the edges' traits.
 //!
 //! Determinism: a chunk's records depend only on the plan and the chunk, never on the thread
 //! that ran it or on what ran before (the workspace holds scratch, not state that changes
 //! answers), so 1 and N threads, or any sharding, give the same rows.
 
+use crate::cycle::{self, BoundingParams, CycleSolution};
 use crate::feasibility::{compute_region, RegionStatus, RegionWorkspace};
+use crate::job::plan::Work;
 use crate::job::Plan;
 use crate::robot::stance::{build_stance, StanceOutcome};
 use crate::robot::{IkStatus, Overrides, RobotModel};
@@ -75,7 +78,7 @@ impl Counts {
 
 /// Where the records of a finished chunk go (the Parquet dataset, or memory in tests).
 pub trait ChunkSink: Sync {
-    fn write_chunk(&self, chunk: u64, records: &[RegionRecord]) -> Result<(), String>;
+    fn write_chunk(&self, chunk: u64, records: &Records) -> Result<(), String>;
 }
 
 /// Progress of a run, called from the worker threads.
@@ -89,10 +92,10 @@ impl Progress for NoProgress {}
 
 /// A sink that keeps records in memory (tests, small runs).
 #[derive(Default)]
-pub struct MemorySink(pub Mutex<Vec<(u64, Vec<RegionRecord>)>>);
+pub struct MemorySink(pub Mutex<Vec<(u64, Records)>>);
 impl ChunkSink for MemorySink {
-    fn write_chunk(&self, chunk: u64, records: &[RegionRecord]) -> Result<(), String> {
-        self.0.lock().unwrap().push((chunk, records.to_vec()));
+    fn write_chunk(&self, chunk: u64, records: &Records) -> Result<(), String> {
+        self.0.lock().unwrap().push((chunk, records.clone()));
         Ok(())
     }
 }
@@ -113,7 +116,12 @@ impl ModelCache {
             return m.clone();
         }
         // Built outside the lock; two threads may build the same variant once each.
-        let m = plan.model.build(o).map(Arc::new).map_err(|e| e.to_string());
+        let m = plan
+            .regions()
+            .model
+            .build(o)
+            .map(Arc::new)
+            .map_err(|e| e.to_string());
         let mut c = self.0.lock().unwrap();
         if c.len() >= Self::CAPACITY {
             let _ = c.remove(0);
@@ -143,9 +151,68 @@ fn opt(x: f64) -> Option<f64> {
     x.is_finite().then_some(x)
 }
 
+/// One output row of the `limit_cycles` table: a task's parameters and stance time, the
+/// periodic orbit and its stability.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CycleRecord {
+    pub task_id: u64,
+    pub chunk_id: u32,
+    pub params: BoundingParams,
+    pub solution: CycleSolution,
+    pub compute_time_us: f64,
+}
+
+/// The records of one chunk, by table.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Records {
+    Regions(Vec<RegionRecord>),
+    Cycles(Vec<CycleRecord>),
+}
+
+impl Records {
+    pub fn len(&self) -> usize {
+        match self {
+            Records::Regions(r) => r.len(),
+            Records::Cycles(c) => c.len(),
+        }
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    fn statuses(&self) -> Vec<&str> {
+        match self {
+            Records::Regions(r) => r.iter().map(|x| x.status.as_str()).collect(),
+            Records::Cycles(c) => c.iter().map(|x| x.solution.status.name()).collect(),
+        }
+    }
+}
+
 /// Computes every task of chunk `c`.
-pub fn run_chunk(plan: &Plan, c: u64, w: &mut Worker, cache: &ModelCache) -> Vec<RegionRecord> {
-    let mut out = Vec::with_capacity(plan.chunk_size * plan.analyses.len());
+pub fn run_chunk(plan: &Plan, c: u64, w: &mut Worker, cache: &ModelCache) -> Records {
+    match &plan.work {
+        Work::Regions(_) => Records::Regions(region_chunk(plan, c, w, cache)),
+        Work::Cycles(_) => Records::Cycles(
+            plan.chunk_range(c)
+                .map(|t| {
+                    let task = plan.cycle_task(t);
+                    let t0 = Instant::now();
+                    let solution = cycle::solve(&task.params, task.stance_time);
+                    CycleRecord {
+                        task_id: t,
+                        chunk_id: c as u32,
+                        params: task.params,
+                        solution,
+                        compute_time_us: t0.elapsed().as_secs_f64() * 1e6,
+                    }
+                })
+                .collect(),
+        ),
+    }
+}
+
+fn region_chunk(plan: &Plan, c: u64, w: &mut Worker, cache: &ModelCache) -> Vec<RegionRecord> {
+    let analyses = &plan.regions().analyses;
+    let mut out = Vec::with_capacity(plan.chunk_size * analyses.len());
     for t in plan.chunk_range(c) {
         let tp = plan.task(t);
         let base = |analysis: &'static str, status: String, detail: Option<String>, time: f64| {
@@ -178,7 +245,7 @@ pub fn run_chunk(plan: &Plan, c: u64, w: &mut Worker, cache: &ModelCache) -> Vec
         let model = match w.model(plan, cache, &tp.overrides) {
             Ok(m) => m,
             Err(e) => {
-                for a in &plan.analyses {
+                for a in analyses {
                     out.push(base(
                         a.kind.name(),
                         "model_error".into(),
@@ -215,7 +282,7 @@ pub fn run_chunk(plan: &Plan, c: u64, w: &mut Worker, cache: &ModelCache) -> Vec
                 } else {
                     "ik_joint_limit"
                 };
-                for a in &plan.analyses {
+                for a in analyses {
                     out.push(base(
                         a.kind.name(),
                         status.into(),
@@ -226,7 +293,7 @@ pub fn run_chunk(plan: &Plan, c: u64, w: &mut Worker, cache: &ModelCache) -> Vec
                 }
             }
             StanceOutcome::Ready(ms) => {
-                for a in &plan.analyses {
+                for a in analyses {
                     let t1 = Instant::now();
                     let r = compute_region(&ms.stance, a.kind, &a.config, &mut w.region);
                     let mut rec = base(a.kind.name(), r.status.name().into(), None, 0.0);
@@ -251,14 +318,14 @@ pub fn run_chunk(plan: &Plan, c: u64, w: &mut Worker, cache: &ModelCache) -> Vec
     out
 }
 
-fn count(records: &[RegionRecord], tasks: u64) -> Counts {
+fn count(records: &Records, tasks: u64) -> Counts {
     let mut c = Counts {
         tasks,
         rows: records.len() as u64,
         ..Default::default()
     };
-    for r in records {
-        *c.by_status.entry(r.status.clone()).or_default() += 1;
+    for st in records.statuses() {
+        *c.by_status.entry(st.to_string()).or_default() += 1;
     }
     c
 }

@@ -2,9 +2,10 @@
 //!
 //! Job files (TOML, `schema_version = 1`) and their plans: [`spec`] mirrors the file,
 //! [`plan::resolve`] validates it against the model and applies every default, giving a
-//! [`plan::Plan`]: the task grid (design axes × stance variations × samples), its chunks and
-//! shards, the analyses with their settings, and the fingerprints that resume uses. Pure: it
-//! takes text and a [`crate::eval::ModelSource`], reads no files.
+//! [`plan::Plan`]: the task grid (design axes × stance variations × samples for region jobs,
+//! parameter axes × stance times for limit-cycle jobs), its chunks and shards, the analyses
+//! with their settings, and the fingerprints that resume uses. Pure: it takes text and a
+//! [`crate::eval::ModelSource`], reads no files.
 
 pub mod plan;
 pub mod spec;

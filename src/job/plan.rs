@@ -2,13 +2,15 @@
 //! defaults are applied), and the pure task arithmetic of a plan: the task grid, its
 //! mixed-radix decoding into [`TaskParams`], chunks, shards and fingerprints.
 //!
-//! Tasks are the product `points × axes × samples` in that order, the axes sorted by key;
-//! task ids are the row-major index of that product, so they are stable for a given job.
+//! Tasks are the product `points × axes × samples` (region jobs) or `points × axes × stance
+//! times` (limit-cycle jobs) in that order, the axes sorted by key; task ids are the
+//! row-major index of that product, so they are stable for a given job.
 //! Chunks are contiguous id ranges of `chunk_size` tasks; shard `i` of `n` runs the
 //! contiguous block of chunks `[i·C/n, (i+1)·C/n)`.
 
 use super::spec::{AnalysisSpec, JobSpec, JOB_SCHEMA_VERSION};
 use super::JobError;
+use crate::cycle::{BoundingParams, SCALAR_PARAMETERS};
 use crate::eval::ModelSource;
 use crate::feasibility::contact::FRICTION_MODELS;
 use crate::feasibility::{Backend, ContactKind, FrictionModel, RegionConfig, RegionKind};
@@ -50,6 +52,8 @@ pub enum Param {
     Override(OverrideKind, String),
     Friction,
     Legs,
+    /// A scalar bounding-model parameter ([`crate::cycle::SCALAR_PARAMETERS`]).
+    Cycle(usize),
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -99,17 +103,14 @@ pub struct Plan {
     pub canonical: serde_json::Value,
     /// SHA-256 of the canonical job, the model hash, the engine and schema versions.
     pub fingerprint: String,
+    /// The model's name and SHA-256: the robot (sidecar and URDF) or the bounding parameters.
     pub model_name: String,
-    pub model: ModelDescription,
-    pub base_overrides: Overrides,
-    /// The model with the base overrides (limb names, validation).
-    pub base_model: RobotModel,
-    pub base: BaseStance,
+    pub model_hash: String,
     pub points: Vec<Vec<(Param, Value)>>,
     pub axes: Vec<Axis>,
     /// Seeded horizontal trunk offsets, `None` without `[samples]`.
     pub samples: Option<Vec<[f64; 2]>>,
-    pub analyses: Vec<Analysis>,
+    pub work: Work,
     pub chunk_size: usize,
     pub n_tasks: u64,
     pub max_failed_fraction: f64,
@@ -117,6 +118,41 @@ pub struct Plan {
     pub extra_columns: Vec<String>,
     /// The parameters behind [`Plan::extra_columns`], in the same order.
     pub extra_params: Vec<Param>,
+}
+
+/// What the tasks compute.
+#[derive(Clone, Debug)]
+#[allow(clippy::large_enum_variant)] // one per plan: boxing buys nothing
+pub enum Work {
+    /// Local regions of a robot model (table `regions`).
+    Regions(RegionWork),
+    /// Limit cycles of the bounding model (table `limit_cycles`).
+    Cycles(CycleWork),
+}
+
+#[derive(Clone, Debug)]
+pub struct RegionWork {
+    pub model: ModelDescription,
+    pub base_overrides: Overrides,
+    /// The model with the base overrides (limb names, validation).
+    pub base_model: RobotModel,
+    pub base: BaseStance,
+    pub analyses: Vec<Analysis>,
+}
+
+#[derive(Clone, Debug)]
+pub struct CycleWork {
+    /// The parameters before axes and points (the shipped set with `[cycle] parameters`).
+    pub params: BoundingParams,
+    pub stance_times: Vec<f64>,
+}
+
+/// A limit-cycle task's inputs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CycleTask {
+    pub task_id: u64,
+    pub params: BoundingParams,
+    pub stance_time: f64,
 }
 
 /// A task's resolved inputs.
@@ -203,6 +239,7 @@ pub fn column_of(param: &Param, model: &RobotModel) -> String {
         },
         Param::Friction => "friction_model".into(),
         Param::Legs => "stance_legs".into(),
+        Param::Cycle(i) => CYCLE_COLUMNS[*i].into(),
     }
 }
 
@@ -522,15 +559,31 @@ pub fn resolve(
     if name.is_empty() || name.contains('/') {
         return Err(err(file, "name", "give a non-empty name without '/'"));
     }
+    if spec.cycle.is_some() || spec.analyses.iter().any(|a| a.kind == "limit_cycle") {
+        return resolve_cycles(text, file, name, raw, spec);
+    }
+    let Some(model_spec) = &spec.model else {
+        return Err(err(
+            file,
+            "model",
+            "missing: name the robot, e.g. [model] name = \"hyq\"",
+        ));
+    };
+    let Some(st) = &spec.stance else {
+        return Err(err(
+            file,
+            "stance",
+            "missing: give the nominal [stance] (trunk_position, legs, feet, mu)",
+        ));
+    };
     let model = models
-        .describe(&spec.model.name)
+        .describe(&model_spec.name)
         .map_err(|e| err(file, &format!("model.name ({})", e.path), e.message))?;
-    let base_overrides = spec.model.overrides.clone().unwrap_or_default();
+    let base_overrides = model_spec.overrides.clone().unwrap_or_default();
     let base_model = model
         .build(&base_overrides)
         .map_err(|e| err(file, "model.overrides", e.to_string()))?;
     // The nominal stance.
-    let st = &spec.stance;
     let at = |k: &str| format!("stance.{k}");
     let mut trunk = [0.0; 6];
     trunk[..3].copy_from_slice(&st.trunk_position);
@@ -602,16 +655,7 @@ pub fn resolve(
     for (k, v) in &spec.axes {
         let key = format!("axes.\"{k}\"");
         let param = param_of(file, &key, k, &base_model)?;
-        let toml::Value::Array(vals) = v else {
-            return Err(err(
-                file,
-                &key,
-                format!("an axis is a list of values, found {}", v.type_str()),
-            ));
-        };
-        if vals.is_empty() {
-            return Err(err(file, &key, "empty axis: give at least one value"));
-        }
+        let vals = axis_list(file, &key, v)?;
         let values = vals
             .iter()
             .enumerate()
@@ -719,6 +763,66 @@ pub fn resolve(
             check_override(&format!("points[{i}]"), p, v)?;
         }
     }
+    let extra_columns = extra_params
+        .iter()
+        .map(|p| column_of(p, &base_model))
+        .collect();
+    let work = Work::Regions(RegionWork {
+        model,
+        base_overrides,
+        base_model,
+        base,
+        analyses,
+    });
+    finish(
+        text,
+        file,
+        name,
+        raw,
+        &spec,
+        seed,
+        points,
+        axes,
+        samples,
+        work,
+        extra_columns,
+        extra_params,
+    )
+}
+
+/// The model name and hash of a work.
+fn model_identity(work: &Work) -> (String, String) {
+    match work {
+        Work::Regions(r) => (r.base_model.name.clone(), r.model.hash.clone()),
+        Work::Cycles(c) => {
+            use sha2::{Digest, Sha256};
+            let mut h = Sha256::new();
+            h.update(format!("{:?}", c.params).as_bytes());
+            (
+                "hyq_bounding".into(),
+                h.finalize().iter().map(|b| format!("{b:02x}")).collect(),
+            )
+        }
+    }
+}
+
+/// The part of resolution shared by every job: the grid size guard, run settings, canonical
+/// form and fingerprint.
+#[allow(clippy::too_many_arguments)]
+fn finish(
+    text: &str,
+    file: &str,
+    name: String,
+    raw: toml::Table,
+    spec: &JobSpec,
+    seed: u64,
+    points: Vec<Vec<(Param, Value)>>,
+    axes: Vec<Axis>,
+    samples: Option<Vec<[f64; 2]>>,
+    work: Work,
+    extra_columns: Vec<String>,
+    extra_params: Vec<Param>,
+) -> Result<Plan, JobError> {
     let run = spec.run.clone();
     let max_tasks = run
         .as_ref()
@@ -733,6 +837,10 @@ pub fn resolve(
     if let Some(s) = &samples {
         n_tasks = n_tasks.saturating_mul(s.len() as u64);
         sizes.push(format!("samples × {}", s.len()));
+    }
+    if let Work::Cycles(c) = &work {
+        n_tasks = n_tasks.saturating_mul(c.stance_times.len() as u64);
+        sizes.push(format!("stance times × {}", c.stance_times.len()));
     }
     if n_tasks > max_tasks {
         return Err(err(file, "axes", format!("the grid has {n_tasks} tasks ({}), more than run.max_tasks = {max_tasks}; shrink the axes or raise run.max_tasks", sizes.join(", "))));
@@ -761,11 +869,12 @@ pub fn resolve(
             r.remove("max_failed_fraction");
         }
     }
+    let (model_name, model_hash) = model_identity(&work);
     let fingerprint = {
         use sha2::{Digest, Sha256};
         let mut h = Sha256::new();
         h.update(serde_json::to_string(&canonical).unwrap().as_bytes());
-        h.update(model.hash.as_bytes());
+        h.update(model_hash.as_bytes());
         h.update(env!("CARGO_PKG_VERSION").as_bytes());
         h.update(OUTPUT_SCHEMA_VERSION.to_le_bytes());
         h.finalize()
@@ -773,10 +882,6 @@ pub fn resolve(
             .map(|b| format!("{b:02x}"))
             .collect::<String>()
     };
-    let extra_columns = extra_params
-        .iter()
-        .map(|p| column_of(p, &base_model))
-        .collect();
     Ok(Plan {
         name,
         output,
@@ -784,15 +889,12 @@ pub fn resolve(
         job_text: text.to_string(),
         canonical,
         fingerprint,
-        model_name: base_model.name.clone(),
-        model,
-        base_overrides,
-        base_model,
-        base,
+        model_name,
+        model_hash,
         points,
         axes,
         samples,
-        analyses,
+        work,
         chunk_size,
         n_tasks,
         max_failed_fraction,
@@ -801,7 +903,241 @@ pub fn resolve(
     })
 }
 
+/// The values of an axis: a non-empty list.
+fn axis_list<'a>(
+    file: &str,
+    key: &str,
+    v: &'a toml::Value,
+) -> Result<&'a Vec<toml::Value>, JobError> {
+    match v {
+        toml::Value::Array(vals) if !vals.is_empty() => Ok(vals),
+        toml::Value::Array(_) => Err(err(file, key, "empty axis: give at least one value")),
+        other => Err(err(
+            file,
+            key,
+            format!("an axis is a list of values, found {}", other.type_str()),
+        )),
+    }
+}
+
+/// A limit-cycle job: `[cycle]` (stance times, parameters), axes and points over the scalar
+/// bounding parameters (`cycle.<name>`), `[[analysis]] kind = "limit_cycle"`.
+fn resolve_cycles(
+    text: &str,
+    file: &str,
+    name: String,
+    raw: toml::Table,
+    spec: JobSpec,
+) -> Result<Plan, JobError> {
+    if spec.model.is_some() || spec.stance.is_some() || spec.samples.is_some() {
+        return Err(err(file, "cycle", "a limit-cycle job has no [model], [stance] or [samples]: the bounding model is planar; remove them or split the job"));
+    }
+    if spec.analyses.iter().any(|a| a.kind != "limit_cycle") || spec.analyses.is_empty() {
+        return Err(err(file, "analysis", "a limit-cycle job has exactly the analysis kind = \"limit_cycle\"; put region analyses in another job"));
+    }
+    if spec.analyses.len() > 1
+        || spec.analyses[0].tolerance.is_some()
+        || spec.analyses[0].solver.is_some()
+    {
+        return Err(err(
+            file,
+            "analysis[0]",
+            "give one [[analysis]] kind = \"limit_cycle\" without tolerance or solver",
+        ));
+    }
+    let Some(c) = &spec.cycle else {
+        return Err(err(
+            file,
+            "cycle",
+            "missing: give [cycle] stance_times = [0.05, 0.1, …] (s)",
+        ));
+    };
+    if c.stance_times.is_empty() {
+        return Err(err(
+            file,
+            "cycle.stance_times",
+            "give at least one stance time (s)",
+        ));
+    }
+    for (i, t) in c.stance_times.iter().enumerate() {
+        if !(t.is_finite() && *t > 0.0 && *t < 10.0) {
+            return Err(err(
+                file,
+                &format!("cycle.stance_times[{i}]"),
+                format!("{t} is not a stance time; give seconds in (0, 10)"),
+            ));
+        }
+    }
+    let mut params = BoundingParams::default();
+    for (k, v) in c.parameters.iter().flatten() {
+        let key = format!("cycle.parameters.{k}");
+        if k == "bezier" {
+            let arr = v
+                .as_array()
+                .filter(|a| a.len() == 5)
+                .ok_or_else(|| err(file, &key, "give 5 control points"))?;
+            for (i, x) in arr.iter().enumerate() {
+                params.bezier[i] = num(file, &format!("{key}[{i}]"), x)?;
+            }
+        } else if let Some(i) = SCALAR_PARAMETERS.iter().position(|n| n == k) {
+            params.set(i, num(file, &key, v)?);
+        } else {
+            return Err(err(
+                file,
+                &key,
+                format!(
+                    "unknown parameter; use one of {}, bezier",
+                    SCALAR_PARAMETERS.join(", ")
+                ),
+            ));
+        }
+    }
+    params
+        .validate()
+        .map_err(|(k, m)| err(file, &format!("cycle.parameters.{k}"), m))?;
+    let cycle_param = |at: &str, key: &str| -> Result<Param, JobError> {
+        key.strip_prefix("cycle.")
+            .and_then(|n| SCALAR_PARAMETERS.iter().position(|p| *p == n))
+            .map(Param::Cycle)
+            .ok_or_else(|| {
+                err(
+                    file,
+                    at,
+                    format!(
+                        "unknown parameter \"{key}\" for a limit-cycle job; use cycle.<{}>",
+                        SCALAR_PARAMETERS.join("|")
+                    ),
+                )
+            })
+    };
+    let mut axes = Vec::new();
+    for (k, v) in &spec.axes {
+        let key = format!("axes.\"{k}\"");
+        let param = cycle_param(&key, k)?;
+        let vals = axis_list(file, &key, v)?;
+        let values = vals
+            .iter()
+            .enumerate()
+            .map(|(i, x)| num(file, &format!("{key}[{i}]"), x).map(Value::Num))
+            .collect::<Result<Vec<_>, _>>()?;
+        axes.push(Axis {
+            key: k.clone(),
+            param,
+            values,
+        });
+    }
+    let mut points = Vec::new();
+    for (i, pt) in spec.points.iter().enumerate() {
+        let mut set = Vec::new();
+        for (k, v) in pt {
+            let key = format!("points[{i}].\"{k}\"");
+            let param = cycle_param(&key, k)?;
+            if axes.iter().any(|a| a.param == param) {
+                return Err(err(
+                    file,
+                    &key,
+                    format!("\"{k}\" is also an axis; set it in one place"),
+                ));
+            }
+            set.push((param, Value::Num(num(file, &key, v)?)));
+        }
+        points.push(set);
+    }
+    if points.is_empty() {
+        points.push(Vec::new());
+    }
+    // Every value must give valid parameters.
+    for (key, p, v) in axes.iter().flat_map(|a| {
+        a.values
+            .iter()
+            .map(move |v| (format!("axes.\"{}\"", a.key), &a.param, v))
+    }) {
+        if let (Param::Cycle(i), Value::Num(x)) = (p, v) {
+            let mut q = params;
+            q.set(*i, *x);
+            q.validate().map_err(|(_, m)| err(file, &key, m))?;
+        }
+    }
+    let seed = spec.seed.unwrap_or(0);
+    let work = Work::Cycles(CycleWork {
+        params,
+        stance_times: c.stance_times.clone(),
+    });
+    finish(
+        text,
+        file,
+        name,
+        raw,
+        &spec,
+        seed,
+        points,
+        axes,
+        None,
+        work,
+        Vec::new(),
+        Vec::new(),
+    )
+}
+
 impl Plan {
+    /// The region work of a region job.
+    ///
+    /// # Panics
+    /// On a limit-cycle job: callers match on [`Plan::work`] first.
+    pub fn regions(&self) -> &RegionWork {
+        match &self.work {
+            Work::Regions(r) => r,
+            Work::Cycles(_) => panic!("not a region job"),
+        }
+    }
+
+    /// The output table of the job.
+    pub fn table(&self) -> &'static str {
+        match self.work {
+            Work::Regions(_) => "regions",
+            Work::Cycles(_) => "limit_cycles",
+        }
+    }
+
+    /// Point, axis and innermost indices of task `t`, the innermost radix being `inner`.
+    fn decode(&self, t: u64, inner: u64) -> (usize, Vec<usize>, u64) {
+        let mut rem = t;
+        let i_idx = rem % inner;
+        rem /= inner;
+        let mut idx = vec![0usize; self.axes.len()];
+        for (k, a) in self.axes.iter().enumerate().rev() {
+            let n = a.values.len() as u64;
+            idx[k] = (rem % n) as usize;
+            rem /= n;
+        }
+        (rem as usize, idx, i_idx)
+    }
+
+    /// The inputs of task `t` of a limit-cycle job (stance times innermost).
+    pub fn cycle_task(&self, t: u64) -> CycleTask {
+        let Work::Cycles(c) = &self.work else {
+            panic!("not a limit-cycle job")
+        };
+        let (p_idx, idx, st) = self.decode(t, c.stance_times.len() as u64);
+        let mut params = c.params;
+        let sets = self.points[p_idx].iter().cloned().chain(
+            self.axes
+                .iter()
+                .zip(&idx)
+                .map(|(a, &i)| (a.param.clone(), a.values[i].clone())),
+        );
+        for (p, v) in sets {
+            if let (Param::Cycle(i), Value::Num(x)) = (p, v) {
+                params.set(i, x);
+            }
+        }
+        CycleTask {
+            task_id: t,
+            params,
+            stance_time: c.stance_times[st as usize],
+        }
+    }
+
     pub fn n_chunks(&self) -> u64 {
         self.n_tasks.div_ceil(self.chunk_size as u64)
     }
@@ -833,18 +1169,10 @@ impl Plan {
 
     /// The inputs of task `t`.
     pub fn task(&self, t: u64) -> TaskParams {
-        let mut rem = t;
+        let r = self.regions();
         let n_s = self.samples.as_ref().map_or(1, |s| s.len() as u64);
-        let s_idx = rem % n_s;
-        rem /= n_s;
-        let mut idx = vec![0usize; self.axes.len()];
-        for (k, a) in self.axes.iter().enumerate().rev() {
-            let n = a.values.len() as u64;
-            idx[k] = (rem % n) as usize;
-            rem /= n;
-        }
-        let p_idx = rem as usize;
-        let b = &self.base;
+        let (p_idx, idx, s_idx) = self.decode(t, n_s);
+        let b = &r.base;
         let mut tp = TaskParams {
             task_id: t,
             trunk: b.trunk,
@@ -853,8 +1181,8 @@ impl Plan {
             friction: b.friction,
             payload_kg: b.payload_kg,
             terrain: b.terrain,
-            feet_offset: vec![[0.0; 3]; self.base_model.limbs.len()],
-            overrides: self.base_overrides.clone(),
+            feet_offset: vec![[0.0; 3]; r.base_model.limbs.len()],
+            overrides: r.base_overrides.clone(),
             extra: Vec::new(),
             sample_id: None,
         };
@@ -902,6 +1230,7 @@ impl Plan {
 
     /// The model-based stance of a task (footholds offset, normals tilted by the terrain).
     pub fn stance_spec(&self, tp: &TaskParams) -> ModelStanceSpec {
+        let r = self.regions();
         let tilt = Rotation3::from_euler_angles(tp.terrain[0], tp.terrain[1], 0.0);
         let n = tilt * nalgebra::Vector3::z();
         ModelStanceSpec {
@@ -913,7 +1242,7 @@ impl Plan {
                 .legs
                 .iter()
                 .map(|&l| {
-                    let f = self.base.feet[l].expect("validated: stance legs have footholds");
+                    let f = r.base.feet[l].expect("validated: stance legs have footholds");
                     let o = tp.feet_offset[l];
                     LimbContact {
                         limb: l,
@@ -927,7 +1256,7 @@ impl Plan {
                 .collect(),
             payload: (tp.payload_kg > 0.0).then_some(Payload {
                 mass: tp.payload_kg,
-                position: self.base.payload_position,
+                position: r.base.payload_position,
             }),
             gravity: [0.0, 0.0, -STANDARD_GRAVITY],
             external_force: [0.0; 3],
@@ -939,7 +1268,7 @@ impl Plan {
     /// Stance legs as text, e.g. `"lf,rf,lh"`.
     pub fn legs_text(&self, legs: &[usize]) -> String {
         legs.iter()
-            .map(|&l| self.base_model.limbs[l].name.as_str())
+            .map(|&l| self.regions().base_model.limbs[l].name.as_str())
             .collect::<Vec<_>>()
             .join(",")
     }
@@ -948,26 +1277,37 @@ impl Plan {
     pub fn describe(&self) -> String {
         let mut s = String::new();
         s.push_str(&format!("job        {}\n", self.name));
-        s.push_str(&format!(
-            "model      {} ({}, sha256 {})\n",
-            self.model_name,
-            self.model.file,
-            &self.model.hash[..16]
-        ));
-        s.push_str(&format!(
-            "stance     legs {}, μ {}, friction {}, trunk {:?}\n",
-            self.legs_text(&self.base.legs),
-            self.base.mu,
-            self.base.friction.name(),
-            self.base.trunk
-        ));
+        match &self.work {
+            Work::Regions(r) => {
+                s.push_str(&format!(
+                    "model      {} ({}, sha256 {})\n",
+                    self.model_name,
+                    r.model.file,
+                    &self.model_hash[..16]
+                ));
+                s.push_str(&format!(
+                    "stance     legs {}, μ {}, friction {}, trunk {:?}\n",
+                    self.legs_text(&r.base.legs),
+                    r.base.mu,
+                    r.base.friction.name(),
+                    r.base.trunk
+                ));
+            }
+            Work::Cycles(c) => {
+                s.push_str(&format!("model      bounding ({:?})\n", c.params));
+                s.push_str(&format!("stance     times {:?} s\n", c.stance_times));
+            }
+        }
         s.push_str(&format!("points     {}\n", self.points.len()));
         for a in &self.axes {
+            let col = match &self.work {
+                Work::Regions(r) => column_of(&a.param, &r.base_model),
+                Work::Cycles(_) => column_of_cycle(&a.param),
+            };
             s.push_str(&format!(
-                "axis       {} × {}  (column {})\n",
+                "axis       {} × {}  (column {col})\n",
                 a.key,
-                a.values.len(),
-                column_of(&a.param, &self.base_model)
+                a.values.len()
             ));
         }
         if let Some(smp) = &self.samples {
@@ -976,28 +1316,58 @@ impl Plan {
                 smp.len()
             ));
         }
-        for a in &self.analyses {
-            let p = &a.config.projection;
-            s.push_str(&format!(
-                "analysis   {} (area {:e} m², area_rel {:e}, distance {:e} m, max_solves {}, solver {:?})\n",
-                a.kind.name(), p.area_abs, p.area_rel, p.distance, p.max_solves, a.config.backend
-            ));
-        }
+        let rows = match &self.work {
+            Work::Regions(r) => {
+                for a in &r.analyses {
+                    let p = &a.config.projection;
+                    s.push_str(&format!(
+                        "analysis   {} (area {:e} m², area_rel {:e}, distance {:e} m, max_solves {}, solver {:?})\n",
+                        a.kind.name(), p.area_abs, p.area_rel, p.distance, p.max_solves, a.config.backend
+                    ));
+                }
+                r.analyses.len()
+            }
+            Work::Cycles(_) => {
+                s.push_str(
+                    "analysis   limit_cycle (periodic orbit, exact Poincaré Jacobian, spectrum)\n",
+                );
+                1
+            }
+        };
         s.push_str(&format!(
-            "tasks      {} ({} rows per task)\n",
-            self.n_tasks,
-            self.analyses.len()
+            "tasks      {} ({rows} rows per task)\n",
+            self.n_tasks
         ));
         s.push_str(&format!(
             "chunks     {} of {} tasks\n",
             self.n_chunks(),
             self.chunk_size
         ));
-        s.push_str(&format!("output     {}/regions/\n", self.output));
+        s.push_str(&format!("output     {}/{}/\n", self.output, self.table()));
         s.push_str(&format!("fingerprint {}\n", &self.fingerprint[..16]));
         s
     }
 }
+
+/// The column of a limit-cycle parameter (units in the name).
+pub fn column_of_cycle(p: &Param) -> String {
+    match p {
+        Param::Cycle(i) => CYCLE_COLUMNS[*i].to_string(),
+        _ => String::new(),
+    }
+}
+
+/// Columns of [`SCALAR_PARAMETERS`], units in the names.
+pub const CYCLE_COLUMNS: [&str; 8] = [
+    "mass_kg",
+    "gravity_mps2",
+    "radius_of_gyration_m",
+    "hip_spacing_m",
+    "com_offset_m",
+    "foot_depth_m",
+    "apex_height_m",
+    "dt_s",
+];
 
 /// Paths where two canonical jobs differ, with both values (for "the job changed" errors).
 pub fn differences(old: &serde_json::Value, new: &serde_json::Value) -> Vec<String> {

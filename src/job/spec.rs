@@ -15,8 +15,10 @@ pub struct JobSpec {
     pub name: Option<String>,
     pub output: Option<String>,
     pub seed: Option<u64>,
-    pub model: ModelSpec,
-    pub stance: StanceSpec,
+    pub model: Option<ModelSpec>,
+    pub stance: Option<StanceSpec>,
+    /// Limit-cycle jobs instead of `model` and `stance`.
+    pub cycle: Option<CycleJobSpec>,
     #[serde(default)]
     pub axes: BTreeMap<String, toml::Value>,
     #[serde(default)]
@@ -48,6 +50,13 @@ pub struct StanceSpec {
     pub payload_position: Option<[f64; 3]>,
     pub terrain_roll: Option<f64>,
     pub terrain_pitch: Option<f64>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CycleJobSpec {
+    pub stance_times: Vec<f64>,
+    pub parameters: Option<BTreeMap<String, toml::Value>>,
 }
 
 #[derive(Clone, Debug, Deserialize)]

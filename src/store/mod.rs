@@ -5,7 +5,8 @@
 //! ```text
 //! <output>/job.json                      the canonical job, its fingerprint (what resume compares)
 //! <output>/job.toml                      the job file as given
-//! <output>/regions/part-<chunk>.parquet  one part per chunk, one fixed schema ([`schema`])
+//! <output>/<table>/part-<chunk>.parquet  one part per chunk, one fixed schema ([`schema`]);
+//!                                        the table is `regions` or `limit_cycles`
 //! <output>/manifest/shard-<i>-of-<n>.jsonl  one line per finished chunk, per shard
 //! <output>/.staging/shard-<i>-of-<n>/     part files being written (outside the scanned tree)
 //! <output>/.lock/shard-<i>-of-<n>         "pid host" of the run holding the shard
@@ -19,7 +20,8 @@
 
 pub mod schema;
 
-use crate::exec::{ChunkSink, RegionRecord};
+use crate::exec::{ChunkSink, Records};
+use crate::job::plan::Work;
 use crate::job::plan::{differences, OUTPUT_SCHEMA_VERSION};
 use crate::job::Plan;
 use parquet::arrow::ArrowWriter;
@@ -72,6 +74,7 @@ pub struct Dataset {
     schema: std::sync::Arc<arrow_schema::Schema>,
     extra_columns: Vec<String>,
     model_name: String,
+    table: &'static str,
 }
 
 fn fsync_dir(p: &Path) {
@@ -110,9 +113,8 @@ pub fn finished_chunks(root: &Path) -> BTreeMap<u64, String> {
     done
 }
 
-pub fn part_path(root: &Path, chunk: u64) -> PathBuf {
-    root.join("regions")
-        .join(format!("part-{chunk:07}.parquet"))
+pub fn part_path(root: &Path, table: &str, chunk: u64) -> PathBuf {
+    root.join(table).join(format!("part-{chunk:07}.parquet"))
 }
 
 impl Dataset {
@@ -153,7 +155,7 @@ impl Dataset {
                             ),
                         ));
                     }
-                    for d in ["regions", "manifest", ".staging"] {
+                    for d in ["regions", "limit_cycles", "manifest", ".staging"] {
                         let _ = fs::remove_dir_all(root.join(d));
                     }
                     let _ = fs::remove_file(&job_json);
@@ -165,7 +167,7 @@ impl Dataset {
                 ));
             }
         }
-        for d in ["regions", "manifest", ".staging", ".lock"] {
+        for d in [plan.table(), "manifest", ".staging", ".lock"] {
             fs::create_dir_all(root.join(d))
                 .map_err(|e| serr(&root.join(d), format!("cannot create: {e}")))?;
         }
@@ -229,7 +231,7 @@ impl Dataset {
                 OUTPUT_SCHEMA_VERSION.to_string(),
             ),
             KeyValue::new("legfeas.model".into(), plan.model_name.clone()),
-            KeyValue::new("legfeas.model_sha256".into(), plan.model.hash.clone()),
+            KeyValue::new("legfeas.model_sha256".into(), plan.model_hash.clone()),
             KeyValue::new("legfeas.seed".into(), plan.seed.to_string()),
             KeyValue::new("legfeas.job_fingerprint".into(), plan.fingerprint.clone()),
         ];
@@ -254,9 +256,13 @@ impl Dataset {
             plan_fingerprints: (0..plan.n_chunks())
                 .map(|c| plan.chunk_fingerprint(c))
                 .collect(),
-            schema: schema::regions_schema(&plan.extra_columns),
+            schema: match plan.work {
+                Work::Regions(_) => schema::regions_schema(&plan.extra_columns),
+                Work::Cycles(_) => schema::cycles_schema(),
+            },
             extra_columns: plan.extra_columns.clone(),
             model_name: plan.model_name.clone(),
+            table: plan.table(),
         })
     }
 
@@ -267,7 +273,7 @@ impl Dataset {
         plan.shard_chunks(self.shard.index, self.shard.count)
             .filter(|c| {
                 !(done.get(c) == Some(&self.plan_fingerprints[*c as usize])
-                    && part_path(&self.root, *c).exists())
+                    && part_path(&self.root, self.table, *c).exists())
             })
             .collect()
     }
@@ -295,10 +301,14 @@ fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), StoreError> {
 }
 
 impl ChunkSink for Dataset {
-    fn write_chunk(&self, chunk: u64, records: &[RegionRecord]) -> Result<(), String> {
-        let batch =
-            schema::to_record_batch(&self.schema, &self.model_name, &self.extra_columns, records)
-                .map_err(|e| format!("building the chunk {chunk} batch: {e}"))?;
+    fn write_chunk(&self, chunk: u64, records: &Records) -> Result<(), String> {
+        let batch = match records {
+            Records::Regions(r) => {
+                schema::to_record_batch(&self.schema, &self.model_name, &self.extra_columns, r)
+            }
+            Records::Cycles(c) => schema::cycles_batch(&self.schema, c),
+        }
+        .map_err(|e| format!("building the chunk {chunk} batch: {e}"))?;
         let tmp = self.staging.join(format!("part-{chunk:07}.parquet.tmp"));
         let file =
             File::create(&tmp).map_err(|e| format!("{}: cannot write: {e}", tmp.display()))?;
@@ -310,10 +320,10 @@ impl ChunkSink for Dataset {
             .map_err(|e| format!("{}: {e}", tmp.display()))?;
         file.sync_all()
             .map_err(|e| format!("{}: cannot sync: {e}", tmp.display()))?;
-        let dest = part_path(&self.root, chunk);
+        let dest = part_path(&self.root, self.table, chunk);
         fs::rename(&tmp, &dest)
             .map_err(|e| format!("{}: cannot rename into place: {e}", dest.display()))?;
-        fsync_dir(&self.root.join("regions"));
+        fsync_dir(&self.root.join(self.table));
         let line = format!(
             "{}\n",
             serde_json::json!({"chunk": chunk, "fingerprint": self.plan_fingerprints[chunk as usize], "rows": records.len()})

@@ -24,8 +24,28 @@
 //! | `n_vertices`, `solves` | u32 | polygon size, LP/SOCP solves |
 //! | `vertices` | list<struct<x_m: f64, y_m: f64>> | the region, counter-clockwise |
 //! | `compute_time_us` | f64 | computation time of the row (the stance build counts in a task's first row) |
+//!
+//! `limit_cycles` table, one row per task (parameter set and stance time):
+//!
+//! | column | type | meaning |
+//! |---|---|---|
+//! | `task_id`, `chunk_id` | u64, u32 | |
+//! | `model` | string | `hyq_bounding` |
+//! | `stance_time_s` | f64 | |
+//! | `mass_kg`, `gravity_mps2`, `radius_of_gyration_m`, `hip_spacing_m`, `com_offset_m`, `foot_depth_m`, `apex_height_m`, `dt_s` | f64 | the task's model parameters |
+//! | `status` | string | `converged`, `not_converged` |
+//! | `theta0_rad`, `theta_dot0_radps` | f64 | fixed point at the apex |
+//! | `front_x_ns`, `front_z_ns`, `hind_x_ns`, `hind_z_ns` | f64 | impulse amplitudes (N·s) |
+//! | `residual`, `cost` | f64 | periodicity residual (max abs), cost (Eq. 3-7) |
+//! | `max_abs_eigenvalue`, `pitch_determinant` | f64 | |
+//! | `eigenvalues` | list<struct<re: f64, im: f64>> | spectrum of the exact Poincaré Jacobian, by decreasing modulus |
+//! | `conservation_vertical_ns`, `conservation_vertical_relative`, `conservation_horizontal_ns` | f64 | Eq. 3-8 (J = a), relative to m g T, Eq. 3-9 |
+//! | `stable` | bool | no eigenvalue outside the unit circle |
+//! | `compute_time_us` | f64 | |
 
-use crate::exec::RegionRecord;
+use crate::exec::{CycleRecord, RegionRecord};
+use crate::job::plan::CYCLE_COLUMNS;
+use arrow_array::BooleanArray;
 use arrow_array::{
     ArrayRef, Float64Array, ListArray, RecordBatch, StringArray, StructArray, UInt32Array,
     UInt64Array,
@@ -206,5 +226,123 @@ pub fn to_record_batch(
             .map(|x| x.compute_time_us)
             .collect::<Float64Array>(),
     ));
+    RecordBatch::try_new(schema.clone(), cols)
+}
+
+fn eig_fields() -> Fields {
+    Fields::from(vec![
+        Field::new("re", DataType::Float64, false),
+        Field::new("im", DataType::Float64, false),
+    ])
+}
+
+const CYCLE_RESULTS: [&str; 14] = [
+    "theta0_rad",
+    "theta_dot0_radps",
+    "front_x_ns",
+    "front_z_ns",
+    "hind_x_ns",
+    "hind_z_ns",
+    "residual",
+    "cost",
+    "max_abs_eigenvalue",
+    "pitch_determinant",
+    "conservation_vertical_ns",
+    "conservation_vertical_relative",
+    "conservation_horizontal_ns",
+    "compute_time_us",
+];
+
+/// The schema of the `limit_cycles` table.
+pub fn cycles_schema() -> Arc<Schema> {
+    let mut f = vec![
+        Field::new("task_id", DataType::UInt64, false),
+        Field::new("chunk_id", DataType::UInt32, false),
+        Field::new("model", DataType::Utf8, false),
+        Field::new("stance_time_s", DataType::Float64, false),
+    ];
+    for c in CYCLE_COLUMNS {
+        f.push(Field::new(c, DataType::Float64, false));
+    }
+    f.push(Field::new("status", DataType::Utf8, false));
+    for c in &CYCLE_RESULTS[..13] {
+        f.push(Field::new(*c, DataType::Float64, false));
+    }
+    f.push(Field::new(
+        "eigenvalues",
+        DataType::List(Arc::new(Field::new(
+            "item",
+            DataType::Struct(eig_fields()),
+            false,
+        ))),
+        false,
+    ));
+    f.push(Field::new("stable", DataType::Boolean, false));
+    f.push(Field::new("compute_time_us", DataType::Float64, false));
+    Arc::new(Schema::new(f))
+}
+
+/// Limit-cycle records → one Arrow batch (pure: no files).
+pub fn cycles_batch(
+    schema: &Arc<Schema>,
+    r: &[CycleRecord],
+) -> Result<RecordBatch, arrow_schema::ArrowError> {
+    let f64col = |g: &dyn Fn(&CycleRecord) -> f64| -> ArrayRef {
+        Arc::new(r.iter().map(g).collect::<Float64Array>())
+    };
+    let mut cols: Vec<ArrayRef> = vec![
+        Arc::new(r.iter().map(|x| x.task_id).collect::<UInt64Array>()),
+        Arc::new(r.iter().map(|x| x.chunk_id).collect::<UInt32Array>()),
+        Arc::new(
+            r.iter()
+                .map(|_| Some("hyq_bounding"))
+                .collect::<StringArray>(),
+        ),
+        f64col(&|x| x.solution.stance_time),
+    ];
+    for i in 0..CYCLE_COLUMNS.len() {
+        cols.push(f64col(&|x| x.params.get(i)));
+    }
+    cols.push(Arc::new(
+        r.iter()
+            .map(|x| Some(x.solution.status.name()))
+            .collect::<StringArray>(),
+    ));
+    cols.push(f64col(&|x| x.solution.theta0));
+    cols.push(f64col(&|x| x.solution.theta_dot0));
+    cols.push(f64col(&|x| x.solution.amplitudes.fx));
+    cols.push(f64col(&|x| x.solution.amplitudes.fz));
+    cols.push(f64col(&|x| x.solution.amplitudes.hx));
+    cols.push(f64col(&|x| x.solution.amplitudes.hz));
+    cols.push(f64col(&|x| x.solution.residual));
+    cols.push(f64col(&|x| x.solution.cost));
+    cols.push(f64col(&|x| x.solution.max_abs_eigenvalue));
+    cols.push(f64col(&|x| x.solution.pitch_determinant));
+    cols.push(f64col(&|x| x.solution.conservation_vertical));
+    cols.push(f64col(&|x| x.solution.conservation_vertical_relative));
+    cols.push(f64col(&|x| x.solution.conservation_horizontal));
+    let re: Float64Array = r
+        .iter()
+        .flat_map(|x| x.solution.eigenvalues.iter().map(|e| e.re))
+        .collect();
+    let im: Float64Array = r
+        .iter()
+        .flat_map(|x| x.solution.eigenvalues.iter().map(|e| e.im))
+        .collect();
+    let pairs = StructArray::try_new(eig_fields(), vec![Arc::new(re), Arc::new(im)], None)?;
+    let offsets = OffsetBuffer::<i32>::from_lengths(r.iter().map(|x| x.solution.eigenvalues.len()));
+    let item = Arc::new(Field::new("item", DataType::Struct(eig_fields()), false));
+    cols.push(Arc::new(ListArray::try_new(
+        item,
+        offsets,
+        Arc::new(pairs),
+        None,
+    )?));
+    cols.push(Arc::new(
+        r.iter()
+            .map(|x| Some(x.solution.stable))
+            .collect::<BooleanArray>(),
+    ));
+    cols.push(f64col(&|x| x.compute_time_us));
     RecordBatch::try_new(schema.clone(), cols)
 }

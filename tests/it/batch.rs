@@ -3,7 +3,8 @@
 
 use crate::common::repo;
 use arrow_array::{
-    Array, Float64Array, ListArray, StringArray, StructArray, UInt32Array, UInt64Array,
+    Array, BooleanArray, Float64Array, ListArray, StringArray, StructArray, UInt32Array,
+    UInt64Array,
 };
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use std::path::{Path, PathBuf};
@@ -78,7 +79,11 @@ fn write_job(dir: &Path, text: &str) -> PathBuf {
 /// Every row of a dataset as text (all columns but the timing), sorted by task and
 /// analysis; floats by their bits.
 fn rows(root: &Path) -> Vec<String> {
-    let mut parts: Vec<PathBuf> = std::fs::read_dir(root.join("regions"))
+    table_rows(root, "regions")
+}
+
+fn table_rows(root: &Path, table: &str) -> Vec<String> {
+    let mut parts: Vec<PathBuf> = std::fs::read_dir(root.join(table))
         .unwrap()
         .map(|e| e.unwrap().path())
         .collect();
@@ -110,6 +115,8 @@ fn rows(root: &Path) -> Vec<String> {
                         x.value(r).to_string()
                     } else if let Some(x) = a.as_any().downcast_ref::<Float64Array>() {
                         format!("{:x}", x.value(r).to_bits())
+                    } else if let Some(x) = a.as_any().downcast_ref::<BooleanArray>() {
+                        x.value(r).to_string()
                     } else if let Some(x) = a.as_any().downcast_ref::<ListArray>() {
                         let v = x.value(r);
                         let s = v.as_any().downcast_ref::<StructArray>().unwrap();
@@ -543,4 +550,102 @@ fn dataset_values_match_eval() {
         "n_vertices={}",
         v["vertices"].as_array().unwrap().len()
     )));
+}
+
+/// A limit-cycle job: one row per parameter set and stance time, with the values of
+/// `cycle::solve` for those parameters; sharded runs give the same rows; bad cycle jobs are
+/// named.
+#[test]
+fn limit_cycle_jobs() {
+    let dir = tmp("cycles");
+    let job = dir.join("job.toml");
+    std::fs::copy(repo().join("jobs/bounding_sweep.toml"), &job).unwrap();
+    let out = dir.join("out");
+    let (code, err) = run(&[
+        "run",
+        job.to_str().unwrap(),
+        "--quiet",
+        "--output",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let got = table_rows(&out, "limit_cycles");
+    assert_eq!(got.len(), 66);
+    // Task 0: com_offset 0.0 (first axis by key), radius 0.35, stance time 0.05.
+    let p = legfeas::cycle::BoundingParams {
+        com_offset: 0.0,
+        radius_of_gyration: 0.35,
+        ..Default::default()
+    };
+    let s = legfeas::cycle::solve(&p, 0.05);
+    let row = &got[0];
+    assert!(
+        row.contains(&format!(
+            "max_abs_eigenvalue={:x}",
+            s.max_abs_eigenvalue.to_bits()
+        )),
+        "{row}"
+    );
+    assert!(row.contains("status=converged") && row.contains("stable=false"));
+    let sharded = dir.join("sharded");
+    for i in 0..2 {
+        let (code, err) = run(&[
+            "run",
+            job.to_str().unwrap(),
+            "--quiet",
+            "--output",
+            sharded.to_str().unwrap(),
+            "--shard-index",
+            &i.to_string(),
+            "--shard-count",
+            "2",
+        ]);
+        assert_eq!(code, 0, "{err}");
+    }
+    assert!(table_rows(&sharded, "limit_cycles") == got);
+    let base = std::fs::read_to_string(&job).unwrap();
+    for (text, needle) in [
+        (
+            base.replace("\"cycle.com_offset\"", "\"cycle.com_ofset\""),
+            "unknown parameter \"cycle.com_ofset\"",
+        ),
+        (
+            base.replace(
+                "kind = \"limit_cycle\"",
+                "kind = \"limit_cycle\"\n[[analysis]]\nkind = \"feasible\"",
+            ),
+            "a limit-cycle job has exactly",
+        ),
+        (
+            base.replace("stance_times = [0.05,", "stance_times = [-0.05,"),
+            "cycle.stance_times[0]",
+        ),
+        (
+            base.replace(
+                "parameters = { mass = 80.0 }",
+                "parameters = { mass = -80.0 }",
+            ),
+            "cycle.parameters.mass",
+        ),
+        (
+            base.replace("[0.35, 0.40, 0.45]", "[0.35, 0.0]"),
+            "axes.\"cycle.radius_of_gyration\"",
+        ),
+        (
+            format!("{base}\n[model]\nname = \"hyq\"\n"),
+            "no [model], [stance] or [samples]",
+        ),
+    ] {
+        let bad = dir.join("bad.toml");
+        std::fs::write(&bad, text).unwrap();
+        let (code, err) = run(&[
+            "run",
+            bad.to_str().unwrap(),
+            "--quiet",
+            "--output",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 2, "{err}");
+        assert!(err.contains(needle), "expected '{needle}' in: {err}");
+    }
 }
