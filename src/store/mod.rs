@@ -215,11 +215,21 @@ impl Dataset {
         let _ = fs::remove_dir_all(&staging);
         fs::create_dir_all(&staging).map_err(|e| serr(&staging, format!("cannot create: {e}")))?;
         let mpath = root.join("manifest").join(format!("{}.jsonl", shard.tag()));
-        let manifest = OpenOptions::new()
+        let mut manifest = OpenOptions::new()
             .create(true)
             .append(true)
             .open(&mpath)
             .map_err(|e| serr(&mpath, format!("cannot open: {e}")))?;
+        // A kill during an append leaves a torn last line: end it, so that the next line is
+        // read on its own (the torn one is ignored and its chunk recomputed).
+        let torn = fs::read(&mpath)
+            .map(|b| b.last().is_some_and(|c| *c != b'\n'))
+            .unwrap_or(false);
+        if torn {
+            manifest
+                .write_all(b"\n")
+                .map_err(|e| serr(&mpath, format!("cannot write: {e}")))?;
+        }
         let meta = vec![
             KeyValue::new("legfeas.job".into(), plan.job_text.clone()),
             KeyValue::new(

@@ -649,3 +649,47 @@ fn limit_cycle_jobs() {
         assert!(err.contains(needle), "expected '{needle}' in: {err}");
     }
 }
+
+/// A manifest line torn by a kill is ignored, and the lines after it are read.
+#[test]
+fn torn_manifest_lines_are_ignored() {
+    let dir = tmp("torn");
+    let job = write_job(
+        &dir,
+        &SMALL.replace("[[analysis]]", "[run]\nchunk_size = 1\n\n[[analysis]]"),
+    );
+    let out = dir.join("out");
+    let (code, _) = run(&[
+        "run",
+        job.to_str().unwrap(),
+        "--quiet",
+        "--output",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0);
+    let want = rows(&out);
+    // Keep chunk 0's line, tear chunk 1's, drop the rest and chunks 2, 3's parts.
+    let m = out.join("manifest/shard-0-of-1.jsonl");
+    let text = std::fs::read_to_string(&m).unwrap();
+    let mut lines: Vec<&str> = text.lines().collect();
+    lines.sort();
+    std::fs::write(&m, format!("{}\n{}", lines[0], &lines[1][..10])).unwrap();
+    for c in [2, 3] {
+        std::fs::remove_file(out.join(format!("regions/part-{c:07}.parquet"))).unwrap();
+    }
+    let (code, err) = run(&[
+        "run",
+        job.to_str().unwrap(),
+        "--quiet",
+        "--output",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(rows(&out) == want);
+    let after = std::fs::read_to_string(&m).unwrap();
+    let parsed = after
+        .lines()
+        .filter(|l| serde_json::from_str::<serde_json::Value>(l).is_ok())
+        .count();
+    assert_eq!(parsed, 4, "{after}");
+}
