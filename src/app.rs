@@ -1,4 +1,4 @@
-//! Layer 9 (app) — use cases over the library, no terminal formatting: [`plan_job`] and
+//! Layer 10 (app) — use cases over the library, no terminal formatting: [`plan_job`] and
 //! [`run_job`] wire files in ([`crate::io`]), the plan ([`crate::job`]), the engine
 //! ([`crate::exec`]) and the dataset ([`crate::store`]). The binary parses arguments and
 //! prints; integration tests call these directly.

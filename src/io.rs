@@ -1,4 +1,4 @@
-//! Layer 8 (io, edge) — may use: everything below, `std::fs`.
+//! Layer 9 (io, edge) — may use: everything below, `std::fs`.
 //!
 //! Files in: [`FileModels`] resolves a problem's `"model"` to a shipped model by name, or reads
 //! a model sidecar from a path (its URDF relative to it).

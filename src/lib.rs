@@ -11,8 +11,8 @@
 //! I/O):
 //!
 //! ```text
-//! math(0) ← lp(1) ← geometry(2) ← feasibility(3), cycle(3) ← robot(4) ← eval(5)
-//!   ← job(6) ← exec(7) ← io, store(8) ← app(9) ← bin: main.rs(10)
+//! math(0) ← lp(1) ← geometry(2) ← feasibility(3), cycle(3) ← robot(4) ← global(5)
+//!   ← eval(6) ← job(7) ← exec(8) ← io, store(9) ← app(10) ← bin: main.rs(11)
 //! ```
 //!
 //! * [`math`] — the point types, vector helpers, tolerances and constants; SI units.
@@ -34,6 +34,9 @@
 //!   kinematics, contact Jacobians, gravity torques, whole-body CoM, IK with statuses) and
 //!   model-based stances (trunk pose + footholds → a [`feasibility::Stance`]). The shipped
 //!   models are compiled in.
+//! * [`global`] — global regions (§5-3-3, §5-3-4): trunk placement for a CoM, point
+//!   membership, and the SIP algorithm (Alg. 3). Grid and Voronoi methods and volumes are
+//!   still to come (issue #4).
 //! * [`eval`] — the `legfeas eval` contract of SPEC §4: the JSON problem (unknown keys
 //!   rejected, bad input named by field), its validation into a resolved problem, and the
 //!   JSON result. Reads no files itself: it takes text and a [`eval::ModelSource`].
@@ -65,6 +68,7 @@ pub mod eval;
 pub mod exec;
 pub mod feasibility;
 pub mod geometry;
+pub mod global;
 pub mod io;
 pub mod job;
 pub mod lp;

@@ -1,4 +1,5 @@
-//! Layer 5 (eval) — may use: math, lp, geometry, feasibility, robot, serde, serde_json.
+//! Layer 6 (eval) — may use: math, lp, geometry, feasibility, cycle, robot, global, serde,
+//! serde_json.
 //!
 //! The `legfeas eval` contract (SPEC §4): a JSON problem in, a JSON result out. This module
 //! takes text and returns values; reading files, timing and printing are the binary's.
@@ -15,6 +16,7 @@ use crate::cycle::{self, BoundingParams, CycleSolution};
 use crate::feasibility::{
     compute_region, RegionConfig, RegionKind, RegionOutcome, RegionStatus, RegionWorkspace, Stance,
 };
+use crate::global::{self, GlobalRegion, SipConfig};
 use crate::math::Vec2;
 use crate::robot::kinematics::{limb_kinematics, whole_body_com, IkOutcome, IkStatus};
 use crate::robot::stance::{build_stance, ModelStance, ModelStanceSpec, StanceOutcome};
@@ -49,6 +51,15 @@ pub enum Problem {
     ModelRegion(ModelRegionProblem),
     Kinematics(KinematicsProblem),
     LimitCycle(LimitCycleProblem),
+    GlobalRegion(GlobalRegionProblem),
+}
+
+/// A global region by SIP (SPEC §4.6): the model-based problem whose trunk pose is the
+/// default configuration (its height and orientation stay fixed), and the SIP settings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GlobalRegionProblem {
+    pub base: ModelRegionProblem,
+    pub sip: SipConfig,
 }
 
 /// Limit cycles of the bounding model for a list of stance times (SPEC §4.5).
@@ -107,6 +118,10 @@ pub enum Solution {
         problem: LimitCycleProblem,
         cycles: Vec<CycleSolution>,
     },
+    GlobalRegion {
+        kind: RegionKind,
+        region: GlobalRegion,
+    },
 }
 
 /// The IK outcomes of the stance limbs and the joint positions where IK stopped.
@@ -145,6 +160,17 @@ pub fn solve(problem: &Problem, ws: &mut Workspace) -> Solution {
             }
         }
         Problem::Kinematics(p) => Solution::Kinematics(p.clone()),
+        Problem::GlobalRegion(p) => Solution::GlobalRegion {
+            kind: p.base.kind,
+            region: global::sip(
+                &p.base.model,
+                &p.base.spec,
+                p.base.kind,
+                &p.base.config,
+                &p.sip,
+                &mut ws.region,
+            ),
+        },
         Problem::LimitCycle(p) => Solution::LimitCycle {
             problem: p.clone(),
             cycles: cycle::sweep(&p.parameters, &p.stance_times),
@@ -331,6 +357,19 @@ pub fn to_json(solution: &Solution) -> Value {
             }
             json!({"kind": "kinematics", "model": p.model.name, "mass": mass, "com": [com.x, com.y, com.z], "limbs": limbs, "torque_limits_source": p.model.torque_source})
         }
+        Solution::GlobalRegion { kind, region } => json!({
+            "kind": "global_region",
+            "method": "sip",
+            "region": kind.name(),
+            "status": region.status.name(),
+            "vertices": region.polygon.vertices(),
+            "area": region.area,
+            "local_regions": region.local_regions,
+            "solves": region.solves,
+            "directions": region.directions.iter().map(|d| json!({
+                "direction": d.direction, "status": d.status.name(), "iterations": d.iterations, "point": d.point,
+            })).collect::<Vec<_>>(),
+        }),
         Solution::LimitCycle { problem, cycles } => json!({
             "kind": "limit_cycle",
             "cycles": cycles.iter().map(|c| cycle_json(&problem.parameters, c, problem.fd_epsilon)).collect::<Vec<_>>(),

@@ -1,10 +1,11 @@
-//! Layer 5 (eval) — the JSON mirror of SPEC §4 and its validation.
+//! Layer 6 (eval) — the JSON mirror of SPEC §4 and its validation.
 //!
 //! The `*Spec` structs mirror the JSON one to one (`deny_unknown_fields`, `Option` for the
 //! optional keys); [`parse`] is the only place defaults are applied and values checked.
 
 use super::{
-    InputError, KinematicsProblem, LimitCycleProblem, ModelRegionProblem, Problem, RegionProblem,
+    GlobalRegionProblem, InputError, KinematicsProblem, LimitCycleProblem, ModelRegionProblem,
+    Problem, RegionProblem,
 };
 use crate::cycle::BoundingParams;
 use crate::feasibility::contact::FRICTION_MODELS;
@@ -13,6 +14,7 @@ use crate::feasibility::{
     Stance,
 };
 use crate::geometry::ProjectionConfig;
+use crate::global::SipConfig;
 use crate::math::*;
 use crate::robot::model::did_you_mean;
 use crate::robot::stance::{LimbContact, ModelStanceSpec, Payload, TrunkPose};
@@ -105,6 +107,122 @@ struct ModelRegionSpec {
     bounding_box: Option<[[f64; 2]; 2]>,
     solver: Option<String>,
     contacts: Vec<LimbContactSpec>,
+}
+
+/// A global region (SPEC §4.6): the model-based keys with a trunk of fixed height and
+/// orientation, the method and its settings.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GlobalRegionSpec {
+    #[serde(rename = "kind")]
+    _kind: String,
+    model: String,
+    overrides: Option<Overrides>,
+    trunk: GlobalTrunkSpec,
+    payload: Option<PayloadSpec>,
+    gravity: Option<[f64; 3]>,
+    external_force: Option<[f64; 3]>,
+    external_torque: Option<[f64; 3]>,
+    friction: Option<FrictionSpec>,
+    tolerance: Option<ToleranceSpec>,
+    bounding_box: Option<[[f64; 2]; 2]>,
+    solver: Option<String>,
+    contacts: Vec<LimbContactSpec>,
+    method: String,
+    region: Option<String>,
+    directions: Option<usize>,
+    alpha: Option<f64>,
+    epsilon: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GlobalTrunkSpec {
+    height: f64,
+    rpy: Option<[f64; 3]>,
+    /// Trunk xy of the default configuration (SIP's start); default: the footholds' centroid.
+    start: Option<[f64; 2]>,
+}
+
+fn resolve_global(
+    s: GlobalRegionSpec,
+    models: &dyn ModelSource,
+) -> Result<GlobalRegionProblem, InputError> {
+    if s.method != "sip" {
+        let msg = if s.method == "grid" || s.method == "voronoi" {
+            format!(
+                "method \"{}\" is not implemented in this version; use \"sip\"",
+                s.method
+            )
+        } else {
+            format!("unknown method \"{}\"; use \"sip\"", s.method)
+        };
+        return Err(InputError::new("method", msg));
+    }
+    let kind = match s.region.as_deref() {
+        None | Some("feasible") => RegionKind::Feasible,
+        Some("actuation") => RegionKind::Actuation,
+        Some(other) => {
+            return Err(InputError::new(
+                "region",
+                format!("unknown region \"{other}\"; use \"feasible\" or \"actuation\""),
+            ))
+        }
+    };
+    let d = SipConfig::default();
+    let directions = s.directions.unwrap_or(d.directions);
+    if directions < 3 {
+        return Err(InputError::new("directions", "give at least 3 directions"));
+    }
+    let alpha = s.alpha.unwrap_or(d.alpha);
+    if !(alpha.is_finite() && alpha > 0.0 && alpha <= 1.0) {
+        return Err(InputError::new("alpha", "the gain must be in (0, 1]"));
+    }
+    let epsilon = s.epsilon.unwrap_or(d.epsilon);
+    if !(epsilon.is_finite() && epsilon > 0.0) {
+        return Err(InputError::new(
+            "epsilon",
+            "the tolerance must be a positive distance (m)",
+        ));
+    }
+    let start = match s.trunk.start {
+        Some(p) => p,
+        None => {
+            let k = s.contacts.len().max(1) as f64;
+            let sum = s.contacts.iter().fold([0.0, 0.0], |a, c| {
+                [a[0] + c.position[0], a[1] + c.position[1]]
+            });
+            [sum[0] / k, sum[1] / k]
+        }
+    };
+    let local = ModelRegionSpec {
+        _kind: s._kind,
+        model: s.model,
+        overrides: s.overrides,
+        trunk: TrunkSpec {
+            position: [start[0], start[1], s.trunk.height],
+            rpy: s.trunk.rpy,
+        },
+        payload: s.payload,
+        gravity: s.gravity,
+        external_force: s.external_force,
+        external_torque: s.external_torque,
+        friction: s.friction,
+        tolerance: s.tolerance,
+        bounding_box: s.bounding_box,
+        solver: s.solver,
+        contacts: s.contacts,
+    };
+    let base = resolve_model_region(kind, local, models)?;
+    Ok(GlobalRegionProblem {
+        base,
+        sip: SipConfig {
+            directions,
+            alpha,
+            epsilon,
+            ..d
+        },
+    })
 }
 
 #[derive(Deserialize)]
@@ -203,7 +321,8 @@ fn resolve_limit_cycle(s: LimitCycleSpec) -> Result<LimitCycleProblem, InputErro
     })
 }
 
-const KINDS: &str = "\"friction\", \"actuation\", \"feasible\", \"kinematics\" or \"limit_cycle\"";
+const KINDS: &str =
+    "\"friction\", \"actuation\", \"feasible\", \"kinematics\", \"limit_cycle\" or \"global_region\"";
 
 fn check_finite(path: &str, xs: &[f64]) -> Result<(), InputError> {
     if xs.iter().all(|x| x.is_finite()) {
@@ -372,7 +491,8 @@ pub fn parse_with(text: &str, models: &dyn ModelSource) -> Result<Problem, Input
         "feasible" => RegionKind::Feasible,
         "kinematics" => return resolve_kinematics(typed(value)?, models).map(Problem::Kinematics),
         "limit_cycle" => return resolve_limit_cycle(typed(value)?).map(Problem::LimitCycle),
-        "fwp" | "global_region" | "volume" => {
+        "global_region" => return resolve_global(typed(value)?, models).map(Problem::GlobalRegion),
+        "fwp" | "volume" => {
             return Err(InputError::new(
                 "kind",
                 format!("\"{kind}\" problems are not implemented in this version; use {KINDS}"),

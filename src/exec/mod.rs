@@ -1,4 +1,4 @@
-//! Layer 7 (exec) — may use: everything below, rayon.
+//! Layer 8 (exec) — may use: everything below, rayon.
 //!
 //! Runs a [`Plan`]: chunks in parallel with rayon (one [`Worker`] per thread: its solver
 //! workspace and a cache of the last model variant), every task of a chunk in order — a

@@ -1,4 +1,4 @@
-//! Layer 6 (job) — may use: everything below, serde, toml.
+//! Layer 7 (job) — may use: everything below, serde, toml.
 //!
 //! Job files (TOML, `schema_version = 1`) and their plans: [`spec`] mirrors the file,
 //! [`plan::resolve`] validates it against the model and applies every default, giving a

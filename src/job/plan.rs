@@ -1,4 +1,4 @@
-//! Layer 6 (job) — [`resolve`]: a parsed job → a validated [`Plan`] (the only place job
+//! Layer 7 (job) — [`resolve`]: a parsed job → a validated [`Plan`] (the only place job
 //! defaults are applied), and the pure task arithmetic of a plan: the task grid, its
 //! mixed-radix decoding into [`TaskParams`], chunks, shards and fingerprints.
 //!

@@ -1,4 +1,4 @@
-//! Layer 6 (job) — the job file (TOML) mirrored one to one: `deny_unknown_fields`,
+//! Layer 7 (job) — the job file (TOML) mirrored one to one: `deny_unknown_fields`,
 //! `Option` for optional keys. Only [`super::plan::resolve`] applies defaults.
 
 use crate::robot::Overrides;

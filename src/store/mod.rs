@@ -1,4 +1,4 @@
-//! Layer 8 (store, edge) — may use: everything below, arrow, parquet, serde_json, `std::fs`.
+//! Layer 9 (store, edge) — may use: everything below, arrow, parquet, serde_json, `std::fs`.
 //!
 //! The output dataset of a job (SPEC §3):
 //!

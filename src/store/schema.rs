@@ -1,4 +1,4 @@
-//! Layer 8 (store). The one place where output columns, types and units are defined
+//! Layer 9 (store). The one place where output columns, types and units are defined
 //! (output schema version [`crate::job::plan::OUTPUT_SCHEMA_VERSION`]).
 //!
 //! `regions` table, one row per task and analysis, columns in this order:

@@ -4,21 +4,22 @@
 
 use crate::common::repo;
 
-const LAYERS: [(&str, u32); 14] = [
+const LAYERS: [(&str, u32); 15] = [
     ("math", 0),
     ("lp", 1),
     ("geometry", 2),
     ("feasibility", 3),
     ("cycle", 3),
     ("robot", 4),
-    ("eval", 5),
-    ("job", 6),
-    ("exec", 7),
-    ("io", 8),
-    ("store", 8),
-    ("app", 9),
-    ("main", 10),
-    ("lib", 10),
+    ("global", 5),
+    ("eval", 6),
+    ("job", 7),
+    ("exec", 8),
+    ("io", 9),
+    ("store", 9),
+    ("app", 10),
+    ("main", 11),
+    ("lib", 11),
 ];
 
 fn layer(m: &str) -> Option<u32> {
@@ -76,7 +77,7 @@ fn modules_use_only_lower_layers() {
 #[test]
 fn numerical_layers_touch_no_files_or_terminal() {
     for (module, text) in sources() {
-        if layer(&module).unwrap() > 7 {
+        if layer(&module).unwrap() > 8 {
             continue;
         }
         for bad in [

@@ -267,3 +267,37 @@ fn limit_cycle_problems() {
         assert!(err.contains(needle), "expected '{needle}' in: {err}");
     }
 }
+
+#[test]
+fn global_region_problems() {
+    let (code, out, err) = run(&["eval", "jobs/hyq_global_sip.json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["status"], "converged");
+    assert_eq!(v["directions"].as_array().unwrap().len(), 32);
+    assert!(v["area"].as_f64().unwrap() > 0.05);
+    assert!(v["local_regions"].as_u64().unwrap() >= 32);
+    let good = std::fs::read_to_string(repo().join("jobs/hyq_global_sip.json")).unwrap();
+    for (text, needle) in [
+        (
+            good.replace("\"method\": \"sip\"", "\"method\": \"grid\""),
+            "not implemented",
+        ),
+        (
+            good.replace("\"directions\": 32", "\"directions\": 2"),
+            "directions",
+        ),
+        (
+            good.replace("\"height\": 0.58", "\"hieght\": 0.58"),
+            "unknown field `hieght`",
+        ),
+        (
+            good.replace("\"region\": \"feasible\"", "\"region\": \"friction\""),
+            "region",
+        ),
+    ] {
+        let (code, _, err) = run_text(&text);
+        assert_eq!(code, 2);
+        assert!(err.contains(needle), "expected '{needle}' in: {err}");
+    }
+}

@@ -17,6 +17,7 @@ mod cli;
 mod common;
 mod cycle;
 mod geometry;
+mod global;
 mod lp;
 mod reference;
 mod regions;
