@@ -158,8 +158,14 @@ pub fn sip(
     let mut local_regions = 0;
     let mut solves = 0;
     let mut dirs = Vec::with_capacity(sip.directions);
-    let start = match build_stance(model, spec) {
-        StanceOutcome::Ready(ms) => [ms.com[0], ms.com[1]],
+    let (start, start_region) = match build_stance(model, spec) {
+        StanceOutcome::Ready(ms) => {
+            // Every ray starts at the default configuration: its local region is computed once.
+            let r = compute_region(&ms.stance, kind, cfg, ws);
+            local_regions += 1;
+            solves += r.solves;
+            ([ms.com[0], ms.com[1]], r.polygon)
+        }
         StanceOutcome::IkFailed { .. } => {
             return GlobalRegion {
                 status: SipStatus::IkFailure,
@@ -186,25 +192,26 @@ pub fn sip(
         let mut t_bad = f64::INFINITY;
         while it < sip.max_iterations {
             it += 1;
-            let c = add2(start, scale2(a, t));
-            let Some(ms) = place_trunk(model, spec, c) else {
-                if it == 1 {
-                    status = SipStatus::IkFailure;
-                    break;
-                }
-                t_bad = t_bad.min(t);
-                if t_bad - t_ok < sip.epsilon {
-                    t = t_ok;
-                    status = SipStatus::Converged;
-                    break;
-                }
-                t = 0.5 * (t_ok + t_bad);
-                continue;
+            let polygon = if it == 1 {
+                start_region.clone()
+            } else {
+                let c = add2(start, scale2(a, t));
+                let Some(ms) = place_trunk(model, spec, c) else {
+                    t_bad = t_bad.min(t);
+                    if t_bad - t_ok < sip.epsilon {
+                        t = t_ok;
+                        status = SipStatus::Converged;
+                        break;
+                    }
+                    t = 0.5 * (t_ok + t_bad);
+                    continue;
+                };
+                let r = compute_region(&ms.stance, kind, cfg, ws);
+                local_regions += 1;
+                solves += r.solves;
+                r.polygon
             };
-            let r = compute_region(&ms.stance, kind, cfg, ws);
-            local_regions += 1;
-            solves += r.solves;
-            let Some(te) = ray_exit(&r.polygon, start, a) else {
+            let Some(te) = ray_exit(&polygon, start, a) else {
                 status = if it == 1 {
                     SipStatus::Empty
                 } else {

@@ -212,22 +212,25 @@ fn friction_of(file: &str, key: &str, name: &str, edges: usize) -> Result<Fricti
     })
 }
 
+/// Columns of the trunk pose and the terrain tilt (shared with the output schema).
+pub const TRUNK_COLUMNS: [&str; 6] = [
+    "trunk_x_m",
+    "trunk_y_m",
+    "trunk_z_m",
+    "trunk_roll_rad",
+    "trunk_pitch_rad",
+    "trunk_yaw_rad",
+];
+pub const TERRAIN_COLUMNS: [&str; 2] = ["terrain_roll_rad", "terrain_pitch_rad"];
+
 /// The column name of a parameter (units in the name).
 pub fn column_of(param: &Param, model: &RobotModel) -> String {
     let xyz = ["x", "y", "z"];
     match param {
         Param::PayloadKg => "payload_kg".into(),
         Param::Mu => "mu".into(),
-        Param::Trunk(i) => [
-            "trunk_x_m",
-            "trunk_y_m",
-            "trunk_z_m",
-            "trunk_roll_rad",
-            "trunk_pitch_rad",
-            "trunk_yaw_rad",
-        ][*i]
-            .into(),
-        Param::Terrain(i) => ["terrain_roll_rad", "terrain_pitch_rad"][*i].into(),
+        Param::Trunk(i) => TRUNK_COLUMNS[*i].into(),
+        Param::Terrain(i) => TERRAIN_COLUMNS[*i].into(),
         Param::FeetOffset(i) => format!("feet_d{}_m", xyz[*i]),
         Param::FootOffset(l, i) => format!("foot_{}_d{}_m", model.limbs[*l].name, xyz[*i]),
         Param::Override(k, n) => match k {
@@ -651,55 +654,12 @@ pub fn resolve(
     };
     base.legs = legs_of(file, &at("legs"), &st.legs, &base_model, &base.feet)?;
     // Axes, points, samples.
-    let mut axes = Vec::new();
-    for (k, v) in &spec.axes {
-        let key = format!("axes.\"{k}\"");
-        let param = param_of(file, &key, k, &base_model)?;
-        let vals = axis_list(file, &key, v)?;
-        let values = vals
-            .iter()
-            .enumerate()
-            .map(|(i, x)| {
-                value_of(
-                    file,
-                    &format!("{key}[{i}]"),
-                    &param,
-                    x,
-                    &base_model,
-                    &base,
-                    edges,
-                )
-            })
-            .collect::<Result<Vec<_>, _>>()?;
-        axes.push(Axis {
-            key: k.clone(),
-            param,
-            values,
-        });
-    }
-    let mut points = Vec::new();
-    for (i, pt) in spec.points.iter().enumerate() {
-        let mut set = Vec::new();
-        for (k, v) in pt {
-            let key = format!("points[{i}].\"{k}\"");
-            let param = param_of(file, &key, k, &base_model)?;
-            if axes.iter().any(|a| a.param == param) {
-                return Err(err(
-                    file,
-                    &key,
-                    format!("\"{k}\" is also an axis; set it in one place"),
-                ));
-            }
-            set.push((
-                param.clone(),
-                value_of(file, &key, &param, v, &base_model, &base, edges)?,
-            ));
-        }
-        points.push(set);
-    }
-    if points.is_empty() {
-        points.push(Vec::new());
-    }
+    let (axes, points) = parse_grid(
+        file,
+        &spec,
+        &|at, k| param_of(file, at, k, &base_model),
+        &|at, p, v| value_of(file, at, p, v, &base_model, &base, edges),
+    )?;
     let seed = spec.seed.unwrap_or(0);
     let samples: Option<Vec<[f64; 2]>> = match &spec.samples {
         None => None,
@@ -903,6 +863,58 @@ fn finish(
     })
 }
 
+/// The axes (`[axes]`, sorted by key) and points (`[[points]]`, at least one, possibly empty)
+/// of a job, with the parameter and value parsers of its kind; a parameter set in both is an
+/// error.
+type ParamFn<'a> = dyn Fn(&str, &str) -> Result<Param, JobError> + 'a;
+type ValueFn<'a> = dyn Fn(&str, &Param, &toml::Value) -> Result<Value, JobError> + 'a;
+
+#[allow(clippy::type_complexity)]
+fn parse_grid(
+    file: &str,
+    spec: &JobSpec,
+    param: &ParamFn,
+    value: &ValueFn,
+) -> Result<(Vec<Axis>, Vec<Vec<(Param, Value)>>), JobError> {
+    let mut axes = Vec::new();
+    for (k, v) in &spec.axes {
+        let key = format!("axes.\"{k}\"");
+        let p = param(&key, k)?;
+        let values = axis_list(file, &key, v)?
+            .iter()
+            .enumerate()
+            .map(|(i, x)| value(&format!("{key}[{i}]"), &p, x))
+            .collect::<Result<Vec<_>, _>>()?;
+        axes.push(Axis {
+            key: k.clone(),
+            param: p,
+            values,
+        });
+    }
+    let mut points = Vec::new();
+    for (i, pt) in spec.points.iter().enumerate() {
+        let mut set = Vec::new();
+        for (k, v) in pt {
+            let key = format!("points[{i}].\"{k}\"");
+            let p = param(&key, k)?;
+            if axes.iter().any(|a: &Axis| a.param == p) {
+                return Err(err(
+                    file,
+                    &key,
+                    format!("\"{k}\" is also an axis; set it in one place"),
+                ));
+            }
+            let x = value(&key, &p, v)?;
+            set.push((p, x));
+        }
+        points.push(set);
+    }
+    if points.is_empty() {
+        points.push(Vec::new());
+    }
+    Ok((axes, points))
+}
+
 /// The values of an axis: a non-empty list.
 fn axis_list<'a>(
     file: &str,
@@ -1010,42 +1022,9 @@ fn resolve_cycles(
                 )
             })
     };
-    let mut axes = Vec::new();
-    for (k, v) in &spec.axes {
-        let key = format!("axes.\"{k}\"");
-        let param = cycle_param(&key, k)?;
-        let vals = axis_list(file, &key, v)?;
-        let values = vals
-            .iter()
-            .enumerate()
-            .map(|(i, x)| num(file, &format!("{key}[{i}]"), x).map(Value::Num))
-            .collect::<Result<Vec<_>, _>>()?;
-        axes.push(Axis {
-            key: k.clone(),
-            param,
-            values,
-        });
-    }
-    let mut points = Vec::new();
-    for (i, pt) in spec.points.iter().enumerate() {
-        let mut set = Vec::new();
-        for (k, v) in pt {
-            let key = format!("points[{i}].\"{k}\"");
-            let param = cycle_param(&key, k)?;
-            if axes.iter().any(|a| a.param == param) {
-                return Err(err(
-                    file,
-                    &key,
-                    format!("\"{k}\" is also an axis; set it in one place"),
-                ));
-            }
-            set.push((param, Value::Num(num(file, &key, v)?)));
-        }
-        points.push(set);
-    }
-    if points.is_empty() {
-        points.push(Vec::new());
-    }
+    let (axes, points) = parse_grid(file, &spec, &cycle_param, &|at, _, v| {
+        num(file, at, v).map(Value::Num)
+    })?;
     // Every value must give valid parameters.
     for (key, p, v) in axes.iter().flat_map(|a| {
         a.values

@@ -44,7 +44,7 @@
 //! | `compute_time_us` | f64 | |
 
 use crate::exec::{CycleRecord, RegionRecord};
-use crate::job::plan::CYCLE_COLUMNS;
+use crate::job::plan::{CYCLE_COLUMNS, TERRAIN_COLUMNS, TRUNK_COLUMNS};
 use arrow_array::BooleanArray;
 use arrow_array::{
     ArrayRef, Float64Array, ListArray, RecordBatch, StringArray, StructArray, UInt32Array,
@@ -54,18 +54,14 @@ use arrow_buffer::OffsetBuffer;
 use arrow_schema::{DataType, Field, Fields, Schema};
 use std::sync::Arc;
 
-const FIXED_PARAMS: [&str; 10] = [
-    "mu",
-    "payload_kg",
-    "trunk_x_m",
-    "trunk_y_m",
-    "trunk_z_m",
-    "trunk_roll_rad",
-    "trunk_pitch_rad",
-    "trunk_yaw_rad",
-    "terrain_roll_rad",
-    "terrain_pitch_rad",
-];
+/// The always-present parameter columns, in order: `mu`, `payload_kg`, the trunk pose, the
+/// terrain tilt.
+fn fixed_params() -> impl Iterator<Item = &'static str> {
+    ["mu", "payload_kg"]
+        .into_iter()
+        .chain(TRUNK_COLUMNS)
+        .chain(TERRAIN_COLUMNS)
+}
 const RESULTS: [&str; 12] = [
     "area_m2",
     "margin_m",
@@ -98,7 +94,7 @@ pub fn regions_schema(extra: &[String]) -> Arc<Schema> {
         Field::new("stance_legs", DataType::Utf8, false),
         Field::new("friction_model", DataType::Utf8, false),
     ];
-    for c in FIXED_PARAMS {
+    for c in fixed_params() {
         f.push(Field::new(c, DataType::Float64, false));
     }
     f.push(Field::new("sample_id", DataType::UInt32, true));
@@ -161,7 +157,7 @@ pub fn to_record_batch(
         2..=7 => x.trunk[i - 2],
         _ => x.terrain[i - 8],
     };
-    for i in 0..FIXED_PARAMS.len() {
+    for i in 0..fixed_params().count() {
         cols.push(Arc::new(
             r.iter().map(|x| fixed(x, i)).collect::<Float64Array>(),
         ));

@@ -92,3 +92,43 @@ pub fn feasible_at(stance: &Stance, kind: RegionKind, c: Vec2, backend: Backend)
     is_feasible(stance, kind, c, &cfg, &mut RegionWorkspace::new())
         .unwrap_or_else(|| panic!("{backend:?} failed at {c:?} for {kind:?}: {stance:?}"))
 }
+
+/// HyQ's footholds on flat ground (lf, rf, lh, rh).
+pub const HYQ_FEET: [[f64; 2]; 4] = [[0.37, 0.33], [0.37, -0.33], [-0.37, 0.33], [-0.37, -0.33]];
+
+/// A model-based HyQ stance: the first `legs` footholds of [`HYQ_FEET`] (μ = 0.7), the trunk
+/// at `trunk` level, a payload at the trunk origin.
+pub fn hyq_model_spec(
+    payload: f64,
+    legs: usize,
+    trunk: [f64; 3],
+) -> legfeas::robot::stance::ModelStanceSpec {
+    use legfeas::robot::stance::*;
+    ModelStanceSpec {
+        trunk: TrunkPose {
+            position: trunk,
+            rpy: [0.0; 3],
+        },
+        contacts: HYQ_FEET
+            .iter()
+            .take(legs)
+            .enumerate()
+            .map(|(i, p)| LimbContact {
+                limb: i,
+                position: [p[0], p[1], 0.0],
+                normal: [0.0, 0.0, 1.0],
+                mu: 0.7,
+                kind: ContactKind::Unilateral,
+                max_normal_force: None,
+            })
+            .collect(),
+        payload: (payload > 0.0).then_some(Payload {
+            mass: payload,
+            position: [0.0; 3],
+        }),
+        gravity: [0.0, 0.0, -STANDARD_GRAVITY],
+        external_force: [0.0; 3],
+        external_torque: [0.0; 3],
+        friction: FrictionModel::default(),
+    }
+}

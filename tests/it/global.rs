@@ -1,6 +1,7 @@
 //! Global regions by SIP (Alg. 3) on HyQ, checked by point membership (trunk placed so that
 //! the whole-body CoM lands on the point, CoM inside its own local region).
 
+use crate::common::{hyq_model_spec, HYQ_FEET};
 use legfeas::feasibility::*;
 use legfeas::geometry::ConvexPolygon;
 use legfeas::global::*;
@@ -9,36 +10,10 @@ use legfeas::robot::shipped::shipped;
 use legfeas::robot::stance::*;
 use legfeas::robot::{Overrides, RobotModel};
 
-const FEET: [[f64; 2]; 4] = [[0.37, 0.33], [0.37, -0.33], [-0.37, 0.33], [-0.37, -0.33]];
+const FEET: [[f64; 2]; 4] = HYQ_FEET;
 
 fn spec(payload: f64, legs: usize) -> ModelStanceSpec {
-    ModelStanceSpec {
-        trunk: TrunkPose {
-            position: [0.0, 0.0, 0.58],
-            rpy: [0.0; 3],
-        },
-        contacts: FEET
-            .iter()
-            .take(legs)
-            .enumerate()
-            .map(|(i, p)| LimbContact {
-                limb: i,
-                position: [p[0], p[1], 0.0],
-                normal: [0.0, 0.0, 1.0],
-                mu: 0.7,
-                kind: ContactKind::Unilateral,
-                max_normal_force: None,
-            })
-            .collect(),
-        payload: (payload > 0.0).then_some(Payload {
-            mass: payload,
-            position: [0.0; 3],
-        }),
-        gravity: [0.0, 0.0, -9.81],
-        external_force: [0.0; 3],
-        external_torque: [0.0; 3],
-        friction: FrictionModel::default(),
-    }
+    hyq_model_spec(payload, legs, [0.0, 0.0, 0.58])
 }
 
 fn weak_hyq() -> RobotModel {

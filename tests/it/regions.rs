@@ -222,10 +222,9 @@ fn tight_clarabel() -> RegionConfig {
     }
 }
 
-/// The exact cone lies between the inscribed and the circumscribed pyramids, and both
-/// pyramids converge to it as the number of edges grows.
-#[test]
-fn cone_lies_between_the_pyramids() {
+/// The friction region of HyQ's three-leg stance with tilted normals and μ = 0.4 (a curved
+/// boundary under the cone model) for friction model `m`.
+fn tilted_friction_region(m: FrictionModel) -> RegionOutcome {
     let mut s = hyq3();
     for (c, n) in s
         .contacts
@@ -235,11 +234,15 @@ fn cone_lies_between_the_pyramids() {
         c.normal = scale3(n, 1.0 / norm3(n));
         c.mu = 0.4;
     }
-    let with = |m: FrictionModel| {
-        let mut t = s.clone();
-        t.friction = m;
-        region(&t, RegionKind::Friction)
-    };
+    s.friction = m;
+    region(&s, RegionKind::Friction)
+}
+
+/// The exact cone lies between the inscribed and the circumscribed pyramids, and both
+/// pyramids converge to it as the number of edges grows.
+#[test]
+fn cone_lies_between_the_pyramids() {
+    let with = tilted_friction_region;
     let cone = with(FrictionModel::Cone);
     assert!(matches!(cone.status, RegionStatus::Ok), "{:?}", cone.status);
     let mut gaps = Vec::new();
@@ -269,20 +272,7 @@ fn cone_lies_between_the_pyramids() {
 /// apart).
 #[test]
 fn cone_accuracy_with_default_tolerances() {
-    let mut s = hyq3();
-    for (c, n) in s
-        .contacts
-        .iter_mut()
-        .zip([[0.3, 0.0, 1.0], [0.0, -0.4, 1.0], [-0.2, 0.2, 1.0]])
-    {
-        c.normal = scale3(n, 1.0 / norm3(n));
-        c.mu = 0.4;
-    }
-    let with = |m: FrictionModel| {
-        let mut t = s.clone();
-        t.friction = m;
-        region(&t, RegionKind::Friction)
-    };
+    let with = tilted_friction_region;
     let cone = with(FrictionModel::Cone);
     assert_eq!(cone.status, RegionStatus::Ok);
     let inner = with(FrictionModel::PyramidInner { edges: 256 }).polygon;

@@ -380,33 +380,7 @@ fn overrides_are_validated_and_applied() {
 }
 
 fn hyq_spec(payload: f64, trunk: [f64; 3]) -> ModelStanceSpec {
-    let feet = [[0.37, 0.33], [0.37, -0.33], [-0.37, 0.33], [-0.37, -0.33]];
-    ModelStanceSpec {
-        trunk: TrunkPose {
-            position: trunk,
-            rpy: [0.0; 3],
-        },
-        contacts: feet
-            .iter()
-            .enumerate()
-            .map(|(i, p)| LimbContact {
-                limb: i,
-                position: [p[0], p[1], 0.0],
-                normal: [0.0, 0.0, 1.0],
-                mu: 0.7,
-                kind: ContactKind::Unilateral,
-                max_normal_force: None,
-            })
-            .collect(),
-        payload: (payload > 0.0).then_some(Payload {
-            mass: payload,
-            position: [0.0; 3],
-        }),
-        gravity: G,
-        external_force: [0.0; 3],
-        external_torque: [0.0; 3],
-        friction: FrictionModel::default(),
-    }
+    hyq_model_spec(payload, 4, trunk)
 }
 
 fn ready(m: &RobotModel, spec: &ModelStanceSpec) -> ModelStance {
