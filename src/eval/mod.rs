@@ -16,7 +16,7 @@ use crate::cycle::{self, BoundingParams, CycleSolution};
 use crate::feasibility::{
     compute_region, RegionConfig, RegionKind, RegionOutcome, RegionStatus, RegionWorkspace, Stance,
 };
-use crate::global::{self, GlobalRegion, SipConfig};
+use crate::global::{self, GlobalMethod, GlobalRegion, Volume};
 use crate::math::Vec2;
 use crate::robot::kinematics::{limb_kinematics, whole_body_com, IkOutcome, IkStatus};
 use crate::robot::stance::{build_stance, ModelStance, ModelStanceSpec, StanceOutcome};
@@ -52,14 +52,19 @@ pub enum Problem {
     Kinematics(KinematicsProblem),
     LimitCycle(LimitCycleProblem),
     GlobalRegion(GlobalRegionProblem),
+    Volume(GlobalRegionProblem),
 }
 
-/// A global region by SIP (SPEC §4.6): the model-based problem whose trunk pose is the
-/// default configuration (its height and orientation stay fixed), and the SIP settings.
+/// A global region or a volume (SPEC §4.6): the model-based problem whose trunk pose is the
+/// default configuration (its height and orientation stay fixed), the method, and for a
+/// volume the trunk heights.
 #[derive(Clone, Debug, PartialEq)]
 pub struct GlobalRegionProblem {
     pub base: ModelRegionProblem,
-    pub sip: SipConfig,
+    pub method: GlobalMethod,
+    pub heights: Vec<f64>,
+    /// Report every grid/Voronoi sample with its outcome.
+    pub with_samples: bool,
 }
 
 /// Limit cycles of the bounding model for a list of stance times (SPEC §4.5).
@@ -121,6 +126,11 @@ pub enum Solution {
     GlobalRegion {
         kind: RegionKind,
         region: GlobalRegion,
+        with_samples: bool,
+    },
+    Volume {
+        kind: RegionKind,
+        volume: Volume,
     },
 }
 
@@ -162,12 +172,25 @@ pub fn solve(problem: &Problem, ws: &mut Workspace) -> Solution {
         Problem::Kinematics(p) => Solution::Kinematics(p.clone()),
         Problem::GlobalRegion(p) => Solution::GlobalRegion {
             kind: p.base.kind,
-            region: global::sip(
+            region: global::global_region(
                 &p.base.model,
                 &p.base.spec,
                 p.base.kind,
                 &p.base.config,
-                &p.sip,
+                &p.method,
+                &mut ws.region,
+            ),
+            with_samples: p.with_samples,
+        },
+        Problem::Volume(p) => Solution::Volume {
+            kind: p.base.kind,
+            volume: global::volume(
+                &p.base.model,
+                &p.base.spec,
+                p.base.kind,
+                &p.base.config,
+                &p.method,
+                &p.heights,
                 &mut ws.region,
             ),
         },
@@ -357,22 +380,76 @@ pub fn to_json(solution: &Solution) -> Value {
             }
             json!({"kind": "kinematics", "model": p.model.name, "mass": mass, "com": [com.x, com.y, com.z], "limbs": limbs, "torque_limits_source": p.model.torque_source})
         }
-        Solution::GlobalRegion { kind, region } => json!({
-            "kind": "global_region",
-            "method": "sip",
+        Solution::GlobalRegion {
+            kind,
+            region,
+            with_samples,
+        } => {
+            let mut v = global_json(region);
+            v["kind"] = json!("global_region");
+            v["region"] = json!(kind.name());
+            if *with_samples {
+                v["samples"] = region
+                    .samples
+                    .iter()
+                    .map(|(c, o)| json!({"point": c, "outcome": o.name()}))
+                    .collect();
+            }
+            v
+        }
+        Solution::Volume { kind, volume } => json!({
+            "kind": "volume",
             "region": kind.name(),
-            "status": region.status.name(),
-            "vertices": region.polygon.vertices(),
-            "area": region.area,
-            "local_regions": region.local_regions,
-            "solves": region.solves,
-            "directions": region.directions.iter().map(|d| json!({
-                "direction": d.direction, "status": d.status.name(), "iterations": d.iterations, "point": d.point,
-            })).collect::<Vec<_>>(),
+            "method": volume.slices.first().map(|s| s.region.method.name()),
+            "volume": volume.volume,
+            "slices": volume.slices.iter().map(|s| {
+                let mut v = global_json(&s.region);
+                v["height"] = json!(s.height);
+                v["region_status"] = v["status"].clone();
+                v["status"] = json!(s.status.name());
+                v["singular_ratio"] = json!(s.singular_ratio);
+                v
+            }).collect::<Vec<_>>(),
+            "hull": {"vertices": volume.hull.vertices, "faces": volume.hull.faces},
         }),
         Solution::LimitCycle { problem, cycles } => json!({
             "kind": "limit_cycle",
             "cycles": cycles.iter().map(|c| cycle_json(&problem.parameters, c, problem.fd_epsilon)).collect::<Vec<_>>(),
         }),
     }
+}
+
+/// The keys every global region reports (SPEC §4.6), per method.
+fn global_json(r: &GlobalRegion) -> Value {
+    let mut v = json!({
+        "method": r.method.name(),
+        "status": r.status.name(),
+        "vertices": r.polygon.vertices(),
+        "area": r.area,
+        "local_regions": r.local_regions,
+        "solves": r.solves,
+    });
+    match r.method {
+        GlobalMethod::Sip(_) => {
+            v["directions"] = r
+                .directions
+                .iter()
+                .map(|d| {
+                    json!({
+                        "direction": d.direction, "status": d.status.name(),
+                        "iterations": d.iterations, "point": d.point,
+                    })
+                })
+                .collect();
+        }
+        GlobalMethod::Grid { .. } | GlobalMethod::Voronoi { .. } => {
+            let c = &r.counts;
+            v["samples_count"] = json!({
+                "total": c.total, "feasible": c.feasible, "outside": c.outside,
+                "unreachable": c.unreachable, "empty": c.empty, "failed": c.failed,
+            });
+            v["domain"] = json!(r.domain.vertices());
+        }
+    }
+    v
 }

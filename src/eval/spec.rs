@@ -14,7 +14,7 @@ use crate::feasibility::{
     Stance,
 };
 use crate::geometry::ProjectionConfig;
-use crate::global::SipConfig;
+use crate::global::{GlobalMethod, SipConfig};
 use crate::math::*;
 use crate::robot::model::did_you_mean;
 use crate::robot::stance::{LimbContact, ModelStanceSpec, Payload, TrunkPose};
@@ -109,8 +109,8 @@ struct ModelRegionSpec {
     contacts: Vec<LimbContactSpec>,
 }
 
-/// A global region (SPEC §4.6): the model-based keys with a trunk of fixed height and
-/// orientation, the method and its settings.
+/// A global region or a volume (SPEC §4.6): the model-based keys with a trunk of fixed
+/// height and orientation, the method and its settings (and the heights of a volume).
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct GlobalRegionSpec {
@@ -133,32 +133,81 @@ struct GlobalRegionSpec {
     directions: Option<usize>,
     alpha: Option<f64>,
     epsilon: Option<f64>,
+    max_iterations: Option<usize>,
+    resolution: Option<f64>,
+    samples: Option<usize>,
+    seed: Option<u64>,
+    heights: Option<HeightsSpec>,
+    with_samples: Option<bool>,
+}
+
+/// Trunk heights of a volume: a list, or a range `{from, to, step}` (both ends included).
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum HeightsSpec {
+    List(Vec<f64>),
+    Range { from: f64, to: f64, step: f64 },
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct GlobalTrunkSpec {
-    height: f64,
+    /// Trunk height (m); a volume's `heights` replace it (then optional).
+    height: Option<f64>,
     rpy: Option<[f64; 3]>,
     /// Trunk xy of the default configuration (SIP's start); default: the footholds' centroid.
     start: Option<[f64; 2]>,
 }
 
+/// The heights of a volume, validated: finite, at least one, at most [`MAX_HEIGHTS`].
+fn heights_of(h: &HeightsSpec) -> Result<Vec<f64>, InputError> {
+    let v = match h {
+        HeightsSpec::List(v) => v.clone(),
+        HeightsSpec::Range { from, to, step } => {
+            if !(from.is_finite()
+                && to.is_finite()
+                && step.is_finite()
+                && *step > 0.0
+                && to >= from)
+            {
+                return Err(InputError::new(
+                    "heights",
+                    "a range needs finite from <= to and step > 0",
+                ));
+            }
+            let n = ((to - from) / step + 1e-9).floor() as usize + 1;
+            if n > MAX_HEIGHTS {
+                return Err(InputError::new(
+                    "heights",
+                    format!("{n} heights; at most {MAX_HEIGHTS} (use a larger step)"),
+                ));
+            }
+            // Rounded to 1e-12 m so that 0.45 + 3 × 0.05 reads 0.6.
+            (0..n)
+                .map(|i| ((from + i as f64 * step) * 1e12).round() / 1e12)
+                .collect()
+        }
+    };
+    if v.is_empty() || v.len() > MAX_HEIGHTS || v.iter().any(|x| !x.is_finite()) {
+        return Err(InputError::new(
+            "heights",
+            format!("give 1 to {MAX_HEIGHTS} finite trunk heights (m)"),
+        ));
+    }
+    Ok(v)
+}
+
+/// The most slices of one volume.
+pub const MAX_HEIGHTS: usize = 1000;
+
+/// The most samples (grid points or Voronoi samples) of one global region.
+pub const MAX_SAMPLES: usize = 2_000_000;
+
 fn resolve_global(
     s: GlobalRegionSpec,
+    volume: bool,
     models: &dyn ModelSource,
 ) -> Result<GlobalRegionProblem, InputError> {
-    if s.method != "sip" {
-        let msg = if s.method == "grid" || s.method == "voronoi" {
-            format!(
-                "method \"{}\" is not implemented in this version; use \"sip\"",
-                s.method
-            )
-        } else {
-            format!("unknown method \"{}\"; use \"sip\"", s.method)
-        };
-        return Err(InputError::new("method", msg));
-    }
     let kind = match s.region.as_deref() {
         None | Some("feasible") => RegionKind::Feasible,
         Some("actuation") => RegionKind::Actuation,
@@ -169,22 +218,114 @@ fn resolve_global(
             ))
         }
     };
-    let d = SipConfig::default();
-    let directions = s.directions.unwrap_or(d.directions);
-    if directions < 3 {
-        return Err(InputError::new("directions", "give at least 3 directions"));
-    }
-    let alpha = s.alpha.unwrap_or(d.alpha);
-    if !(alpha.is_finite() && alpha > 0.0 && alpha <= 1.0) {
-        return Err(InputError::new("alpha", "the gain must be in (0, 1]"));
-    }
-    let epsilon = s.epsilon.unwrap_or(d.epsilon);
-    if !(epsilon.is_finite() && epsilon > 0.0) {
-        return Err(InputError::new(
-            "epsilon",
-            "the tolerance must be a positive distance (m)",
-        ));
-    }
+    let unused = |key: &str, given: bool| -> Result<(), InputError> {
+        if given {
+            Err(InputError::new(
+                key,
+                format!("\"{key}\" is not a setting of method \"{}\"", s.method),
+            ))
+        } else {
+            Ok(())
+        }
+    };
+    let sip_keys = s.directions.is_some()
+        || s.alpha.is_some()
+        || s.epsilon.is_some()
+        || s.max_iterations.is_some();
+    let method = match s.method.as_str() {
+        "sip" => {
+            unused("resolution", s.resolution.is_some())?;
+            unused("samples", s.samples.is_some())?;
+            unused("seed", s.seed.is_some())?;
+            let d = SipConfig::default();
+            let directions = s.directions.unwrap_or(d.directions);
+            if !(3..=100_000).contains(&directions) {
+                return Err(InputError::new("directions", "give 3 to 100000 directions"));
+            }
+            let alpha = s.alpha.unwrap_or(d.alpha);
+            if !(alpha.is_finite() && alpha > 0.0 && alpha <= 1.0) {
+                return Err(InputError::new("alpha", "the gain must be in (0, 1]"));
+            }
+            let epsilon = s.epsilon.unwrap_or(d.epsilon);
+            if !(epsilon.is_finite() && epsilon > 0.0) {
+                return Err(InputError::new(
+                    "epsilon",
+                    "the tolerance must be a positive distance (m)",
+                ));
+            }
+            let max_iterations = s.max_iterations.unwrap_or(d.max_iterations);
+            if max_iterations == 0 {
+                return Err(InputError::new("max_iterations", "give at least 1"));
+            }
+            GlobalMethod::Sip(SipConfig {
+                directions,
+                alpha,
+                epsilon,
+                max_iterations,
+            })
+        }
+        "grid" => {
+            unused("directions/alpha/epsilon/max_iterations", sip_keys)?;
+            unused("samples", s.samples.is_some())?;
+            unused("seed", s.seed.is_some())?;
+            let resolution = s.resolution.unwrap_or(0.01);
+            if !(resolution.is_finite() && resolution >= 1e-4) {
+                return Err(InputError::new(
+                    "resolution",
+                    "the grid spacing must be at least 1e-4 m",
+                ));
+            }
+            GlobalMethod::Grid { resolution }
+        }
+        "voronoi" => {
+            unused("directions/alpha/epsilon/max_iterations", sip_keys)?;
+            unused("resolution", s.resolution.is_some())?;
+            let samples = s.samples.unwrap_or(200);
+            if !(1..=MAX_SAMPLES).contains(&samples) {
+                return Err(InputError::new(
+                    "samples",
+                    format!("give 1 to {MAX_SAMPLES} samples"),
+                ));
+            }
+            GlobalMethod::Voronoi {
+                samples,
+                seed: s.seed.unwrap_or(0),
+            }
+        }
+        other => {
+            return Err(InputError::new(
+                "method",
+                format!("unknown method \"{other}\"; use \"sip\", \"grid\" or \"voronoi\""),
+            ))
+        }
+    };
+    let heights = match (&s.heights, volume) {
+        (Some(h), true) => heights_of(h)?,
+        (None, true) => {
+            return Err(InputError::new(
+                "heights",
+                "a volume needs \"heights\": a list of trunk heights (m) or {\"from\", \"to\", \"step\"}",
+            ))
+        }
+        (Some(_), false) => {
+            return Err(InputError::new(
+                "heights",
+                "\"heights\" belongs to kind \"volume\"; a global_region has one trunk.height",
+            ))
+        }
+        (None, false) => Vec::new(),
+    };
+    let height = match (s.trunk.height, volume) {
+        (Some(h), _) if h.is_finite() => h,
+        (Some(_), _) => return Err(InputError::new("trunk.height", "must be finite (m)")),
+        (None, true) => heights[0],
+        (None, false) => {
+            return Err(InputError::new(
+                "trunk.height",
+                "give the trunk height (m); its horizontal position is what varies",
+            ))
+        }
+    };
     let start = match s.trunk.start {
         Some(p) => p,
         None => {
@@ -200,7 +341,7 @@ fn resolve_global(
         model: s.model,
         overrides: s.overrides,
         trunk: TrunkSpec {
-            position: [start[0], start[1], s.trunk.height],
+            position: [start[0], start[1], height],
             rpy: s.trunk.rpy,
         },
         payload: s.payload,
@@ -216,12 +357,9 @@ fn resolve_global(
     let base = resolve_model_region(kind, local, models)?;
     Ok(GlobalRegionProblem {
         base,
-        sip: SipConfig {
-            directions,
-            alpha,
-            epsilon,
-            ..d
-        },
+        method,
+        heights,
+        with_samples: s.with_samples.unwrap_or(false),
     })
 }
 
@@ -322,7 +460,7 @@ fn resolve_limit_cycle(s: LimitCycleSpec) -> Result<LimitCycleProblem, InputErro
 }
 
 const KINDS: &str =
-    "\"friction\", \"actuation\", \"feasible\", \"kinematics\", \"limit_cycle\" or \"global_region\"";
+    "\"friction\", \"actuation\", \"feasible\", \"kinematics\", \"limit_cycle\", \"global_region\" or \"volume\"";
 
 fn check_finite(path: &str, xs: &[f64]) -> Result<(), InputError> {
     if xs.iter().all(|x| x.is_finite()) {
@@ -491,8 +629,11 @@ pub fn parse_with(text: &str, models: &dyn ModelSource) -> Result<Problem, Input
         "feasible" => RegionKind::Feasible,
         "kinematics" => return resolve_kinematics(typed(value)?, models).map(Problem::Kinematics),
         "limit_cycle" => return resolve_limit_cycle(typed(value)?).map(Problem::LimitCycle),
-        "global_region" => return resolve_global(typed(value)?, models).map(Problem::GlobalRegion),
-        "fwp" | "volume" => {
+        "global_region" => {
+            return resolve_global(typed(value)?, false, models).map(Problem::GlobalRegion)
+        }
+        "volume" => return resolve_global(typed(value)?, true, models).map(Problem::Volume),
+        "fwp" => {
             return Err(InputError::new(
                 "kind",
                 format!("\"{kind}\" problems are not implemented in this version; use {KINDS}"),

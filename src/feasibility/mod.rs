@@ -12,7 +12,7 @@ pub mod stance;
 pub use contact::{Contact, ContactKind, FrictionModel};
 pub use polytope::LegActuation;
 pub use region::{
-    compute_region, is_feasible, Backend, RegionConfig, RegionOutcome, RegionStatus,
-    RegionWorkspace,
+    compute_region, is_feasible, ray_exit, Backend, RayExit, RegionConfig, RegionOutcome,
+    RegionStatus, RegionWorkspace,
 };
 pub use stance::{ComBox, RegionKind, Stance};

@@ -361,3 +361,61 @@ pub fn is_feasible(
         _ => None,
     }
 }
+
+/// The answer of [`ray_exit`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum RayExit {
+    /// The farthest feasible CoM on the ray is `origin + t·direction` (`t` may be negative
+    /// when the region lies behind the origin on the line; at the clip box when the region
+    /// is unbounded that way).
+    Exit(f64),
+    /// The line through the origin misses the region (or the region is empty).
+    Miss,
+    /// The solver failed.
+    Failed,
+}
+
+/// The farthest CoM of the region of `kind` on the line `origin + t·direction`: one LP (or
+/// SOCP) — the region's support in `direction` with the CoM held on the line — instead of
+/// the whole region. `direction` must be a unit vector.
+pub fn ray_exit(
+    stance: &Stance,
+    kind: RegionKind,
+    origin: Vec2,
+    direction: Vec2,
+    cfg: &RegionConfig,
+    ws: &mut RegionWorkspace,
+) -> RayExit {
+    let com_box = cfg.com_box(stance);
+    let ci = stance.com_index();
+    build_program(stance, kind, com_box, false, &mut ws.program);
+    // n·c = n·origin with n ⊥ direction.
+    let n = [-direction[1], direction[0]];
+    let mut row = vec![0.0; ws.program.n];
+    row[ci] = n[0];
+    row[ci + 1] = n[1];
+    ws.program.push_eq(&row, dot2(n, origin));
+    let obj = [(ci, direction[0]), (ci + 1, direction[1])];
+    let conic = cfg.backend == Backend::Clarabel || ws.program.is_conic();
+    let mut st = LpStatus::NumericalError;
+    if !conic {
+        ws.simplex.load(&ws.program);
+        st = ws.simplex.maximize(&obj);
+        if st == LpStatus::Optimal {
+            let x = ws.simplex.solution();
+            return RayExit::Exit(dot2(sub2([x[ci], x[ci + 1]], origin), direction));
+        }
+    }
+    if conic || !matches!(st, LpStatus::Infeasible) {
+        ws.conic.load(&ws.program);
+        st = ws.conic.maximize(&obj);
+        if st == LpStatus::Optimal {
+            let x = ws.conic.solution();
+            return RayExit::Exit(dot2(sub2([x[ci], x[ci + 1]], origin), direction));
+        }
+    }
+    match st {
+        LpStatus::Infeasible => RayExit::Miss,
+        _ => RayExit::Failed,
+    }
+}

@@ -1,17 +1,36 @@
-//! Layer 5 (global) — may use: math, lp, geometry, feasibility, robot.
+//! Layer 5 (global) — may use: math, lp, geometry, feasibility, robot, rayon.
 //!
-//! Global regions (thesis §5-3-3, §5-3-4; SPEC §2.5): CoM positions at which the robot, with
-//! its footholds fixed and its trunk moved horizontally (height and orientation fixed), can
-//! hold its weight — every stance foot reachable within the joint limits and the CoM inside
-//! its own local region.
+//! Global regions and volumes (thesis §5-3-3, §5-3-4, §5-4; SPEC §2.5): CoM positions at
+//! which the robot, with its footholds fixed and its trunk moved horizontally (height and
+//! orientation fixed), can hold its weight — every stance foot reachable within the joint
+//! limits and the CoM inside its own local region.
 //!
 //! * [`place_trunk`] — the trunk position whose whole-body CoM lands on a given xy (fixed
 //!   point iteration: the CoM moves with the trunk, the legs' share of it through IK);
 //! * [`membership`] — is a CoM xy globally feasible, and by what margin;
-//! * [`sip`] — the Sequential Iterative Projection (Alg. 3): along each of `k` directions from
-//!   the default CoM, `ĉ ← ĉ + α (e − ĉ)` where `e` is the farthest point of the local region
-//!   of the configuration at `ĉ` on the ray, until `‖e − ĉ‖ < ε`; the converged points are the
-//!   vertices of `G`.
+//! * [`global_region`] with a [`GlobalMethod`]:
+//!   * [`sip`] — the Sequential Iterative Projection (Alg. 3): along each of `k` directions
+//!     from the default CoM, march `ĉ` towards `e`, the farthest point of the local region of
+//!     the configuration at `ĉ` on the ray, until `‖e − ĉ‖ < ε`; the converged points are
+//!     the vertices of `G`. `e` is one LP ([`crate::feasibility::ray_exit`]), not a whole
+//!     local region;
+//!   * [`grid`] and [`voronoi`] ([`sampled`]) — local regions at a lattice of resolution `h`,
+//!     or at `n` seeded uniform samples, inside the sampling domain `Y_f` (the friction
+//!     region, which does not depend on the configuration, cut to the box the limbs can
+//!     reach); each globally feasible sample contributes its local region clipped to its
+//!     cell (grid square or Voronoi cell); `G` is the convex hull of the pieces. Samples are
+//!     evaluated in parallel (rayon's current pool) and merged in sample order, so the result
+//!     does not depend on the thread count;
+//! * [`volume`] — `G` at a list of trunk heights, the convex hull of the stacked slices and
+//!   its volume, with the heights where the region vanishes and why.
+
+pub mod sampled;
+pub mod sip;
+pub mod volume;
+
+pub use sampled::{grid, sampling_domain, voronoi, voronoi_cells, SampleOutcome};
+pub use sip::{sip, SipConfig, SipDirection, SipStatus};
+pub use volume::{volume, Slice, SliceStatus, Volume};
 
 use crate::feasibility::{compute_region, RegionConfig, RegionKind, RegionStatus, RegionWorkspace};
 use crate::geometry::ConvexPolygon;
@@ -60,212 +79,121 @@ pub fn membership(
     r.polygon.signed_distance(com)
 }
 
+/// How a global region is computed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum GlobalMethod {
+    Sip(SipConfig),
+    /// A lattice of spacing `resolution` (m), aligned with the origin.
+    Grid {
+        resolution: f64,
+    },
+    /// `samples` uniform samples in the domain, from `seed`.
+    Voronoi {
+        samples: usize,
+        seed: u64,
+    },
+}
+
+impl GlobalMethod {
+    pub fn name(&self) -> &'static str {
+        match self {
+            GlobalMethod::Sip(_) => "sip",
+            GlobalMethod::Grid { .. } => "grid",
+            GlobalMethod::Voronoi { .. } => "voronoi",
+        }
+    }
+}
+
+/// The status of a whole global region.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum SipStatus {
-    Converged,
+pub enum GlobalStatus {
+    Ok,
+    /// SIP: at least one direction did not converge (its point is left out of the hull).
     NotConverged,
-    /// The trunk could not be placed (a foothold out of reach) at the start.
+    /// The trunk cannot be placed at its default position (a foothold out of reach).
     IkFailure,
-    /// The local region is empty, or the ray misses it, at the start.
+    /// No feasible CoM was found.
     Empty,
 }
 
-impl SipStatus {
+impl GlobalStatus {
     pub fn name(self) -> &'static str {
         match self {
-            SipStatus::Converged => "converged",
-            SipStatus::NotConverged => "not_converged",
-            SipStatus::IkFailure => "ik_failure",
-            SipStatus::Empty => "empty",
+            GlobalStatus::Ok => "ok",
+            GlobalStatus::NotConverged => "not_converged",
+            GlobalStatus::IkFailure => "ik_failure",
+            GlobalStatus::Empty => "empty",
         }
     }
 }
 
-/// SIP settings: `directions` (k), initial gain `alpha` (halved for a direction whenever its
-/// distance stops shrinking), tolerance `epsilon` (m), iteration cap per direction.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SipConfig {
-    pub directions: usize,
-    pub alpha: f64,
-    pub epsilon: f64,
-    pub max_iterations: usize,
-}
-
-impl Default for SipConfig {
-    fn default() -> Self {
-        SipConfig {
-            directions: 32,
-            alpha: 0.7,
-            epsilon: 1e-4,
-            max_iterations: 100,
-        }
-    }
-}
-
-#[derive(Clone, Debug, PartialEq)]
-pub struct SipDirection {
-    pub direction: Vec2,
-    pub status: SipStatus,
-    pub iterations: usize,
-    /// The last CoM estimate `ĉ` (the vertex when converged).
-    pub point: Vec2,
+/// Per-outcome sample counts of the grid and Voronoi methods.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SampleCounts {
+    pub total: usize,
+    pub feasible: usize,
+    /// The trunk placed, the CoM outside its own local region.
+    pub outside: usize,
+    /// The trunk could not be placed (IK).
+    pub unreachable: usize,
+    /// The local region is empty.
+    pub empty: usize,
+    /// The local region failed (solver error or max solves).
+    pub failed: usize,
 }
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct GlobalRegion {
-    /// `converged` when every direction converged; otherwise the first failing status.
-    pub status: SipStatus,
+    pub method: GlobalMethod,
+    pub status: GlobalStatus,
     pub polygon: ConvexPolygon,
     pub area: f64,
-    /// Local regions computed, and LP/SOCP solves in all.
+    /// Local configurations evaluated: whole local regions for grid and Voronoi, ray LPs
+    /// (the local region's boundary on the ray) for SIP.
     pub local_regions: usize,
+    /// LP/SOCP solves in all.
     pub solves: usize,
+    /// SIP only: one entry per direction.
     pub directions: Vec<SipDirection>,
+    /// Grid and Voronoi only: every sample and its outcome, in sample order.
+    pub samples: Vec<(Vec2, SampleOutcome)>,
+    pub counts: SampleCounts,
+    /// Grid and Voronoi only: the sampling domain.
+    pub domain: ConvexPolygon,
 }
 
-/// The farthest `t ≥ 0` with `c0 + t a` in the polygon (`None` when the ray misses it; `c0`
-/// itself may lie outside).
-fn ray_exit(p: &ConvexPolygon, c0: Vec2, a: Vec2) -> Option<f64> {
-    if p.len() < 3 {
-        return None;
-    }
-    let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
-    for (n, b) in p.halfplanes() {
-        let (na, slack) = (dot2(n, a), b - dot2(n, c0));
-        if na.abs() < 1e-15 {
-            if slack < 0.0 {
-                return None;
-            }
-        } else if na > 0.0 {
-            hi = hi.min(slack / na);
-        } else {
-            lo = lo.max(slack / na);
+impl GlobalRegion {
+    fn failed(method: GlobalMethod, status: GlobalStatus) -> Self {
+        GlobalRegion {
+            method,
+            status,
+            polygon: ConvexPolygon::default(),
+            area: 0.0,
+            local_regions: 0,
+            solves: 0,
+            directions: Vec::new(),
+            samples: Vec::new(),
+            counts: SampleCounts::default(),
+            domain: ConvexPolygon::default(),
         }
     }
-    (lo <= hi && hi.is_finite() && hi >= 0.0).then_some(hi)
 }
 
-/// The global region by SIP (Alg. 3) from the stance of `spec` (its trunk position gives the
-/// default CoM; the trunk's height and orientation stay fixed).
-pub fn sip(
+/// The global region of `kind` by `method`, from the stance of `spec` (its trunk position
+/// gives the default configuration; the trunk's height and orientation stay fixed).
+pub fn global_region(
     model: &RobotModel,
     spec: &ModelStanceSpec,
     kind: RegionKind,
     cfg: &RegionConfig,
-    sip: &SipConfig,
+    method: &GlobalMethod,
     ws: &mut RegionWorkspace,
 ) -> GlobalRegion {
-    let mut local_regions = 0;
-    let mut solves = 0;
-    let mut dirs = Vec::with_capacity(sip.directions);
-    let (start, start_region) = match build_stance(model, spec) {
-        StanceOutcome::Ready(ms) => {
-            // Every ray starts at the default configuration: its local region is computed once.
-            let r = compute_region(&ms.stance, kind, cfg, ws);
-            local_regions += 1;
-            solves += r.solves;
-            ([ms.com[0], ms.com[1]], r.polygon)
+    match method {
+        GlobalMethod::Sip(s) => sip(model, spec, kind, cfg, s, ws),
+        GlobalMethod::Grid { resolution } => grid(model, spec, kind, cfg, *resolution, ws),
+        GlobalMethod::Voronoi { samples, seed } => {
+            voronoi(model, spec, kind, cfg, *samples, *seed, ws)
         }
-        StanceOutcome::IkFailed { .. } => {
-            return GlobalRegion {
-                status: SipStatus::IkFailure,
-                polygon: ConvexPolygon::default(),
-                area: 0.0,
-                local_regions,
-                solves,
-                directions: dirs,
-            }
-        }
-    };
-    for k in 0..sip.directions {
-        let a = unit_at(std::f64::consts::TAU * k as f64 / sip.directions as f64);
-        let mut t = 0.0; // ĉ = start + t a
-        let mut status = SipStatus::NotConverged;
-        let mut it = 0;
-        // The gain is halved whenever the distance fails to shrink (the local region moves
-        // with the trunk, so a fixed gain can overshoot near a corner of the region).
-        let mut alpha = sip.alpha;
-        let mut last_d = f64::INFINITY;
-        // Where the trunk could not be placed (a foot out of reach): the kinematic limit
-        // along the ray, approached by bisection from the last placeable point.
-        let mut t_ok = 0.0f64;
-        let mut t_bad = f64::INFINITY;
-        while it < sip.max_iterations {
-            it += 1;
-            let polygon = if it == 1 {
-                start_region.clone()
-            } else {
-                let c = add2(start, scale2(a, t));
-                let Some(ms) = place_trunk(model, spec, c) else {
-                    t_bad = t_bad.min(t);
-                    if t_bad - t_ok < sip.epsilon {
-                        t = t_ok;
-                        status = SipStatus::Converged;
-                        break;
-                    }
-                    t = 0.5 * (t_ok + t_bad);
-                    continue;
-                };
-                let r = compute_region(&ms.stance, kind, cfg, ws);
-                local_regions += 1;
-                solves += r.solves;
-                r.polygon
-            };
-            let Some(te) = ray_exit(&polygon, start, a) else {
-                status = if it == 1 {
-                    SipStatus::Empty
-                } else {
-                    SipStatus::NotConverged
-                };
-                break;
-            };
-            if te >= t {
-                t_ok = t_ok.max(t);
-            }
-            let d = (te - t).abs();
-            if d < sip.epsilon {
-                t = te.min(t_bad);
-                status = SipStatus::Converged;
-                break;
-            }
-            if t_bad - t_ok < sip.epsilon {
-                t = t_ok;
-                status = SipStatus::Converged;
-                break;
-            }
-            if d >= last_d {
-                alpha *= 0.5;
-            }
-            last_d = d;
-            t += alpha * (te - t);
-            if t >= t_bad {
-                t = 0.5 * (t_ok + t_bad);
-            }
-        }
-        dirs.push(SipDirection {
-            direction: a,
-            status,
-            iterations: it,
-            point: add2(start, scale2(a, t)),
-        });
-    }
-    let pts: Vec<Vec2> = dirs
-        .iter()
-        .filter(|d| d.status == SipStatus::Converged)
-        .map(|d| d.point)
-        .collect();
-    let polygon = ConvexPolygon::hull(&pts);
-    let status = dirs
-        .iter()
-        .map(|d| d.status)
-        .find(|s| *s != SipStatus::Converged)
-        .unwrap_or(SipStatus::Converged);
-    GlobalRegion {
-        status,
-        area: polygon.area(),
-        polygon,
-        local_regions,
-        solves,
-        directions: dirs,
     }
 }

@@ -273,15 +273,27 @@ fn global_region_problems() {
     let (code, out, err) = run(&["eval", "jobs/hyq_global_sip.json"]);
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
-    assert_eq!(v["status"], "converged");
+    assert_eq!(v["status"], "ok");
     assert_eq!(v["directions"].as_array().unwrap().len(), 32);
     assert!(v["area"].as_f64().unwrap() > 0.05);
     assert!(v["local_regions"].as_u64().unwrap() >= 32);
     let good = std::fs::read_to_string(repo().join("jobs/hyq_global_sip.json")).unwrap();
     for (text, needle) in [
         (
+            good.replace("\"method\": \"sip\"", "\"method\": \"delaunay\""),
+            "unknown method \"delaunay\"",
+        ),
+        (
             good.replace("\"method\": \"sip\"", "\"method\": \"grid\""),
-            "not implemented",
+            "\"directions/alpha/epsilon/max_iterations\" is not a setting of method \"grid\"",
+        ),
+        (
+            good.replace("\"trunk\": {", "\"heights\": [0.5, 0.6], \"trunk\": {"),
+            "belongs to kind \"volume\"",
+        ),
+        (
+            good.replace("\"kind\": \"global_region\"", "\"kind\": \"volume\""),
+            "a volume needs \"heights\"",
         ),
         (
             good.replace("\"directions\": 32", "\"directions\": 2"),
@@ -300,4 +312,38 @@ fn global_region_problems() {
         assert_eq!(code, 2);
         assert!(err.contains(needle), "expected '{needle}' in: {err}");
     }
+}
+
+/// The Voronoi and volume examples: statuses, sample counts that add up, slices in order
+/// with the unreachable heights named, and a hull volume between the prisms' bounds.
+#[test]
+fn voronoi_and_volume_examples() {
+    let (code, out, err) = run(&["eval", "jobs/hyq_global_voronoi.json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["status"], "ok");
+    assert_eq!(v["method"], "voronoi");
+    let c = &v["samples_count"];
+    let sum: u64 = ["feasible", "outside", "unreachable", "empty", "failed"]
+        .iter()
+        .map(|k| c[k].as_u64().unwrap())
+        .sum();
+    assert_eq!(c["total"].as_u64().unwrap(), 200);
+    assert_eq!(sum, 200);
+    assert!(v["area"].as_f64().unwrap() > 0.1);
+    let (code, out, err) = run(&["eval", "jobs/hyq_volume.json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let slices = v["slices"].as_array().unwrap();
+    assert_eq!(slices.len(), 10);
+    assert_eq!(slices[3]["height"].as_f64().unwrap(), 0.6);
+    assert_eq!(slices[9]["status"], "ik_failure");
+    assert_eq!(slices[0]["status"], "ok");
+    let vol = v["volume"].as_f64().unwrap();
+    let max_area = slices
+        .iter()
+        .map(|s| s["area"].as_f64().unwrap())
+        .fold(0.0, f64::max);
+    assert!(vol > 0.0 && vol < max_area * 0.45, "{vol}");
+    assert!(!v["hull"]["faces"].as_array().unwrap().is_empty());
 }

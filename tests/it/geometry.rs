@@ -178,3 +178,80 @@ fn failures_and_budgets_are_statuses() {
     let r = project(&mut PolygonOracle(Vec::new()), &ProjectionConfig::default());
     assert_eq!(r.status, ProjectionStatus::Empty);
 }
+
+/// The 3-D hull: a cube with interior, face and edge points has volume 1 and 8 vertices; a
+/// square frustum has the analytic volume; every input point is behind every face, and the
+/// faces close up (each directed edge appears once, its reverse once).
+#[test]
+fn hull3_volumes_and_closure() {
+    use legfeas::geometry::convex_hull_3d;
+    let mut pts = Vec::new();
+    for i in 0..8 {
+        pts.push([(i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64]);
+    }
+    let mut rng = legfeas::math::SplitMix64(5);
+    for _ in 0..200 {
+        pts.push([
+            rng.uniform(0.0, 1.0),
+            rng.uniform(0.0, 1.0),
+            rng.uniform(0.0, 1.0),
+        ]);
+        // On a face and on an edge.
+        pts.push([rng.uniform(0.0, 1.0), rng.uniform(0.0, 1.0), 1.0]);
+        pts.push([0.0, rng.uniform(0.0, 1.0), 0.0]);
+    }
+    let h = convex_hull_3d(&pts, 1e-9);
+    assert!((h.volume - 1.0).abs() < 1e-12, "{}", h.volume);
+    assert_eq!(h.vertices.len(), 8);
+    // Frustum: squares of side 2 at z = 0 and side 1 at z = 3: V = h/3 (A + √(A B) + B).
+    let mut f = Vec::new();
+    for (s, z) in [(1.0, 0.0), (0.5, 3.0)] {
+        for (x, y) in [(-s, -s), (s, -s), (s, s), (-s, s)] {
+            f.push([x, y, z]);
+        }
+    }
+    let hf = convex_hull_3d(&f, 1e-9);
+    assert!(
+        (hf.volume - 3.0 / 3.0 * (4.0 + 2.0 + 1.0)).abs() < 1e-12,
+        "{}",
+        hf.volume
+    );
+    // Random points in a ball: closure and containment.
+    let ball: Vec<[f64; 3]> = (0..400)
+        .map(|_| loop {
+            let p = [
+                rng.uniform(-1.0, 1.0),
+                rng.uniform(-1.0, 1.0),
+                rng.uniform(-1.0, 1.0),
+            ];
+            if p.iter().map(|x| x * x).sum::<f64>() <= 1.0 {
+                break p;
+            }
+        })
+        .collect();
+    let hb = convex_hull_3d(&ball, 1e-9);
+    let mut edges = std::collections::BTreeSet::new();
+    for f in &hb.faces {
+        for k in 0..3 {
+            assert!(edges.insert((f[k], f[(k + 1) % 3])), "edge twice");
+        }
+        let [a, b, c] = [hb.vertices[f[0]], hb.vertices[f[1]], hb.vertices[f[2]]];
+        let n = legfeas::math::cross3(legfeas::math::sub3(b, a), legfeas::math::sub3(c, a));
+        for p in &ball {
+            assert!(legfeas::math::dot3(n, legfeas::math::sub3(*p, a)) <= 1e-12);
+        }
+    }
+    for &(a, b) in &edges {
+        assert!(edges.contains(&(b, a)), "open edge");
+    }
+    let (v, e, fc) = (
+        hb.vertices.len() as i64,
+        edges.len() as i64 / 2,
+        hb.faces.len() as i64,
+    );
+    assert_eq!(v - e + fc, 2);
+    assert!(hb.volume > 0.8 * 4.0 / 3.0 * std::f64::consts::PI && hb.volume < 4.2);
+    // Coplanar input: flat, volume 0.
+    let flat = convex_hull_3d(&f[..4], 1e-9);
+    assert!(flat.flat() && flat.volume == 0.0);
+}

@@ -40,7 +40,7 @@ fn sip_vertices_are_on_the_global_boundary() {
         &SipConfig::default(),
         &mut ws,
     );
-    assert_eq!(g.status, SipStatus::Converged, "{:?}", g.directions);
+    assert_eq!(g.status, GlobalStatus::Ok, "{:?}", g.directions);
     assert_eq!(g.directions.len(), 32);
     let yf = ConvexPolygon::hull(&FEET);
     for d in &g.directions {
@@ -68,8 +68,8 @@ fn sip_shrinks_with_payload_and_is_deterministic() {
     };
     let a = sip(&m, &spec(10.0, 4), RegionKind::Feasible, &cfg, &sc, &mut ws);
     let b = sip(&m, &spec(40.0, 4), RegionKind::Feasible, &cfg, &sc, &mut ws);
-    assert_eq!(a.status, SipStatus::Converged);
-    assert_eq!(b.status, SipStatus::Converged);
+    assert_eq!(a.status, GlobalStatus::Ok);
+    assert_eq!(b.status, GlobalStatus::Ok);
     assert!(b.area < a.area, "{} {}", a.area, b.area);
     assert_eq!(
         a,
@@ -92,7 +92,7 @@ fn sip_shrinks_with_payload_and_is_deterministic() {
         &sc,
         &mut ws,
     );
-    assert_eq!(t.status, SipStatus::Converged, "{:?}", t.directions);
+    assert_eq!(t.status, GlobalStatus::Ok, "{:?}", t.directions);
     let tri = ConvexPolygon::hull(&FEET[..3]);
     for v in t.polygon.vertices() {
         assert!(tri.contains(*v, 1e-9));
@@ -107,4 +107,236 @@ fn trunk_placement_hits_the_com() {
     let ms = place_trunk(&m, &sp, [0.08, -0.05]).unwrap();
     assert!(dist2([ms.com[0], ms.com[1]], [0.08, -0.05]) < 1e-9);
     assert!(place_trunk(&m, &sp, [1.5, 0.0]).is_none());
+}
+
+/// Relative difference of two areas.
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / a.max(b)
+}
+
+/// The three methods agree (areas within 2 %) on a 4-stance (weak knees, 30 kg) and a
+/// 3-stance (full torque) case; the 1 cm lattice of point memberships (the grid method's
+/// samples) is inside each method's region where feasible and outside where not, except
+/// within one cell of the boundary; every region lies in the sampling domain `Y_f`.
+#[test]
+fn grid_voronoi_and_sip_agree() {
+    let cases = [
+        (weak_hyq(), spec(30.0, 4)),
+        (
+            shipped("hyq", &Overrides::default()).unwrap().unwrap(),
+            spec(0.0, 3),
+        ),
+    ];
+    let cfg = RegionConfig::default();
+    let mut ws = RegionWorkspace::new();
+    let kind = RegionKind::Feasible;
+    for (m, sp) in &cases {
+        let h = 0.01;
+        let g = grid(m, sp, kind, &cfg, h, &mut ws);
+        let v = voronoi(m, sp, kind, &cfg, 300, 7, &mut ws);
+        let sc = SipConfig {
+            directions: 128,
+            ..Default::default()
+        };
+        let s = sip(m, sp, kind, &cfg, &sc, &mut ws);
+        for r in [&g, &v, &s] {
+            assert_eq!(r.status, GlobalStatus::Ok, "{:?}", r.method);
+        }
+        // Grid and SIP within 2 %; Voronoi (300 samples) is biased low by its boundary cells
+        // (an infeasible sample's cell loses its feasible part): measured −3 % ± 3 % over
+        // seeds on the 4-stance case, so it is held to 6 % here.
+        assert!(
+            rel(g.area, s.area) < 0.02,
+            "{} legs: grid {} sip {}",
+            sp.contacts.len(),
+            g.area,
+            s.area
+        );
+        assert!(
+            rel(g.area, v.area) < 0.06,
+            "{} legs: grid {} voronoi {}",
+            sp.contacts.len(),
+            g.area,
+            v.area
+        );
+        assert!(g.counts.feasible > 100 && g.counts.outside > 0);
+        // Each method resolves the boundary to its own cell size: h for the grid and SIP (128
+        // directions: the chord sag is below h); for Voronoi the diameter of the Voronoi cell
+        // the lattice point falls in.
+        let vpts: Vec<Vec2> = v.samples.iter().map(|(c, _)| *c).collect();
+        let radius: Vec<f64> = voronoi_cells(&v.domain, &vpts)
+            .iter()
+            .zip(&vpts)
+            .map(|(cell, p)| {
+                cell.vertices()
+                    .iter()
+                    .map(|q| dist2(*q, *p))
+                    .fold(0.0, f64::max)
+            })
+            .collect();
+        let voronoi_tol = |c: Vec2| {
+            let k = (0..vpts.len())
+                .min_by(|&i, &j| dist2(vpts[i], c).total_cmp(&dist2(vpts[j], c)))
+                .unwrap();
+            2.0 * radius[k]
+        };
+        for r in [&g, &v, &s] {
+            for p in r.polygon.vertices() {
+                assert!(
+                    g.domain.contains(*p, 1e-9),
+                    "{:?}: {p:?} outside Y_f",
+                    r.method
+                );
+            }
+            let (mut checked, mut pockets, mut depth) = (0, 0, 0.0f64);
+            for (c, o) in &g.samples {
+                let tol = match r.method {
+                    GlobalMethod::Voronoi { .. } => voronoi_tol(*c),
+                    _ => h,
+                };
+                let d = r.polygon.signed_distance(*c).unwrap();
+                if d > tol {
+                    checked += 1;
+                    if *o != SampleOutcome::Feasible {
+                        pockets += 1;
+                        depth = depth.max(d);
+                    }
+                } else if d < -tol {
+                    assert_ne!(*o, SampleOutcome::Feasible, "{:?} at {c:?}", r.method);
+                    checked += 1;
+                }
+            }
+            // The feasible set need not be convex: near the corners of the 4-stance case its
+            // boundary bends inwards, and the hull (the thesis's G) claims a few lattice points
+            // up to 1.4 cm deep that are not feasible. Bound them.
+            assert!(
+                pockets * 200 <= checked && depth < 0.02,
+                "{:?}: {pockets} of {checked} claimed points infeasible, {depth} m deep",
+                r.method
+            );
+            assert!(checked > g.samples.len() / 3, "{:?}: {checked}", r.method);
+        }
+    }
+}
+
+/// The Voronoi result is the same bit for bit on 1 and 2 threads (and so is the grid's).
+#[test]
+fn sampled_methods_are_deterministic_across_threads() {
+    let m = weak_hyq();
+    let sp = spec(30.0, 4);
+    let cfg = RegionConfig::default();
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut ws = RegionWorkspace::new();
+            (
+                voronoi(&m, &sp, RegionKind::Feasible, &cfg, 120, 3, &mut ws),
+                grid(&m, &sp, RegionKind::Feasible, &cfg, 0.03, &mut ws),
+            )
+        })
+    };
+    let (a, b) = (run(1), run(2));
+    assert_eq!(a, b);
+    let bits = |p: &ConvexPolygon| -> Vec<u64> {
+        p.vertices()
+            .iter()
+            .flat_map(|v| [v[0].to_bits(), v[1].to_bits()])
+            .collect()
+    };
+    assert_eq!(bits(&a.0.polygon), bits(&b.0.polygon));
+    // Another seed gives other samples.
+    let mut ws = RegionWorkspace::new();
+    let c = voronoi(&m, &sp, RegionKind::Feasible, &cfg, 120, 4, &mut ws);
+    assert_ne!(c.samples, a.0.samples);
+}
+
+/// Voronoi cells tile the domain: disjoint, their areas sum to the domain's, each contains
+/// its own sample and every point of it is nearer its sample than any other.
+#[test]
+fn voronoi_cells_tile_the_domain() {
+    let domain = ConvexPolygon::hull(&FEET);
+    let mut rng = SplitMix64(11);
+    let pts: Vec<Vec2> = (0..150)
+        .map(|_| loop {
+            let c = [rng.uniform(-0.4, 0.4), rng.uniform(-0.35, 0.35)];
+            if domain.contains(c, 0.0) {
+                break c;
+            }
+        })
+        .collect();
+    let cells = voronoi_cells(&domain, &pts);
+    let total: f64 = cells.iter().map(|c| c.area()).sum();
+    assert!(
+        (total - domain.area()).abs() < 1e-9 * domain.area(),
+        "{total}"
+    );
+    for (i, (c, p)) in cells.iter().zip(&pts).enumerate() {
+        assert!(c.contains(*p, 1e-12));
+        for v in c.vertices() {
+            let own = dist2(*v, *p);
+            let best = pts
+                .iter()
+                .map(|q| dist2(*v, *q))
+                .fold(f64::INFINITY, f64::min);
+            assert!(own <= best + 1e-9, "cell {i} vertex {v:?}");
+        }
+    }
+}
+
+/// A slice where every foothold is out of reach says so; the volume over reachable heights is
+/// positive and its slices shrink towards the leg's limits.
+#[test]
+fn volume_over_heights() {
+    let m = weak_hyq();
+    let sp = spec(30.0, 4);
+    let cfg = RegionConfig::default();
+    let mut ws = RegionWorkspace::new();
+    let heights = [0.45, 0.5, 0.55, 0.6, 0.65, 0.9];
+    let vol = volume(
+        &m,
+        &sp,
+        RegionKind::Feasible,
+        &cfg,
+        &GlobalMethod::Sip(SipConfig::default()),
+        &heights,
+        &mut ws,
+    );
+    assert_eq!(vol.slices.len(), heights.len());
+    let last = vol.slices.last().unwrap();
+    assert_eq!(last.status, SliceStatus::IkFailure);
+    assert_eq!(last.region.area, 0.0);
+    assert!(last.singular_ratio.is_none());
+    for s in &vol.slices[..5] {
+        assert_eq!(s.status, SliceStatus::Ok, "{}", s.height);
+        assert!(s.region.area > 0.01);
+        assert!(s.singular_ratio.unwrap() > 1e-3);
+    }
+    // The hull of the stacked slices holds at least the prismatoid between consecutive slices
+    // and at most the prisms of the larger one.
+    let loft: f64 = vol.slices[..5]
+        .windows(2)
+        .map(|w| {
+            let (a, b) = (&w[0].region.polygon, &w[1].region.polygon);
+            let mid = ConvexPolygon::hull(
+                &a.vertices()
+                    .iter()
+                    .flat_map(|p| {
+                        b.vertices()
+                            .iter()
+                            .map(move |q| [0.5 * (p[0] + q[0]), 0.5 * (p[1] + q[1])])
+                    })
+                    .collect::<Vec<_>>(),
+            );
+            (w[1].height - w[0].height) * (a.area() + 4.0 * mid.area() + b.area()) / 6.0
+        })
+        .sum();
+    let prisms: f64 = vol.slices[..5]
+        .windows(2)
+        .map(|w| (w[1].height - w[0].height) * w[0].region.area.max(w[1].region.area))
+        .sum();
+    assert!(vol.volume >= loft * (1.0 - 1e-9), "{} < {loft}", vol.volume);
+    assert!(vol.volume <= prisms, "{} > {prisms}", vol.volume);
 }
