@@ -137,6 +137,7 @@ struct GlobalRegionSpec {
     resolution: Option<f64>,
     samples: Option<usize>,
     seed: Option<u64>,
+    refine: Option<f64>,
     heights: Option<HeightsSpec>,
     with_samples: Option<bool>,
 }
@@ -197,6 +198,9 @@ fn heights_of(h: &HeightsSpec) -> Result<Vec<f64>, InputError> {
     Ok(v)
 }
 
+/// The default fraction of Voronoi samples placed in the boundary cells.
+pub const DEFAULT_REFINE: f64 = 0.5;
+
 /// The most slices of one volume.
 pub const MAX_HEIGHTS: usize = 1000;
 
@@ -237,6 +241,7 @@ fn resolve_global(
             unused("resolution", s.resolution.is_some())?;
             unused("samples", s.samples.is_some())?;
             unused("seed", s.seed.is_some())?;
+            unused("refine", s.refine.is_some())?;
             let d = SipConfig::default();
             let directions = s.directions.unwrap_or(d.directions);
             if !(3..=100_000).contains(&directions) {
@@ -268,6 +273,7 @@ fn resolve_global(
             unused("directions/alpha/epsilon/max_iterations", sip_keys)?;
             unused("samples", s.samples.is_some())?;
             unused("seed", s.seed.is_some())?;
+            unused("refine", s.refine.is_some())?;
             let resolution = s.resolution.unwrap_or(0.01);
             if !(resolution.is_finite() && resolution >= 1e-4) {
                 return Err(InputError::new(
@@ -287,9 +293,17 @@ fn resolve_global(
                     format!("give 1 to {MAX_SAMPLES} samples"),
                 ));
             }
+            let refine = s.refine.unwrap_or(DEFAULT_REFINE);
+            if !(0.0..=0.9).contains(&refine) {
+                return Err(InputError::new(
+                    "refine",
+                    "the fraction of samples placed at the boundary must be in [0, 0.9]",
+                ));
+            }
             GlobalMethod::Voronoi {
                 samples,
                 seed: s.seed.unwrap_or(0),
+                refine,
             }
         }
         other => {

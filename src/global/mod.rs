@@ -43,19 +43,51 @@ const PLACE_TOL: f64 = 1e-10;
 const PLACE_MAX: usize = 50;
 
 /// The stance with the trunk moved horizontally so that the whole-body CoM xy is `com`;
-/// `None` when IK fails on the way or the iteration does not settle.
+/// `None` when IK fails on the way or the iteration does not settle. The map from trunk xy
+/// to CoM xy is the identity plus the limbs' small share, so Broyden's method from the unit
+/// Jacobian converges in a few stance builds.
 pub fn place_trunk(model: &RobotModel, spec: &ModelStanceSpec, com: Vec2) -> Option<ModelStance> {
     let mut s = spec.clone();
+    let mut b = [[1.0, 0.0], [0.0, 1.0]];
+    let mut prev: Option<(Vec2, Vec2)> = None;
     for _ in 0..PLACE_MAX {
         let StanceOutcome::Ready(ms) = build_stance(model, &s) else {
             return None;
         };
-        let err = sub2(com, [ms.com[0], ms.com[1]]);
-        if norm2(err) < PLACE_TOL {
+        let p = [s.trunk.position[0], s.trunk.position[1]];
+        let f = sub2([ms.com[0], ms.com[1]], com);
+        if norm2(f) < PLACE_TOL {
             return Some(ms);
         }
-        s.trunk.position[0] += err[0];
-        s.trunk.position[1] += err[1];
+        if let Some((pp, fp)) = prev {
+            // Broyden's update: B += (Δf − B Δp) Δpᵀ / |Δp|².
+            let dp = sub2(p, pp);
+            let df = sub2(f, fp);
+            let n2 = dot2(dp, dp);
+            if n2 > 0.0 {
+                let r = [
+                    df[0] - (b[0][0] * dp[0] + b[0][1] * dp[1]),
+                    df[1] - (b[1][0] * dp[0] + b[1][1] * dp[1]),
+                ];
+                for (i, ri) in r.iter().enumerate() {
+                    b[i][0] += ri * dp[0] / n2;
+                    b[i][1] += ri * dp[1] / n2;
+                }
+            }
+        }
+        let det = b[0][0] * b[1][1] - b[0][1] * b[1][0];
+        let step = if det.abs() > 0.2 {
+            [
+                (b[1][1] * f[0] - b[0][1] * f[1]) / det,
+                (-b[1][0] * f[0] + b[0][0] * f[1]) / det,
+            ]
+        } else {
+            b = [[1.0, 0.0], [0.0, 1.0]];
+            f
+        };
+        prev = Some((p, f));
+        s.trunk.position[0] -= step[0];
+        s.trunk.position[1] -= step[1];
     }
     None
 }
@@ -87,10 +119,12 @@ pub enum GlobalMethod {
     Grid {
         resolution: f64,
     },
-    /// `samples` uniform samples in the domain, from `seed`.
+    /// `samples` samples in the domain from `seed`, the fraction `refine` of them in the
+    /// boundary cells of the others ([`voronoi`]).
     Voronoi {
         samples: usize,
         seed: u64,
+        refine: f64,
     },
 }
 
@@ -192,8 +226,10 @@ pub fn global_region(
     match method {
         GlobalMethod::Sip(s) => sip(model, spec, kind, cfg, s, ws),
         GlobalMethod::Grid { resolution } => grid(model, spec, kind, cfg, *resolution, ws),
-        GlobalMethod::Voronoi { samples, seed } => {
-            voronoi(model, spec, kind, cfg, *samples, *seed, ws)
-        }
+        GlobalMethod::Voronoi {
+            samples,
+            seed,
+            refine,
+        } => voronoi(model, spec, kind, cfg, *samples, *seed, *refine, ws),
     }
 }

@@ -86,16 +86,15 @@ pub fn sampling_domain(
     Some((yf.polygon.intersection(&reach_box), yf.solves))
 }
 
-/// The outcome of one sample, its piece (local region ∩ cell) when feasible, and its solves.
+/// The outcome of one sample, its local region when feasible, and its solves.
 fn evaluate(
     model: &RobotModel,
     spec: &ModelStanceSpec,
     kind: RegionKind,
     cfg: &RegionConfig,
     c: Vec2,
-    cell: &ConvexPolygon,
     ws: &mut RegionWorkspace,
-) -> (SampleOutcome, Option<ConvexPolygon>, usize) {
+) -> Evaluated {
     let Some(ms) = place_trunk(model, spec, c) else {
         return (SampleOutcome::Unreachable, None, 0);
     };
@@ -108,34 +107,40 @@ fn evaluate(
         _ => {}
     }
     match r.polygon.signed_distance(c) {
-        Some(d) if d >= -1e-9 => (
-            SampleOutcome::Feasible,
-            Some(r.polygon.intersection(cell)),
-            r.solves,
-        ),
+        Some(d) if d >= -1e-9 => (SampleOutcome::Feasible, Some(r.polygon), r.solves),
         _ => (SampleOutcome::Outside, None, r.solves),
     }
 }
 
-/// The sampled global region: every sample with its cell, evaluated in parallel and merged
-/// in order.
-#[allow(clippy::too_many_arguments)]
-fn sampled(
+type Evaluated = (SampleOutcome, Option<ConvexPolygon>, usize);
+
+/// Every sample evaluated in parallel (rayon's current pool, one workspace per thread),
+/// results in sample order.
+fn evaluate_all(
     model: &RobotModel,
     spec: &ModelStanceSpec,
     kind: RegionKind,
     cfg: &RegionConfig,
+    samples: &[Vec2],
+) -> Vec<Evaluated> {
+    samples
+        .par_iter()
+        .map_init(RegionWorkspace::new, |ws, c| {
+            evaluate(model, spec, kind, cfg, *c, ws)
+        })
+        .collect()
+}
+
+/// The region from evaluated samples and their cells (one per sample): the hull of the
+/// feasible samples' local regions clipped to their cells.
+fn assemble(
     method: GlobalMethod,
     domain: ConvexPolygon,
     domain_solves: usize,
-    samples: Vec<(Vec2, ConvexPolygon)>,
+    samples: Vec<Vec2>,
+    results: Vec<Evaluated>,
+    cells: &[ConvexPolygon],
 ) -> GlobalRegion {
-    let results: Vec<(SampleOutcome, Option<ConvexPolygon>, usize)> = samples
-        .par_iter()
-        .map_init(RegionWorkspace::new, |ws, (c, cell)| {
-            evaluate(model, spec, kind, cfg, *c, cell, ws)
-        })
-        .collect();
     let mut counts = SampleCounts {
         total: samples.len(),
         ..Default::default()
@@ -143,7 +148,7 @@ fn sampled(
     let mut solves = domain_solves;
     let mut local_regions = 0;
     let mut pts = Vec::new();
-    for (o, piece, s) in &results {
+    for ((o, region, s), cell) in results.iter().zip(cells) {
         solves += s;
         if *o != SampleOutcome::Unreachable {
             local_regions += 1;
@@ -155,8 +160,8 @@ fn sampled(
             SampleOutcome::Empty => counts.empty += 1,
             SampleOutcome::Failed => counts.failed += 1,
         }
-        if let Some(p) = piece {
-            pts.extend_from_slice(p.vertices());
+        if let Some(r) = region {
+            pts.extend_from_slice(r.intersection(cell).vertices());
         }
     }
     let polygon = ConvexPolygon::hull(&pts);
@@ -174,9 +179,9 @@ fn sampled(
         solves,
         directions: Vec::new(),
         samples: samples
-            .iter()
+            .into_iter()
             .zip(&results)
-            .map(|((c, _), (o, _, _))| (*c, *o))
+            .map(|(c, (o, _, _))| (c, *o))
             .collect(),
         counts,
         domain,
@@ -207,21 +212,31 @@ pub fn grid(
             for i in i0..=i1 {
                 let c = [i as f64 * h, j as f64 * h];
                 if domain.contains(c, 0.0) {
-                    let cell = ConvexPolygon::rectangle(
-                        [c[0] - 0.5 * h, c[1] - 0.5 * h],
-                        [c[0] + 0.5 * h, c[1] + 0.5 * h],
-                    );
-                    samples.push((c, cell));
+                    samples.push(c);
                 }
             }
         }
     }
-    sampled(model, spec, kind, cfg, method, domain, ds, samples)
+    let results = evaluate_all(model, spec, kind, cfg, &samples);
+    let cells: Vec<ConvexPolygon> = samples
+        .iter()
+        .map(|c| {
+            ConvexPolygon::rectangle(
+                [c[0] - 0.5 * h, c[1] - 0.5 * h],
+                [c[0] + 0.5 * h, c[1] + 0.5 * h],
+            )
+        })
+        .collect();
+    assemble(method, domain, ds, samples, results, &cells)
 }
 
-/// The global region by the Voronoi method: `n` uniform samples in the domain (rejection
-/// sampling from its bounding box with SplitMix64 from `seed`), their Voronoi cells clipped
-/// to the domain.
+/// The global region by the Voronoi method: `n` samples in the domain, their Voronoi cells
+/// clipped to the domain. A fraction `1 − refine` of them are uniform in the domain
+/// (rejection sampling from its bounding box, SplitMix64 from `seed`); the rest are uniform in
+/// the boundary cells of that first set — the cells of samples whose Voronoi neighbours
+/// disagree with them on feasibility — where the area error of the method lives. `refine = 0`
+/// is the thesis's method.
+#[allow(clippy::too_many_arguments)]
 pub fn voronoi(
     model: &RobotModel,
     spec: &ModelStanceSpec,
@@ -229,36 +244,104 @@ pub fn voronoi(
     cfg: &RegionConfig,
     n: usize,
     seed: u64,
+    refine: f64,
     ws: &mut RegionWorkspace,
 ) -> GlobalRegion {
-    let method = GlobalMethod::Voronoi { samples: n, seed };
+    let method = GlobalMethod::Voronoi {
+        samples: n,
+        seed,
+        refine,
+    };
     let Some((domain, ds)) = sampling_domain(model, spec, cfg, ws) else {
         return GlobalRegion::failed(method, GlobalStatus::IkFailure);
     };
-    let mut points = Vec::with_capacity(n);
-    if domain.len() >= 3 && domain.area() > 0.0 {
-        let (lo, hi) = bbox(&domain);
-        let mut rng = SplitMix64(seed);
-        // The domain fills at least 1/1000 of its box for any sane input; the cap keeps a
-        // sliver from looping for long.
-        let mut tries = 0usize;
-        while points.len() < n && tries < 1000 * n.max(1) {
-            tries += 1;
-            let c = [rng.uniform(lo[0], hi[0]), rng.uniform(lo[1], hi[1])];
-            if domain.contains(c, 0.0) {
-                points.push(c);
-            }
+    if domain.len() < 3 || domain.area() <= 0.0 {
+        return assemble(method, domain, ds, Vec::new(), Vec::new(), &[]);
+    }
+    let n1 = n - ((n as f64 * refine.clamp(0.0, 1.0)).round() as usize).min(n.saturating_sub(1));
+    let mut rng = SplitMix64(seed);
+    let mut points = draw(&domain, n1, &mut rng, |_| true);
+    let mut results = evaluate_all(model, spec, kind, cfg, &points);
+    for round in 0..REFINE_ROUNDS {
+        let m = (n - points.len()) / (REFINE_ROUNDS - round);
+        if m == 0 {
+            continue;
         }
+        let cells = voronoi_cells(&domain, &points);
+        let feasible: Vec<bool> = results
+            .iter()
+            .map(|r| r.0 == SampleOutcome::Feasible)
+            .collect();
+        let boundary: Vec<bool> = (0..points.len())
+            .map(|i| {
+                (0..points.len()).any(|j| {
+                    feasible[j] != feasible[i] && neighbours(&cells[i], points[i], points[j])
+                })
+            })
+            .collect();
+        if !boundary.iter().any(|b| *b) {
+            break;
+        }
+        let before = points.clone();
+        let more = draw(&domain, m, &mut rng, |c| {
+            let d2 = |q: Vec2| dot2(sub2(q, c), sub2(q, c));
+            let k = (0..before.len())
+                .min_by(|&a, &b| d2(before[a]).total_cmp(&d2(before[b])))
+                .unwrap();
+            boundary[k]
+        });
+        results.extend(evaluate_all(model, spec, kind, cfg, &more));
+        points.extend(more);
     }
     let cells = voronoi_cells(&domain, &points);
-    let samples = points.into_iter().zip(cells).collect();
-    sampled(model, spec, kind, cfg, method, domain, ds, samples)
+    assemble(method, domain, ds, points, results, &cells)
+}
+
+/// Boundary refinement rounds of [`voronoi`].
+const REFINE_ROUNDS: usize = 3;
+
+/// `n` uniform points of the domain that pass `keep`, by rejection from its bounding box
+/// (capped at 1000 draws per point, so a sliver cannot loop for long).
+fn draw(
+    domain: &ConvexPolygon,
+    n: usize,
+    rng: &mut SplitMix64,
+    keep: impl Fn(Vec2) -> bool,
+) -> Vec<Vec2> {
+    let (lo, hi) = bbox(domain);
+    let mut out = Vec::with_capacity(n);
+    let mut tries = 0usize;
+    while out.len() < n && tries < 1000 * n.max(1) {
+        tries += 1;
+        let c = [rng.uniform(lo[0], hi[0]), rng.uniform(lo[1], hi[1])];
+        if domain.contains(c, 0.0) && keep(c) {
+            out.push(c);
+        }
+    }
+    out
+}
+
+/// Do the Voronoi cells of `p` (given) and `q` share an edge? (Two of the cell's vertices on
+/// their bisector.)
+fn neighbours(cell: &ConvexPolygon, p: Vec2, q: Vec2) -> bool {
+    let a = sub2(q, p);
+    let b = 0.5 * (dot2(q, q) - dot2(p, p));
+    let tol = 1e-9 * norm2(a).max(1e-300);
+    cell.vertices()
+        .iter()
+        .filter(|v| (dot2(a, **v) - b).abs() <= tol * (1.0 + norm2(**v)))
+        .count()
+        >= 2
 }
 
 /// The Voronoi cells of `points` clipped to `domain`, in point order: each cell is the domain
 /// cut by the bisectors of the nearer points, nearest first, until no farther point can cut
 /// it (its distance exceeds twice the cell's radius about the point).
 pub fn voronoi_cells(domain: &ConvexPolygon, points: &[Vec2]) -> Vec<ConvexPolygon> {
+    /// Neighbours sorted first; the rest only when these do not close the cell.
+    const NEAR: usize = 24;
+    let sq = |a: Vec2, b: Vec2| dot2(sub2(a, b), sub2(a, b));
+    let by_distance = |a: &(f64, usize), b: &(f64, usize)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
     let mut order: Vec<(f64, usize)> = Vec::with_capacity(points.len());
     points
         .iter()
@@ -270,27 +353,54 @@ pub fn voronoi_cells(domain: &ConvexPolygon, points: &[Vec2]) -> Vec<ConvexPolyg
                     .iter()
                     .enumerate()
                     .filter(|&(j, _)| j != i)
-                    .map(|(j, &q)| (dist2(p, q), j)),
+                    .map(|(j, &q)| (sq(p, q), j)),
             );
-            order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            let mut cell = domain.clone();
-            for &(d, j) in &order {
-                let radius = cell
-                    .vertices()
-                    .iter()
-                    .map(|v| dist2(*v, p))
-                    .fold(0.0, f64::max);
-                if d > 2.0 * radius || cell.is_empty() {
+            let near = NEAR.min(order.len());
+            if near < order.len() {
+                order.select_nth_unstable_by(near, by_distance);
+            }
+            order[..near].sort_unstable_by(by_distance);
+            let mut cell: Vec<Vec2> = domain.vertices().to_vec();
+            let mut next = Vec::with_capacity(cell.len() + 1);
+            let mut k = 0;
+            while k < order.len() {
+                if k == near {
+                    order[near..].sort_unstable_by(by_distance);
+                }
+                let (d2, j) = order[k];
+                k += 1;
+                let r2 = cell.iter().map(|v| sq(*v, p)).fold(0.0, f64::max);
+                if d2 > 4.0 * r2 || cell.is_empty() {
                     break;
                 }
                 let q = points[j];
-                let a = sub2(q, p);
-                let b = 0.5 * (dot2(q, q) - dot2(p, p));
-                cell = cell.clip_halfplane(a, b);
+                clip(
+                    &cell,
+                    sub2(q, p),
+                    0.5 * (dot2(q, q) - dot2(p, p)),
+                    &mut next,
+                );
+                std::mem::swap(&mut cell, &mut next);
             }
-            cell
+            ConvexPolygon::hull(&cell)
         })
         .collect()
+}
+
+/// Sutherland–Hodgman: the part of the convex polygon `poly` (CCW) with `a·x ≤ b`, into `out`.
+fn clip(poly: &[Vec2], a: Vec2, b: f64, out: &mut Vec<Vec2>) {
+    out.clear();
+    let k = poly.len();
+    for i in 0..k {
+        let (p, q) = (poly[i], poly[(i + 1) % k]);
+        let (sp, sq) = (dot2(a, p) - b, dot2(a, q) - b);
+        if sp <= 0.0 {
+            out.push(p);
+        }
+        if (sp < 0.0 && sq > 0.0) || (sp > 0.0 && sq < 0.0) {
+            out.push(add2(p, scale2(sub2(q, p), sp / (sp - sq))));
+        }
+    }
 }
 
 fn bbox(p: &ConvexPolygon) -> (Vec2, Vec2) {

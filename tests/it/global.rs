@@ -133,7 +133,7 @@ fn grid_voronoi_and_sip_agree() {
     for (m, sp) in &cases {
         let h = 0.01;
         let g = grid(m, sp, kind, &cfg, h, &mut ws);
-        let v = voronoi(m, sp, kind, &cfg, 300, 7, &mut ws);
+        let v = voronoi(m, sp, kind, &cfg, 300, 0, 0.5, &mut ws);
         let sc = SipConfig {
             directions: 128,
             ..Default::default()
@@ -142,23 +142,33 @@ fn grid_voronoi_and_sip_agree() {
         for r in [&g, &v, &s] {
             assert_eq!(r.status, GlobalStatus::Ok, "{:?}", r.method);
         }
-        // Grid and SIP within 2 %; Voronoi (300 samples) is biased low by its boundary cells
-        // (an infeasible sample's cell loses its feasible part): measured −3 % ± 3 % over
-        // seeds on the 4-stance case, so it is held to 6 % here.
+        // Grid and SIP within 2 %. Voronoi (300 samples, half of them in the boundary cells)
+        // varies with the seed: its mean over five seeds is within 2 % of both, each seed
+        // within 3 %.
+        let n = sp.contacts.len();
         assert!(
             rel(g.area, s.area) < 0.02,
-            "{} legs: grid {} sip {}",
-            sp.contacts.len(),
+            "{n} legs: grid {} sip {}",
             g.area,
             s.area
         );
-        assert!(
-            rel(g.area, v.area) < 0.06,
-            "{} legs: grid {} voronoi {}",
-            sp.contacts.len(),
-            g.area,
-            v.area
-        );
+        let seeds: Vec<f64> = (1..5)
+            .map(|seed| voronoi(m, sp, kind, &cfg, 300, seed, 0.5, &mut ws).area)
+            .chain([v.area])
+            .collect();
+        let mean = seeds.iter().sum::<f64>() / seeds.len() as f64;
+        for (name, a) in [("grid", g.area), ("sip", s.area)] {
+            assert!(
+                rel(mean, a) < 0.02,
+                "{n} legs: voronoi mean {mean} vs {name} {a}"
+            );
+            for x in &seeds {
+                assert!(
+                    rel(*x, a) < 0.03,
+                    "{n} legs: voronoi {seeds:?} vs {name} {a}"
+                );
+            }
+        }
         assert!(g.counts.feasible > 100 && g.counts.outside > 0);
         // Each method resolves the boundary to its own cell size: h for the grid and SIP (128
         // directions: the chord sag is below h); for Voronoi the diameter of the Voronoi cell
@@ -233,7 +243,7 @@ fn sampled_methods_are_deterministic_across_threads() {
         pool.install(|| {
             let mut ws = RegionWorkspace::new();
             (
-                voronoi(&m, &sp, RegionKind::Feasible, &cfg, 120, 3, &mut ws),
+                voronoi(&m, &sp, RegionKind::Feasible, &cfg, 120, 3, 0.5, &mut ws),
                 grid(&m, &sp, RegionKind::Feasible, &cfg, 0.03, &mut ws),
             )
         })
@@ -249,7 +259,7 @@ fn sampled_methods_are_deterministic_across_threads() {
     assert_eq!(bits(&a.0.polygon), bits(&b.0.polygon));
     // Another seed gives other samples.
     let mut ws = RegionWorkspace::new();
-    let c = voronoi(&m, &sp, RegionKind::Feasible, &cfg, 120, 4, &mut ws);
+    let c = voronoi(&m, &sp, RegionKind::Feasible, &cfg, 120, 4, 0.5, &mut ws);
     assert_ne!(c.samples, a.0.samples);
 }
 

@@ -1,0 +1,66 @@
+//! Global-region benchmarks (criterion, single thread, HyQ 4-stance with weak knees and a
+//! 30 kg payload — the case of `jobs/hyq_global_sip.json`): SIP with 32 directions, Voronoi
+//! with 200 samples, grid at 1 cm, and a 10-height volume by SIP.
+//!
+//! `cargo bench --bench global`; figures in `benches/README.md`.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use legfeas::eval::{parse, solve, Problem, Workspace};
+use legfeas::global::*;
+use std::time::Duration;
+
+fn problem(text: &str) -> Problem {
+    parse(text).unwrap()
+}
+
+fn benches(c: &mut Criterion) {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let sip_text = include_str!("../jobs/hyq_global_sip.json");
+    let Problem::GlobalRegion(p) = problem(sip_text) else {
+        unreachable!()
+    };
+    let run = |m: GlobalMethod| {
+        let mut ws = legfeas::feasibility::RegionWorkspace::new();
+        global_region(
+            &p.base.model,
+            &p.base.spec,
+            p.base.kind,
+            &p.base.config,
+            &m,
+            &mut ws,
+        )
+    };
+    let mut g = c.benchmark_group("global");
+    g.sample_size(20).measurement_time(Duration::from_secs(8));
+    // Every iteration runs inside a one-thread pool (the sampled methods use rayon).
+    g.bench_function("hyq_sip_32_directions", |b| {
+        b.iter(|| pool.install(|| run(GlobalMethod::Sip(SipConfig::default()))))
+    });
+    g.bench_function("hyq_voronoi_200_samples", |b| {
+        b.iter(|| {
+            pool.install(|| {
+                run(GlobalMethod::Voronoi {
+                    samples: 200,
+                    seed: 1,
+                    refine: 0.5,
+                })
+            })
+        })
+    });
+    let vol = problem(include_str!("../jobs/hyq_volume.json"));
+    g.bench_function("hyq_volume_10_heights_sip", |b| {
+        let mut ws = Workspace::default();
+        b.iter(|| pool.install(|| solve(&vol, &mut ws)))
+    });
+    g.sample_size(10).measurement_time(Duration::from_secs(10));
+    g.bench_function("hyq_grid_1cm", |b| {
+        b.iter(|| pool.install(|| run(GlobalMethod::Grid { resolution: 0.01 })))
+    });
+    g.finish();
+}
+
+criterion_group!(global, benches);
+criterion_main!(global);
