@@ -4,7 +4,7 @@
 use super::{load_model, ModelError, Overrides, RobotModel};
 
 /// `(name, sidecar text, URDF text)` of each shipped model.
-pub const SHIPPED: [(&str, &str, &str); 3] = [
+pub const SHIPPED: [(&str, &str, &str); 4] = [
     (
         "hyq",
         include_str!("../../models/hyq/model.toml"),
@@ -19,6 +19,11 @@ pub const SHIPPED: [(&str, &str, &str); 3] = [
         "solo12",
         include_str!("../../models/solo12/model.toml"),
         include_str!("../../models/solo12/solo12.urdf"),
+    ),
+    (
+        "g1",
+        include_str!("../../models/g1/model.toml"),
+        include_str!("../../models/g1/g1_29dof_rev_1_0.urdf"),
     ),
 ];
 

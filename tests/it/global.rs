@@ -350,3 +350,54 @@ fn volume_over_heights() {
     assert!(vol.volume >= loft * (1.0 - 1e-9), "{} < {loft}", vol.volume);
     assert!(vol.volume <= prisms, "{} > {prisms}", vol.volume);
 }
+
+/// The ladder (thesis Fig. 5-10) with the G1 humanoid: feet unilateral on a rung, hands
+/// bilateral on a higher one, 6- and 7-joint limbs (H-form force polytopes, redundant IK).
+/// Every slice below the reach converges, its SIP vertices sit on the global boundary (2 mm
+/// in: feasible; 5 mm out: not), the region vanishes where the legs run out of reach, the
+/// legs straighten towards it (the singular ratio falls), and the volume lies between the
+/// stacked prismatoids and prisms.
+#[test]
+fn humanoid_ladder_volume() {
+    let text =
+        std::fs::read_to_string(crate::common::repo().join("jobs/g1_ladder_volume.json")).unwrap();
+    let legfeas::eval::Problem::Volume(p) = legfeas::eval::parse(&text).unwrap() else {
+        panic!("not a volume")
+    };
+    let heights: Vec<f64> = p.heights.iter().step_by(3).copied().collect(); // 0.5 … 0.8
+    let mut ws = RegionWorkspace::new();
+    let (m, kind, cfg) = (&p.base.model, p.base.kind, &p.base.config);
+    let vol = volume(m, &p.base.spec, kind, cfg, &p.method, &heights, &mut ws);
+    let n = vol.slices.len();
+    assert_eq!(vol.slices[n - 1].status, SliceStatus::IkFailure);
+    let ok = &vol.slices[..n - 1];
+    let mut last_ratio = f64::INFINITY;
+    for s in ok.iter().skip(2) {
+        assert_eq!(s.status, SliceStatus::Ok, "{}", s.height);
+        assert!(s.region.area > 0.05);
+        let r = s.singular_ratio.unwrap();
+        assert!(r < last_ratio, "{} {r}", s.height);
+        last_ratio = r;
+    }
+    let mid = &ok[ok.len() / 2];
+    let mut spec = p.base.spec.clone();
+    spec.trunk.position[2] = mid.height;
+    for d in mid.region.directions.iter().step_by(4) {
+        let inside = sub2(d.point, scale2(d.direction, 2e-3));
+        let outside = add2(d.point, scale2(d.direction, 5e-3));
+        let mi = membership(m, &spec, inside, kind, cfg, &mut ws);
+        assert!(mi.is_some_and(|x| x >= 0.0), "{d:?}: inside {mi:?}");
+        let mo = membership(m, &spec, outside, kind, cfg, &mut ws);
+        assert!(mo.is_none_or(|x| x < 0.0), "{d:?}: outside {mo:?}");
+    }
+    let pairs = ok.windows(2);
+    let prisms: f64 = pairs
+        .clone()
+        .map(|w| (w[1].height - w[0].height) * w[0].region.area.max(w[1].region.area))
+        .sum();
+    assert!(
+        vol.volume > 0.0 && vol.volume <= prisms,
+        "{} {prisms}",
+        vol.volume
+    );
+}

@@ -21,7 +21,8 @@ fn model_with(name: &str, o: &Overrides) -> Result<RobotModel, ModelError> {
 const G: [f64; 3] = [0.0, 0.0, -9.81];
 
 /// Foot positions, Jacobians, gravity torques, mass and CoM agree with Pinocchio to 1e-9 for
-/// every shipped quadruped at six configurations (tests/reference/pinocchio/).
+/// every shipped model (three quadrupeds, the G1 humanoid with 6- and 7-joint limbs, frozen
+/// waist and offset contact points) at six configurations (tests/reference/pinocchio/).
 #[test]
 fn kinematics_match_pinocchio() {
     let data = read_json("tests/reference/pinocchio/kinematics.json");
@@ -80,7 +81,7 @@ fn kinematics_match_pinocchio() {
             }
         }
     }
-    assert_eq!(checked, 3 * 6 * 4);
+    assert_eq!(checked, 4 * 6 * 4);
 }
 
 /// The shared reference case (SPEC §4.3) through `eval`.

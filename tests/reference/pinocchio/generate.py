@@ -1,4 +1,4 @@
-"""Kinematics reference data for the shipped quadrupeds, computed with Pinocchio
+"""Kinematics reference data for the shipped models (quadrupeds and the G1 humanoid), computed with Pinocchio
 (independent of legfeas). See tests/reference/PROVENANCE.md.
 
     pip install pin==4.1.0
@@ -23,7 +23,7 @@ except ImportError:  # Python < 3.11
 
 out = {'source': f'Pinocchio {pin.__version__}, floating base at the identity (the URDF root frame); '
                  'see tests/reference/pinocchio/generate.py', 'models': {}}
-for name in ['hyq', 'anymal_b', 'solo12']:
+for name in ['hyq', 'anymal_b', 'solo12', 'g1']:
     side = tomllib.load(open(os.path.join(models, name, 'model.toml'), 'rb'))
     urdf = os.path.join(models, name, side['urdf'])
     model = pin.buildModelFromUrdf(urdf, pin.JointModelFreeFlyer())  # base at the identity
@@ -44,6 +44,8 @@ for name in ['hyq', 'anymal_b', 'solo12']:
                     v = d + rng.uniform(-0.35, 0.35)
                     v = min(max(v, max(lo, -3.0)), min(hi, 3.0))
                 q[model.idx_qs[jid]] = v
+        for jn, v in side.get('frozen', {}).items():
+            q[model.idx_qs[model.getJointId(jn)]] = v
         pin.forwardKinematics(model, data, q)
         pin.updateFramePlacements(model, data)
         pin.computeJointJacobians(model, data, q)
@@ -54,11 +56,15 @@ for name in ['hyq', 'anymal_b', 'solo12']:
         for limb in side['limb']:
             fid = model.getFrameId(limb['foot'])
             J = pin.getFrameJacobian(model, data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+            # A contact point offset from the foot frame (sidecar foot_offset): p = o + R d,
+            # its linear Jacobian J_v - [R d]x J_w.
+            d = data.oMf[fid].rotation @ np.array(limb.get('foot_offset', [0.0, 0.0, 0.0]))
+            Jp = J[:3] - pin.skew(d) @ J[3:]
             idx = [model.idx_vs[model.getJointId(jn)] for jn in limb['joints']]
             limbs[limb['name']] = {
                 'joint_positions': [float(q[model.idx_qs[model.getJointId(jn)]]) for jn in limb['joints']],
-                'foot_position': data.oMf[fid].translation.tolist(),
-                'jacobian': J[:3, idx].tolist(),
+                'foot_position': (data.oMf[fid].translation + d).tolist(),
+                'jacobian': Jp[:, idx].tolist(),
                 'gravity_torque': [float(g[i]) for i in idx],
             }
         configs.append({'mass': float(mass), 'com': com.tolist(), 'limbs': limbs})
