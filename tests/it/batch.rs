@@ -148,6 +148,7 @@ fn kill_and_resume_gives_the_uninterrupted_dataset() {
     let dir = tmp("crash");
     let job = write_job(&dir, JOB);
     let reference = dir.join("reference");
+    let started = std::time::Instant::now();
     let (code, err) = run(&[
         "run",
         job.to_str().unwrap(),
@@ -160,59 +161,66 @@ fn kill_and_resume_gives_the_uninterrupted_dataset() {
     assert_eq!(code, 0, "{err}");
     let want = rows(&reference);
     assert_eq!(want.len(), 2048);
-    let out = dir.join("killed");
+    // Kill times spread over a run on two threads (about half the one-thread reference), so
+    // that kills land mid-run in debug and release builds alike. A dataset that completes
+    // before enough kills is checked, then the next round starts from an empty directory.
+    let span = (started.elapsed().as_millis() as u64 / 2).max(20);
     // A fixed pseudo-random schedule of kill times (ms).
     let mut s: u64 = 0x2545_F491_4F6C_DD1D;
     let mut kills = 0;
-    for _ in 0..40 {
-        if kills >= 12 {
-            break;
+    let mut round = 0;
+    while kills < 12 && round < 8 {
+        round += 1;
+        let out = dir.join(format!("killed-{round}"));
+        for _ in 0..40 {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            let ms = 5 + s % span;
+            let mut child = bin()
+                .args([
+                    "run",
+                    job.to_str().unwrap(),
+                    "--threads",
+                    "2",
+                    "--quiet",
+                    "--output",
+                    out.to_str().unwrap(),
+                ])
+                .stdout(Stdio::null())
+                .stderr(Stdio::null())
+                .spawn()
+                .unwrap();
+            std::thread::sleep(std::time::Duration::from_millis(ms));
+            if child.try_wait().unwrap().is_none() {
+                child.kill().unwrap(); // SIGKILL
+                kills += 1;
+                child.wait().unwrap();
+            } else if child.wait().unwrap().success() {
+                break; // finished: the dataset is complete
+            }
         }
-        s ^= s << 13;
-        s ^= s >> 7;
-        s ^= s << 17;
-        let ms = 30 + s % 200;
-        let mut child = bin()
-            .args([
-                "run",
-                job.to_str().unwrap(),
-                "--threads",
-                "2",
-                "--quiet",
-                "--output",
-                out.to_str().unwrap(),
-            ])
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap();
-        std::thread::sleep(std::time::Duration::from_millis(ms));
-        if child.try_wait().unwrap().is_none() {
-            child.kill().unwrap(); // SIGKILL
-            kills += 1;
-        }
-        child.wait().unwrap();
+        let (code, err) = run(&[
+            "run",
+            job.to_str().unwrap(),
+            "--threads",
+            "2",
+            "--quiet",
+            "--output",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let got = rows(&out);
+        assert_eq!(got.len(), want.len(), "row count");
+        assert!(got == want, "rows differ from the uninterrupted run");
+        let mut ids: Vec<&str> = got.iter().map(|r| &r[..30]).collect();
+        ids.dedup();
+        assert_eq!(ids.len(), 2048, "duplicated task ids");
     }
     assert!(
         kills >= 10,
         "only {kills} runs were still going when killed"
     );
-    let (code, err) = run(&[
-        "run",
-        job.to_str().unwrap(),
-        "--threads",
-        "2",
-        "--quiet",
-        "--output",
-        out.to_str().unwrap(),
-    ]);
-    assert_eq!(code, 0, "{err}");
-    let got = rows(&out);
-    assert_eq!(got.len(), want.len(), "row count");
-    assert!(got == want, "rows differ from the uninterrupted run");
-    let mut ids: Vec<&str> = got.iter().map(|r| &r[..30]).collect();
-    ids.dedup();
-    assert_eq!(ids.len(), 2048, "duplicated task ids");
 }
 
 /// 1 and 2 threads, and 3 shards merged into one directory, give identical rows.
