@@ -25,7 +25,10 @@ use nalgebra::Vector3;
 use serde_json::{json, Value};
 use std::sync::Arc;
 
-pub use spec::{model_error, parse, parse_with, ModelSource, ShippedModels};
+pub use spec::{
+    global_kind, heights_of, model_error, parse, parse_with, resolve_method, HeightsSpec,
+    MethodSettings, ModelSource, ShippedModels,
+};
 
 /// Bad input: the field (a JSON path such as `contacts[2].normal`) and what to do about it.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -143,9 +143,9 @@ struct GlobalRegionSpec {
 }
 
 /// Trunk heights of a volume: a list, or a range `{from, to, step}` (both ends included).
-#[derive(Deserialize)]
+#[derive(Clone, Debug, Deserialize)]
 #[serde(untagged)]
-enum HeightsSpec {
+pub enum HeightsSpec {
     List(Vec<f64>),
     Range { from: f64, to: f64, step: f64 },
 }
@@ -161,7 +161,7 @@ struct GlobalTrunkSpec {
 }
 
 /// The heights of a volume, validated: finite, at least one, at most [`MAX_HEIGHTS`].
-fn heights_of(h: &HeightsSpec) -> Result<Vec<f64>, InputError> {
+pub fn heights_of(h: &HeightsSpec) -> Result<Vec<f64>, InputError> {
     let v = match h {
         HeightsSpec::List(v) => v.clone(),
         HeightsSpec::Range { from, to, step } => {
@@ -207,58 +207,70 @@ pub const MAX_HEIGHTS: usize = 1000;
 /// The most samples (grid points or Voronoi samples) of one global region.
 pub const MAX_SAMPLES: usize = 2_000_000;
 
-fn resolve_global(
-    s: GlobalRegionSpec,
-    volume: bool,
-    models: &dyn ModelSource,
-) -> Result<GlobalRegionProblem, InputError> {
-    let kind = match s.region.as_deref() {
-        None | Some("feasible") => RegionKind::Feasible,
-        Some("actuation") => RegionKind::Actuation,
-        Some(other) => {
-            return Err(InputError::new(
-                "region",
-                format!("unknown region \"{other}\"; use \"feasible\" or \"actuation\""),
-            ))
-        }
-    };
+/// The method keys of a global region, as written (SPEC §4.6); shared with jobs.
+pub struct MethodSettings<'a> {
+    pub method: &'a str,
+    pub directions: Option<usize>,
+    pub alpha: Option<f64>,
+    pub epsilon: Option<f64>,
+    pub max_iterations: Option<usize>,
+    pub resolution: Option<f64>,
+    pub samples: Option<usize>,
+    pub seed: Option<u64>,
+    pub refine: Option<f64>,
+}
+
+/// The region of a global region: `"feasible"` (default) or `"actuation"`.
+pub fn global_kind(region: Option<&str>) -> Result<RegionKind, InputError> {
+    match region {
+        None | Some("feasible") => Ok(RegionKind::Feasible),
+        Some("actuation") => Ok(RegionKind::Actuation),
+        Some(other) => Err(InputError::new(
+            "region",
+            format!("unknown region \"{other}\"; use \"feasible\" or \"actuation\""),
+        )),
+    }
+}
+
+/// Validates a method and its settings; a setting of another method is an error.
+pub fn resolve_method(m: &MethodSettings) -> Result<GlobalMethod, InputError> {
     let unused = |key: &str, given: bool| -> Result<(), InputError> {
         if given {
             Err(InputError::new(
                 key,
-                format!("\"{key}\" is not a setting of method \"{}\"", s.method),
+                format!("\"{key}\" is not a setting of method \"{}\"", m.method),
             ))
         } else {
             Ok(())
         }
     };
-    let sip_keys = s.directions.is_some()
-        || s.alpha.is_some()
-        || s.epsilon.is_some()
-        || s.max_iterations.is_some();
-    let method = match s.method.as_str() {
+    let sip_keys = m.directions.is_some()
+        || m.alpha.is_some()
+        || m.epsilon.is_some()
+        || m.max_iterations.is_some();
+    Ok(match m.method {
         "sip" => {
-            unused("resolution", s.resolution.is_some())?;
-            unused("samples", s.samples.is_some())?;
-            unused("seed", s.seed.is_some())?;
-            unused("refine", s.refine.is_some())?;
+            unused("resolution", m.resolution.is_some())?;
+            unused("samples", m.samples.is_some())?;
+            unused("seed", m.seed.is_some())?;
+            unused("refine", m.refine.is_some())?;
             let d = SipConfig::default();
-            let directions = s.directions.unwrap_or(d.directions);
+            let directions = m.directions.unwrap_or(d.directions);
             if !(3..=100_000).contains(&directions) {
                 return Err(InputError::new("directions", "give 3 to 100000 directions"));
             }
-            let alpha = s.alpha.unwrap_or(d.alpha);
+            let alpha = m.alpha.unwrap_or(d.alpha);
             if !(alpha.is_finite() && alpha > 0.0 && alpha <= 1.0) {
                 return Err(InputError::new("alpha", "the gain must be in (0, 1]"));
             }
-            let epsilon = s.epsilon.unwrap_or(d.epsilon);
+            let epsilon = m.epsilon.unwrap_or(d.epsilon);
             if !(epsilon.is_finite() && epsilon > 0.0) {
                 return Err(InputError::new(
                     "epsilon",
                     "the tolerance must be a positive distance (m)",
                 ));
             }
-            let max_iterations = s.max_iterations.unwrap_or(d.max_iterations);
+            let max_iterations = m.max_iterations.unwrap_or(d.max_iterations);
             if max_iterations == 0 {
                 return Err(InputError::new("max_iterations", "give at least 1"));
             }
@@ -271,10 +283,10 @@ fn resolve_global(
         }
         "grid" => {
             unused("directions/alpha/epsilon/max_iterations", sip_keys)?;
-            unused("samples", s.samples.is_some())?;
-            unused("seed", s.seed.is_some())?;
-            unused("refine", s.refine.is_some())?;
-            let resolution = s.resolution.unwrap_or(0.01);
+            unused("samples", m.samples.is_some())?;
+            unused("seed", m.seed.is_some())?;
+            unused("refine", m.refine.is_some())?;
+            let resolution = m.resolution.unwrap_or(0.01);
             if !(resolution.is_finite() && resolution >= 1e-4) {
                 return Err(InputError::new(
                     "resolution",
@@ -285,15 +297,15 @@ fn resolve_global(
         }
         "voronoi" => {
             unused("directions/alpha/epsilon/max_iterations", sip_keys)?;
-            unused("resolution", s.resolution.is_some())?;
-            let samples = s.samples.unwrap_or(200);
+            unused("resolution", m.resolution.is_some())?;
+            let samples = m.samples.unwrap_or(200);
             if !(1..=MAX_SAMPLES).contains(&samples) {
                 return Err(InputError::new(
                     "samples",
                     format!("give 1 to {MAX_SAMPLES} samples"),
                 ));
             }
-            let refine = s.refine.unwrap_or(DEFAULT_REFINE);
+            let refine = m.refine.unwrap_or(DEFAULT_REFINE);
             if !(0.0..=0.9).contains(&refine) {
                 return Err(InputError::new(
                     "refine",
@@ -302,7 +314,7 @@ fn resolve_global(
             }
             GlobalMethod::Voronoi {
                 samples,
-                seed: s.seed.unwrap_or(0),
+                seed: m.seed.unwrap_or(0),
                 refine,
             }
         }
@@ -312,7 +324,26 @@ fn resolve_global(
                 format!("unknown method \"{other}\"; use \"sip\", \"grid\" or \"voronoi\""),
             ))
         }
-    };
+    })
+}
+
+fn resolve_global(
+    s: GlobalRegionSpec,
+    volume: bool,
+    models: &dyn ModelSource,
+) -> Result<GlobalRegionProblem, InputError> {
+    let kind = global_kind(s.region.as_deref())?;
+    let method = resolve_method(&MethodSettings {
+        method: &s.method,
+        directions: s.directions,
+        alpha: s.alpha,
+        epsilon: s.epsilon,
+        max_iterations: s.max_iterations,
+        resolution: s.resolution,
+        samples: s.samples,
+        seed: s.seed,
+        refine: s.refine,
+    })?;
     let heights = match (&s.heights, volume) {
         (Some(h), true) => heights_of(h)?,
         (None, true) => {

@@ -2,7 +2,8 @@
 //!
 //! Runs a [`Plan`]: chunks in parallel with rayon (one [`Worker`] per thread: its solver
 //! workspace and a cache of the last model variant), every task of a chunk in order — a
-//! stance and its regions, or a limit cycle — the chunk's [`Records`] pushed into a
+//! stance and its regions (local ones, or global regions and volumes that move the trunk), or a
+//! limit cycle — the chunk's [`Records`] pushed into a
 //! [`ChunkSink`] and counted for [`Progress`]. The engine never
 //! names Parquet or the terminal: the sink and the progress are the edges' traits.
 //!
@@ -12,9 +13,10 @@
 
 use crate::cycle::{self, BoundingParams, CycleSolution};
 use crate::feasibility::{compute_region, RegionStatus, RegionWorkspace};
-use crate::job::plan::Work;
+use crate::global::{global_region, volume, GlobalMethod};
+use crate::job::plan::{Analysis, GlobalAnalysis, Work};
 use crate::job::Plan;
-use crate::robot::stance::{build_stance, StanceOutcome};
+use crate::robot::stance::{build_stance, ModelStanceSpec, StanceOutcome};
 use crate::robot::{IkStatus, Overrides, RobotModel};
 use rayon::prelude::*;
 use std::sync::{Arc, Mutex};
@@ -43,6 +45,8 @@ pub struct RegionRecord {
     pub detail: Option<String>,
     pub area: Option<f64>,
     pub margin: Option<f64>,
+    /// Volume rows: the volume of the hull of all the task's slices (m³), on every slice row.
+    pub volume: Option<f64>,
     pub com: Option<[f64; 3]>,
     pub mass: Option<f64>,
     pub centroid: Option<[f64; 2]>,
@@ -232,6 +236,7 @@ fn region_chunk(plan: &Plan, c: u64, w: &mut Worker, cache: &ModelCache) -> Vec<
                 detail,
                 area: None,
                 margin: None,
+                volume: None,
                 com: None,
                 mass: None,
                 centroid: None,
@@ -246,12 +251,7 @@ fn region_chunk(plan: &Plan, c: u64, w: &mut Worker, cache: &ModelCache) -> Vec<
             Ok(m) => m,
             Err(e) => {
                 for a in analyses {
-                    out.push(base(
-                        a.kind.name(),
-                        "model_error".into(),
-                        Some(e.clone()),
-                        0.0,
-                    ));
+                    out.push(base(a.name(), "model_error".into(), Some(e.clone()), 0.0));
                 }
                 continue;
             }
@@ -283,8 +283,15 @@ fn region_chunk(plan: &Plan, c: u64, w: &mut Worker, cache: &ModelCache) -> Vec<
                     "ik_joint_limit"
                 };
                 for a in analyses {
+                    if let Some(g) = &a.global {
+                        // Global analyses move the trunk: the task's own pose failing is one
+                        // outcome among others, reported by the analysis itself.
+                        let rows = global_rows(&model, &spec, a, g, None, &mut w.region);
+                        out.extend(rows.into_iter().map(|r| r.into_record(&base, a)));
+                        continue;
+                    }
                     out.push(base(
-                        a.kind.name(),
+                        a.name(),
                         status.into(),
                         Some(detail.clone()),
                         stance_time,
@@ -294,9 +301,23 @@ fn region_chunk(plan: &Plan, c: u64, w: &mut Worker, cache: &ModelCache) -> Vec<
             }
             StanceOutcome::Ready(ms) => {
                 for a in analyses {
+                    if let Some(g) = &a.global {
+                        let t1 = Instant::now();
+                        let com = Some((ms.com, ms.stance.mass));
+                        let rows = global_rows(&model, &spec, a, g, com, &mut w.region);
+                        let n = rows.len().max(1) as f64;
+                        let time = t1.elapsed().as_secs_f64() * 1e6 / n;
+                        out.extend(rows.into_iter().map(|r| {
+                            let mut rec = r.into_record(&base, a);
+                            rec.compute_time_us = time + stance_time;
+                            stance_time = 0.0;
+                            rec
+                        }));
+                        continue;
+                    }
                     let t1 = Instant::now();
                     let r = compute_region(&ms.stance, a.kind, &a.config, &mut w.region);
-                    let mut rec = base(a.kind.name(), r.status.name().into(), None, 0.0);
+                    let mut rec = base(a.name(), r.status.name().into(), None, 0.0);
                     rec.com = Some(ms.com);
                     rec.mass = Some(ms.stance.mass);
                     rec.solves = r.solves as u32;
@@ -316,6 +337,110 @@ fn region_chunk(plan: &Plan, c: u64, w: &mut Worker, cache: &ModelCache) -> Vec<
         }
     }
     out
+}
+
+/// One row of a global analysis: a global region (one per task) or a volume slice.
+struct GlobalRow {
+    height: Option<f64>,
+    status: &'static str,
+    detail: String,
+    polygon: crate::geometry::ConvexPolygon,
+    solves: usize,
+    volume: Option<f64>,
+    /// The default configuration's CoM and mass, when it could be built.
+    com: Option<([f64; 3], f64)>,
+}
+
+impl GlobalRow {
+    fn into_record(
+        self,
+        base: &dyn Fn(&'static str, String, Option<String>, f64) -> RegionRecord,
+        a: &Analysis,
+    ) -> RegionRecord {
+        let mut rec = base(a.name(), self.status.into(), Some(self.detail), 0.0);
+        if let Some(h) = self.height {
+            rec.trunk[2] = h;
+        }
+        rec.solves = self.solves as u32;
+        rec.volume = self.volume;
+        if let Some((c, m)) = self.com {
+            rec.com = Some(c);
+            rec.mass = Some(m);
+            if self.height.is_none() {
+                rec.margin = self.polygon.signed_distance([c[0], c[1]]);
+            }
+        }
+        if !self.polygon.is_empty() {
+            rec.area = opt(self.polygon.area());
+            rec.centroid = self.polygon.centroid();
+            rec.chebyshev = self.polygon.chebyshev().map(|c| (c.center, c.radius));
+        }
+        rec.vertices = self.polygon.into_vertices();
+        rec
+    }
+}
+
+/// What a global region says of itself in the `detail` column.
+fn global_detail(g: &crate::global::GlobalRegion) -> String {
+    match g.method {
+        GlobalMethod::Sip(_) => {
+            let ok = g
+                .directions
+                .iter()
+                .filter(|d| d.status == crate::global::SipStatus::Converged)
+                .count();
+            format!("sip: {ok} of {} directions converged", g.directions.len())
+        }
+        _ => format!(
+            "{}: {} of {} samples feasible",
+            g.method.name(),
+            g.counts.feasible,
+            g.counts.total
+        ),
+    }
+}
+
+/// The rows of a global analysis on the task's stance `spec`.
+fn global_rows(
+    model: &RobotModel,
+    spec: &ModelStanceSpec,
+    a: &Analysis,
+    g: &GlobalAnalysis,
+    com: Option<([f64; 3], f64)>,
+    ws: &mut RegionWorkspace,
+) -> Vec<GlobalRow> {
+    match &g.heights {
+        None => {
+            let r = global_region(model, spec, a.kind, &a.config, &g.method, ws);
+            vec![GlobalRow {
+                height: None,
+                status: r.status.name(),
+                detail: global_detail(&r),
+                solves: r.solves,
+                polygon: r.polygon,
+                volume: None,
+                com,
+            }]
+        }
+        Some(h) => {
+            let v = volume(model, spec, a.kind, &a.config, &g.method, h, ws);
+            v.slices
+                .into_iter()
+                .map(|s| GlobalRow {
+                    height: Some(s.height),
+                    status: s.status.name(),
+                    detail: match s.singular_ratio {
+                        Some(r) => format!("{}; singular_ratio {r:.3e}", global_detail(&s.region)),
+                        None => "the default pose is out of reach at this height".into(),
+                    },
+                    solves: s.region.solves,
+                    polygon: s.region.polygon,
+                    volume: Some(v.volume),
+                    com: None,
+                })
+                .collect()
+        }
+    }
 }
 
 fn count(records: &Records, tasks: u64) -> Counts {

@@ -12,17 +12,20 @@ use super::spec::{AnalysisSpec, JobSpec, JOB_SCHEMA_VERSION};
 use super::JobError;
 use crate::cycle::{BoundingParams, SCALAR_PARAMETERS};
 use crate::eval::ModelSource;
+use crate::eval::{global_kind, heights_of, resolve_method, MethodSettings};
 use crate::feasibility::contact::FRICTION_MODELS;
 use crate::feasibility::{Backend, ContactKind, FrictionModel, RegionConfig, RegionKind};
 use crate::geometry::ProjectionConfig;
+use crate::global::GlobalMethod;
 use crate::math::*;
 use crate::robot::model::did_you_mean;
 use crate::robot::stance::{LimbContact, ModelStanceSpec, Payload, TrunkPose};
 use crate::robot::{ModelDescription, Overrides, RobotModel};
 use nalgebra::Rotation3;
 
-/// Version of the output schema (columns, types, units).
-pub const OUTPUT_SCHEMA_VERSION: u32 = 1;
+/// Version of the output schema (columns, types, units). 2: the `volume_m3` column and the
+/// global and volume analyses.
+pub const OUTPUT_SCHEMA_VERSION: u32 = 2;
 /// Default upper bound on the number of tasks of a job (a grid larger than this is almost
 /// certainly a mistake).
 pub const DEFAULT_MAX_TASKS: u64 = 100_000_000;
@@ -76,6 +79,36 @@ pub struct Axis {
 pub struct Analysis {
     pub kind: RegionKind,
     pub config: RegionConfig,
+    /// Global regions and volumes: the method, and the heights of a volume.
+    pub global: Option<GlobalAnalysis>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct GlobalAnalysis {
+    pub method: GlobalMethod,
+    /// `Some` for a volume: the trunk heights that replace the task's trunk z.
+    pub heights: Option<Vec<f64>>,
+}
+
+impl Analysis {
+    /// The `analysis` column: `friction`, `actuation`, `feasible`, `global_feasible`,
+    /// `global_actuation`, `volume_feasible` or `volume_actuation`.
+    pub fn name(&self) -> &'static str {
+        match (&self.global, self.kind) {
+            (None, k) => k.name(),
+            (Some(g), RegionKind::Actuation) if g.heights.is_some() => "volume_actuation",
+            (Some(g), _) if g.heights.is_some() => "volume_feasible",
+            (Some(_), RegionKind::Actuation) => "global_actuation",
+            (Some(_), _) => "global_feasible",
+        }
+    }
+    /// Rows per task: one, or one per height of a volume.
+    pub fn rows(&self) -> usize {
+        self.global
+            .as_ref()
+            .and_then(|g| g.heights.as_ref())
+            .map_or(1, |h| h.len())
+    }
 }
 
 /// The nominal stance that axes and points modify.
@@ -453,14 +486,53 @@ fn set_override(o: &mut Overrides, k: OverrideKind, name: &str, x: f64) {
 
 fn analysis_of(file: &str, i: usize, a: &AnalysisSpec) -> Result<Analysis, JobError> {
     let key = |k: &str| format!("analysis[{i}].{k}");
-    let kind = match a.kind.as_str() {
-        "friction" => RegionKind::Friction,
-        "actuation" => RegionKind::Actuation,
-        "feasible" => RegionKind::Feasible,
-        "global_region" | "volume" | "wrench_polytope" | "limit_cycle" => {
-            return Err(err(file, &key("kind"), format!("\"{}\" analyses are not implemented in this version; use \"friction\", \"actuation\" or \"feasible\"", a.kind)))
+    let global_keys = a.region.is_some()
+        || a.method.is_some()
+        || a.directions.is_some()
+        || a.alpha.is_some()
+        || a.epsilon.is_some()
+        || a.max_iterations.is_some()
+        || a.resolution.is_some()
+        || a.samples.is_some()
+        || a.seed.is_some()
+        || a.refine.is_some();
+    let (kind, global) = match a.kind.as_str() {
+        "friction" | "actuation" | "feasible" if global_keys || a.heights.is_some() => {
+            return Err(err(file, &key("kind"), format!("region, method and its settings belong to kind = \"global_region\" or \"volume\", not \"{}\"", a.kind)))
         }
-        other => return Err(err(file, &key("kind"), format!("unknown analysis \"{other}\"; use \"friction\", \"actuation\" or \"feasible\""))),
+        "friction" => (RegionKind::Friction, None),
+        "actuation" => (RegionKind::Actuation, None),
+        "feasible" => (RegionKind::Feasible, None),
+        g @ ("global_region" | "volume") => {
+            let e = |x: crate::eval::InputError| err(file, &key(&x.path), x.message);
+            let kind = global_kind(a.region.as_deref()).map_err(e)?;
+            let Some(method) = a.method.as_deref() else {
+                return Err(err(file, &key("method"), "give the method: \"sip\", \"grid\" or \"voronoi\""));
+            };
+            let method = resolve_method(&MethodSettings {
+                method,
+                directions: a.directions,
+                alpha: a.alpha,
+                epsilon: a.epsilon,
+                max_iterations: a.max_iterations,
+                resolution: a.resolution,
+                samples: a.samples,
+                seed: a.seed,
+                refine: a.refine,
+            })
+            .map_err(e)?;
+            let heights = match (&a.heights, g) {
+                (Some(h), "volume") => Some(heights_of(h).map_err(e)?),
+                (None, "volume") => return Err(err(file, &key("heights"), "a volume needs heights: a list of trunk heights (m) or { from, to, step }")),
+                (Some(_), _) => return Err(err(file, &key("heights"), "heights belong to kind = \"volume\"; a global region is computed at the task's trunk height")),
+                (None, _) => None,
+            };
+            (kind, Some(GlobalAnalysis { method, heights }))
+        }
+        "wrench_polytope" | "limit_cycle" => {
+            return Err(err(file, &key("kind"), format!("\"{}\" analyses are not implemented in this version; use \"friction\", \"actuation\", \"feasible\", \"global_region\" or \"volume\"", a.kind)))
+        }
+        other => return Err(err(file, &key("kind"), format!("unknown analysis \"{other}\"; use \"friction\", \"actuation\", \"feasible\", \"global_region\" or \"volume\""))),
     };
     let mut config = RegionConfig::default();
     if let Some(t) = &a.tolerance {
@@ -477,7 +549,11 @@ fn analysis_of(file: &str, i: usize, a: &AnalysisSpec) -> Result<Analysis, JobEr
             )
         })?;
     }
-    Ok(Analysis { kind, config })
+    Ok(Analysis {
+        kind,
+        config,
+        global,
+    })
 }
 
 fn toml_to_json(v: &toml::Value) -> serde_json::Value {
@@ -676,6 +752,18 @@ pub fn resolve(
         .enumerate()
         .map(|(i, a)| analysis_of(file, i, a))
         .collect::<Result<Vec<_>, _>>()?;
+    for (i, a) in analyses.iter().enumerate() {
+        if let Some(j) = analyses[..i].iter().position(|b| b.name() == a.name()) {
+            return Err(err(
+                file,
+                &format!("analysis[{i}]"),
+                format!(
+                    "a second \"{}\" analysis (the first is analysis[{j}]): the rows would share a name; split the job",
+                    a.name()
+                ),
+            ));
+        }
+    }
     // Every override value must build: validate each one alone on top of the base.
     let mut extra_params: Vec<Param> = Vec::new();
     for a in &axes {
@@ -1282,12 +1370,25 @@ impl Plan {
             Work::Regions(r) => {
                 for a in &r.analyses {
                     let p = &a.config.projection;
+                    let global = match &a.global {
+                        None => String::new(),
+                        Some(g) => format!(
+                            "; {:?}{}",
+                            g.method,
+                            g.heights.as_ref().map_or(String::new(), |h| format!(
+                                ", {} heights {} … {} m",
+                                h.len(),
+                                h[0],
+                                h[h.len() - 1]
+                            ))
+                        ),
+                    };
                     s.push_str(&format!(
-                        "analysis   {} (area {:e} m², area_rel {:e}, distance {:e} m, max_solves {}, solver {:?})\n",
-                        a.kind.name(), p.area_abs, p.area_rel, p.distance, p.max_solves, a.config.backend
+                        "analysis   {} (area {:e} m², area_rel {:e}, distance {:e} m, max_solves {}, solver {:?}{global})\n",
+                        a.name(), p.area_abs, p.area_rel, p.distance, p.max_solves, a.config.backend
                     ));
                 }
-                r.analyses.len()
+                r.analyses.iter().map(|a| a.rows()).sum()
             }
             Work::Cycles(_) => {
                 s.push_str(

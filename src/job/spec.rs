@@ -74,6 +74,19 @@ pub struct AnalysisSpec {
     pub kind: String,
     pub tolerance: Option<ToleranceSpec>,
     pub solver: Option<String>,
+    /// Global regions and volumes: `"feasible"` or `"actuation"`, the method and its
+    /// settings (SPEC §4.6), and the trunk heights of a volume.
+    pub region: Option<String>,
+    pub method: Option<String>,
+    pub directions: Option<usize>,
+    pub alpha: Option<f64>,
+    pub epsilon: Option<f64>,
+    pub max_iterations: Option<usize>,
+    pub resolution: Option<f64>,
+    pub samples: Option<usize>,
+    pub seed: Option<u64>,
+    pub refine: Option<f64>,
+    pub heights: Option<crate::eval::HeightsSpec>,
 }
 
 #[derive(Clone, Debug, Deserialize)]

@@ -7,7 +7,7 @@
 //! |---|---|---|
 //! | `task_id` | u64 | stable task id (row-major index of points × axes × samples) |
 //! | `chunk_id` | u32 | the chunk (and part file) of the task |
-//! | `analysis` | string | `friction`, `actuation` or `feasible` |
+//! | `analysis` | string | `friction`, `actuation`, `feasible`; `global_feasible`, `global_actuation` (one row per task); `volume_feasible`, `volume_actuation` (one row per height, `trunk_z_m` the height) |
 //! | `model` | string | model name |
 //! | `stance_legs` | string | stance limbs, e.g. `lf,rf,lh` |
 //! | `friction_model` | string | `pyramid_outer`, `pyramid_inner`, `cone` |
@@ -16,9 +16,10 @@
 //! | `terrain_roll_rad`, `terrain_pitch_rad` | f64 | terrain tilt of the contact normals |
 //! | `sample_id` | u32, null | the seeded sample, null without `[samples]` |
 //! | *job-specific parameters* | f64, null | one per override or foot-offset parameter of the job's axes and points, e.g. `torque_scale_kfe`, `foot_lf_dz_m`; null where the task does not set it |
-//! | `status` | string | `ok`, `degenerate`, `empty`, `unbounded`, `max_solves`, `solver_error`, `ik_unreachable`, `ik_joint_limit`, `model_error` |
-//! | `detail` | string, null | what failed (IK: the limbs and joints) |
-//! | `area_m2`, `margin_m` | f64, null | region area; signed distance of the CoM to its boundary (positive inside) |
+//! | `status` | string | `ok`, `degenerate`, `empty`, `unbounded`, `max_solves`, `solver_error`, `ik_unreachable`, `ik_joint_limit`, `model_error`; global rows: `ok`, `not_converged`, `ik_failure`, `empty`; volume rows also `singular` |
+//! | `detail` | string, null | what failed (IK: the limbs and joints); global and volume rows: directions converged or samples feasible, and the singular ratio |
+//! | `area_m2`, `margin_m` | f64, null | region area; signed distance of the CoM to its boundary (positive inside; for a global region, of the CoM at the task's trunk pose) |
+//! | `volume_m3` | f64, null | volume rows: the volume of the hull of the task's slices (the same on each slice row) |
 //! | `com_x_m`, `com_y_m`, `com_z_m`, `mass_kg` | f64, null | whole-body CoM and mass of the configuration |
 //! | `centroid_x_m`, `centroid_y_m`, `chebyshev_x_m`, `chebyshev_y_m`, `chebyshev_radius_m` | f64, null | region centroid, largest inscribed disc |
 //! | `n_vertices`, `solves` | u32 | polygon size, LP/SOCP solves |
@@ -62,9 +63,10 @@ fn fixed_params() -> impl Iterator<Item = &'static str> {
         .chain(TRUNK_COLUMNS)
         .chain(TERRAIN_COLUMNS)
 }
-const RESULTS: [&str; 12] = [
+const RESULTS: [&str; 13] = [
     "area_m2",
     "margin_m",
+    "volume_m3",
     "com_x_m",
     "com_y_m",
     "com_z_m",
@@ -103,7 +105,7 @@ pub fn regions_schema(extra: &[String]) -> Arc<Schema> {
     }
     f.push(Field::new("status", DataType::Utf8, false));
     f.push(Field::new("detail", DataType::Utf8, true));
-    for c in &RESULTS[..11] {
+    for c in &RESULTS[..RESULTS.len() - 1] {
         f.push(Field::new(*c, DataType::Float64, true));
     }
     f.push(Field::new("n_vertices", DataType::UInt32, false));
@@ -181,6 +183,7 @@ pub fn to_record_batch(
     let com = |x: &RegionRecord, i: usize| x.com.map(|c| c[i]);
     cols.push(f64s(r.iter().map(|x| x.area)));
     cols.push(f64s(r.iter().map(|x| x.margin)));
+    cols.push(f64s(r.iter().map(|x| x.volume)));
     for i in 0..3 {
         cols.push(f64s(r.iter().map(|x| com(x, i))));
     }

@@ -377,6 +377,13 @@ fn bad_jobs_are_rejected_before_any_work() {
         (SMALL.replace("payload_kg = [0.0, 20.0]", "legs = [[\"lf\", \"lf\"]]"), "listed twice"),
         (format!("{SMALL}\n[[points]]\npayload_kg = 5.0\n"), "also an axis"),
         (SMALL.replace("name = \"hyq\"", "name = \"no/such/model.toml\""), "model.name"),
+        (SMALL.replace("kind = \"feasible\"", "kind = \"global_region\""), "analysis[0].method"),
+        (SMALL.replace("kind = \"feasible\"", "kind = \"global_region\"\nmethod = \"delaunay\""), "analysis[0].method"),
+        (SMALL.replace("kind = \"feasible\"", "kind = \"global_region\"\nmethod = \"sip\"\nsamples = 30"), "analysis[0].samples"),
+        (SMALL.replace("kind = \"feasible\"", "kind = \"volume\"\nmethod = \"sip\""), "analysis[0].heights"),
+        (SMALL.replace("kind = \"feasible\"", "kind = \"feasible\"\nmethod = \"sip\""), "analysis[0].kind"),
+        (SMALL.replace("kind = \"feasible\"", "kind = \"volume\"\nmethod = \"grid\"\nheights = { from = 0.6, to = 0.5, step = 0.1 }"), "analysis[0].heights"),
+        (format!("{SMALL}\n[[analysis]]\nkind = \"feasible\"\n"), "a second \"feasible\" analysis"),
     ];
     assert!(cases.len() >= 20);
     for (i, (text, needle)) in cases.iter().enumerate() {
@@ -700,4 +707,64 @@ fn torn_manifest_lines_are_ignored() {
         .filter(|l| serde_json::from_str::<serde_json::Value>(l).is_ok())
         .count();
     assert_eq!(parsed, 4, "{after}");
+}
+
+/// The global-region study job: 12 global rows and 12 × 7 volume rows; a global row equals
+/// the `eval` answer for the same design bit for bit (jobs/hyq_global_sip.json is the task
+/// with 30 kg and knee scale 0.35); 1 and 2 threads give the same rows; volumes shrink with
+/// the payload.
+#[test]
+fn global_study_job_matches_eval() {
+    let dir = tmp("global");
+    let mut sets = Vec::new();
+    for t in ["1", "2"] {
+        let out = dir.join(format!("t{t}"));
+        let (code, err) = run(&[
+            "run",
+            "jobs/hyq_global_study.toml",
+            "--threads",
+            t,
+            "--quiet",
+            "--output",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "{err}");
+        sets.push(rows(&out));
+    }
+    assert!(sets[0] == sets[1], "1 and 2 threads differ");
+    let rows = &sets[0];
+    assert_eq!(rows.len(), 12 + 12 * 7);
+    let bits = |x: f64| format!("{:x}", x.to_bits());
+    let field = |r: &str, k: &str| -> String {
+        r.split(' ')
+            .find_map(|c| c.strip_prefix(&format!("{k}=")).map(str::to_string))
+            .unwrap()
+    };
+    let out = bin()
+        .args(["eval", "jobs/hyq_global_sip.json"])
+        .output()
+        .unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let row = rows
+        .iter()
+        .find(|r| {
+            field(r, "analysis") == "global_feasible"
+                && field(r, "payload_kg") == bits(30.0)
+                && field(r, "torque_scale_kfe") == bits(0.35)
+        })
+        .unwrap();
+    assert_eq!(field(row, "status"), "ok");
+    assert_eq!(field(row, "area_m2"), bits(v["area"].as_f64().unwrap()));
+    let volume = |kg: f64| -> f64 {
+        let r = rows
+            .iter()
+            .find(|r| {
+                field(r, "analysis") == "volume_feasible"
+                    && field(r, "payload_kg") == bits(kg)
+                    && field(r, "torque_scale_kfe") == bits(1.0)
+            })
+            .unwrap();
+        f64::from_bits(u64::from_str_radix(&field(r, "volume_m3"), 16).unwrap())
+    };
+    assert!(volume(0.0) > volume(15.0) && volume(15.0) > volume(45.0));
 }
