@@ -21,11 +21,13 @@
 //!   reference.
 //! * [`geometry`] — pure convex 2-D geometry ([`geometry::ConvexPolygon`]: hull, area,
 //!   centroid, containment, signed distance, Chebyshev centre, scaling, clipping, closest
-//!   point, Hausdorff distance) and the iterative projection over any
-//!   [`geometry::SupportOracle`], testable against analytic shapes.
+//!   point, Hausdorff distance), the iterative projection over any
+//!   [`geometry::SupportOracle`], testable against analytic shapes, and a 3-D convex hull
+//!   with its volume.
 //! * [`feasibility`] — contacts and friction models, leg force polytopes, the 6-D static
 //!   equilibrium program, and the region computation (`friction`, `actuation`, `feasible`)
-//!   with its statuses, recession directions and the point-feasibility check.
+//!   with its statuses, recession directions, the point-feasibility check and the ray exit
+//!   (the farthest feasible CoM on a line, one LP).
 //! * [`cycle`] — the planar bounding model of thesis Ch. 3 (`shared/specs/limit-cycle.md`):
 //!   periodic orbits per stance time, the Poincaré map's exact and finite-difference
 //!   Jacobians, spectra, conservation checks; parallel sweeps over stance times.
@@ -34,9 +36,10 @@
 //!   kinematics, contact Jacobians, gravity torques, whole-body CoM, IK with statuses) and
 //!   model-based stances (trunk pose + footholds → a [`feasibility::Stance`]). The shipped
 //!   models are compiled in.
-//! * [`global`] — global regions (§5-3-3, §5-3-4): trunk placement for a CoM, point
-//!   membership, and the SIP algorithm (Alg. 3). Grid and Voronoi methods and volumes are
-//!   still to come (issue #4).
+//! * [`global`] — global regions and volumes (§5-3-3, §5-3-4, §5-4): trunk placement for a
+//!   CoM, point membership, the SIP algorithm (Alg. 3), the grid and Voronoi methods
+//!   (samples evaluated in parallel, merged in order), and volumes over trunk heights with
+//!   the reasons a slice vanishes.
 //! * [`eval`] — the `legfeas eval` contract of SPEC §4: the JSON problem (unknown keys
 //!   rejected, bad input named by field), its validation into a resolved problem, and the
 //!   JSON result. Reads no files itself: it takes text and a [`eval::ModelSource`].
@@ -55,8 +58,9 @@
 //! Conventions are in [`math`]'s doc: SI units, world z up, contact forces applied by the
 //! environment on the robot, polygons counter-clockwise without a repeated vertex.
 //!
-//! Determinism: no randomness, no hash-map iteration, fixed initial projection directions and
-//! single-threaded solvers, so the same input gives bit-identical output.
+//! Determinism: no unseeded randomness, no hash-map iteration, fixed initial projection
+//! directions and single-threaded solvers; parallel work is merged in a fixed order, so the
+//! same input gives bit-identical output on any number of threads.
 
 #![deny(clippy::print_stdout, clippy::print_stderr)]
 // Index loops read better than iterator chains in the dense numerical kernels.

@@ -5,7 +5,7 @@
 //! takes text and returns values; reading files, timing and printing are the binary's.
 //!
 //! * [`parse`] — JSON text → [`Problem`]: the spec structs mirror the JSON with unknown keys
-//!   rejected, then [`resolve`]-style validation applies every default and checks every value
+//!   rejected, then resolve-style validation applies every default and checks every value
 //!   before any work, with errors that name the field path and the fix.
 //! * [`solve`] — [`Problem`] → [`Solution`].
 //! * [`to_json`] — [`Solution`] → the result JSON of SPEC §4.1.

@@ -160,7 +160,7 @@ struct GlobalTrunkSpec {
     start: Option<[f64; 2]>,
 }
 
-/// The heights of a volume, validated: finite, at least one, at most [`MAX_HEIGHTS`].
+/// The heights of a volume, validated: finite, at least one, at most `MAX_HEIGHTS`.
 pub fn heights_of(h: &HeightsSpec) -> Result<Vec<f64>, InputError> {
     let v = match h {
         HeightsSpec::List(v) => v.clone(),

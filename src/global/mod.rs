@@ -9,7 +9,7 @@
 //!   point iteration: the CoM moves with the trunk, the legs' share of it through IK);
 //! * [`membership`] — is a CoM xy globally feasible, and by what margin;
 //! * [`global_region`] with a [`GlobalMethod`]:
-//!   * [`sip`] — the Sequential Iterative Projection (Alg. 3): along each of `k` directions
+//!   * [`sip()`] — the Sequential Iterative Projection (Alg. 3): along each of `k` directions
 //!     from the default CoM, march `ĉ` towards `e`, the farthest point of the local region of
 //!     the configuration at `ĉ` on the ray, until `‖e − ĉ‖ < ε`; the converged points are
 //!     the vertices of `G`. `e` is one LP ([`crate::feasibility::ray_exit`]), not a whole
@@ -21,7 +21,7 @@
 //!     cell (grid square or Voronoi cell); `G` is the convex hull of the pieces. Samples are
 //!     evaluated in parallel (rayon's current pool) and merged in sample order, so the result
 //!     does not depend on the thread count;
-//! * [`volume`] — `G` at a list of trunk heights, the convex hull of the stacked slices and
+//! * [`volume()`] — `G` at a list of trunk heights, the convex hull of the stacked slices and
 //!   its volume, with the heights where the region vanishes and why.
 
 pub mod sampled;

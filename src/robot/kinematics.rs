@@ -2,7 +2,7 @@
 //!
 //! * [`limb_forward`] — joint origins, axes and body CoMs, and the contact point, for joint
 //!   positions `q`, into a stack-allocated [`LimbState`];
-//! * [`LimbState::jacobian`] — the translational contact Jacobian: column `k` is
+//! * [`LimbState::column`] — the translational contact Jacobian: column `k` is
 //!   `a_k × (p − o_k)` (revolute) or `a_k` (prismatic);
 //! * [`LimbState::gravity_torques`] — `g_k = −Σ_{bodies b below k} m_b γ·(a_k × (c_b − o_k))`
 //!   for gravity `γ` in the trunk frame: the torques that hold the limb's own weight (SPEC §1,
