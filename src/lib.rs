@@ -79,3 +79,4 @@ pub mod lp;
 pub mod math;
 pub mod robot;
 pub mod store;
+pub mod wrench;

@@ -14,13 +14,19 @@ mod spec;
 
 use crate::cycle::{self, BoundingParams, CycleSolution};
 use crate::feasibility::{
-    compute_region, RegionConfig, RegionKind, RegionOutcome, RegionStatus, RegionWorkspace, Stance,
+    compute_region, Contact, FrictionModel, RegionConfig, RegionKind, RegionOutcome, RegionStatus,
+    RegionWorkspace, Stance,
 };
 use crate::global::{self, GlobalMethod, GlobalRegion, Volume};
+use crate::math::dot3;
 use crate::math::Vec2;
 use crate::robot::kinematics::{limb_kinematics, whole_body_com, IkOutcome, IkStatus};
 use crate::robot::stance::{build_stance, ModelStance, ModelStanceSpec, StanceOutcome};
 use crate::robot::RobotModel;
+use crate::wrench::{
+    factor_from_vertices, vertex_mean, wrench_polytope, Centre, Wrench, WrenchPolytope,
+    WrenchStatus,
+};
 use nalgebra::Vector3;
 use serde_json::{json, Value};
 use std::sync::Arc;
@@ -56,6 +62,18 @@ pub enum Problem {
     LimitCycle(LimitCycleProblem),
     GlobalRegion(GlobalRegionProblem),
     Volume(GlobalRegionProblem),
+    Fwp(FwpProblem),
+}
+
+/// A wrench-polytope problem (SPEC §4.4): raw contacts (with actuation, or a normal-force
+/// cap), gravito-inertial wrenches to rate, and the centre of the feasibility factor.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FwpProblem {
+    pub contacts: Vec<Contact>,
+    pub friction: FrictionModel,
+    pub wrenches: Vec<Wrench>,
+    pub centre: Centre,
+    pub with_vertices: bool,
 }
 
 /// A global region or a volume (SPEC §4.6): the model-based problem whose trunk pose is the
@@ -135,6 +153,13 @@ pub enum Solution {
         kind: RegionKind,
         volume: Volume,
     },
+    Fwp {
+        problem: FwpProblem,
+        fwp: WrenchPolytope,
+        cwc: WrenchPolytope,
+        factors: Vec<Option<f64>>,
+        cwc_factors: Vec<Option<f64>>,
+    },
 }
 
 /// The IK outcomes of the stance limbs and the joint positions where IK stopped.
@@ -197,6 +222,52 @@ pub fn solve(problem: &Problem, ws: &mut Workspace) -> Solution {
                 &mut ws.region,
             ),
         },
+        Problem::Fwp(p) => {
+            let fwp = wrench_polytope(&p.contacts, p.friction, true);
+            // The CWC bounded like the FWP: each contact's normal force capped at its own cap,
+            // else at the largest normal force of its FWP summand.
+            let capped: Vec<Contact> = p
+                .contacts
+                .iter()
+                .enumerate()
+                .map(|(i, c)| {
+                    let mut c = c.clone();
+                    if c.max_normal_force.is_none() {
+                        c.max_normal_force = fwp.cones.get(i).map(|b| {
+                            b.vertices
+                                .iter()
+                                .map(|v| dot3(*v, c.normal))
+                                .fold(0.0, f64::max)
+                        });
+                    }
+                    c
+                })
+                .collect();
+            let cwc = if fwp.status == WrenchStatus::Ok {
+                wrench_polytope(&capped, p.friction, false)
+            } else {
+                fwp.clone()
+            };
+            let rate = |poly: &WrenchPolytope| -> Vec<Option<f64>> {
+                if poly.status != WrenchStatus::Ok {
+                    return vec![None; p.wrenches.len()];
+                }
+                let c = match p.centre {
+                    Centre::VertexMean => vertex_mean(&poly.vertices),
+                };
+                p.wrenches
+                    .iter()
+                    .map(|w| factor_from_vertices(&poly.vertices, &c, w))
+                    .collect()
+            };
+            Solution::Fwp {
+                factors: rate(&fwp),
+                cwc_factors: rate(&cwc),
+                problem: p.clone(),
+                fwp,
+                cwc,
+            }
+        }
         Problem::LimitCycle(p) => Solution::LimitCycle {
             problem: p.clone(),
             cycles: cycle::sweep(&p.parameters, &p.stance_times),
@@ -415,6 +486,28 @@ pub fn to_json(solution: &Solution) -> Value {
             }).collect::<Vec<_>>(),
             "hull": {"vertices": volume.hull.vertices, "faces": volume.hull.faces},
         }),
+        Solution::Fwp {
+            problem,
+            fwp,
+            cwc,
+            factors,
+            cwc_factors,
+        } => {
+            let mut v = json!({
+                "kind": "fwp",
+                "status": fwp.status.name(),
+                "n_vertices": fwp.vertices.len(),
+                "cwc_n_vertices": cwc.vertices.len(),
+                "centre": "vertex_mean",
+                "factors": factors,
+                "cwc_factors": cwc_factors,
+                "contact_vertices": fwp.cones.iter().map(|c| c.vertices.len()).collect::<Vec<_>>(),
+            });
+            if problem.with_vertices {
+                v["vertices"] = json!(fwp.vertices);
+            }
+            v
+        }
         Solution::LimitCycle { problem, cycles } => json!({
             "kind": "limit_cycle",
             "cycles": cycles.iter().map(|c| cycle_json(&problem.parameters, c, problem.fd_epsilon)).collect::<Vec<_>>(),

@@ -4,8 +4,8 @@
 //! optional keys); [`parse`] is the only place defaults are applied and values checked.
 
 use super::{
-    GlobalRegionProblem, InputError, KinematicsProblem, LimitCycleProblem, ModelRegionProblem,
-    Problem, RegionProblem,
+    FwpProblem, GlobalRegionProblem, InputError, KinematicsProblem, LimitCycleProblem,
+    ModelRegionProblem, Problem, RegionProblem,
 };
 use crate::cycle::BoundingParams;
 use crate::feasibility::contact::FRICTION_MODELS;
@@ -19,6 +19,7 @@ use crate::math::*;
 use crate::robot::model::did_you_mean;
 use crate::robot::stance::{LimbContact, ModelStanceSpec, Payload, TrunkPose};
 use crate::robot::{shipped, ModelDescription, ModelError, Overrides, RobotModel};
+use crate::wrench::Centre;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -41,6 +42,19 @@ struct RegionSpec {
     /// `"auto"` (default) or `"clarabel"`.
     solver: Option<String>,
     contacts: Vec<ContactSpec>,
+}
+
+/// A wrench-polytope problem (SPEC §4.4).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FwpSpec {
+    #[serde(rename = "kind")]
+    _kind: String,
+    friction: Option<FrictionSpec>,
+    contacts: Vec<ContactSpec>,
+    wrenches: Vec<[f64; 6]>,
+    centre: Option<String>,
+    with_vertices: Option<bool>,
 }
 
 #[derive(Deserialize)]
@@ -505,7 +519,7 @@ fn resolve_limit_cycle(s: LimitCycleSpec) -> Result<LimitCycleProblem, InputErro
 }
 
 const KINDS: &str =
-    "\"friction\", \"actuation\", \"feasible\", \"kinematics\", \"limit_cycle\", \"global_region\" or \"volume\"";
+    "\"friction\", \"actuation\", \"feasible\", \"kinematics\", \"limit_cycle\", \"global_region\", \"volume\" or \"fwp\"";
 
 fn check_finite(path: &str, xs: &[f64]) -> Result<(), InputError> {
     if xs.iter().all(|x| x.is_finite()) {
@@ -678,12 +692,7 @@ pub fn parse_with(text: &str, models: &dyn ModelSource) -> Result<Problem, Input
             return resolve_global(typed(value)?, false, models).map(Problem::GlobalRegion)
         }
         "volume" => return resolve_global(typed(value)?, true, models).map(Problem::Volume),
-        "fwp" => {
-            return Err(InputError::new(
-                "kind",
-                format!("\"{kind}\" problems are not implemented in this version; use {KINDS}"),
-            ))
-        }
+        "fwp" => return resolve_fwp(typed(value)?).map(Problem::Fwp),
         other => {
             return Err(InputError::new(
                 "kind",
@@ -1034,6 +1043,80 @@ fn resolve(kind: RegionKind, s: RegionSpec) -> Result<RegionProblem, InputError>
         },
         config: common.config,
         com: s.com,
+    })
+}
+
+/// The most contacts of one FWP (the Minkowski sum grows fast).
+pub const MAX_FWP_CONTACTS: usize = 6;
+
+fn resolve_fwp(s: FwpSpec) -> Result<FwpProblem, InputError> {
+    let common = resolve_common(None, None, None, s.friction, None, None, None)?;
+    if common.friction == FrictionModel::Cone {
+        return Err(InputError::new(
+            "friction.model",
+            "wrench polytopes need a polyhedral friction model: use \"pyramid_outer\" or \"pyramid_inner\"",
+        ));
+    }
+    if s.contacts.is_empty() || s.contacts.len() > MAX_FWP_CONTACTS {
+        return Err(InputError::new(
+            "contacts",
+            format!("give 1 to {MAX_FWP_CONTACTS} contacts"),
+        ));
+    }
+    let mut contacts = Vec::with_capacity(s.contacts.len());
+    for (i, c) in s.contacts.into_iter().enumerate() {
+        let at = |k: &str| format!("contacts[{i}].{k}");
+        let (normal, ckind) = resolve_contact_common(
+            &at,
+            c.position,
+            c.normal,
+            c.mu,
+            c.kind.as_deref(),
+            c.max_normal_force,
+        )?;
+        let actuation = match c.actuation {
+            None if c.max_normal_force.is_none() => {
+                return Err(InputError::new(
+                    at("actuation"),
+                    "missing: a contact needs the limb's actuation (jacobian, torque limits) or a max_normal_force to bound its forces",
+                ))
+            }
+            None => None,
+            Some(a) => Some(resolve_actuation(&at("actuation"), a)?),
+        };
+        contacts.push(Contact {
+            position: c.position,
+            normal,
+            mu: c.mu,
+            kind: ckind,
+            max_normal_force: c.max_normal_force,
+            actuation,
+        });
+    }
+    for (i, w) in s.wrenches.iter().enumerate() {
+        check_finite(&format!("wrenches[{i}]"), w)?;
+    }
+    let centre = match s.centre.as_deref() {
+        None | Some("vertex_mean") => Centre::VertexMean,
+        Some("chebyshev") => {
+            return Err(InputError::new(
+                "centre",
+                "\"chebyshev\" is not implemented in this version; use \"vertex_mean\"",
+            ))
+        }
+        Some(other) => {
+            return Err(InputError::new(
+                "centre",
+                format!("unknown centre \"{other}\"; use \"vertex_mean\""),
+            ))
+        }
+    };
+    Ok(FwpProblem {
+        contacts,
+        friction: common.friction,
+        wrenches: s.wrenches,
+        centre,
+        with_vertices: s.with_vertices.unwrap_or(false),
     })
 }
 

@@ -4,13 +4,14 @@
 
 use crate::common::repo;
 
-const LAYERS: [(&str, u32); 15] = [
+const LAYERS: [(&str, u32); 16] = [
     ("math", 0),
     ("lp", 1),
     ("geometry", 2),
     ("feasibility", 3),
     ("cycle", 3),
     ("robot", 4),
+    ("wrench", 4),
     ("global", 5),
     ("eval", 6),
     ("job", 7),

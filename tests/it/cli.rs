@@ -347,3 +347,48 @@ fn voronoi_and_volume_examples() {
     assert!(vol > 0.0 && vol < max_area * 0.45, "{vol}");
     assert!(!v["hull"]["faces"].as_array().unwrap().is_empty());
 }
+
+/// The FWP example: a statically feasible wrench rates above 0, a CoM outside the support
+/// triangle and a load beyond the torque limits below 0; bad input is named.
+#[test]
+fn fwp_problems() {
+    let (code, out, err) = run(&["eval", "jobs/hyq_fwp.json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["status"], "ok");
+    assert!(v["n_vertices"].as_u64().unwrap() > 100);
+    let f: Vec<f64> = v["factors"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert!(
+        f[0] > 0.0 && f[1] < 0.0 && f[2] < 0.0 && f[3] > 0.0,
+        "{f:?}"
+    );
+    assert!(v.get("vertices").is_none());
+    let good = std::fs::read_to_string(repo().join("jobs/hyq_fwp.json")).unwrap();
+    for (text, needle) in [
+        (
+            good.replace("\"vertex_mean\"", "\"chebyshev\""),
+            "not implemented",
+        ),
+        (
+            good.replace("\"vertex_mean\"", "\"middle\""),
+            "unknown centre",
+        ),
+        (
+            good.replace("\"pyramid_outer\"", "\"cone\""),
+            "polyhedral friction model",
+        ),
+        (
+            good.replacen("\"actuation\"", "\"actuaton\"", 1),
+            "unknown field `actuaton`",
+        ),
+    ] {
+        let (code, _, err) = run_text(&text);
+        assert_eq!(code, 2, "{needle}");
+        assert!(err.contains(needle), "expected '{needle}' in: {err}");
+    }
+}

@@ -22,3 +22,4 @@ mod lp;
 mod reference;
 mod regions;
 mod robot;
+mod wrench;

@@ -1,0 +1,348 @@
+//! Wrench polytopes (thesis Ch. 4) on HyQ with force-polytope legs, checked by LP
+//! certificates, support functions, a second formulation of the feasibility factor and the
+//! feasible region of the same stance.
+
+use legfeas::eval::{parse, Problem};
+use legfeas::feasibility::*;
+use legfeas::lp::simplex::Simplex;
+use legfeas::lp::{LpSolver, LpStatus, Program};
+use legfeas::math::*;
+use legfeas::wrench::*;
+
+/// The HyQ four-leg stance of `jobs/hyq_feasible.json` (raw Jacobians and torque limits).
+fn hyq() -> Stance {
+    let text =
+        std::fs::read_to_string(crate::common::repo().join("jobs/hyq_feasible.json")).unwrap();
+    match parse(&text).unwrap() {
+        Problem::Region(p) => p.stance,
+        _ => unreachable!(),
+    }
+}
+
+fn rand_dir(rng: &mut SplitMix64, n: usize) -> Vec<f64> {
+    let v: Vec<f64> = (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect();
+    let l = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    v.into_iter().map(|x| x / l).collect()
+}
+
+fn dot6(a: &[f64], b: &Wrench) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Bounded cones: every vertex satisfies every row and has three independent active rows;
+/// the support function of the V form equals the LP over the H form in random directions;
+/// a capped pyramid whose cap coincides with a torque limit has the analytic five vertices;
+/// a force polytope that misses the cone is empty; a cone without a cap is unbounded.
+#[test]
+fn bounded_cones_are_exact() {
+    let st = hyq();
+    let mut rng = SplitMix64(3);
+    let mut lp = Simplex::new();
+    for c in &st.contacts {
+        let b = bounded_cone(c, st.friction, true).unwrap();
+        for v in &b.vertices {
+            let act: Vec<Vec3> = b
+                .rows
+                .iter()
+                .filter(|(r, h)| {
+                    let s = dot3(*r, *v) - h;
+                    assert!(s <= 1e-6, "row violated by {s}");
+                    s.abs() < 1e-6
+                })
+                .map(|r| r.0)
+                .collect();
+            let rank3 = act.iter().enumerate().any(|(i, a)| {
+                act.iter().enumerate().any(|(j, b2)| {
+                    j > i
+                        && act
+                            .iter()
+                            .skip(j + 1)
+                            .any(|c3| dot3(cross3(*a, *b2), *c3).abs() > 1e-6)
+                })
+            });
+            assert!(rank3, "vertex {v:?} with active rows {act:?}");
+        }
+        let mut p = Program::new(3);
+        for (r, h) in &b.rows {
+            p.push_le(r, *h);
+        }
+        lp.load(&p);
+        for _ in 0..100 {
+            let d = rand_dir(&mut rng, 3);
+            assert_eq!(
+                lp.maximize(&[(0, d[0]), (1, d[1]), (2, d[2])]),
+                LpStatus::Optimal
+            );
+            let x = lp.solution();
+            let h = d[0] * x[0] + d[1] * x[1] + d[2] * x[2];
+            let v = b
+                .vertices
+                .iter()
+                .map(|v| dot3([d[0], d[1], d[2]], *v))
+                .fold(f64::NEG_INFINITY, f64::max);
+            assert!((h - v).abs() <= 1e-9 * (1.0 + h.abs()), "{h} vs {v}");
+        }
+    }
+    // Cap n·f ≤ 100 N coinciding with the torque limit of the third joint (J = I): a pyramid
+    // of μ = 0.5 capped at 100 N: the apex and (±50, ±50, 100).
+    let act = |tmin: [f64; 3], tmax: [f64; 3]| LegActuation {
+        columns: vec![[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        gravity_torque: vec![0.0; 3],
+        torque_max: tmax.to_vec(),
+        torque_min: tmin.to_vec(),
+    };
+    let mut c = Contact::flat([0.0; 3], 0.5);
+    c.max_normal_force = Some(100.0);
+    c.actuation = Some(act([-100.0; 3], [100.0; 3]));
+    let b = bounded_cone(&c, FrictionModel::PyramidOuter { edges: 4 }, true).unwrap();
+    let mut got = b.vertices.clone();
+    got.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    let want = [
+        [-50.0, -50.0, 100.0],
+        [-50.0, 50.0, 100.0],
+        [0.0, 0.0, 0.0],
+        [50.0, -50.0, 100.0],
+        [50.0, 50.0, 100.0],
+    ];
+    assert_eq!(got.len(), 5, "{got:?}");
+    for (g, w) in got.iter().zip(&want) {
+        assert!(norm3(sub3(*g, *w)) < 1e-9, "{g:?} vs {w:?}");
+    }
+    // τ = −f ∈ [5, 10]³ puts every force below the ground: empty.
+    c.actuation = Some(act([5.0; 3], [10.0; 3]));
+    let e = bounded_cone(&c, FrictionModel::PyramidOuter { edges: 4 }, true);
+    assert_eq!(e.unwrap_err(), WrenchStatus::Empty);
+    // No force polytope and no cap: unbounded.
+    let u = bounded_cone(
+        &Contact::flat([0.0; 3], 0.5),
+        FrictionModel::PyramidOuter { edges: 4 },
+        false,
+    );
+    assert_eq!(u.unwrap_err(), WrenchStatus::Unbounded);
+}
+
+/// The FWP of 2 (flat, 5-D) and 3 HyQ contacts: every reported vertex is extreme (an LP
+/// finds a direction in which it beats every other vertex by a margin), and in 200 random
+/// directions the support of the V form equals the sum of the summands' supports (so no
+/// vertex is missing).
+#[test]
+fn fwp_vertices_are_exactly_the_vertices() {
+    let st = hyq();
+    let mut rng = SplitMix64(9);
+    for k in [2, 3] {
+        let p = wrench_polytope(&st.contacts[..k], st.friction, true);
+        assert_eq!(p.status, WrenchStatus::Ok);
+        let v = &p.vertices;
+        let sc = v
+            .iter()
+            .flat_map(|w| w.iter())
+            .fold(0.0f64, |a, x| a.max(x.abs()));
+        // Clarabel (independent of the simplex that enumerated the vertices).
+        let mut lp = legfeas::lp::conic::Conic::new();
+        for (i, vi) in v.iter().enumerate() {
+            // Find d, |d_q| ≤ 1, with d·(v_i − v_j) ≥ 1e-6 |v_i − v_j| for every j ≠ i.
+            let mut prog = Program::new(6);
+            for q in 0..6 {
+                prog.lower[q] = -1.0;
+                prog.upper[q] = 1.0;
+            }
+            for (j, vj) in v.iter().enumerate() {
+                if j != i {
+                    let diff: Vec<f64> = (0..6).map(|q| (vi[q] - vj[q]) / sc).collect();
+                    let len = diff.iter().map(|x| x * x).sum::<f64>().sqrt();
+                    let row: Vec<f64> = diff.iter().map(|x| -x / len).collect();
+                    prog.push_le(&row, -1e-6);
+                }
+            }
+            lp.load(&prog);
+            assert_eq!(
+                lp.maximize(&[]),
+                LpStatus::Optimal,
+                "{k} contacts: vertex {i} is not extreme"
+            );
+        }
+        for _ in 0..200 {
+            let d = rand_dir(&mut rng, 6);
+            let hv = v
+                .iter()
+                .map(|w| dot6(&d, w))
+                .fold(f64::NEG_INFINITY, f64::max);
+            let hs: f64 = p
+                .cones
+                .iter()
+                .map(|c| {
+                    c.vertices
+                        .iter()
+                        .map(|f| dot6(&d, &lift(c.position, *f)))
+                        .fold(f64::NEG_INFINITY, f64::max)
+                })
+                .sum();
+            assert!((hv - hs).abs() <= 1e-9 * sc, "{k} contacts: {hv} vs {hs}");
+        }
+    }
+}
+
+/// The feasibility factor from the vertices and from the contacts' H forms agree on random
+/// wrenches inside and outside (3 contacts, 6-D), and both say "outside the span" for the
+/// flat 2-contact polytope when the wrench leaves its affine hull.
+#[test]
+fn factor_by_vertices_equals_direct_factor() {
+    let st = hyq();
+    let mut rng = SplitMix64(21);
+    let p = wrench_polytope(&st.contacts[..3], st.friction, true);
+    let c = vertex_mean(&p.vertices);
+    let sc = p
+        .vertices
+        .iter()
+        .flat_map(|w| w.iter())
+        .fold(0.0f64, |a, x| a.max(x.abs()));
+    let (mut inside, mut outside) = (0, 0);
+    for _ in 0..60 {
+        let d = rand_dir(&mut rng, 6);
+        let r = rng.uniform(0.0, 0.25) * sc;
+        let w: Wrench = std::array::from_fn(|k| c[k] + r * d[k]);
+        let sv = factor_from_vertices(&p.vertices, &c, &w).unwrap();
+        let sd = factor_direct(&p.cones, &c, &w).unwrap();
+        assert!((sv - sd).abs() < 1e-7 * (1.0 + sv.abs()), "{sv} vs {sd}");
+        if sv >= 0.0 {
+            inside += 1
+        } else {
+            outside += 1
+        }
+    }
+    assert!(
+        inside > 5 && outside > 5,
+        "{inside} inside, {outside} outside"
+    );
+    assert!((factor_from_vertices(&p.vertices, &c, &c).unwrap() - 1.0).abs() < 1e-9);
+    // Two contacts: 5-D. The normal of the span is orthogonal to every vertex difference.
+    let p2 = wrench_polytope(&st.contacts[..2], st.friction, true);
+    let c2 = vertex_mean(&p2.vertices);
+    let w = c2;
+    assert!(factor_direct(&p2.cones, &c2, &w).is_some());
+    // The moment about the line through both feet is zero for every pair of contact forces.
+    let (a, b) = (st.contacts[0].position, st.contacts[1].position);
+    let axis = sub3(b, a);
+    // (τ − a × F)·u = ((b − a) × f_b)·u = 0 with u = b − a: n = (a × u, u).
+    let n: Wrench = {
+        let t = cross3(a, axis);
+        [t[0], t[1], t[2], axis[0], axis[1], axis[2]]
+    };
+    let off: Wrench = std::array::from_fn(|k| c2[k] + 0.1 * sc * n[k]);
+    for v in &p2.vertices {
+        assert!(dot6(&n, v).abs() < 1e-6 * sc * norm3(axis), "not flat");
+    }
+    assert!(factor_from_vertices(&p2.vertices, &c2, &off).is_none());
+    assert!(factor_direct(&p2.cones, &c2, &off).is_none());
+}
+
+/// Thesis §4-6-1: the static gravito-inertial wrench of the robot standing in the middle of
+/// its feasible region has `s > 0`; moving the CoM out of the feasible region (computed by
+/// the projection, independently) drives `s` through 0 at the region's boundary, and loading
+/// the robot beyond its torque limits drives it through 0 where the CoM stops being feasible.
+#[test]
+fn static_factor_crosses_zero_at_the_feasible_region() {
+    let st = hyq();
+    let p = wrench_polytope(&st.contacts, st.friction, true);
+    let c = vertex_mean(&p.vertices);
+    let region = compute_region(
+        &st,
+        RegionKind::Feasible,
+        &RegionConfig::default(),
+        &mut RegionWorkspace::new(),
+    );
+    let mid = region.polygon.chebyshev().unwrap().center;
+    let w_at =
+        |m: f64, xy: Vec2| gravito_inertial(m, [xy[0], xy[1], 0.0], [0.0; 3], [0.0; 3], st.gravity);
+    let s_mid = factor_direct(&p.cones, &c, &w_at(st.mass, mid)).unwrap();
+    assert!(s_mid > 0.05, "{s_mid}");
+    for k in 0..8 {
+        let a = unit_at(std::f64::consts::TAU * k as f64 / 8.0);
+        // The region's boundary along the ray from mid.
+        let t_exit = region
+            .polygon
+            .halfplanes()
+            .iter()
+            .filter_map(|(n, b)| {
+                let na = dot2(*n, a);
+                (na > 1e-12).then(|| (b - dot2(*n, mid)) / na)
+            })
+            .fold(f64::INFINITY, f64::min);
+        let s_in = factor_direct(
+            &p.cones,
+            &c,
+            &w_at(st.mass, add2(mid, scale2(a, t_exit - 2e-3))),
+        )
+        .unwrap();
+        let s_out = factor_direct(
+            &p.cones,
+            &c,
+            &w_at(st.mass, add2(mid, scale2(a, t_exit + 2e-3))),
+        )
+        .unwrap();
+        assert!(s_in > 0.0 && s_out < 0.0, "direction {k}: {s_in} {s_out}");
+        // The vertex form says the same.
+        let sv = factor_from_vertices(
+            &p.vertices,
+            &c,
+            &w_at(st.mass, add2(mid, scale2(a, t_exit + 2e-3))),
+        )
+        .unwrap();
+        assert!(sv < 0.0);
+    }
+    // Load: heavier and heavier at the middle of the region.
+    let mut crossed = false;
+    for i in 0..12 {
+        let m = st.mass * (1.0 + 0.5 * i as f64);
+        let s = factor_direct(&p.cones, &c, &w_at(m, mid)).unwrap();
+        let mut heavy = st.clone();
+        heavy.mass = m;
+        let feasible = is_feasible(
+            &heavy,
+            RegionKind::Feasible,
+            mid,
+            &RegionConfig::default(),
+            &mut RegionWorkspace::new(),
+        )
+        .unwrap();
+        assert_eq!(s >= 0.0, feasible, "mass {m}: s = {s}");
+        crossed |= s < 0.0;
+    }
+    assert!(crossed, "the load never exceeded the torque limits");
+}
+
+/// With torque limits → ∞ the FWP (friction ∩ force polytope ∩ normal-force cap) becomes the
+/// capped CWC, and its factor the CWC margin.
+#[test]
+fn fwp_factor_tends_to_the_cwc_margin() {
+    let mut st = hyq();
+    for c in &mut st.contacts {
+        c.max_normal_force = Some(600.0);
+    }
+    let cwc = wrench_polytope(&st.contacts[..3], st.friction, false);
+    let cc = vertex_mean(&cwc.vertices);
+    let w = gravito_inertial(
+        st.mass * 0.6,
+        [0.05, 0.02, 0.0],
+        [0.3, 0.0, 0.0],
+        [0.0; 3],
+        st.gravity,
+    );
+    let s_cwc = factor_from_vertices(&cwc.vertices, &cc, &w).unwrap();
+    let mut prev_gap = f64::INFINITY;
+    for scale in [1.0, 10.0, 1000.0] {
+        let mut strong = st.clone();
+        for c in &mut strong.contacts {
+            let a = c.actuation.as_mut().unwrap();
+            a.torque_max.iter_mut().for_each(|t| *t *= scale);
+            a.torque_min.iter_mut().for_each(|t| *t *= scale);
+        }
+        let f = wrench_polytope(&strong.contacts[..3], strong.friction, true);
+        let cf = vertex_mean(&f.vertices);
+        let s = factor_from_vertices(&f.vertices, &cf, &w).unwrap();
+        let gap = (s - s_cwc).abs();
+        assert!(gap <= prev_gap + 1e-12, "scale {scale}: {s} vs CWC {s_cwc}");
+        prev_gap = gap;
+    }
+    assert!(prev_gap < 1e-9, "{prev_gap}");
+}
