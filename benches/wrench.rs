@@ -19,11 +19,17 @@ fn benches(c: &mut Criterion) {
     g.sample_size(20).measurement_time(Duration::from_secs(6));
     for k in [3, 4] {
         g.bench_function(format!("hyq_fwp_vertices_{k}_contacts"), |b| {
-            b.iter(|| wrench_polytope(black_box(&st.contacts[..k]), st.friction, true))
+            b.iter(|| {
+                wrench_polytope(
+                    black_box(&st.contacts[..k]),
+                    st.friction,
+                    WrenchSet::Feasible,
+                )
+            })
         });
     }
     for k in [3, 4] {
-        let poly = wrench_polytope(&st.contacts[..k], st.friction, true);
+        let poly = wrench_polytope(&st.contacts[..k], st.friction, WrenchSet::Feasible);
         let centre = vertex_mean(&poly.vertices);
         let w = gravito_inertial(
             st.mass,

@@ -24,7 +24,7 @@ use crate::robot::kinematics::{limb_kinematics, whole_body_com, IkOutcome, IkSta
 use crate::robot::stance::{build_stance, ModelStance, ModelStanceSpec, StanceOutcome};
 use crate::robot::RobotModel;
 use crate::wrench::{
-    factor_from_vertices, vertex_mean, wrench_polytope, Centre, Wrench, WrenchPolytope,
+    factor_from_vertices, vertex_mean, wrench_polytope, Centre, Wrench, WrenchPolytope, WrenchSet,
     WrenchStatus,
 };
 use nalgebra::Vector3;
@@ -223,7 +223,7 @@ pub fn solve(problem: &Problem, ws: &mut Workspace) -> Solution {
             ),
         },
         Problem::Fwp(p) => {
-            let fwp = wrench_polytope(&p.contacts, p.friction, true);
+            let fwp = wrench_polytope(&p.contacts, p.friction, WrenchSet::Feasible);
             // The CWC bounded like the FWP: each contact's normal force capped at its own cap,
             // else at the largest normal force of its FWP summand.
             let capped: Vec<Contact> = p
@@ -244,7 +244,7 @@ pub fn solve(problem: &Problem, ws: &mut Workspace) -> Solution {
                 })
                 .collect();
             let cwc = if fwp.status == WrenchStatus::Ok {
-                wrench_polytope(&capped, p.friction, false)
+                wrench_polytope(&capped, p.friction, WrenchSet::Contact)
             } else {
                 fwp.clone()
             };

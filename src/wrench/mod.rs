@@ -31,8 +31,10 @@
 //!   take the centre `c` as a parameter ([`Centre`]); `None` when `w` is outside the
 //!   polytope's affine span (a flat polytope).
 //!
-//! The Contact Wrench Cone bounded by the normal-force caps (the CWC margin of §4-6-2) is the
-//! same construction without the force polytopes.
+//! The same construction gives the Actuation Wrench Polytope (force polytopes without friction,
+//! Eq. 4-18 … 4-20) and the Contact Wrench Cone bounded by the normal-force caps (friction
+//! without force polytopes; the CWC margin of §4-6-2) — [`WrenchSet`]; [`cwc_generators`]
+//! gives the CWC's generators (Eq. 4-21, 4-22).
 
 use crate::feasibility::contact::pyramid_rows;
 use crate::feasibility::{Contact, ContactKind, FrictionModel};
@@ -72,11 +74,32 @@ pub struct BoundedCone {
     pub vertices: Vec<Vec3>,
 }
 
-/// The rows of a contact's set: friction (unilateral contacts), the normal-force cap, and the
-/// leg's force polytope when `actuation` (and the contact has actuation data).
-pub fn contact_rows(c: &Contact, friction: FrictionModel, actuation: bool) -> Vec<(Vec3, f64)> {
+/// Which wrench set: each contact's set is lifted to R⁶ and the sets are summed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum WrenchSet {
+    /// The Feasible Wrench Polytope: friction cone ∩ force polytope (∩ cap), Eq. 4-27.
+    Feasible,
+    /// The Actuation Wrench Polytope: force polytopes (∩ cap) only, Eq. 4-18 … 4-20.
+    Actuation,
+    /// The Contact Wrench Cone bounded by the normal-force caps, Eq. 4-21 with a cap.
+    Contact,
+}
+
+impl WrenchSet {
+    fn friction(self) -> bool {
+        self != WrenchSet::Actuation
+    }
+    fn actuation(self) -> bool {
+        self != WrenchSet::Contact
+    }
+}
+
+/// The rows of a contact's set: friction (unilateral contacts, unless `set` is the AWP), the
+/// normal-force cap, and the leg's force polytope (unless `set` is the CWC).
+pub fn contact_rows(c: &Contact, friction: FrictionModel, set: WrenchSet) -> Vec<(Vec3, f64)> {
     let mut rows = Vec::new();
-    if c.kind == ContactKind::Unilateral {
+    let actuation = set.actuation();
+    if c.kind == ContactKind::Unilateral && set.friction() {
         for r in pyramid_rows(c.normal, c.mu, friction) {
             rows.push((r, 0.0));
         }
@@ -155,13 +178,13 @@ fn is_bounded(rows: &[(Vec3, f64)], lp: &mut Simplex) -> bool {
     true
 }
 
-/// The bounded cone of a contact (with its leg's force polytope when `actuation`).
+/// The bounded set of a contact for `set` (for the FWP: the bounded cone `B_i`).
 pub fn bounded_cone(
     c: &Contact,
     friction: FrictionModel,
-    actuation: bool,
+    set: WrenchSet,
 ) -> Result<BoundedCone, WrenchStatus> {
-    let rows = contact_rows(c, friction, actuation);
+    let rows = contact_rows(c, friction, set);
     let mut lp = Simplex::new();
     if !is_bounded(&rows, &mut lp) {
         return Err(WrenchStatus::Unbounded);
@@ -407,16 +430,15 @@ pub struct WrenchPolytope {
     pub vertices: Vec<Wrench>,
 }
 
-/// The FWP (`actuation = true`: friction ∩ force polytopes) or the capped CWC
-/// (`actuation = false`) of `contacts`.
+/// The wrench polytope `set` of `contacts`: the FWP, the AWP or the capped CWC.
 pub fn wrench_polytope(
     contacts: &[Contact],
     friction: FrictionModel,
-    actuation: bool,
+    set: WrenchSet,
 ) -> WrenchPolytope {
     let mut cones = Vec::with_capacity(contacts.len());
     for c in contacts {
-        match bounded_cone(c, friction, actuation) {
+        match bounded_cone(c, friction, set) {
             Ok(b) => cones.push(b),
             Err(status) => {
                 return WrenchPolytope {
@@ -439,4 +461,38 @@ pub fn wrench_polytope(
             vertices: Vec::new(),
         },
     }
+}
+
+/// The generators of the Contact Wrench Cone (Eq. 4-21, 4-22): the lifted unit edges of each
+/// unilateral contact's friction pyramid (the intersections of adjacent faces), and `±e_x,
+/// ±e_y, ±e_z` lifted for a bilateral contact.
+pub fn cwc_generators(contacts: &[Contact], friction: FrictionModel) -> Vec<Wrench> {
+    let mut out = Vec::new();
+    for c in contacts {
+        if c.kind == ContactKind::Bilateral {
+            for k in 0..3 {
+                for s in [1.0, -1.0] {
+                    let mut e = [0.0; 3];
+                    e[k] = s;
+                    out.push(lift(c.position, e));
+                }
+            }
+            continue;
+        }
+        let rows = pyramid_rows(c.normal, c.mu, friction);
+        let m = rows.len();
+        for k in 0..m {
+            let e = cross3(rows[k], rows[(k + 1) % m]);
+            let e = if dot3(e, c.normal) < 0.0 {
+                scale3(e, -1.0)
+            } else {
+                e
+            };
+            let n = norm3(e);
+            if n > 1e-12 {
+                out.push(lift(c.position, scale3(e, 1.0 / n)));
+            }
+        }
+    }
+    out
 }

@@ -39,7 +39,7 @@ fn bounded_cones_are_exact() {
     let mut rng = SplitMix64(3);
     let mut lp = Simplex::new();
     for c in &st.contacts {
-        let b = bounded_cone(c, st.friction, true).unwrap();
+        let b = bounded_cone(c, st.friction, WrenchSet::Feasible).unwrap();
         for v in &b.vertices {
             let act: Vec<Vec3> = b
                 .rows
@@ -94,7 +94,12 @@ fn bounded_cones_are_exact() {
     let mut c = Contact::flat([0.0; 3], 0.5);
     c.max_normal_force = Some(100.0);
     c.actuation = Some(act([-100.0; 3], [100.0; 3]));
-    let b = bounded_cone(&c, FrictionModel::PyramidOuter { edges: 4 }, true).unwrap();
+    let b = bounded_cone(
+        &c,
+        FrictionModel::PyramidOuter { edges: 4 },
+        WrenchSet::Feasible,
+    )
+    .unwrap();
     let mut got = b.vertices.clone();
     got.sort_by(|a, b| a.partial_cmp(b).unwrap());
     let want = [
@@ -110,13 +115,17 @@ fn bounded_cones_are_exact() {
     }
     // τ = −f ∈ [5, 10]³ puts every force below the ground: empty.
     c.actuation = Some(act([5.0; 3], [10.0; 3]));
-    let e = bounded_cone(&c, FrictionModel::PyramidOuter { edges: 4 }, true);
+    let e = bounded_cone(
+        &c,
+        FrictionModel::PyramidOuter { edges: 4 },
+        WrenchSet::Feasible,
+    );
     assert_eq!(e.unwrap_err(), WrenchStatus::Empty);
     // No force polytope and no cap: unbounded.
     let u = bounded_cone(
         &Contact::flat([0.0; 3], 0.5),
         FrictionModel::PyramidOuter { edges: 4 },
-        false,
+        WrenchSet::Feasible,
     );
     assert_eq!(u.unwrap_err(), WrenchStatus::Unbounded);
 }
@@ -130,7 +139,7 @@ fn fwp_vertices_are_exactly_the_vertices() {
     let st = hyq();
     let mut rng = SplitMix64(9);
     for k in [2, 3] {
-        let p = wrench_polytope(&st.contacts[..k], st.friction, true);
+        let p = wrench_polytope(&st.contacts[..k], st.friction, WrenchSet::Feasible);
         assert_eq!(p.status, WrenchStatus::Ok);
         let v = &p.vertices;
         let sc = v
@@ -189,7 +198,7 @@ fn fwp_vertices_are_exactly_the_vertices() {
 fn factor_by_vertices_equals_direct_factor() {
     let st = hyq();
     let mut rng = SplitMix64(21);
-    let p = wrench_polytope(&st.contacts[..3], st.friction, true);
+    let p = wrench_polytope(&st.contacts[..3], st.friction, WrenchSet::Feasible);
     let c = vertex_mean(&p.vertices);
     let sc = p
         .vertices
@@ -216,7 +225,7 @@ fn factor_by_vertices_equals_direct_factor() {
     );
     assert!((factor_from_vertices(&p.vertices, &c, &c).unwrap() - 1.0).abs() < 1e-9);
     // Two contacts: 5-D. The normal of the span is orthogonal to every vertex difference.
-    let p2 = wrench_polytope(&st.contacts[..2], st.friction, true);
+    let p2 = wrench_polytope(&st.contacts[..2], st.friction, WrenchSet::Feasible);
     let c2 = vertex_mean(&p2.vertices);
     let w = c2;
     assert!(factor_direct(&p2.cones, &c2, &w).is_some());
@@ -243,7 +252,7 @@ fn factor_by_vertices_equals_direct_factor() {
 #[test]
 fn static_factor_crosses_zero_at_the_feasible_region() {
     let st = hyq();
-    let p = wrench_polytope(&st.contacts, st.friction, true);
+    let p = wrench_polytope(&st.contacts, st.friction, WrenchSet::Feasible);
     let c = vertex_mean(&p.vertices);
     let region = compute_region(
         &st,
@@ -319,7 +328,7 @@ fn fwp_factor_tends_to_the_cwc_margin() {
     for c in &mut st.contacts {
         c.max_normal_force = Some(600.0);
     }
-    let cwc = wrench_polytope(&st.contacts[..3], st.friction, false);
+    let cwc = wrench_polytope(&st.contacts[..3], st.friction, WrenchSet::Contact);
     let cc = vertex_mean(&cwc.vertices);
     let w = gravito_inertial(
         st.mass * 0.6,
@@ -337,7 +346,7 @@ fn fwp_factor_tends_to_the_cwc_margin() {
             a.torque_max.iter_mut().for_each(|t| *t *= scale);
             a.torque_min.iter_mut().for_each(|t| *t *= scale);
         }
-        let f = wrench_polytope(&strong.contacts[..3], strong.friction, true);
+        let f = wrench_polytope(&strong.contacts[..3], strong.friction, WrenchSet::Feasible);
         let cf = vertex_mean(&f.vertices);
         let s = factor_from_vertices(&f.vertices, &cf, &w).unwrap();
         let gap = (s - s_cwc).abs();
@@ -345,4 +354,51 @@ fn fwp_factor_tends_to_the_cwc_margin() {
         prev_gap = gap;
     }
     assert!(prev_gap < 1e-9, "{prev_gap}");
+}
+
+/// The AWP's summands are the legs' force polytopes, whose vertices for a square Jacobian are
+/// `J⁻ᵀ(g − τ)` at the torque box corners (Eq. 4-17, computed independently by
+/// `LegActuation::vertices`); every FWP vertex lies in the AWP (FWP ⊆ AWP); the CWC
+/// generators are the pyramid edges (two faces active each) and every other vertex of a
+/// capped cone lies on one of them.
+#[test]
+fn awp_summands_and_cwc_generators() {
+    let st = hyq();
+    let awp = wrench_polytope(&st.contacts[..3], st.friction, WrenchSet::Actuation);
+    assert_eq!(awp.status, WrenchStatus::Ok);
+    for (c, b) in st.contacts.iter().zip(&awp.cones) {
+        let want = c.actuation.as_ref().unwrap().vertices().unwrap();
+        assert_eq!(b.vertices.len(), want.len());
+        for w in &want {
+            assert!(b
+                .vertices
+                .iter()
+                .any(|v| norm3(sub3(*v, *w)) < 1e-6 * (1.0 + norm3(*w))));
+        }
+    }
+    let fwp = wrench_polytope(&st.contacts[..3], st.friction, WrenchSet::Feasible);
+    let ca = vertex_mean(&awp.vertices);
+    for v in &fwp.vertices {
+        let s = factor_direct(&awp.cones, &ca, v).unwrap();
+        assert!(s >= -1e-9, "an FWP vertex outside the AWP: s = {s}");
+    }
+    let gens = cwc_generators(&st.contacts[..3], st.friction);
+    assert_eq!(gens.len(), 12);
+    let mut capped = st.contacts[0].clone();
+    capped.max_normal_force = Some(500.0);
+    let cone = bounded_cone(&capped, st.friction, WrenchSet::Contact).unwrap();
+    let rows = legfeas::feasibility::contact::pyramid_rows(capped.normal, capped.mu, st.friction);
+    for g in &gens[..4] {
+        let e = [g[0], g[1], g[2]];
+        let active = rows.iter().filter(|r| dot3(**r, e).abs() < 1e-12).count();
+        assert!(rows.iter().all(|r| dot3(*r, e) <= 1e-12));
+        assert_eq!(active, 2);
+        let t = cross3(capped.position, e);
+        assert!((g[3] - t[0]).abs() + (g[4] - t[1]).abs() + (g[5] - t[2]).abs() < 1e-12);
+    }
+    for v in cone.vertices.iter().filter(|v| norm3(**v) > 1e-9) {
+        assert!(gens[..4]
+            .iter()
+            .any(|g| norm3(cross3([g[0], g[1], g[2]], *v)) < 1e-9 * norm3(*v)));
+    }
 }
