@@ -24,8 +24,8 @@ use crate::robot::kinematics::{limb_kinematics, whole_body_com, IkOutcome, IkSta
 use crate::robot::stance::{build_stance, ModelStance, ModelStanceSpec, StanceOutcome};
 use crate::robot::RobotModel;
 use crate::wrench::{
-    factor_from_vertices, vertex_mean, wrench_polytope, Centre, Wrench, WrenchPolytope, WrenchSet,
-    WrenchStatus,
+    chebyshev_centre, factor_from_vertices, polytope_face_form, vertex_mean, wrench_polytope,
+    Centre, FaceForm, Wrench, WrenchPolytope, WrenchSet, WrenchStatus,
 };
 use nalgebra::Vector3;
 use serde_json::{json, Value};
@@ -65,6 +65,9 @@ pub enum Problem {
     Fwp(FwpProblem),
 }
 
+/// The double description of a face form gives up beyond this many rays (`null` face form).
+pub const MAX_DD_RAYS: usize = 2_000_000;
+
 /// A wrench-polytope problem (SPEC §4.4): raw contacts (with actuation, or a normal-force
 /// cap), gravito-inertial wrenches to rate, and the centre of the feasibility factor.
 #[derive(Clone, Debug, PartialEq)]
@@ -74,6 +77,8 @@ pub struct FwpProblem {
     pub wrenches: Vec<Wrench>,
     pub centre: Centre,
     pub with_vertices: bool,
+    /// Also compute and report the face forms (FWP and CWC, by double description).
+    pub with_face_form: bool,
 }
 
 /// A global region or a volume (SPEC §4.6): the model-based problem whose trunk pose is the
@@ -159,6 +164,11 @@ pub enum Solution {
         cwc: WrenchPolytope,
         factors: Vec<Option<f64>>,
         cwc_factors: Vec<Option<f64>>,
+        /// The centres used (FWP, CWC); `None` when the polytope failed.
+        centres: [Option<Wrench>; 2],
+        /// With `with_face_form` (or a Chebyshev centre): FWP and CWC face forms; `None`
+        /// where the double description gave up.
+        face_forms: [Option<FaceForm>; 2],
     },
 }
 
@@ -248,24 +258,41 @@ pub fn solve(problem: &Problem, ws: &mut Workspace) -> Solution {
             } else {
                 fwp.clone()
             };
-            let rate = |poly: &WrenchPolytope| -> Vec<Option<f64>> {
+            let need_h = p.with_face_form || p.centre == Centre::Chebyshev;
+            let face = |poly: &WrenchPolytope| {
+                (need_h && poly.status == WrenchStatus::Ok)
+                    .then(|| polytope_face_form(&poly.vertices, MAX_DD_RAYS))
+                    .flatten()
+            };
+            let face_forms = [face(&fwp), face(&cwc)];
+            let centre = |poly: &WrenchPolytope, h: &Option<FaceForm>| -> Option<Wrench> {
                 if poly.status != WrenchStatus::Ok {
-                    return vec![None; p.wrenches.len()];
+                    return None;
                 }
-                let c = match p.centre {
-                    Centre::VertexMean => vertex_mean(&poly.vertices),
-                };
-                p.wrenches
-                    .iter()
-                    .map(|w| factor_from_vertices(&poly.vertices, &c, w))
-                    .collect()
+                match p.centre {
+                    Centre::VertexMean => Some(vertex_mean(&poly.vertices)),
+                    Centre::Chebyshev => h.as_ref().and_then(chebyshev_centre),
+                }
+            };
+            let centres = [centre(&fwp, &face_forms[0]), centre(&cwc, &face_forms[1])];
+            let rate = |poly: &WrenchPolytope, c: &Option<Wrench>| -> Vec<Option<f64>> {
+                match c {
+                    Some(c) => p
+                        .wrenches
+                        .iter()
+                        .map(|w| factor_from_vertices(&poly.vertices, c, w))
+                        .collect(),
+                    None => vec![None; p.wrenches.len()],
+                }
             };
             Solution::Fwp {
-                factors: rate(&fwp),
-                cwc_factors: rate(&cwc),
+                factors: rate(&fwp, &centres[0]),
+                cwc_factors: rate(&cwc, &centres[1]),
                 problem: p.clone(),
                 fwp,
                 cwc,
+                centres,
+                face_forms,
             }
         }
         Problem::LimitCycle(p) => Solution::LimitCycle {
@@ -492,19 +519,35 @@ pub fn to_json(solution: &Solution) -> Value {
             cwc,
             factors,
             cwc_factors,
+            centres,
+            face_forms,
         } => {
             let mut v = json!({
                 "kind": "fwp",
                 "status": fwp.status.name(),
                 "n_vertices": fwp.vertices.len(),
                 "cwc_n_vertices": cwc.vertices.len(),
-                "centre": "vertex_mean",
+                "contact_vertices": fwp.cones.iter().map(|c| c.vertices.len()).collect::<Vec<_>>(),
+                "centre": match problem.centre { Centre::VertexMean => "vertex_mean", Centre::Chebyshev => "chebyshev" },
+                "centre_wrench": centres[0],
+                "cwc_centre_wrench": centres[1],
                 "factors": factors,
                 "cwc_factors": cwc_factors,
-                "contact_vertices": fwp.cones.iter().map(|c| c.vertices.len()).collect::<Vec<_>>(),
             });
             if problem.with_vertices {
                 v["vertices"] = json!(fwp.vertices);
+            }
+            if problem.with_face_form {
+                let ff = |h: &Option<FaceForm>| {
+                    h.as_ref().map(|h| {
+                        json!({
+                            "inequalities": h.inequalities.iter().map(|(a, b)| json!({"a": a, "b": b})).collect::<Vec<_>>(),
+                            "equalities": h.equalities.iter().map(|(a, b)| json!({"a": a, "b": b})).collect::<Vec<_>>(),
+                        })
+                    })
+                };
+                v["face_form"] = json!(ff(&face_forms[0]));
+                v["cwc_face_form"] = json!(ff(&face_forms[1]));
             }
             v
         }

@@ -55,6 +55,7 @@ struct FwpSpec {
     wrenches: Vec<[f64; 6]>,
     centre: Option<String>,
     with_vertices: Option<bool>,
+    with_face_form: Option<bool>,
 }
 
 #[derive(Deserialize)]
@@ -1098,16 +1099,11 @@ fn resolve_fwp(s: FwpSpec) -> Result<FwpProblem, InputError> {
     }
     let centre = match s.centre.as_deref() {
         None | Some("vertex_mean") => Centre::VertexMean,
-        Some("chebyshev") => {
-            return Err(InputError::new(
-                "centre",
-                "\"chebyshev\" is not implemented in this version; use \"vertex_mean\"",
-            ))
-        }
+        Some("chebyshev") => Centre::Chebyshev,
         Some(other) => {
             return Err(InputError::new(
                 "centre",
-                format!("unknown centre \"{other}\"; use \"vertex_mean\""),
+                format!("unknown centre \"{other}\"; use \"vertex_mean\" or \"chebyshev\""),
             ))
         }
     };
@@ -1117,6 +1113,7 @@ fn resolve_fwp(s: FwpSpec) -> Result<FwpProblem, InputError> {
         wrenches: s.wrenches,
         centre,
         with_vertices: s.with_vertices.unwrap_or(false),
+        with_face_form: s.with_face_form.unwrap_or(false),
     })
 }
 

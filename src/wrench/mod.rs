@@ -36,6 +36,8 @@
 //! without force polytopes; the CWC margin of §4-6-2) — [`WrenchSet`]; [`cwc_generators`]
 //! gives the CWC's generators (Eq. 4-21, 4-22).
 
+pub mod dd;
+
 use crate::feasibility::contact::pyramid_rows;
 use crate::feasibility::{Contact, ContactKind, FrictionModel};
 use crate::lp::simplex::Simplex;
@@ -312,6 +314,9 @@ pub enum Centre {
     /// The mean of the exact vertex set (the thesis's centroid, §4-4-2).
     #[default]
     VertexMean,
+    /// The Chebyshev centre (largest inscribed ball, within the affine hull) of the face
+    /// form ([`chebyshev_centre`]).
+    Chebyshev,
 }
 
 pub fn vertex_mean(v: &[Wrench]) -> Wrench {
@@ -495,4 +500,165 @@ pub fn cwc_generators(contacts: &[Contact], friction: FrictionModel) -> Vec<Wren
         }
     }
     out
+}
+
+/// A face form `{w | a_k · w ≤ b_k, e_j · w = f_j}`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FaceForm {
+    pub inequalities: Vec<(Wrench, f64)>,
+    pub equalities: Vec<(Wrench, f64)>,
+}
+
+impl FaceForm {
+    /// Largest violation at `w` (≤ 0 inside), rows being unit vectors.
+    pub fn violation(&self, w: &Wrench) -> f64 {
+        let d = |a: &Wrench| a.iter().zip(w).map(|(x, y)| x * y).sum::<f64>();
+        self.inequalities
+            .iter()
+            .map(|(a, b)| d(a) - b)
+            .chain(self.equalities.iter().map(|(a, b)| (d(a) - b).abs()))
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+}
+
+fn unit6(v: &[f64]) -> (Wrench, f64) {
+    let n = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    (std::array::from_fn(|k| v[k] / n), n)
+}
+
+/// The face form of the Contact Wrench Cone `cone(G)` (Eq. 4-21's H form): its facet normals
+/// are the extreme rays of the polar cone `{u | u · g ≤ 0}` (double description), its
+/// equalities the polar's lineality (when the CWC is not full-dimensional).
+pub fn cwc_face_form(generators: &[Wrench]) -> Option<FaceForm> {
+    let rows: Vec<Vec<f64>> = generators.iter().map(|g| g.to_vec()).collect();
+    let r = dd::extreme_rays(6, &rows, 1e-10, 100_000)?;
+    Some(FaceForm {
+        inequalities: r.rays.iter().map(|u| (unit6(u).0, 0.0)).collect(),
+        equalities: r.lineality.iter().map(|l| (unit6(l).0, 0.0)).collect(),
+    })
+}
+
+/// The face form of `conv(V)` (V the exact vertices): in the affine hull (an orthonormal
+/// basis of the vertex differences), the facets are the vertices of the polar about the
+/// vertex mean, the extreme rays of the homogenised cone `{(z, t) | z · (v − c) ≤ t}`; the
+/// hull's normal space gives the equalities. `None` when the double description exceeds
+/// `max_rays` intermediate rays.
+pub fn polytope_face_form(v: &[Wrench], max_rays: usize) -> Option<FaceForm> {
+    let c = vertex_mean(v);
+    let sc = wrench_scale(v);
+    let x: Vec<Wrench> = v
+        .iter()
+        .map(|w| std::array::from_fn(|k| (w[k] - c[k]) / sc))
+        .collect();
+    // Orthonormal basis of span(x) by Gram–Schmidt on the vertices (largest residual first).
+    let mut basis: Vec<Wrench> = Vec::new();
+    loop {
+        let resid = |w: &Wrench| -> Wrench {
+            let mut r = *w;
+            for b in &basis {
+                let f: f64 = r.iter().zip(b).map(|(p, q)| p * q).sum();
+                for k in 0..6 {
+                    r[k] -= f * b[k];
+                }
+            }
+            r
+        };
+        let best = x.iter().map(resid).max_by(|a, b| {
+            let na: f64 = a.iter().map(|t| t * t).sum();
+            let nb: f64 = b.iter().map(|t| t * t).sum();
+            na.total_cmp(&nb)
+        });
+        let Some(r) = best else { break };
+        let (u, n) = unit6(&r);
+        if n < 1e-9 || basis.len() == 6 {
+            break;
+        }
+        basis.push(u);
+    }
+    let k = basis.len();
+    let coords = |w: &Wrench| -> Vec<f64> {
+        basis
+            .iter()
+            .map(|b| b.iter().zip(w).map(|(p, q)| p * q).sum())
+            .collect()
+    };
+    let rows: Vec<Vec<f64>> = x
+        .iter()
+        .map(|w| {
+            let mut r = coords(w);
+            r.push(-1.0);
+            r
+        })
+        .chain(std::iter::once({
+            let mut r = vec![0.0; k + 1];
+            r[k] = -1.0;
+            r
+        }))
+        .collect();
+    let r = dd::extreme_rays(k + 1, &rows, 1e-10, max_rays)?;
+    let mut inequalities = Vec::new();
+    for ray in &r.rays {
+        let t = ray[k];
+        if t <= 1e-12 {
+            continue;
+        }
+        // z · B (w − c)/sc ≤ 1  ⇔  (Bᵀ z) · w ≤ sc + (Bᵀ z) · c.
+        let a: Wrench = std::array::from_fn(|q| (0..k).map(|i| ray[i] / t * basis[i][q]).sum());
+        let (u, n) = unit6(&a);
+        let b = (sc + a.iter().zip(&c).map(|(p, q)| p * q).sum::<f64>()) / n;
+        inequalities.push((u, b));
+    }
+    // Equalities: the complement of the span.
+    let mut equalities = Vec::new();
+    let mut full = basis.clone();
+    for e in 0..6 {
+        let mut r = [0.0; 6];
+        r[e] = 1.0;
+        for b in &full {
+            let f: f64 = r.iter().zip(b).map(|(p, q)| p * q).sum();
+            for q in 0..6 {
+                r[q] -= f * b[q];
+            }
+        }
+        let (u, n) = unit6(&r);
+        if n > 1e-6 {
+            full.push(u);
+            equalities.push((u, u.iter().zip(&c).map(|(p, q)| p * q).sum()));
+        }
+    }
+    Some(FaceForm {
+        inequalities,
+        equalities,
+    })
+}
+
+/// The Chebyshev centre of a polytope in face form: the centre of the largest ball (within
+/// the affine hull) inside it, by LP.
+pub fn chebyshev_centre(h: &FaceForm) -> Option<Wrench> {
+    let sc = h
+        .inequalities
+        .iter()
+        .map(|(_, b)| b.abs())
+        .fold(1e-12, f64::max);
+    let mut p = Program::new(7);
+    p.lower[6] = 0.0;
+    for (a, b) in &h.inequalities {
+        let mut row = a.to_vec();
+        row.push(1.0);
+        p.push_le(&row, b / sc);
+    }
+    for (a, b) in &h.equalities {
+        let mut row = a.to_vec();
+        row.push(0.0);
+        p.push_eq(&row, b / sc);
+    }
+    let mut lp = Simplex::new();
+    lp.load(&p);
+    match lp.maximize(&[(6, 1.0)]) {
+        LpStatus::Optimal => {
+            let x = lp.solution();
+            Some(std::array::from_fn(|k| x[k] * sc))
+        }
+        _ => None,
+    }
 }

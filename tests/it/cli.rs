@@ -368,12 +368,30 @@ fn fwp_problems() {
         "{f:?}"
     );
     assert!(v.get("vertices").is_none());
+    // The Chebyshev centre (from the face form) rates the same wrenches with the same signs.
+    let cheb = std::fs::read_to_string(repo().join("jobs/hyq_fwp.json"))
+        .unwrap()
+        .replace("\"vertex_mean\"", "\"chebyshev\"");
+    let (code, out, err) =
+        run_text(&cheb.replace("\"centre\"", "\"with_face_form\": true, \"centre\""));
+    assert_eq!(code, 0, "{err}");
+    let c: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(c["centre"], "chebyshev");
+    let fc: Vec<f64> = c["factors"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    for (a, b) in f.iter().zip(&fc) {
+        assert_eq!(a.signum(), b.signum(), "{f:?} {fc:?}");
+    }
+    assert!(!c["face_form"]["inequalities"]
+        .as_array()
+        .unwrap()
+        .is_empty());
     let good = std::fs::read_to_string(repo().join("jobs/hyq_fwp.json")).unwrap();
     for (text, needle) in [
-        (
-            good.replace("\"vertex_mean\"", "\"chebyshev\""),
-            "not implemented",
-        ),
         (
             good.replace("\"vertex_mean\"", "\"middle\""),
             "unknown centre",

@@ -402,3 +402,112 @@ fn awp_summands_and_cwc_generators() {
             .any(|g| norm3(cross3([g[0], g[1], g[2]], *v)) < 1e-9 * norm3(*v)));
     }
 }
+
+/// Face forms by double description. The CWC's: every generator satisfies every face, each
+/// face is tight on at least five generators, and membership by the faces equals membership
+/// by an LP over the generators on random wrenches. The FWP's (2 and 3 contacts): every
+/// vertex satisfies every facet, each facet is tight on at least `dim` vertices, and the
+/// facets agree with the sign of the feasibility factor on random wrenches; the Chebyshev
+/// centre is inside with `s > 0`.
+#[test]
+fn face_forms_by_double_description() {
+    let st = hyq();
+    let gens = cwc_generators(&st.contacts[..3], st.friction);
+    let h = cwc_face_form(&gens).unwrap();
+    assert!(h.equalities.is_empty() && h.inequalities.len() >= 6);
+    let sg = gens
+        .iter()
+        .flat_map(|g| g.iter())
+        .fold(0.0f64, |a, x| a.max(x.abs()));
+    for (a, _) in &h.inequalities {
+        let tight = gens.iter().filter(|g| dot6(a, g).abs() < 1e-9 * sg).count();
+        assert!(tight >= 5, "a face tight on {tight} generators");
+        assert!(gens.iter().all(|g| dot6(a, g) <= 1e-9 * sg));
+    }
+    let mut rng = SplitMix64(17);
+    let mut lp = Simplex::new();
+    let (mut ins, mut outs) = (0, 0);
+    for _ in 0..200 {
+        // A conic combination of the generators, pushed a random amount in a random direction.
+        let mut w = [0.0; 6];
+        for g in &gens {
+            let l = rng.uniform(0.0, 1.0);
+            for k in 0..6 {
+                w[k] += l * g[k];
+            }
+        }
+        let d = rand_dir(&mut rng, 6);
+        let e = rng.uniform(0.0, 0.6) * w.iter().map(|x| x * x).sum::<f64>().sqrt();
+        for k in 0..6 {
+            w[k] += e * d[k];
+        }
+        // LP: w = Σ λ_j g_j, λ ≥ 0.
+        let mut p = Program::new(gens.len());
+        p.lower.iter_mut().for_each(|l| *l = 0.0);
+        for k in 0..6 {
+            let row: Vec<f64> = gens.iter().map(|g| g[k]).collect();
+            p.push_eq(&row, w[k]);
+        }
+        lp.load(&p);
+        let by_lp = lp.maximize(&[]) == LpStatus::Optimal;
+        let by_faces = h.violation(&w) <= 1e-9;
+        assert_eq!(by_lp, by_faces, "{w:?}");
+        if by_lp {
+            ins += 1
+        } else {
+            outs += 1
+        }
+    }
+    assert!(ins > 10 && outs > 10, "{ins} {outs}");
+    for k in [2, 3] {
+        let p = wrench_polytope(&st.contacts[..k], st.friction, WrenchSet::Feasible);
+        let f = polytope_face_form(&p.vertices, 1_000_000).unwrap();
+        let dim = 6 - f.equalities.len();
+        assert_eq!(dim, if k == 2 { 5 } else { 6 });
+        let sc = p
+            .vertices
+            .iter()
+            .flat_map(|w| w.iter())
+            .fold(0.0f64, |a, x| a.max(x.abs()));
+        for (a, b) in &f.inequalities {
+            let tight = p
+                .vertices
+                .iter()
+                .filter(|v| (dot6(a, v) - b).abs() < 1e-7 * sc)
+                .count();
+            assert!(
+                tight >= dim,
+                "{k} contacts: a facet tight on {tight} vertices"
+            );
+        }
+        for v in &p.vertices {
+            assert!(f.violation(v) <= 1e-7 * sc);
+        }
+        let c = vertex_mean(&p.vertices);
+        for _ in 0..100 {
+            let d = rand_dir(&mut rng, 6);
+            let r = rng.uniform(0.0, 0.3) * sc;
+            let mut w: Wrench = std::array::from_fn(|q| c[q] + r * d[q]);
+            // Back into the affine hull for the flat case.
+            for (e, b) in &f.equalities {
+                let off = dot6(e, &w) - b;
+                for q in 0..6 {
+                    w[q] -= off * e[q];
+                }
+            }
+            let s = factor_direct(&p.cones, &c, &w).unwrap();
+            if s.abs() > 1e-6 {
+                assert_eq!(
+                    s > 0.0,
+                    f.violation(&w) <= 1e-9 * sc,
+                    "{k} contacts: s = {s}"
+                );
+            }
+        }
+        let cc = chebyshev_centre(&f).unwrap();
+        assert!(f.inequalities.iter().all(|(a, b)| dot6(a, &cc) < *b));
+        assert!(f.violation(&cc) <= 1e-9 * sc);
+        assert!(factor_direct(&p.cones, &c, &cc).unwrap() > 0.0);
+        println!("{k} contacts: {} facets", f.inequalities.len());
+    }
+}
