@@ -11,7 +11,7 @@
 //! I/O):
 //!
 //! ```text
-//! math(0) ← lp(1) ← geometry(2) ← feasibility(3), cycle(3) ← robot(4) ← global(5)
+//! math(0) ← lp(1) ← geometry(2) ← feasibility(3), cycle(3) ← robot(4), wrench(4) ← global(5)
 //!   ← eval(6) ← job(7) ← exec(8) ← io, store(9) ← app(10) ← bin: main.rs(11)
 //! ```
 //!
@@ -36,6 +36,10 @@
 //!   kinematics, contact Jacobians, gravity torques, whole-body CoM, IK with statuses) and
 //!   model-based stances (trunk pose + footholds → a [`feasibility::Stance`]). The shipped
 //!   models are compiled in.
+//! * [`wrench`] — wrench polytopes (Ch. 4): bounded friction cones by exact 3-D vertex
+//!   enumeration, the FWP / AWP / capped CWC in V form with only true vertices (normal-cone
+//!   LPs), the gravito-inertial wrench, the feasibility factor from the vertices and directly
+//!   from the contacts, face forms by double description.
 //! * [`global`] — global regions and volumes (§5-3-3, §5-3-4, §5-4): trunk placement for a
 //!   CoM, point membership, the SIP algorithm (Alg. 3), the grid and Voronoi methods
 //!   (samples evaluated in parallel, merged in order), and volumes over trunk heights with

@@ -18,14 +18,13 @@ use crate::feasibility::{
     RegionWorkspace, Stance,
 };
 use crate::global::{self, GlobalMethod, GlobalRegion, Volume};
-use crate::math::dot3;
 use crate::math::Vec2;
 use crate::robot::kinematics::{limb_kinematics, whole_body_com, IkOutcome, IkStatus};
 use crate::robot::stance::{build_stance, ModelStance, ModelStanceSpec, StanceOutcome};
 use crate::robot::RobotModel;
 use crate::wrench::{
-    chebyshev_centre, factor_from_vertices, polytope_face_form, vertex_mean, wrench_polytope,
-    Centre, FaceForm, Wrench, WrenchPolytope, WrenchSet, WrenchStatus,
+    capped_cwc, chebyshev_centre, factor_from_vertices, polytope_face_form, vertex_mean,
+    wrench_polytope, Centre, FaceForm, Wrench, WrenchPolytope, WrenchSet, WrenchStatus,
 };
 use nalgebra::Vector3;
 use serde_json::{json, Value};
@@ -234,30 +233,7 @@ pub fn solve(problem: &Problem, ws: &mut Workspace) -> Solution {
         },
         Problem::Fwp(p) => {
             let fwp = wrench_polytope(&p.contacts, p.friction, WrenchSet::Feasible);
-            // The CWC bounded like the FWP: each contact's normal force capped at its own cap,
-            // else at the largest normal force of its FWP summand.
-            let capped: Vec<Contact> = p
-                .contacts
-                .iter()
-                .enumerate()
-                .map(|(i, c)| {
-                    let mut c = c.clone();
-                    if c.max_normal_force.is_none() {
-                        c.max_normal_force = fwp.cones.get(i).map(|b| {
-                            b.vertices
-                                .iter()
-                                .map(|v| dot3(*v, c.normal))
-                                .fold(0.0, f64::max)
-                        });
-                    }
-                    c
-                })
-                .collect();
-            let cwc = if fwp.status == WrenchStatus::Ok {
-                wrench_polytope(&capped, p.friction, WrenchSet::Contact)
-            } else {
-                fwp.clone()
-            };
+            let cwc = capped_cwc(&p.contacts, p.friction, &fwp);
             let need_h = p.with_face_form || p.centre == Centre::Chebyshev;
             let face = |poly: &WrenchPolytope| {
                 (need_h && poly.status == WrenchStatus::Ok)

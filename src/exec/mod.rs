@@ -18,6 +18,10 @@ use crate::job::plan::{Analysis, GlobalAnalysis, Work};
 use crate::job::Plan;
 use crate::robot::stance::{build_stance, ModelStanceSpec, StanceOutcome};
 use crate::robot::{IkStatus, Overrides, RobotModel};
+use crate::wrench::{
+    capped_cwc, factor_direct, gravito_inertial, vertex_mean, wrench_polytope, WrenchSet,
+    WrenchStatus,
+};
 use rayon::prelude::*;
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
@@ -47,6 +51,12 @@ pub struct RegionRecord {
     pub margin: Option<f64>,
     /// Volume rows: the volume of the hull of all the task's slices (m³), on every slice row.
     pub volume: Option<f64>,
+    /// Wrench-polytope rows: the feasibility factor of the static gravito-inertial wrench
+    /// against the FWP and against the capped CWC (about their vertex means), and the FWP's
+    /// vertex count.
+    pub feasibility_factor: Option<f64>,
+    pub cwc_factor: Option<f64>,
+    pub wrench_vertices: Option<u32>,
     pub com: Option<[f64; 3]>,
     pub mass: Option<f64>,
     pub centroid: Option<[f64; 2]>,
@@ -237,6 +247,9 @@ fn region_chunk(plan: &Plan, c: u64, w: &mut Worker, cache: &ModelCache) -> Vec<
                 area: None,
                 margin: None,
                 volume: None,
+                feasibility_factor: None,
+                cwc_factor: None,
+                wrench_vertices: None,
                 com: None,
                 mass: None,
                 centroid: None,
@@ -301,6 +314,31 @@ fn region_chunk(plan: &Plan, c: u64, w: &mut Worker, cache: &ModelCache) -> Vec<
             }
             StanceOutcome::Ready(ms) => {
                 for a in analyses {
+                    if a.wrench {
+                        let t1 = Instant::now();
+                        let mut rec = base(a.name(), String::new(), None, 0.0);
+                        rec.com = Some(ms.com);
+                        rec.mass = Some(ms.stance.mass);
+                        let st = &ms.stance;
+                        let fwp = wrench_polytope(&st.contacts, st.friction, WrenchSet::Feasible);
+                        rec.status = fwp.status.name().into();
+                        if fwp.status == WrenchStatus::Ok {
+                            let w =
+                                gravito_inertial(st.mass, ms.com, [0.0; 3], [0.0; 3], st.gravity);
+                            let c = vertex_mean(&fwp.vertices);
+                            rec.wrench_vertices = Some(fwp.vertices.len() as u32);
+                            rec.feasibility_factor = factor_direct(&fwp.cones, &c, &w);
+                            let cwc = capped_cwc(&st.contacts, st.friction, &fwp);
+                            if cwc.status == WrenchStatus::Ok {
+                                let cc = vertex_mean(&cwc.vertices);
+                                rec.cwc_factor = factor_direct(&cwc.cones, &cc, &w);
+                            }
+                        }
+                        rec.compute_time_us = t1.elapsed().as_secs_f64() * 1e6 + stance_time;
+                        stance_time = 0.0;
+                        out.push(rec);
+                        continue;
+                    }
                     if let Some(g) = &a.global {
                         let t1 = Instant::now();
                         let com = Some((ms.com, ms.stance.mass));

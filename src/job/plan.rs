@@ -81,6 +81,9 @@ pub struct Analysis {
     pub config: RegionConfig,
     /// Global regions and volumes: the method, and the heights of a volume.
     pub global: Option<GlobalAnalysis>,
+    /// The wrench-polytope analysis (`kind = "wrench_polytope"`): the FWP of the stance and the
+    /// feasibility factor of its static gravito-inertial wrench.
+    pub wrench: bool,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -94,6 +97,9 @@ impl Analysis {
     /// The `analysis` column: `friction`, `actuation`, `feasible`, `global_feasible`,
     /// `global_actuation`, `volume_feasible` or `volume_actuation`.
     pub fn name(&self) -> &'static str {
+        if self.wrench {
+            return "wrench_polytope";
+        }
         match (&self.global, self.kind) {
             (None, k) => k.name(),
             (Some(g), RegionKind::Actuation) if g.heights.is_some() => "volume_actuation",
@@ -496,13 +502,19 @@ fn analysis_of(file: &str, i: usize, a: &AnalysisSpec) -> Result<Analysis, JobEr
         || a.samples.is_some()
         || a.seed.is_some()
         || a.refine.is_some();
-    let (kind, global) = match a.kind.as_str() {
+    let (kind, global, wrench) = match a.kind.as_str() {
         "friction" | "actuation" | "feasible" if global_keys || a.heights.is_some() => {
             return Err(err(file, &key("kind"), format!("region, method and its settings belong to kind = \"global_region\" or \"volume\", not \"{}\"", a.kind)))
         }
-        "friction" => (RegionKind::Friction, None),
-        "actuation" => (RegionKind::Actuation, None),
-        "feasible" => (RegionKind::Feasible, None),
+        "friction" => (RegionKind::Friction, None, false),
+        "actuation" => (RegionKind::Actuation, None, false),
+        "feasible" => (RegionKind::Feasible, None, false),
+        "wrench_polytope" => {
+            if global_keys || a.heights.is_some() || a.tolerance.is_some() || a.solver.is_some() {
+                return Err(err(file, &key("kind"), "a wrench_polytope analysis has no settings: remove region, method, heights, tolerance and solver"));
+            }
+            (RegionKind::Feasible, None, true)
+        }
         g @ ("global_region" | "volume") => {
             let e = |x: crate::eval::InputError| err(file, &key(&x.path), x.message);
             let kind = global_kind(a.region.as_deref()).map_err(e)?;
@@ -527,12 +539,12 @@ fn analysis_of(file: &str, i: usize, a: &AnalysisSpec) -> Result<Analysis, JobEr
                 (Some(_), _) => return Err(err(file, &key("heights"), "heights belong to kind = \"volume\"; a global region is computed at the task's trunk height")),
                 (None, _) => None,
             };
-            (kind, Some(GlobalAnalysis { method, heights }))
+            (kind, Some(GlobalAnalysis { method, heights }), false)
         }
-        "wrench_polytope" | "limit_cycle" => {
-            return Err(err(file, &key("kind"), format!("\"{}\" analyses are not implemented in this version; use \"friction\", \"actuation\", \"feasible\", \"global_region\" or \"volume\"", a.kind)))
+        "limit_cycle" => {
+            return Err(err(file, &key("kind"), "a limit_cycle analysis belongs to a limit-cycle job ([cycle] instead of [model] and [stance])"))
         }
-        other => return Err(err(file, &key("kind"), format!("unknown analysis \"{other}\"; use \"friction\", \"actuation\", \"feasible\", \"global_region\" or \"volume\""))),
+        other => return Err(err(file, &key("kind"), format!("unknown analysis \"{other}\"; use \"friction\", \"actuation\", \"feasible\", \"global_region\", \"volume\" or \"wrench_polytope\""))),
     };
     let mut config = RegionConfig::default();
     if let Some(t) = &a.tolerance {
@@ -553,6 +565,7 @@ fn analysis_of(file: &str, i: usize, a: &AnalysisSpec) -> Result<Analysis, JobEr
         kind,
         config,
         global,
+        wrench,
     })
 }
 

@@ -7,7 +7,7 @@
 //! |---|---|---|
 //! | `task_id` | u64 | stable task id (row-major index of points × axes × samples) |
 //! | `chunk_id` | u32 | the chunk (and part file) of the task |
-//! | `analysis` | string | `friction`, `actuation`, `feasible`; `global_feasible`, `global_actuation` (one row per task); `volume_feasible`, `volume_actuation` (one row per height, `trunk_z_m` the height) |
+//! | `analysis` | string | `friction`, `actuation`, `feasible`; `global_feasible`, `global_actuation` (one row per task); `volume_feasible`, `volume_actuation` (one row per height, `trunk_z_m` the height); `wrench_polytope` |
 //! | `model` | string | model name |
 //! | `stance_legs` | string | stance limbs, e.g. `lf,rf,lh` |
 //! | `friction_model` | string | `pyramid_outer`, `pyramid_inner`, `cone` |
@@ -16,13 +16,15 @@
 //! | `terrain_roll_rad`, `terrain_pitch_rad` | f64 | terrain tilt of the contact normals |
 //! | `sample_id` | u32, null | the seeded sample, null without `[samples]` |
 //! | *job-specific parameters* | f64, null | one per override or foot-offset parameter of the job's axes and points, e.g. `torque_scale_kfe`, `foot_lf_dz_m`; null where the task does not set it |
-//! | `status` | string | `ok`, `degenerate`, `empty`, `unbounded`, `max_solves`, `solver_error`, `ik_unreachable`, `ik_joint_limit`, `model_error`; global rows: `ok`, `not_converged`, `ik_failure`, `empty`; volume rows also `singular` |
+//! | `status` | string | `ok`, `degenerate`, `empty`, `unbounded`, `max_solves`, `solver_error`, `ik_unreachable`, `ik_joint_limit`, `model_error`; global rows: `ok`, `not_converged`, `ik_failure`, `empty`; volume rows also `singular`; wrench-polytope rows `ok`, `empty`, `unbounded`, `solver_error` |
 //! | `detail` | string, null | what failed (IK: the limbs and joints); global and volume rows: directions converged or samples feasible, and the singular ratio |
 //! | `area_m2`, `margin_m` | f64, null | region area; signed distance of the CoM to its boundary (positive inside; for a global region, of the CoM at the task's trunk pose) |
 //! | `volume_m3` | f64, null | volume rows: the volume of the hull of the task's slices (the same on each slice row) |
+//! | `feasibility_factor`, `cwc_factor` | f64, null | wrench-polytope rows: `s` of the static gravito-inertial wrench against the FWP and the capped CWC (vertex-mean centres) |
 //! | `com_x_m`, `com_y_m`, `com_z_m`, `mass_kg` | f64, null | whole-body CoM and mass of the configuration |
 //! | `centroid_x_m`, `centroid_y_m`, `chebyshev_x_m`, `chebyshev_y_m`, `chebyshev_radius_m` | f64, null | region centroid, largest inscribed disc |
 //! | `n_vertices`, `solves` | u32 | polygon size, LP/SOCP solves |
+//! | `wrench_vertices` | u32, null | wrench-polytope rows: the FWP's vertex count |
 //! | `vertices` | list<struct<x_m: f64, y_m: f64>> | the region, counter-clockwise |
 //! | `compute_time_us` | f64 | computation time of the row (the stance build counts in a task's first row) |
 //!
@@ -63,10 +65,12 @@ fn fixed_params() -> impl Iterator<Item = &'static str> {
         .chain(TRUNK_COLUMNS)
         .chain(TERRAIN_COLUMNS)
 }
-const RESULTS: [&str; 13] = [
+const RESULTS: [&str; 15] = [
     "area_m2",
     "margin_m",
     "volume_m3",
+    "feasibility_factor",
+    "cwc_factor",
     "com_x_m",
     "com_y_m",
     "com_z_m",
@@ -110,6 +114,7 @@ pub fn regions_schema(extra: &[String]) -> Arc<Schema> {
     }
     f.push(Field::new("n_vertices", DataType::UInt32, false));
     f.push(Field::new("solves", DataType::UInt32, false));
+    f.push(Field::new("wrench_vertices", DataType::UInt32, true));
     f.push(Field::new(
         "vertices",
         DataType::List(Arc::new(Field::new(
@@ -184,6 +189,8 @@ pub fn to_record_batch(
     cols.push(f64s(r.iter().map(|x| x.area)));
     cols.push(f64s(r.iter().map(|x| x.margin)));
     cols.push(f64s(r.iter().map(|x| x.volume)));
+    cols.push(f64s(r.iter().map(|x| x.feasibility_factor)));
+    cols.push(f64s(r.iter().map(|x| x.cwc_factor)));
     for i in 0..3 {
         cols.push(f64s(r.iter().map(|x| com(x, i))));
     }
@@ -202,6 +209,9 @@ pub fn to_record_batch(
     ));
     cols.push(Arc::new(
         r.iter().map(|x| x.solves).collect::<UInt32Array>(),
+    ));
+    cols.push(Arc::new(
+        r.iter().map(|x| x.wrench_vertices).collect::<UInt32Array>(),
     ));
     let xs: Float64Array = r
         .iter()

@@ -40,6 +40,7 @@ pub mod dd;
 
 use crate::feasibility::contact::pyramid_rows;
 use crate::feasibility::{Contact, ContactKind, FrictionModel};
+use crate::lp::conic::Conic;
 use crate::lp::simplex::Simplex;
 use crate::lp::{LpSolver, LpStatus, Program};
 use crate::math::*;
@@ -262,7 +263,16 @@ fn is_sum_vertex(
     match lp.maximize(&[]) {
         LpStatus::Optimal => Some(true),
         LpStatus::Infeasible => Some(false),
-        _ => None,
+        // The simplex gave up (a degenerate, badly scaled instance): ask Clarabel.
+        _ => {
+            let mut c = Conic::new();
+            c.load(&p);
+            match c.maximize(&[]) {
+                LpStatus::Optimal => Some(true),
+                LpStatus::Infeasible => Some(false),
+                _ => None,
+            }
+        }
     }
 }
 
@@ -661,4 +671,33 @@ pub fn chebyshev_centre(h: &FaceForm) -> Option<Wrench> {
         }
         _ => None,
     }
+}
+
+/// The CWC bounded like the FWP `fwp` of the same contacts: each contact's normal force capped
+/// at its own `max_normal_force`, else at the largest normal force of its FWP summand.
+pub fn capped_cwc(
+    contacts: &[Contact],
+    friction: FrictionModel,
+    fwp: &WrenchPolytope,
+) -> WrenchPolytope {
+    if fwp.status != WrenchStatus::Ok {
+        return fwp.clone();
+    }
+    let capped: Vec<Contact> = contacts
+        .iter()
+        .zip(&fwp.cones)
+        .map(|(c, b)| {
+            let mut c = c.clone();
+            if c.max_normal_force.is_none() {
+                c.max_normal_force = Some(
+                    b.vertices
+                        .iter()
+                        .map(|v| dot3(*v, c.normal))
+                        .fold(0.0, f64::max),
+                );
+            }
+            c
+        })
+        .collect();
+    wrench_polytope(&capped, friction, WrenchSet::Contact)
 }

@@ -768,3 +768,52 @@ fn global_study_job_matches_eval() {
     };
     assert!(volume(0.0) > volume(15.0) && volume(15.0) > volume(45.0));
 }
+
+/// The wrench-polytope study: for every task the feasibility factor of the static wrench is
+/// positive exactly where the CoM is inside the feasible region of the same task (two
+/// independent computations: the FWP's vertices and factor LP, the region's projection).
+#[test]
+fn fwp_factor_sign_matches_the_feasible_margin() {
+    let dir = tmp("fwp");
+    let out = dir.join("out");
+    let (code, err) = run(&[
+        "run",
+        "jobs/hyq_fwp_study.toml",
+        "--quiet",
+        "--output",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let rows = rows(&out);
+    assert_eq!(rows.len(), 72);
+    let field = |r: &str, k: &str| -> String {
+        r.split(' ')
+            .find_map(|c| c.strip_prefix(&format!("{k}=")).map(str::to_string))
+            .unwrap()
+    };
+    let num = |r: &str, k: &str| f64::from_bits(u64::from_str_radix(&field(r, k), 16).unwrap());
+    let mut checked = 0;
+    let mut outside = 0;
+    for w in rows
+        .iter()
+        .filter(|r| field(r, "analysis") == "wrench_polytope")
+    {
+        assert_eq!(field(w, "status"), "ok");
+        let id = field(w, "task_id");
+        let f = rows
+            .iter()
+            .find(|r| field(r, "analysis") == "feasible" && field(r, "task_id") == id)
+            .unwrap();
+        let (s, margin) = (num(w, "feasibility_factor"), num(f, "margin_m"));
+        if margin.abs() > 1e-3 {
+            assert_eq!(
+                s > 0.0,
+                margin > 0.0,
+                "task {id}: s = {s}, margin = {margin}"
+            );
+            checked += 1;
+            outside += (margin < 0.0) as usize;
+        }
+    }
+    assert!(checked >= 30 && outside >= 2, "{checked} {outside}");
+}

@@ -136,9 +136,19 @@ fn bounded_cones_are_exact() {
 /// vertex is missing).
 #[test]
 fn fwp_vertices_are_exactly_the_vertices() {
-    let st = hyq();
     let mut rng = SplitMix64(9);
-    for k in [2, 3] {
+    // The raw stance, and the model-based one (symmetric footholds: degenerate normal-cone LPs
+    // that the simplex hands to Clarabel).
+    let model = legfeas::robot::shipped::shipped("hyq", &Default::default())
+        .unwrap()
+        .unwrap();
+    let spec = crate::common::hyq_model_spec(0.0, 4, [0.0, 0.0, 0.58]);
+    let legfeas::robot::stance::StanceOutcome::Ready(ms) =
+        legfeas::robot::stance::build_stance(&model, &spec)
+    else {
+        panic!("IK")
+    };
+    for (st, k) in [(hyq(), 2), (hyq(), 3), (ms.stance, 3)] {
         let p = wrench_polytope(&st.contacts[..k], st.friction, WrenchSet::Feasible);
         assert_eq!(p.status, WrenchStatus::Ok);
         let v = &p.vertices;
