@@ -998,39 +998,14 @@ fn resolve(kind: RegionKind, s: RegionSpec) -> Result<RegionProblem, InputError>
             "no contacts: give at least one contact",
         ));
     }
-    let mut contacts = Vec::with_capacity(s.contacts.len());
-    for (i, c) in s.contacts.into_iter().enumerate() {
-        let at = |k: &str| format!("contacts[{i}].{k}");
-        let (normal, ckind) = resolve_contact_common(
-            &at,
-            c.position,
-            c.normal,
-            c.mu,
-            c.kind.as_deref(),
-            c.max_normal_force,
-        )?;
-        let actuation = match c.actuation {
-            None if kind != RegionKind::Friction => {
-                return Err(InputError::new(
-                    at("actuation"),
-                    format!(
-                        "missing: a \"{}\" region needs the limb's jacobian and torque limits",
-                        kind.name()
-                    ),
-                ))
-            }
-            None => None,
-            Some(a) => Some(resolve_actuation(&at("actuation"), a)?),
-        };
-        contacts.push(Contact {
-            position: c.position,
-            normal,
-            mu: c.mu,
-            kind: ckind,
-            max_normal_force: c.max_normal_force,
-            actuation,
-        });
-    }
+    let contacts = raw_contacts(s.contacts, &|c| {
+        (c.actuation.is_none() && kind != RegionKind::Friction).then(|| {
+            format!(
+                "missing: a \"{}\" region needs the limb's jacobian and torque limits",
+                kind.name()
+            )
+        })
+    })?;
     Ok(RegionProblem {
         kind,
         stance: Stance {
@@ -1064,36 +1039,11 @@ fn resolve_fwp(s: FwpSpec) -> Result<FwpProblem, InputError> {
             format!("give 1 to {MAX_FWP_CONTACTS} contacts"),
         ));
     }
-    let mut contacts = Vec::with_capacity(s.contacts.len());
-    for (i, c) in s.contacts.into_iter().enumerate() {
-        let at = |k: &str| format!("contacts[{i}].{k}");
-        let (normal, ckind) = resolve_contact_common(
-            &at,
-            c.position,
-            c.normal,
-            c.mu,
-            c.kind.as_deref(),
-            c.max_normal_force,
-        )?;
-        let actuation = match c.actuation {
-            None if c.max_normal_force.is_none() => {
-                return Err(InputError::new(
-                    at("actuation"),
-                    "missing: a contact needs the limb's actuation (jacobian, torque limits) or a max_normal_force to bound its forces",
-                ))
-            }
-            None => None,
-            Some(a) => Some(resolve_actuation(&at("actuation"), a)?),
-        };
-        contacts.push(Contact {
-            position: c.position,
-            normal,
-            mu: c.mu,
-            kind: ckind,
-            max_normal_force: c.max_normal_force,
-            actuation,
-        });
-    }
+    let contacts = raw_contacts(s.contacts, &|c| {
+        (c.actuation.is_none() && c.max_normal_force.is_none()).then(|| {
+            "missing: a contact needs the limb's actuation (jacobian, torque limits) or a max_normal_force to bound its forces".to_string()
+        })
+    })?;
     for (i, w) in s.wrenches.iter().enumerate() {
         check_finite(&format!("wrenches[{i}]"), w)?;
     }
@@ -1115,6 +1065,42 @@ fn resolve_fwp(s: FwpSpec) -> Result<FwpProblem, InputError> {
         with_vertices: s.with_vertices.unwrap_or(false),
         with_face_form: s.with_face_form.unwrap_or(false),
     })
+}
+
+/// Raw contacts (SPEC §4.1) checked and resolved; `missing_actuation` says why a contact
+/// without `actuation` is not enough (`None`: it is).
+fn raw_contacts(
+    specs: Vec<ContactSpec>,
+    missing_actuation: &dyn Fn(&ContactSpec) -> Option<String>,
+) -> Result<Vec<Contact>, InputError> {
+    let mut contacts = Vec::with_capacity(specs.len());
+    for (i, c) in specs.into_iter().enumerate() {
+        let at = |k: &str| format!("contacts[{i}].{k}");
+        let (normal, ckind) = resolve_contact_common(
+            &at,
+            c.position,
+            c.normal,
+            c.mu,
+            c.kind.as_deref(),
+            c.max_normal_force,
+        )?;
+        if let Some(why) = missing_actuation(&c) {
+            return Err(InputError::new(at("actuation"), why));
+        }
+        let actuation = match c.actuation {
+            None => None,
+            Some(a) => Some(resolve_actuation(&at("actuation"), a)?),
+        };
+        contacts.push(Contact {
+            position: c.position,
+            normal,
+            mu: c.mu,
+            kind: ckind,
+            max_normal_force: c.max_normal_force,
+            actuation,
+        });
+    }
+    Ok(contacts)
 }
 
 fn resolve_actuation(at: &str, a: ActuationSpec) -> Result<LegActuation, InputError> {

@@ -31,6 +31,31 @@ fn run(args: &[&str]) -> (i32, String) {
     )
 }
 
+/// `legfeas run JOB --threads T --quiet --output OUT`.
+fn run_job(job: &str, threads: &str, out: &Path) -> (i32, String) {
+    run(&[
+        "run",
+        job,
+        "--threads",
+        threads,
+        "--quiet",
+        "--output",
+        out.to_str().unwrap(),
+    ])
+}
+
+/// A cell of a row of [`rows`] (`key=value`, floats as their bits in hex).
+fn field(r: &str, k: &str) -> String {
+    r.split(' ')
+        .find_map(|c| c.strip_prefix(&format!("{k}=")).map(str::to_string))
+        .unwrap()
+}
+
+/// A float cell of a row of [`rows`].
+fn num(r: &str, k: &str) -> f64 {
+    f64::from_bits(u64::from_str_radix(&field(r, k), 16).unwrap())
+}
+
 /// A job of 2048 HyQ tasks (a few seconds in a debug build).
 const JOB: &str = r#"
 schema_version = 1
@@ -149,15 +174,7 @@ fn kill_and_resume_gives_the_uninterrupted_dataset() {
     let job = write_job(&dir, JOB);
     let reference = dir.join("reference");
     let started = std::time::Instant::now();
-    let (code, err) = run(&[
-        "run",
-        job.to_str().unwrap(),
-        "--threads",
-        "1",
-        "--quiet",
-        "--output",
-        reference.to_str().unwrap(),
-    ]);
+    let (code, err) = run_job(job.to_str().unwrap(), "1", &reference);
     assert_eq!(code, 0, "{err}");
     let want = rows(&reference);
     assert_eq!(want.len(), 2048);
@@ -200,15 +217,7 @@ fn kill_and_resume_gives_the_uninterrupted_dataset() {
                 break; // finished: the dataset is complete
             }
         }
-        let (code, err) = run(&[
-            "run",
-            job.to_str().unwrap(),
-            "--threads",
-            "2",
-            "--quiet",
-            "--output",
-            out.to_str().unwrap(),
-        ]);
+        let (code, err) = run_job(job.to_str().unwrap(), "2", &out);
         assert_eq!(code, 0, "{err}");
         let got = rows(&out);
         assert_eq!(got.len(), want.len(), "row count");
@@ -719,15 +728,7 @@ fn global_study_job_matches_eval() {
     let mut sets = Vec::new();
     for t in ["1", "2"] {
         let out = dir.join(format!("t{t}"));
-        let (code, err) = run(&[
-            "run",
-            "jobs/hyq_global_study.toml",
-            "--threads",
-            t,
-            "--quiet",
-            "--output",
-            out.to_str().unwrap(),
-        ]);
+        let (code, err) = run_job("jobs/hyq_global_study.toml", t, &out);
         assert_eq!(code, 0, "{err}");
         sets.push(rows(&out));
     }
@@ -735,11 +736,6 @@ fn global_study_job_matches_eval() {
     let rows = &sets[0];
     assert_eq!(rows.len(), 12 + 12 * 7);
     let bits = |x: f64| format!("{:x}", x.to_bits());
-    let field = |r: &str, k: &str| -> String {
-        r.split(' ')
-            .find_map(|c| c.strip_prefix(&format!("{k}=")).map(str::to_string))
-            .unwrap()
-    };
     let out = bin()
         .args(["eval", "jobs/hyq_global_sip.json"])
         .output()
@@ -764,7 +760,7 @@ fn global_study_job_matches_eval() {
                     && field(r, "torque_scale_kfe") == bits(1.0)
             })
             .unwrap();
-        f64::from_bits(u64::from_str_radix(&field(r, "volume_m3"), 16).unwrap())
+        num(r, "volume_m3")
     };
     assert!(volume(0.0) > volume(15.0) && volume(15.0) > volume(45.0));
 }
@@ -776,22 +772,10 @@ fn global_study_job_matches_eval() {
 fn fwp_factor_sign_matches_the_feasible_margin() {
     let dir = tmp("fwp");
     let out = dir.join("out");
-    let (code, err) = run(&[
-        "run",
-        "jobs/hyq_fwp_study.toml",
-        "--quiet",
-        "--output",
-        out.to_str().unwrap(),
-    ]);
+    let (code, err) = run_job("jobs/hyq_fwp_study.toml", "2", &out);
     assert_eq!(code, 0, "{err}");
     let rows = rows(&out);
     assert_eq!(rows.len(), 72);
-    let field = |r: &str, k: &str| -> String {
-        r.split(' ')
-            .find_map(|c| c.strip_prefix(&format!("{k}=")).map(str::to_string))
-            .unwrap()
-    };
-    let num = |r: &str, k: &str| f64::from_bits(u64::from_str_radix(&field(r, k), 16).unwrap());
     let mut checked = 0;
     let mut outside = 0;
     for w in rows
