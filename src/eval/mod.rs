@@ -161,8 +161,10 @@ pub enum Solution {
         problem: FwpProblem,
         fwp: WrenchPolytope,
         cwc: WrenchPolytope,
+        awp: WrenchPolytope,
         factors: Vec<Option<f64>>,
         cwc_factors: Vec<Option<f64>>,
+        awp_factors: Vec<Option<f64>>,
         /// The centres used (FWP, CWC); `None` when the polytope failed.
         centres: [Option<Wrench>; 2],
         /// With `with_face_form` (or a Chebyshev centre): FWP and CWC face forms; `None`
@@ -234,6 +236,7 @@ pub fn solve(problem: &Problem, ws: &mut Workspace) -> Solution {
         Problem::Fwp(p) => {
             let fwp = wrench_polytope(&p.contacts, p.friction, WrenchSet::Feasible);
             let cwc = capped_cwc(&p.contacts, p.friction, &fwp);
+            let awp = wrench_polytope(&p.contacts, p.friction, WrenchSet::Actuation);
             let need_h = p.with_face_form || p.centre == Centre::Chebyshev;
             let face = |poly: &WrenchPolytope| {
                 (need_h && poly.status == WrenchStatus::Ok)
@@ -264,9 +267,14 @@ pub fn solve(problem: &Problem, ws: &mut Workspace) -> Solution {
             Solution::Fwp {
                 factors: rate(&fwp, &centres[0]),
                 cwc_factors: rate(&cwc, &centres[1]),
+                awp_factors: rate(
+                    &awp,
+                    &(awp.status == WrenchStatus::Ok).then(|| vertex_mean(&awp.vertices)),
+                ),
                 problem: p.clone(),
                 fwp,
                 cwc,
+                awp,
                 centres,
                 face_forms,
             }
@@ -495,6 +503,8 @@ pub fn to_json(solution: &Solution) -> Value {
             cwc,
             factors,
             cwc_factors,
+            awp,
+            awp_factors,
             centres,
             face_forms,
         } => {
@@ -509,6 +519,9 @@ pub fn to_json(solution: &Solution) -> Value {
                 "cwc_centre_wrench": centres[1],
                 "factors": factors,
                 "cwc_factors": cwc_factors,
+                "awp_status": awp.status.name(),
+                "awp_n_vertices": awp.vertices.len(),
+                "awp_factors": awp_factors,
             });
             if problem.with_vertices {
                 v["vertices"] = json!(fwp.vertices);

@@ -23,8 +23,9 @@ use crate::robot::stance::{LimbContact, ModelStanceSpec, Payload, TrunkPose};
 use crate::robot::{ModelDescription, Overrides, RobotModel};
 use nalgebra::Rotation3;
 
-/// Version of the output schema (columns, types, units). 2: the `volume_m3` column and the
-/// global and volume analyses.
+/// Version of the output schema (columns, types, units). 2: the global, volume and
+/// wrench-polytope analyses with the `volume_m3`, `feasibility_factor`, `cwc_factor` and
+/// `wrench_vertices` columns.
 pub const OUTPUT_SCHEMA_VERSION: u32 = 2;
 /// Default upper bound on the number of tasks of a job (a grid larger than this is almost
 /// certainly a mistake).
@@ -95,7 +96,7 @@ pub struct GlobalAnalysis {
 
 impl Analysis {
     /// The `analysis` column: `friction`, `actuation`, `feasible`, `global_feasible`,
-    /// `global_actuation`, `volume_feasible` or `volume_actuation`.
+    /// `global_actuation`, `volume_feasible`, `volume_actuation` or `wrench_polytope`.
     pub fn name(&self) -> &'static str {
         if self.wrench {
             return "wrench_polytope";
