@@ -55,6 +55,8 @@
 //! * [`io`] — the edge that reads files: models given by the path of their sidecar.
 //! * [`store`] — the edge that writes files: the Parquet dataset (one fixed schema,
 //!   [`store::schema`]), staging and atomic renames, the manifest, locks, resume.
+//! * [`bench`] — `legfeas bench`: the criterion workloads from the installed binary on 1 and
+//!   2 threads (median, min, max, items per second, scaling), as a table and JSON.
 //! * [`app`] — use cases (plan a job, run a job) over the layers, for the binary and tests.
 //! * `main.rs` (binary only) — argument parsing, file reading, timing, printing, exit codes
 //!   (0 answer, 2 bad input).
@@ -71,6 +73,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod app;
+pub mod bench;
 pub mod cycle;
 pub mod eval;
 pub mod exec;

@@ -65,6 +65,72 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Time the standard workloads (regions, model-based region, SIP, Voronoi, FWP, limit
+    /// cycles, a small job) on 1 and 2 threads; print a table and write it as JSON.
+    Bench {
+        /// Only the workloads whose name contains this.
+        #[arg(long)]
+        filter: Option<String>,
+        /// Short batches and few rounds (a smoke test; noisy figures).
+        #[arg(long)]
+        quick: bool,
+        /// Where to write the JSON (default: legfeas-bench-<unix time>.json); an existing
+        /// file is never overwritten.
+        #[arg(long)]
+        json: Option<std::path::PathBuf>,
+    },
+}
+
+fn bench(
+    filter: Option<&str>,
+    quick: bool,
+    json: Option<std::path::PathBuf>,
+) -> Result<std::path::PathBuf, String> {
+    let path = json.unwrap_or_else(|| {
+        let t = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map(|d| d.as_secs())
+            .unwrap_or(0);
+        std::path::PathBuf::from(format!("legfeas-bench-{t}.json"))
+    });
+    // Refuse before measuring, not after.
+    if path.exists() {
+        return Err(format!(
+            "--json {}: the file exists; give another path (results are never overwritten)",
+            path.display()
+        ));
+    }
+    let cfg = if quick {
+        legfeas::bench::BenchConfig::quick()
+    } else {
+        legfeas::bench::BenchConfig::default()
+    };
+    let results = legfeas::bench::run(&cfg, filter)?;
+    if results.is_empty() {
+        return Err(format!(
+            "--filter {}: no workload matches",
+            filter.unwrap_or_default()
+        ));
+    }
+    let machine = legfeas::bench::machine();
+    println!(
+        "legfeas {} ({}) on {} ({} logical cores)\n",
+        env!("CARGO_PKG_VERSION"),
+        option_env!("LEGFEAS_GIT_COMMIT").unwrap_or("unknown commit"),
+        machine["cpu"].as_str().unwrap_or("?"),
+        machine["logical_cores"]
+    );
+    print!("{}", legfeas::bench::table(&results));
+    let v = legfeas::bench::to_json(&results, &cfg, machine);
+    let text = serde_json::to_string_pretty(&v).expect("JSON values serialise");
+    let mut f = std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&path)
+        .map_err(|e| format!("--json {}: cannot create the file: {e}", path.display()))?;
+    f.write_all(text.as_bytes())
+        .map_err(|e| format!("--json {}: {e}", path.display()))?;
+    Ok(path)
 }
 
 fn eval(path: &std::path::Path, repeat: Option<usize>) -> Result<serde_json::Value, String> {
@@ -175,6 +241,20 @@ fn main() -> ExitCode {
                     "{}",
                     serde_json::to_string_pretty(&v).expect("JSON values serialise")
                 );
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("legfeas: {e}");
+                ExitCode::from(2)
+            }
+        },
+        Command::Bench {
+            filter,
+            quick,
+            json,
+        } => match bench(filter.as_deref(), quick, json) {
+            Ok(path) => {
+                println!("\nwrote {}", path.display());
                 ExitCode::SUCCESS
             }
             Err(e) => {

@@ -4,7 +4,7 @@
 
 use crate::common::repo;
 
-const LAYERS: [(&str, u32); 16] = [
+const LAYERS: [(&str, u32); 17] = [
     ("math", 0),
     ("lp", 1),
     ("geometry", 2),
@@ -19,6 +19,7 @@ const LAYERS: [(&str, u32); 16] = [
     ("io", 9),
     ("store", 9),
     ("app", 10),
+    ("bench", 10),
     ("main", 11),
     ("lib", 11),
 ];

@@ -410,3 +410,58 @@ fn fwp_problems() {
         assert!(err.contains(needle), "expected '{needle}' in: {err}");
     }
 }
+
+/// `legfeas bench`: a table and a JSON report with machine, version and commit, one entry
+/// per selected workload with 1- and 2-thread figures; an existing report is never
+/// overwritten; a filter that matches nothing is an error.
+#[test]
+fn bench_command() {
+    let dir = std::env::temp_dir().join(format!("legfeas-bench-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let json = dir.join("b.json");
+    let j = json.to_str().unwrap();
+    let (code, out, err) = run(&["bench", "--quick", "--filter", "3_legs", "--json", j]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("| friction_3_legs | 1 |") && out.contains("items/s"),
+        "{out}"
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert!(v["machine"]["logical_cores"].as_u64().unwrap() >= 1);
+    assert_eq!(v["legfeas_version"], env!("CARGO_PKG_VERSION"));
+    assert!(v["commit"].is_string());
+    let w = v["workloads"].as_array().unwrap();
+    assert_eq!(w.len(), 3);
+    for x in w {
+        let f = x["figures"].as_array().unwrap();
+        assert_eq!(f.len(), 2);
+        for fig in f {
+            let (lo, med, hi) = (
+                fig["min_us"].as_f64().unwrap(),
+                fig["median_us"].as_f64().unwrap(),
+                fig["max_us"].as_f64().unwrap(),
+            );
+            assert!(0.0 < lo && lo <= med && med <= hi);
+            let ips = fig["items_per_second"].as_f64().unwrap();
+            assert!((ips * med / 1e6 - 1.0).abs() < 1e-9);
+        }
+        assert!(x["scaling"].as_f64().unwrap() > 0.0);
+    }
+    let before = std::fs::read_to_string(&json).unwrap();
+    let (code, _, err) = run(&["bench", "--quick", "--filter", "3_legs", "--json", j]);
+    assert_eq!(code, 2);
+    assert!(err.contains("exists"), "{err}");
+    assert_eq!(std::fs::read_to_string(&json).unwrap(), before);
+    let (code, _, err) = run(&[
+        "bench",
+        "--quick",
+        "--filter",
+        "nothing",
+        "--json",
+        &format!("{j}.2"),
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("no workload matches"), "{err}");
+}
