@@ -83,3 +83,273 @@ pub fn run_job(
         too_many_failures: too_many,
     })
 }
+
+/// Figures for `legfeas plot` (SPEC-free convenience: the numbers come from `eval` and from
+/// datasets, the drawing from [`crate::plot`]).
+pub mod figures {
+    use crate::eval::{parse_with, solve, Problem, Solution, Workspace};
+    use crate::feasibility::{compute_region, RegionKind, RegionWorkspace};
+    use crate::global::{sip, SipConfig};
+    use crate::io::FileModels;
+    use crate::plot::{LineChart, RegionFigure, RegionLayer, Series, Slice, SlicesFigure};
+    use arrow_array::{Array, Float64Array, StringArray, UInt32Array, UInt64Array};
+    use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+    use std::path::Path;
+
+    fn read_problem(path: &Path) -> Result<Problem, String> {
+        let name = path.display();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("{name}: cannot read the problem file: {e}"))?;
+        let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        parse_with(&text, &FileModels { base }).map_err(|e| format!("{name}: {e}"))
+    }
+
+    /// The friction, actuation and feasible regions of a region problem (raw or on a model)
+    /// overlaid, with the global feasible region by SIP (32 directions) for a model problem,
+    /// the projected feet, the CoM and its margin in the feasible region.
+    pub fn regions(path: &Path) -> Result<RegionFigure, String> {
+        let problem = read_problem(path)?;
+        let mut ws = RegionWorkspace::new();
+        let (stance, config, com, title, global) = match &problem {
+            Problem::Region(p) => (p.stance.clone(), p.config, p.com, "regions".to_string(), None),
+            Problem::ModelRegion(p) => {
+                let built = crate::robot::stance::build_stance(&p.model, &p.spec);
+                let crate::robot::stance::StanceOutcome::Ready(ms) = built else {
+                    return Err(format!("{}: a foothold is out of reach (IK): nothing to draw", path.display()));
+                };
+                let g = sip(&p.model, &p.spec, RegionKind::Feasible, &p.config, &SipConfig::default(), &mut ws);
+                (ms.stance, p.config, Some([ms.com[0], ms.com[1]]), format!("{} regions", p.model.name), Some(g))
+            }
+            _ => return Err(format!("{}: `plot regions` takes a friction, actuation or feasible problem (SPEC §4.1, §4.2)", path.display())),
+        };
+        let mut layers = Vec::new();
+        let mut margin = None;
+        for kind in [
+            RegionKind::Friction,
+            RegionKind::Actuation,
+            RegionKind::Feasible,
+        ] {
+            if kind != RegionKind::Friction && stance.contacts.iter().any(|c| c.actuation.is_none())
+            {
+                continue;
+            }
+            let r = compute_region(&stance, kind, &config, &mut ws);
+            if kind == RegionKind::Feasible {
+                margin = com.and_then(|c| r.polygon.signed_distance(c));
+            }
+            layers.push(RegionLayer {
+                label: format!("{} ({:.3} m², {})", kind.name(), r.area, r.status.name()),
+                polygon: r.polygon.vertices().to_vec(),
+            });
+        }
+        if let Some(g) = global {
+            layers.push(RegionLayer {
+                label: format!(
+                    "global feasible, SIP ({:.3} m², {})",
+                    g.area,
+                    g.status.name()
+                ),
+                polygon: g.polygon.vertices().to_vec(),
+            });
+        }
+        Ok(RegionFigure {
+            title,
+            layers,
+            feet: stance
+                .contacts
+                .iter()
+                .map(|c| [c.position[0], c.position[1]])
+                .collect(),
+            com,
+            margin,
+        })
+    }
+
+    /// A volume problem's slices and areas.
+    pub fn volume(path: &Path) -> Result<SlicesFigure, String> {
+        let problem = read_problem(path)?;
+        let Problem::Volume(_) = &problem else {
+            return Err(format!(
+                "{}: `plot volume` takes a volume problem (SPEC §4.6)",
+                path.display()
+            ));
+        };
+        let Solution::Volume { volume, kind } = solve(&problem, &mut Workspace::default()) else {
+            unreachable!()
+        };
+        Ok(SlicesFigure {
+            title: format!(
+                "{} volume ({})",
+                kind.name(),
+                path.file_stem().and_then(|s| s.to_str()).unwrap_or("")
+            ),
+            volume: volume.volume,
+            slices: volume
+                .slices
+                .iter()
+                .map(|s| Slice {
+                    height: s.height,
+                    status: s.status.name().to_string(),
+                    area: s.region.area,
+                    polygon: s.region.polygon.vertices().to_vec(),
+                })
+                .collect(),
+        })
+    }
+
+    /// `max |λ|` of the bounding limit cycles against stance time (a limit_cycle problem).
+    pub fn cycles(path: &Path) -> Result<LineChart, String> {
+        let problem = read_problem(path)?;
+        let Problem::LimitCycle(_) = &problem else {
+            return Err(format!(
+                "{}: `plot cycles` takes a limit_cycle problem (SPEC §4.5)",
+                path.display()
+            ));
+        };
+        let Solution::LimitCycle { cycles, .. } = solve(&problem, &mut Workspace::default()) else {
+            unreachable!()
+        };
+        let pts = cycles
+            .iter()
+            .filter(|c| c.status == crate::cycle::CycleStatus::Converged)
+            .map(|c| (1e3 * c.stance_time, c.max_abs_eigenvalue))
+            .collect();
+        Ok(LineChart {
+            title: "bounding limit cycles: stability against stance time".into(),
+            x_label: "stance time (ms)".into(),
+            y_label: "max |λ| of the Poincaré map".into(),
+            series: vec![Series {
+                label: "max |λ|".into(),
+                points: pts,
+            }],
+            reference: Some((1.0, "|λ| = 1 (stability limit)".into())),
+        })
+    }
+
+    /// A column of a batch as f64 (floats and integers) or text.
+    enum Col<'a> {
+        F(&'a Float64Array),
+        U32(&'a UInt32Array),
+        U64(&'a UInt64Array),
+        S(&'a StringArray),
+    }
+
+    impl Col<'_> {
+        fn num(&self, i: usize) -> Option<f64> {
+            match self {
+                Col::F(a) => (!a.is_null(i)).then(|| a.value(i)),
+                Col::U32(a) => (!a.is_null(i)).then(|| a.value(i) as f64),
+                Col::U64(a) => (!a.is_null(i)).then(|| a.value(i) as f64),
+                Col::S(_) => None,
+            }
+        }
+        fn text(&self, i: usize) -> Option<String> {
+            match self {
+                Col::S(a) => (!a.is_null(i)).then(|| a.value(i).to_string()),
+                _ => self.num(i).map(|x| format!("{x}")),
+            }
+        }
+    }
+
+    /// A design-study chart from a dataset: `y` against `x`, one line per value of `lines`,
+    /// over the rows of `analysis` that match every `key=value` of `filters`.
+    pub fn study(
+        dataset: &Path,
+        analysis: &str,
+        x: &str,
+        y: &str,
+        lines: Option<&str>,
+        filters: &[(String, String)],
+    ) -> Result<LineChart, String> {
+        let dir = dataset.join("regions");
+        let mut parts: Vec<_> = std::fs::read_dir(&dir)
+            .map_err(|e| format!("{}: not a legfeas dataset ({e})", dataset.display()))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "parquet"))
+            .collect();
+        parts.sort();
+        let mut groups: std::collections::BTreeMap<String, Vec<(f64, f64)>> = Default::default();
+        for p in parts {
+            let f = std::fs::File::open(&p).map_err(|e| format!("{}: {e}", p.display()))?;
+            let reader = ParquetRecordBatchReaderBuilder::try_new(f)
+                .and_then(|b| b.build())
+                .map_err(|e| format!("{}: {e}", p.display()))?;
+            for batch in reader {
+                let b = batch.map_err(|e| format!("{}: {e}", p.display()))?;
+                let col = |name: &str| -> Result<Col<'_>, String> {
+                    let a = b.column_by_name(name).ok_or_else(|| {
+                        let names: Vec<_> = b
+                            .schema()
+                            .fields()
+                            .iter()
+                            .map(|f| f.name().clone())
+                            .collect();
+                        format!("no column \"{name}\"; the columns are {}", names.join(", "))
+                    })?;
+                    let any = a.as_any();
+                    if let Some(a) = any.downcast_ref::<Float64Array>() {
+                        Ok(Col::F(a))
+                    } else if let Some(a) = any.downcast_ref::<UInt32Array>() {
+                        Ok(Col::U32(a))
+                    } else if let Some(a) = any.downcast_ref::<UInt64Array>() {
+                        Ok(Col::U64(a))
+                    } else if let Some(a) = any.downcast_ref::<StringArray>() {
+                        Ok(Col::S(a))
+                    } else {
+                        Err(format!("column \"{name}\" is neither a number nor text"))
+                    }
+                };
+                let (ca, cx, cy) = (col("analysis")?, col(x)?, col(y)?);
+                let cl = lines.map(col).transpose()?;
+                let cf: Vec<(Col, &String)> = filters
+                    .iter()
+                    .map(|(k, v)| col(k).map(|c| (c, v)))
+                    .collect::<Result<_, _>>()?;
+                for i in 0..b.num_rows() {
+                    if ca.text(i).as_deref() != Some(analysis) {
+                        continue;
+                    }
+                    let keep = cf.iter().all(|(c, v)| match (c.num(i), v.parse::<f64>()) {
+                        (Some(a), Ok(b)) => (a - b).abs() <= 1e-12 * (1.0 + b.abs()),
+                        _ => c.text(i).as_deref() == Some(v.as_str()),
+                    });
+                    if !keep {
+                        continue;
+                    }
+                    if let (Some(px), Some(py)) = (cx.num(i), cy.num(i)) {
+                        let key = match (&cl, lines) {
+                            (Some(c), Some(name)) => {
+                                format!("{name} = {}", c.text(i).unwrap_or("null".into()))
+                            }
+                            _ => y.to_string(),
+                        };
+                        groups.entry(key).or_default().push((px, py));
+                    }
+                }
+            }
+        }
+        if groups.is_empty() {
+            return Err(format!(
+                "{}: no row of analysis \"{analysis}\" matches",
+                dataset.display()
+            ));
+        }
+        let series = groups
+            .into_iter()
+            .map(|(label, mut points)| {
+                points.sort_by(|a, b| a.0.total_cmp(&b.0));
+                Series { label, points }
+            })
+            .collect();
+        Ok(LineChart {
+            title: format!(
+                "{} — {analysis}: {y} against {x}",
+                dataset.file_name().and_then(|s| s.to_str()).unwrap_or("")
+            ),
+            x_label: x.to_string(),
+            y_label: y.to_string(),
+            series,
+            reference: None,
+        })
+    }
+}

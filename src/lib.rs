@@ -57,6 +57,9 @@
 //!   [`store::schema`]), staging and atomic renames, the manifest, locks, resume.
 //! * [`bench`] — `legfeas bench`: the criterion workloads from the installed binary on 1 and
 //!   2 threads (median, min, max, items per second, scaling), as a table and JSON.
+//! * [`plot`] — the edge that draws: SVG (and PNG) figures from records — regions with feet,
+//!   CoM and margin; volume slices; line charts (`max |λ|` against stance time, design
+//!   studies). Never called from the numerics.
 //! * [`app`] — use cases (plan a job, run a job) over the layers, for the binary and tests.
 //! * `main.rs` (binary only) — argument parsing, file reading, timing, printing, exit codes
 //!   (0 answer, 2 bad input).
@@ -84,6 +87,7 @@ pub mod io;
 pub mod job;
 pub mod lp;
 pub mod math;
+pub mod plot;
 pub mod robot;
 pub mod store;
 pub mod wrench;

@@ -65,6 +65,17 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Draw a figure as SVG, or PNG when OUT ends in .png.
+    Plot {
+        #[command(subcommand)]
+        figure: Figure,
+        /// The figure file (.svg or .png); an existing file is replaced only with --force.
+        #[arg(long, short, global = true)]
+        out: Option<std::path::PathBuf>,
+        /// Replace an existing figure file.
+        #[arg(long, global = true)]
+        force: bool,
+    },
     /// Time the standard workloads (regions, model-based region, SIP, Voronoi, FWP, limit
     /// cycles, a small job) on 1 and 2 threads; print a table and write it as JSON.
     Bench {
@@ -79,6 +90,102 @@ enum Command {
         #[arg(long)]
         json: Option<std::path::PathBuf>,
     },
+}
+
+#[derive(Subcommand)]
+enum Figure {
+    /// The friction, actuation and feasible regions of a region problem overlaid (with the
+    /// global feasible region by SIP on a model), the projected feet, the CoM and its margin.
+    Regions { problem: std::path::PathBuf },
+    /// A volume problem: its slices per trunk height and their areas.
+    Volume { problem: std::path::PathBuf },
+    /// A limit_cycle problem: max |λ| against stance time.
+    Cycles { problem: std::path::PathBuf },
+    /// A design-study chart from a dataset: Y against X, one line per value of LINES.
+    Study {
+        /// The dataset directory (the job's output).
+        dataset: std::path::PathBuf,
+        /// The rows' analysis (`feasible`, `global_feasible`, `wrench_polytope`, …).
+        #[arg(long, default_value = "feasible")]
+        analysis: String,
+        /// The sweep axis column, e.g. payload_kg.
+        #[arg(long)]
+        x: String,
+        /// The result column, e.g. area_m2 or margin_m.
+        #[arg(long)]
+        y: String,
+        /// One line per value of this column, e.g. torque_scale_kfe.
+        #[arg(long)]
+        lines: Option<String>,
+        /// Keep only rows with COLUMN=VALUE (repeatable), e.g. stance_legs=lf,rf,lh,rh.
+        #[arg(long = "where", value_name = "COLUMN=VALUE")]
+        filters: Vec<String>,
+    },
+}
+
+fn plot(
+    figure: Figure,
+    out: Option<std::path::PathBuf>,
+    force: bool,
+) -> Result<std::path::PathBuf, String> {
+    use legfeas::app::figures;
+    use legfeas::plot;
+    let Some(out) = out else {
+        return Err("give the figure file with --out FIG.svg (or .png)".into());
+    };
+    let png = match out.extension().and_then(|e| e.to_str()) {
+        Some("svg") => false,
+        Some("png") => true,
+        _ => {
+            return Err(format!(
+                "--out {}: the figure file must end in .svg or .png",
+                out.display()
+            ))
+        }
+    };
+    if out.exists() && !force {
+        return Err(format!(
+            "--out {}: the file exists; give another path or --force",
+            out.display()
+        ));
+    }
+    let svg = match figure {
+        Figure::Regions { problem } => plot::region_svg(&figures::regions(&problem)?)?,
+        Figure::Volume { problem } => plot::slices_svg(&figures::volume(&problem)?)?,
+        Figure::Cycles { problem } => plot::line_svg(&figures::cycles(&problem)?)?,
+        Figure::Study {
+            dataset,
+            analysis,
+            x,
+            y,
+            lines,
+            filters,
+        } => {
+            let filters = filters
+                .iter()
+                .map(|f| {
+                    f.split_once('=')
+                        .map(|(k, v)| (k.to_string(), v.to_string()))
+                        .ok_or_else(|| format!("--where {f}: write COLUMN=VALUE"))
+                })
+                .collect::<Result<Vec<_>, _>>()?;
+            plot::line_svg(&figures::study(
+                &dataset,
+                &analysis,
+                &x,
+                &y,
+                lines.as_deref(),
+                &filters,
+            )?)?
+        }
+    };
+    let bytes = if png {
+        plot::png(&svg)?
+    } else {
+        svg.into_bytes()
+    };
+    std::fs::write(&out, bytes).map_err(|e| format!("--out {}: {e}", out.display()))?;
+    Ok(out)
 }
 
 fn bench(
@@ -241,6 +348,16 @@ fn main() -> ExitCode {
                     "{}",
                     serde_json::to_string_pretty(&v).expect("JSON values serialise")
                 );
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("legfeas: {e}");
+                ExitCode::from(2)
+            }
+        },
+        Command::Plot { figure, out, force } => match plot(figure, out, force) {
+            Ok(path) => {
+                eprintln!("legfeas: wrote {}", path.display());
                 ExitCode::SUCCESS
             }
             Err(e) => {

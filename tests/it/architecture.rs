@@ -4,7 +4,7 @@
 
 use crate::common::repo;
 
-const LAYERS: [(&str, u32); 17] = [
+const LAYERS: [(&str, u32); 18] = [
     ("math", 0),
     ("lp", 1),
     ("geometry", 2),
@@ -18,6 +18,7 @@ const LAYERS: [(&str, u32); 17] = [
     ("exec", 8),
     ("io", 9),
     ("store", 9),
+    ("plot", 9),
     ("app", 10),
     ("bench", 10),
     ("main", 11),

@@ -465,3 +465,122 @@ fn bench_command() {
     assert_eq!(code, 2);
     assert!(err.contains("no workload matches"), "{err}");
 }
+
+/// `legfeas plot`: each figure kind is drawn (SVG text checked for its axes, units and
+/// legend; one PNG checked for its header and size); an existing figure is kept without
+/// --force; a wrong extension is named.
+#[test]
+fn plot_figures() {
+    let dir = std::env::temp_dir().join(format!("legfeas-plot-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = |n: &str| dir.join(n).to_str().unwrap().to_string();
+    let data = p("data");
+    let (code, _, err) = run(&[
+        "run",
+        "jobs/hyq_payload_knee.toml",
+        "--quiet",
+        "--output",
+        &data,
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let cases: Vec<(Vec<String>, Vec<&str>)> = vec![
+        (
+            vec!["regions".into(), "jobs/hyq_model_feasible.json".into()],
+            vec![
+                "x (m)",
+                "y (m)",
+                "friction (",
+                "actuation (",
+                "feasible (",
+                "global feasible, SIP",
+                "feet (projected)",
+                "CoM (margin",
+            ],
+        ),
+        (
+            vec!["volume".into(), "jobs/hyq_volume.json".into()],
+            vec![
+                "trunk height (m)",
+                "area (m²)",
+                "volume 0.0",
+                "0.450 m",
+                "ik_failure",
+            ],
+        ),
+        (
+            vec!["cycles".into(), "jobs/limit_cycle_sweep.json".into()],
+            vec!["stance time (ms)", "max |λ|", "|λ| = 1"],
+        ),
+        (
+            vec![
+                "study".into(),
+                data.clone(),
+                "--x".into(),
+                "payload_kg".into(),
+                "--y".into(),
+                "area_m2".into(),
+                "--lines".into(),
+                "torque_scale_kfe".into(),
+                "--where".into(),
+                "stance_legs=lf,rf,lh,rh".into(),
+            ],
+            vec![
+                "payload_kg",
+                "area_m2",
+                "torque_scale_kfe = 0.35",
+                "torque_scale_kfe = 1",
+            ],
+        ),
+    ];
+    for (i, (args, needles)) in cases.iter().enumerate() {
+        let out = p(&format!("fig{i}.svg"));
+        let mut a: Vec<&str> = vec!["plot"];
+        a.extend(args.iter().map(String::as_str));
+        a.extend(["--out", &out]);
+        let (code, _, err) = run(&a);
+        assert_eq!(code, 0, "{args:?}: {err}");
+        let svg = std::fs::read_to_string(&out).unwrap();
+        assert!(svg.starts_with("<svg"));
+        for n in needles {
+            assert!(svg.contains(n), "{args:?}: no '{n}' in the figure");
+        }
+        // Kept without --force.
+        let (code, _, err) = run(&a);
+        assert_eq!(code, 2);
+        assert!(err.contains("exists"), "{err}");
+    }
+    let png = p("regions.png");
+    let (code, _, err) = run(&["plot", "regions", "jobs/hyq_feasible.json", "--out", &png]);
+    assert_eq!(code, 0, "{err}");
+    let b = std::fs::read(&png).unwrap();
+    assert_eq!(&b[..8], b"\x89PNG\r\n\x1a\n");
+    let (w, h) = (
+        u32::from_be_bytes(b[16..20].try_into().unwrap()),
+        u32::from_be_bytes(b[20..24].try_into().unwrap()),
+    );
+    assert_eq!((w, h), (760, 720));
+    assert!(b.len() > 20_000);
+    let (code, _, err) = run(&[
+        "plot",
+        "regions",
+        "jobs/hyq_feasible.json",
+        "--out",
+        &p("x.pdf"),
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains(".svg or .png"), "{err}");
+    let (code, _, err) = run(&[
+        "plot",
+        "study",
+        &data,
+        "--x",
+        "payload",
+        "--y",
+        "area_m2",
+        "--out",
+        &p("s.svg"),
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("no column \"payload\""), "{err}");
+}
