@@ -92,7 +92,10 @@ pub mod figures {
     use crate::global::{sip, SipConfig};
     use crate::io::FileModels;
     use crate::plot::{LineChart, RegionFigure, RegionLayer, Series, Slice, SlicesFigure};
-    use arrow_array::{Array, Float64Array, StringArray, UInt32Array, UInt64Array};
+    use arrow_array::{
+        Array, Float64Array, ListArray, RecordBatch, StringArray, StructArray, UInt32Array,
+        UInt64Array,
+    };
     use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
     use std::path::Path;
 
@@ -251,6 +254,68 @@ pub mod figures {
         }
     }
 
+    /// Every record batch of a dataset's `regions` table, part by part.
+    fn batches(dataset: &Path) -> Result<Vec<RecordBatch>, String> {
+        let dir = dataset.join("regions");
+        let mut parts: Vec<_> = std::fs::read_dir(&dir)
+            .map_err(|e| format!("{}: not a legfeas dataset ({e})", dataset.display()))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "parquet"))
+            .collect();
+        parts.sort();
+        let mut out = Vec::new();
+        for p in parts {
+            let f = std::fs::File::open(&p).map_err(|e| format!("{}: {e}", p.display()))?;
+            let reader = ParquetRecordBatchReaderBuilder::try_new(f)
+                .and_then(|b| b.build())
+                .map_err(|e| format!("{}: {e}", p.display()))?;
+            for batch in reader {
+                out.push(batch.map_err(|e| format!("{}: {e}", p.display()))?);
+            }
+        }
+        Ok(out)
+    }
+
+    fn col<'a>(b: &'a RecordBatch, name: &str) -> Result<Col<'a>, String> {
+        let a = b.column_by_name(name).ok_or_else(|| {
+            let names: Vec<_> = b
+                .schema()
+                .fields()
+                .iter()
+                .map(|f| f.name().clone())
+                .collect();
+            format!("no column \"{name}\"; the columns are {}", names.join(", "))
+        })?;
+        let any = a.as_any();
+        if let Some(a) = any.downcast_ref::<Float64Array>() {
+            Ok(Col::F(a))
+        } else if let Some(a) = any.downcast_ref::<UInt32Array>() {
+            Ok(Col::U32(a))
+        } else if let Some(a) = any.downcast_ref::<UInt64Array>() {
+            Ok(Col::U64(a))
+        } else if let Some(a) = any.downcast_ref::<StringArray>() {
+            Ok(Col::S(a))
+        } else {
+            Err(format!("column \"{name}\" is neither a number nor text"))
+        }
+    }
+
+    /// The rows of `b` that match every `COLUMN=VALUE` (numbers compared as numbers).
+    fn matching(b: &RecordBatch, filters: &[(String, String)]) -> Result<Vec<usize>, String> {
+        let cf: Vec<(Col, &String)> = filters
+            .iter()
+            .map(|(k, v)| col(b, k).map(|c| (c, v)))
+            .collect::<Result<_, _>>()?;
+        Ok((0..b.num_rows())
+            .filter(|&i| {
+                cf.iter().all(|(c, v)| match (c.num(i), v.parse::<f64>()) {
+                    (Some(a), Ok(x)) => (a - x).abs() <= 1e-12 * (1.0 + x.abs()),
+                    _ => c.text(i).as_deref() == Some(v.as_str()),
+                })
+            })
+            .collect())
+    }
+
     /// A design-study chart from a dataset: `y` against `x`, one line per value of `lines`,
     /// over the rows of `analysis` that match every `key=value` of `filters`.
     pub fn study(
@@ -261,70 +326,21 @@ pub mod figures {
         lines: Option<&str>,
         filters: &[(String, String)],
     ) -> Result<LineChart, String> {
-        let dir = dataset.join("regions");
-        let mut parts: Vec<_> = std::fs::read_dir(&dir)
-            .map_err(|e| format!("{}: not a legfeas dataset ({e})", dataset.display()))?
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.extension().is_some_and(|x| x == "parquet"))
-            .collect();
-        parts.sort();
         let mut groups: std::collections::BTreeMap<String, Vec<(f64, f64)>> = Default::default();
-        for p in parts {
-            let f = std::fs::File::open(&p).map_err(|e| format!("{}: {e}", p.display()))?;
-            let reader = ParquetRecordBatchReaderBuilder::try_new(f)
-                .and_then(|b| b.build())
-                .map_err(|e| format!("{}: {e}", p.display()))?;
-            for batch in reader {
-                let b = batch.map_err(|e| format!("{}: {e}", p.display()))?;
-                let col = |name: &str| -> Result<Col<'_>, String> {
-                    let a = b.column_by_name(name).ok_or_else(|| {
-                        let names: Vec<_> = b
-                            .schema()
-                            .fields()
-                            .iter()
-                            .map(|f| f.name().clone())
-                            .collect();
-                        format!("no column \"{name}\"; the columns are {}", names.join(", "))
-                    })?;
-                    let any = a.as_any();
-                    if let Some(a) = any.downcast_ref::<Float64Array>() {
-                        Ok(Col::F(a))
-                    } else if let Some(a) = any.downcast_ref::<UInt32Array>() {
-                        Ok(Col::U32(a))
-                    } else if let Some(a) = any.downcast_ref::<UInt64Array>() {
-                        Ok(Col::U64(a))
-                    } else if let Some(a) = any.downcast_ref::<StringArray>() {
-                        Ok(Col::S(a))
-                    } else {
-                        Err(format!("column \"{name}\" is neither a number nor text"))
-                    }
-                };
-                let (ca, cx, cy) = (col("analysis")?, col(x)?, col(y)?);
-                let cl = lines.map(col).transpose()?;
-                let cf: Vec<(Col, &String)> = filters
-                    .iter()
-                    .map(|(k, v)| col(k).map(|c| (c, v)))
-                    .collect::<Result<_, _>>()?;
-                for i in 0..b.num_rows() {
-                    if ca.text(i).as_deref() != Some(analysis) {
-                        continue;
-                    }
-                    let keep = cf.iter().all(|(c, v)| match (c.num(i), v.parse::<f64>()) {
-                        (Some(a), Ok(b)) => (a - b).abs() <= 1e-12 * (1.0 + b.abs()),
-                        _ => c.text(i).as_deref() == Some(v.as_str()),
-                    });
-                    if !keep {
-                        continue;
-                    }
-                    if let (Some(px), Some(py)) = (cx.num(i), cy.num(i)) {
-                        let key = match (&cl, lines) {
-                            (Some(c), Some(name)) => {
-                                format!("{name} = {}", c.text(i).unwrap_or("null".into()))
-                            }
-                            _ => y.to_string(),
-                        };
-                        groups.entry(key).or_default().push((px, py));
-                    }
+        let mut f = filters.to_vec();
+        f.push(("analysis".into(), analysis.into()));
+        for b in batches(dataset)? {
+            let (cx, cy) = (col(&b, x)?, col(&b, y)?);
+            let cl = lines.map(|l| col(&b, l)).transpose()?;
+            for i in matching(&b, &f)? {
+                if let (Some(px), Some(py)) = (cx.num(i), cy.num(i)) {
+                    let key = match (&cl, lines) {
+                        (Some(c), Some(name)) => {
+                            format!("{name} = {}", c.text(i).unwrap_or("null".into()))
+                        }
+                        _ => y.to_string(),
+                    };
+                    groups.entry(key).or_default().push((px, py));
                 }
             }
         }
@@ -350,6 +366,75 @@ pub mod figures {
             y_label: y.to_string(),
             series,
             reference: None,
+        })
+    }
+
+    /// The regions of the dataset rows that match every `COLUMN=VALUE` (e.g. one task's
+    /// analyses) overlaid, with the CoM and its margin in the first feasible row. The
+    /// dataset does not store footholds, so no feet are drawn.
+    pub fn rows(dataset: &Path, filters: &[(String, String)]) -> Result<RegionFigure, String> {
+        let mut layers = Vec::new();
+        let (mut com, mut margin) = (None, None);
+        for b in batches(dataset)? {
+            let (ca, ct) = (col(&b, "analysis")?, col(&b, "task_id")?);
+            let (cx, cy, cm) = (
+                col(&b, "com_x_m")?,
+                col(&b, "com_y_m")?,
+                col(&b, "margin_m")?,
+            );
+            let verts = b
+                .column_by_name("vertices")
+                .and_then(|a| a.as_any().downcast_ref::<ListArray>())
+                .ok_or("no vertices column")?;
+            for i in matching(&b, filters)? {
+                let v = verts.value(i);
+                let st = v.as_any().downcast_ref::<StructArray>().ok_or("vertices")?;
+                let xs = st
+                    .column(0)
+                    .as_any()
+                    .downcast_ref::<Float64Array>()
+                    .ok_or("x_m")?;
+                let ys = st
+                    .column(1)
+                    .as_any()
+                    .downcast_ref::<Float64Array>()
+                    .ok_or("y_m")?;
+                let analysis = ca.text(i).unwrap_or_default();
+                if com.is_none() {
+                    com = cx.num(i).zip(cy.num(i)).map(|(x, y)| [x, y]);
+                }
+                if analysis == "feasible" && margin.is_none() {
+                    margin = cm.num(i);
+                }
+                layers.push(RegionLayer {
+                    label: format!("{analysis} (task {})", ct.text(i).unwrap_or_default()),
+                    polygon: (0..xs.len()).map(|k| [xs.value(k), ys.value(k)]).collect(),
+                });
+            }
+        }
+        if layers.is_empty() {
+            return Err(format!("{}: no row matches", dataset.display()));
+        }
+        // The largest region at the back.
+        let area = |p: &[[f64; 2]]| {
+            (0..p.len())
+                .map(|k| {
+                    let (a, b) = (p[k], p[(k + 1) % p.len()]);
+                    a[0] * b[1] - a[1] * b[0]
+                })
+                .sum::<f64>()
+                .abs()
+        };
+        layers.sort_by(|a, b| area(&b.polygon).total_cmp(&area(&a.polygon)));
+        Ok(RegionFigure {
+            title: format!(
+                "{} rows",
+                dataset.file_name().and_then(|s| s.to_str()).unwrap_or("")
+            ),
+            layers,
+            feet: Vec::new(),
+            com,
+            margin,
         })
     }
 }

@@ -101,6 +101,15 @@ enum Figure {
     Volume { problem: std::path::PathBuf },
     /// A limit_cycle problem: max |λ| against stance time.
     Cycles { problem: std::path::PathBuf },
+    /// The regions of the dataset rows that match every --where (e.g. task_id=5), overlaid
+    /// with the CoM and its margin.
+    Rows {
+        /// The dataset directory (the job's output).
+        dataset: std::path::PathBuf,
+        /// Keep only rows with COLUMN=VALUE (repeatable).
+        #[arg(long = "where", value_name = "COLUMN=VALUE", required = true)]
+        filters: Vec<String>,
+    },
     /// A design-study chart from a dataset: Y against X, one line per value of LINES.
     Study {
         /// The dataset directory (the job's output).
@@ -121,6 +130,18 @@ enum Figure {
         #[arg(long = "where", value_name = "COLUMN=VALUE")]
         filters: Vec<String>,
     },
+}
+
+/// `COLUMN=VALUE` arguments.
+fn pairs(filters: &[String]) -> Result<Vec<(String, String)>, String> {
+    filters
+        .iter()
+        .map(|f| {
+            f.split_once('=')
+                .map(|(k, v)| (k.to_string(), v.to_string()))
+                .ok_or_else(|| format!("--where {f}: write COLUMN=VALUE"))
+        })
+        .collect()
 }
 
 fn plot(
@@ -153,6 +174,9 @@ fn plot(
         Figure::Regions { problem } => plot::region_svg(&figures::regions(&problem)?)?,
         Figure::Volume { problem } => plot::slices_svg(&figures::volume(&problem)?)?,
         Figure::Cycles { problem } => plot::line_svg(&figures::cycles(&problem)?)?,
+        Figure::Rows { dataset, filters } => {
+            plot::region_svg(&figures::rows(&dataset, &pairs(&filters)?)?)?
+        }
         Figure::Study {
             dataset,
             analysis,
@@ -160,24 +184,14 @@ fn plot(
             y,
             lines,
             filters,
-        } => {
-            let filters = filters
-                .iter()
-                .map(|f| {
-                    f.split_once('=')
-                        .map(|(k, v)| (k.to_string(), v.to_string()))
-                        .ok_or_else(|| format!("--where {f}: write COLUMN=VALUE"))
-                })
-                .collect::<Result<Vec<_>, _>>()?;
-            plot::line_svg(&figures::study(
-                &dataset,
-                &analysis,
-                &x,
-                &y,
-                lines.as_deref(),
-                &filters,
-            )?)?
-        }
+        } => plot::line_svg(&figures::study(
+            &dataset,
+            &analysis,
+            &x,
+            &y,
+            lines.as_deref(),
+            &pairs(&filters)?,
+        )?)?,
     };
     let bytes = if png {
         plot::png(&svg)?
