@@ -12,7 +12,7 @@
 //!
 //! ```text
 //! math(0) ← lp(1) ← geometry(2) ← feasibility(3), cycle(3) ← robot(4), wrench(4) ← global(5)
-//!   ← eval(6) ← job(7) ← exec(8) ← io, store(9) ← app(10) ← bin: main.rs(11)
+//!   ← eval(6) ← job(7) ← exec(8) ← io, store, plot(9) ← app, bench(10) ← bin: main.rs(11)
 //! ```
 //!
 //! * [`math`] — the point types, vector helpers, tolerances and constants; SI units.

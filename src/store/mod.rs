@@ -160,7 +160,7 @@ impl Dataset {
                     }
                     let _ = fs::remove_file(&job_json);
                 }
-            } else if nonempty {
+            } else if nonempty && !only_scaffolding(root) {
                 return Err(serr(
                     root,
                     "exists and is not a legfeas output (no job.json); choose another output",
@@ -183,9 +183,7 @@ impl Dataset {
                 let mut it = held.split_whitespace();
                 let pid = it.next().unwrap_or("");
                 let host = it.next().unwrap_or("");
-                let alive = host == hostname()
-                    && !pid.is_empty()
-                    && Path::new(&format!("/proc/{pid}")).exists();
+                let alive = host == hostname() && !pid.is_empty() && process_alive(pid);
                 if alive || host != hostname() {
                     return Err(serr(
                         &lock,
@@ -295,9 +293,37 @@ impl Dataset {
     }
 }
 
+/// Is the local process `pid` running? A zombie (killed, not yet reaped — its parent died
+/// too) holds no lock.
+fn process_alive(pid: &str) -> bool {
+    match fs::read_to_string(format!("/proc/{pid}/stat")) {
+        // The state follows the command name, which is in parentheses and may hold spaces.
+        Ok(stat) => stat
+            .rsplit_once(')')
+            .and_then(|(_, rest)| rest.split_whitespace().next())
+            .is_some_and(|state| state != "Z" && state != "X"),
+        Err(_) => false,
+    }
+}
+
+/// True when `root` holds nothing but what [`Dataset::open`] creates before `job.json` is in
+/// place: another shard of the same run is creating the output right now.
+fn only_scaffolding(root: &Path) -> bool {
+    fs::read_dir(root).is_ok_and(|d| {
+        d.filter_map(|e| e.ok()).all(|e| {
+            let n = e.file_name().to_string_lossy().to_string();
+            matches!(
+                n.as_str(),
+                "regions" | "limit_cycles" | "manifest" | ".staging" | ".lock"
+            ) || n.starts_with("job.json.") && n.ends_with(".tmp")
+        })
+    })
+}
+
 fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), StoreError> {
+    // A per-process temporary name: shards starting together write the same file at once.
     let mut name = path.file_name().unwrap_or_default().to_os_string();
-    name.push(".tmp");
+    name.push(format!(".{}.tmp", std::process::id()));
     let tmp = path.with_file_name(name);
     let mut f = File::create(&tmp).map_err(|e| serr(&tmp, format!("cannot write: {e}")))?;
     f.write_all(bytes)

@@ -801,3 +801,43 @@ fn fwp_factor_sign_matches_the_feasible_margin() {
     }
     assert!(checked >= 30 && outside >= 2, "{checked} {outside}");
 }
+
+/// Four shards started at the same moment into a fresh directory (as a Slurm array starts
+/// them) all run, and together give the single-machine rows.
+#[test]
+fn shards_started_together_share_one_fresh_output() {
+    let dir = tmp("together");
+    let job = write_job(&dir, &JOB.replace("n = 32", "n = 2"));
+    let one = dir.join("one");
+    let (code, err) = run_job(job.to_str().unwrap(), "1", &one);
+    assert_eq!(code, 0, "{err}");
+    for round in 0..3 {
+        let out = dir.join(format!("together-{round}"));
+        let children: Vec<_> = (0..4)
+            .map(|i| {
+                bin()
+                    .args([
+                        "run",
+                        job.to_str().unwrap(),
+                        "--shard-index",
+                        &i.to_string(),
+                        "--shard-count",
+                        "4",
+                        "--threads",
+                        "1",
+                        "--quiet",
+                        "--output",
+                        out.to_str().unwrap(),
+                    ])
+                    .stderr(Stdio::piped())
+                    .spawn()
+                    .unwrap()
+            })
+            .collect();
+        for c in children {
+            let o = c.wait_with_output().unwrap();
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        }
+        assert!(rows(&out) == rows(&one), "round {round}: rows differ");
+    }
+}
