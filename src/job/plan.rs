@@ -493,25 +493,16 @@ fn set_override(o: &mut Overrides, k: OverrideKind, name: &str, x: f64) {
 
 fn analysis_of(file: &str, i: usize, a: &AnalysisSpec) -> Result<Analysis, JobError> {
     let key = |k: &str| format!("analysis[{i}].{k}");
-    let global_keys = a.region.is_some()
-        || a.method.is_some()
-        || a.directions.is_some()
-        || a.alpha.is_some()
-        || a.epsilon.is_some()
-        || a.max_iterations.is_some()
-        || a.resolution.is_some()
-        || a.samples.is_some()
-        || a.seed.is_some()
-        || a.refine.is_some();
+    let global_keys = a.has_global_settings();
     let (kind, global, wrench) = match a.kind.as_str() {
-        "friction" | "actuation" | "feasible" if global_keys || a.heights.is_some() => {
+        "friction" | "actuation" | "feasible" if global_keys => {
             return Err(err(file, &key("kind"), format!("region, method and its settings belong to kind = \"global_region\" or \"volume\", not \"{}\"", a.kind)))
         }
         "friction" => (RegionKind::Friction, None, false),
         "actuation" => (RegionKind::Actuation, None, false),
         "feasible" => (RegionKind::Feasible, None, false),
         "wrench_polytope" => {
-            if global_keys || a.heights.is_some() || a.tolerance.is_some() || a.solver.is_some() {
+            if global_keys || a.tolerance.is_some() || a.solver.is_some() {
                 return Err(err(file, &key("kind"), "a wrench_polytope analysis has no settings: remove region, method, heights, tolerance and solver"));
             }
             (RegionKind::Feasible, None, true)
@@ -1035,11 +1026,12 @@ fn resolve_cycles(
     if spec.analyses.len() > 1
         || spec.analyses[0].tolerance.is_some()
         || spec.analyses[0].solver.is_some()
+        || spec.analyses[0].has_global_settings()
     {
         return Err(err(
             file,
             "analysis[0]",
-            "give one [[analysis]] kind = \"limit_cycle\" without tolerance or solver",
+            "give one [[analysis]] kind = \"limit_cycle\" without settings (tolerance, solver, method, …)",
         ));
     }
     let Some(c) = &spec.cycle else {

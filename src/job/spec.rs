@@ -89,6 +89,24 @@ pub struct AnalysisSpec {
     pub heights: Option<crate::eval::HeightsSpec>,
 }
 
+impl AnalysisSpec {
+    /// Whether any global-region or volume setting (region, method and its settings,
+    /// heights) is given.
+    pub fn has_global_settings(&self) -> bool {
+        self.region.is_some()
+            || self.method.is_some()
+            || self.directions.is_some()
+            || self.alpha.is_some()
+            || self.epsilon.is_some()
+            || self.max_iterations.is_some()
+            || self.resolution.is_some()
+            || self.samples.is_some()
+            || self.seed.is_some()
+            || self.refine.is_some()
+            || self.heights.is_some()
+    }
+}
+
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ToleranceSpec {
