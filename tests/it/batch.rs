@@ -107,7 +107,7 @@ fn rows(root: &Path) -> Vec<String> {
     table_rows(root, "regions")
 }
 
-fn table_rows(root: &Path, table: &str) -> Vec<String> {
+pub fn table_rows(root: &Path, table: &str) -> Vec<String> {
     let mut parts: Vec<PathBuf> = std::fs::read_dir(root.join(table))
         .unwrap()
         .map(|e| e.unwrap().path())

@@ -16,6 +16,7 @@ mod batch;
 mod cli;
 mod common;
 mod cycle;
+mod fixtures;
 mod geometry;
 mod global;
 mod lp;
