@@ -12,8 +12,7 @@ use std::path::{Path, PathBuf};
 /// Reads and validates a job file.
 pub fn plan_job(path: &Path) -> Result<Plan, String> {
     let shown = path.display().to_string();
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("{shown}: cannot read the job file: {e}"))?;
+    let text = crate::io::read_text(path, "job file")?;
     let stem = path
         .file_stem()
         .and_then(|s| s.to_str())
@@ -21,6 +20,14 @@ pub fn plan_job(path: &Path) -> Result<Plan, String> {
         .to_string();
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
     resolve(&text, &shown, &stem, &FileModels { base }).map_err(|e| e.to_string())
+}
+
+/// Reads and validates an `eval` problem file (models resolved relative to it).
+pub fn read_problem(path: &Path) -> Result<crate::eval::Problem, String> {
+    let text = crate::io::read_text(path, "problem file")?;
+    let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    crate::eval::parse_with(&text, &FileModels { base })
+        .map_err(|e| format!("{}: {e}", path.display()))
 }
 
 /// How to run a job: execution concerns only (the job file alone fixes the numbers).
@@ -87,10 +94,9 @@ pub fn run_job(
 /// Figures for `legfeas plot` (SPEC-free convenience: the numbers come from `eval` and from
 /// datasets, the drawing from [`crate::plot`]).
 pub mod figures {
-    use crate::eval::{parse_with, solve, Problem, Solution, Workspace};
+    use crate::eval::{solve, Problem, Solution, Workspace};
     use crate::feasibility::{compute_region, RegionKind, RegionWorkspace};
     use crate::global::{sip, SipConfig};
-    use crate::io::FileModels;
     use crate::plot::{LineChart, RegionFigure, RegionLayer, Series, Slice, SlicesFigure};
     use arrow_array::{
         Array, Float64Array, ListArray, RecordBatch, StringArray, StructArray, UInt32Array,
@@ -99,13 +105,7 @@ pub mod figures {
     use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
     use std::path::Path;
 
-    fn read_problem(path: &Path) -> Result<Problem, String> {
-        let name = path.display();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| format!("{name}: cannot read the problem file: {e}"))?;
-        let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
-        parse_with(&text, &FileModels { base }).map_err(|e| format!("{name}: {e}"))
-    }
+    use super::read_problem;
 
     /// The friction, actuation and feasible regions of a region problem (raw or on a model)
     /// overlaid, with the global feasible region by SIP (32 directions) for a model problem,

@@ -1,11 +1,41 @@
 //! Layer 9 (io, edge) — may use: everything below, `std::fs`.
 //!
-//! Files in: [`FileModels`] resolves a problem's `"model"` to a shipped model by name, or reads
-//! a model sidecar from a path (its URDF relative to it).
+//! Files in: [`read_text`] reads a job, problem or model file (bounded, UTF-8, a byte-order
+//! mark dropped); [`FileModels`] resolves a problem's `"model"` to a shipped model by name, or
+//! reads a model sidecar from a path (its URDF relative to it).
 
 use crate::eval::{model_error, InputError, ModelSource, ShippedModels};
 use crate::robot::{shipped, ModelDescription, Sidecar};
 use std::path::{Path, PathBuf};
+
+/// Reads a text file the user gave (`what` says which, for messages): a regular file of at
+/// most [`crate::bounds::MAX_FILE_BYTES`], UTF-8, a leading byte-order mark dropped.
+pub fn read_text(path: &Path, what: &str) -> Result<String, String> {
+    use crate::bounds::MAX_FILE_BYTES;
+    let shown = path.display();
+    let meta =
+        std::fs::metadata(path).map_err(|e| format!("{shown}: cannot read the {what}: {e}"))?;
+    if !meta.is_file() {
+        return Err(format!("{shown}: the {what} is not a regular file"));
+    }
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(format!(
+            "{shown}: the {what} has {} bytes, more than {MAX_FILE_BYTES}; is it the right file?",
+            meta.len()
+        ));
+    }
+    let bytes = std::fs::read(path).map_err(|e| format!("{shown}: cannot read the {what}: {e}"))?;
+    let text = String::from_utf8(bytes).map_err(|e| {
+        format!(
+            "{shown}: the {what} is not UTF-8 text (invalid byte at offset {})",
+            e.utf8_error().valid_up_to()
+        )
+    })?;
+    Ok(match text.strip_prefix('\u{feff}') {
+        Some(t) => t.to_string(),
+        None => text,
+    })
+}
 
 /// Shipped models by name; anything else is a path to a `model.toml`, relative to `base`.
 pub struct FileModels {
@@ -22,21 +52,14 @@ impl ModelSource for FileModels {
             return ShippedModels.describe(name);
         }
         let shown = path.display().to_string();
-        let side_text = std::fs::read_to_string(&path).map_err(|e| {
-            InputError::new(
-                "model",
-                format!("cannot read the model sidecar {shown}: {e}"),
-            )
-        })?;
+        let side_text =
+            read_text(&path, "model sidecar").map_err(|e| InputError::new("model", e))?;
         let side = Sidecar::parse(&side_text, &shown).map_err(model_error)?;
         let urdf_path = path.parent().unwrap_or(Path::new(".")).join(&side.urdf);
-        let urdf = std::fs::read_to_string(&urdf_path).map_err(|e| {
+        let urdf = read_text(&urdf_path, "URDF").map_err(|e| {
             InputError::new(
                 "model",
-                format!(
-                    "{shown}: urdf: cannot read {}: {e}; the path is relative to the sidecar",
-                    urdf_path.display()
-                ),
+                format!("{shown}: urdf: {e}; the path is relative to the sidecar"),
             )
         })?;
         ModelDescription::parse(&side_text, &urdf, &shown).map_err(model_error)

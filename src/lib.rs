@@ -11,10 +11,13 @@
 //! I/O):
 //!
 //! ```text
-//! math(0) ← lp(1) ← geometry(2) ← feasibility(3), cycle(3) ← robot(4), wrench(4) ← global(5)
+//! math(0), bounds(0) ← lp(1) ← geometry(2) ← feasibility(3), cycle(3) ← robot(4), wrench(4) ← global(5)
 //!   ← eval(6) ← job(7) ← exec(8) ← io, store, plot(9) ← app, bench(10) ← bin: main.rs(11)
 //! ```
 //!
+//! * [`bounds`] — the one table of accepted input: the physical range of every kind of
+//!   numeric input (finite, with its unit) and the upper bound of every size, checked by the
+//!   front ends under each value's own key before any work.
 //! * [`math`] — the point types, vector helpers, tolerances and constants; SI units.
 //! * [`lp`] — the solvers behind one trait: a warm-started dense bounded simplex for
 //!   polyhedral programs (the fast path) and Clarabel for second-order cones and as the
@@ -77,6 +80,7 @@
 
 pub mod app;
 pub mod bench;
+pub mod bounds;
 pub mod cycle;
 pub mod eval;
 pub mod exec;

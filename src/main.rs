@@ -255,12 +255,7 @@ fn bench(
 }
 
 fn eval(path: &std::path::Path, repeat: Option<usize>) -> Result<serde_json::Value, String> {
-    let name = path.display();
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("{name}: cannot read the problem file: {e}"))?;
-    let base = path.parent().map(|p| p.to_path_buf()).unwrap_or_default();
-    let problem = legfeas::eval::parse_with(&text, &legfeas::io::FileModels { base })
-        .map_err(|e| format!("{name}: {e}"))?;
+    let problem = legfeas::app::read_problem(path)?;
     let mut ws = legfeas::eval::Workspace::default();
     let solution = legfeas::eval::solve(&problem, &mut ws);
     let mut out = legfeas::eval::to_json(&solution);
@@ -342,15 +337,63 @@ impl Progress for Printer {
     }
 }
 
-fn shard_from_env() -> Option<u64> {
-    [
+/// The shard index a cluster scheduler gives, with the variable it came from: the first of
+/// these that is set. A value that is not an index is an error naming the variable.
+fn shard_from_env() -> Result<Option<(u64, &'static str)>, String> {
+    for v in [
         "SLURM_ARRAY_TASK_ID",
         "JOB_COMPLETION_INDEX",
         "AWS_BATCH_JOB_ARRAY_INDEX",
         "HQ_TASK_ID",
-    ]
-    .iter()
-    .find_map(|v| std::env::var(v).ok().and_then(|s| s.trim().parse().ok()))
+    ] {
+        if let Some(s) = std::env::var_os(v) {
+            let s = s.to_string_lossy();
+            return match s.trim().parse() {
+                Ok(i) => Ok(Some((i, v))),
+                Err(_) => Err(format!(
+                    "{v}={}: not a shard index (a non-negative integer); unset it or give --shard-index",
+                    legfeas::bounds::echo(&s)
+                )),
+            };
+        }
+    }
+    Ok(None)
+}
+
+/// Prints an error the one way (shortened past a few lines: an error never floods the
+/// terminal with the input it quotes) and gives the exit code of bad input.
+fn fail(e: &str) -> ExitCode {
+    const MAX: usize = 2000;
+    if e.chars().count() > MAX {
+        let head: String = e.chars().take(MAX).collect();
+        eprintln!("legfeas: {head}… (message shortened)");
+    } else {
+        eprintln!("legfeas: {e}");
+    }
+    ExitCode::from(2)
+}
+
+/// The shard of a run: `--shard-index`, else the scheduler's variable when the job is split,
+/// else 0; checked against the count, naming where the index came from.
+fn shard_of(index: Option<u64>, count: u64) -> Result<Shard, String> {
+    if count == 0 {
+        return Err("--shard-count 0: give at least 1".into());
+    }
+    let (index, from) = match index {
+        Some(i) => (i, "--shard-index".to_string()),
+        None if count > 1 => match shard_from_env()? {
+            Some((i, v)) => (i, v.to_string()),
+            None => (0, "the default shard index".into()),
+        },
+        None => (0, "the default shard index".into()),
+    };
+    if index >= count {
+        return Err(format!(
+            "{from} {index} is not below --shard-count {count} (shards are numbered 0 to {})",
+            count - 1
+        ));
+    }
+    Ok(Shard { index, count })
 }
 
 fn main() -> ExitCode {
@@ -364,20 +407,14 @@ fn main() -> ExitCode {
                 );
                 ExitCode::SUCCESS
             }
-            Err(e) => {
-                eprintln!("legfeas: {e}");
-                ExitCode::from(2)
-            }
+            Err(e) => fail(&e),
         },
         Command::Plot { figure, out, force } => match plot(figure, out, force) {
             Ok(path) => {
                 eprintln!("legfeas: wrote {}", path.display());
                 ExitCode::SUCCESS
             }
-            Err(e) => {
-                eprintln!("legfeas: {e}");
-                ExitCode::from(2)
-            }
+            Err(e) => fail(&e),
         },
         Command::Bench {
             filter,
@@ -388,20 +425,14 @@ fn main() -> ExitCode {
                 println!("\nwrote {}", path.display());
                 ExitCode::SUCCESS
             }
-            Err(e) => {
-                eprintln!("legfeas: {e}");
-                ExitCode::from(2)
-            }
+            Err(e) => fail(&e),
         },
         Command::Plan { job } => match plan_job(&job) {
             Ok(p) => {
                 print!("{}", p.describe());
                 ExitCode::SUCCESS
             }
-            Err(e) => {
-                eprintln!("legfeas: {e}");
-                ExitCode::from(2)
-            }
+            Err(e) => fail(&e),
         },
         Command::Run {
             job,
@@ -412,21 +443,14 @@ fn main() -> ExitCode {
             restart,
             quiet,
         } => {
-            let index = shard_index
-                .or_else(|| {
-                    if shard_count > 1 {
-                        shard_from_env()
-                    } else {
-                        None
-                    }
-                })
-                .unwrap_or(0);
+            let shard = match shard_of(shard_index, shard_count) {
+                Ok(s) => s,
+                Err(e) => return fail(&e),
+            };
+            let index = shard.index;
             let opts = RunOptions {
                 threads,
-                shard: Shard {
-                    index,
-                    count: shard_count,
-                },
+                shard,
                 output,
                 restart,
             };
@@ -478,8 +502,7 @@ fn main() -> ExitCode {
                     if printer.tty && !quiet {
                         eprintln!();
                     }
-                    eprintln!("legfeas: {e}");
-                    ExitCode::from(2)
+                    fail(&e)
                 }
             }
         }

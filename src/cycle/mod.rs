@@ -1,4 +1,4 @@
-//! Layer 3 (cycle) — may use: math, nalgebra, serde, toml, rayon (for [`sweep`] only).
+//! Layer 3 (cycle) — may use: math, bounds, nalgebra, serde, toml, rayon (for [`sweep`] only).
 //!
 //! Limit cycles of the planar asymmetric bounding model (thesis Ch. 3; the complete
 //! specification is `shared/specs/limit-cycle.md`, whose section numbers are cited here):
@@ -14,6 +14,7 @@
 //! `exec`", because a sweep over stance times is this module's own unit of work and each
 //! stance time is solved sequentially inside.
 
+use crate::bounds::Range;
 use nalgebra::{Complex, Matrix4, Matrix6, Vector6};
 use serde::Deserialize;
 
@@ -61,6 +62,33 @@ pub const SCALAR_PARAMETERS: [&str; 8] = [
     "dt",
 ];
 
+const fn range(lo: f64, hi: f64, unit: &'static str) -> Range {
+    Range {
+        lo,
+        hi,
+        lo_open: false,
+        unit,
+    }
+}
+
+/// The physical range of each of [`SCALAR_PARAMETERS`], in order: wide enough for any
+/// legged robot, narrow enough that a cycle is a bounded computation (with `dt` and the swing
+/// time from `apex_height` and `gravity` they set the steps per cycle, bounded again by
+/// [`crate::bounds::MAX_CYCLE_STEPS`]).
+pub const PARAMETER_RANGES: [Range; 8] = [
+    range(0.1, 1e4, "kg"),
+    range(0.1, 100.0, "m/s²"),
+    range(1e-3, 10.0, "m"),
+    range(1e-2, 10.0, "m"),
+    range(-10.0, 10.0, "m"),
+    range(1e-3, 10.0, "m"),
+    range(1e-4, 10.0, "m"),
+    range(1e-5, 1e-2, "s"),
+];
+
+/// The range of each Bézier control point (the profile is normalised by their mean).
+pub const BEZIER_RANGE: Range = range(0.0, 1e3, "");
+
 impl BoundingParams {
     /// Sets the scalar parameter `i` of [`SCALAR_PARAMETERS`].
     pub fn set(&mut self, i: usize, v: f64) {
@@ -89,36 +117,29 @@ impl BoundingParams {
         ][i]
     }
 
-    /// Checks every value; returns the name of the first bad one with the reason.
-    pub fn validate(&self) -> Result<(), (&'static str, String)> {
-        let pos = [
-            ("mass", self.mass),
-            ("gravity", self.gravity),
-            ("radius_of_gyration", self.radius_of_gyration),
-            ("hip_spacing", self.hip_spacing),
-            ("apex_height", self.apex_height),
-            ("dt", self.dt),
-        ];
-        for (k, v) in pos {
-            if !(v.is_finite() && v > 0.0) {
-                return Err((k, format!("{v} must be a positive number")));
-            }
+    /// Checks every value against [`PARAMETER_RANGES`] and [`BEZIER_RANGE`]; returns the
+    /// key of the first bad one (`bezier[i]` for a control point) with the reason.
+    pub fn validate(&self) -> Result<(), (String, String)> {
+        for (i, r) in PARAMETER_RANGES.iter().enumerate() {
+            r.check(self.get(i))
+                .map_err(|m| (SCALAR_PARAMETERS[i].to_string(), m))?;
         }
-        for (k, v) in [
-            ("com_offset", self.com_offset),
-            ("foot_depth", self.foot_depth),
-        ] {
-            if !v.is_finite() {
-                return Err((k, format!("{v} must be finite")));
-            }
-        }
-        if self.bezier.iter().any(|b| !b.is_finite()) || self.bezier.iter().sum::<f64>() <= 0.0 {
+        BEZIER_RANGE
+            .check_all(&self.bezier)
+            .map_err(|(i, m)| (format!("bezier[{i}]"), m))?;
+        let max = self.bezier.iter().fold(0.0, |a: f64, b| a.max(*b));
+        if self.bezier.iter().sum::<f64>() < 1e-3 * max.max(1.0) {
             return Err((
-                "bezier",
-                "control points must be finite with a positive sum".into(),
+                "bezier".into(),
+                "the control points sum to (nearly) zero: the impulse profile has no shape; give points with a sum of at least 1e-3".into(),
             ));
         }
         Ok(())
+    }
+
+    /// Integration steps of one cycle of stance time `stance` (period / dt).
+    pub fn steps(&self, stance: f64) -> f64 {
+        ((self.swing_time() + stance) / self.dt).round().max(1.0)
     }
     pub fn inertia(&self) -> f64 {
         self.mass * self.radius_of_gyration * self.radius_of_gyration
@@ -316,6 +337,13 @@ fn integrate(
         }
         s += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0);
         pitch_sum += s[2] * s[2] + s[5] * s[5];
+        if !pitch_sum.is_finite() {
+            // Diverged: the rest of the cycle cannot bring it back.
+            s.fill(f64::NAN);
+            phi.fill(f64::NAN);
+            pitch_sum = f64::NAN;
+            break;
+        }
     }
     CycleRun {
         end: s,
@@ -328,6 +356,10 @@ fn integrate(
 pub enum CycleStatus {
     Converged,
     NotConverged,
+    /// The state or the Jacobian became non-finite (the model blew up).
+    Diverged,
+    /// One cycle needs more than [`crate::bounds::MAX_CYCLE_STEPS`] integration steps.
+    TooManySteps,
 }
 
 impl CycleStatus {
@@ -335,6 +367,8 @@ impl CycleStatus {
         match self {
             CycleStatus::Converged => "converged",
             CycleStatus::NotConverged => "not_converged",
+            CycleStatus::Diverged => "diverged",
+            CycleStatus::TooManySteps => "too_many_steps",
         }
     }
 }
@@ -400,8 +434,46 @@ fn applied_impulses(p: &BoundingParams, sch: &Schedule) -> ([f64; 2], [[f64; 2];
     (ix, iz)
 }
 
-/// Solves the periodic orbit of one stance time and its spectrum.
+impl CycleSolution {
+    /// A stance time with no orbit: every value NaN, no eigenvalue.
+    fn failed(stance_time: f64, status: CycleStatus) -> CycleSolution {
+        let nan = f64::NAN;
+        CycleSolution {
+            stance_time,
+            status,
+            theta0: nan,
+            theta_dot0: nan,
+            amplitudes: Amplitudes {
+                fx: nan,
+                fz: nan,
+                hx: nan,
+                hz: nan,
+            },
+            residual: nan,
+            cost: nan,
+            iterations: (0, 0),
+            dp4: Matrix4::from_element(nan),
+            eigenvalues: Vec::new(),
+            max_abs_eigenvalue: nan,
+            pitch_determinant: nan,
+            conservation_vertical: nan,
+            conservation_vertical_relative: nan,
+            conservation_vertical_applied: nan,
+            conservation_horizontal: nan,
+            stable: false,
+        }
+    }
+}
+
+/// Solves the periodic orbit of one stance time and its spectrum. Bounded: at most
+/// [`crate::bounds::MAX_CYCLE_STEPS`] steps per cycle (else `too_many_steps`), 20 outer and 40
+/// inner Newton iterations with at most 21 halvings each; a non-finite state ends it as
+/// `diverged`.
 pub fn solve(p: &BoundingParams, stance_time: f64) -> CycleSolution {
+    let steps = p.steps(stance_time);
+    if steps.is_nan() || steps > crate::bounds::MAX_CYCLE_STEPS {
+        return CycleSolution::failed(stance_time, CycleStatus::TooManySteps);
+    }
     let sch = Schedule::new(p, stance_time);
     let (ix, iz) = applied_impulses(p, &sch);
     // 1. Vertical amplitudes from z- and ż-periodicity: gravity's contribution over a cycle
@@ -527,6 +599,10 @@ pub fn solve(p: &BoundingParams, stance_time: f64) -> CycleSolution {
     let cost =
         run.pitch_sum + sch.steps as f64 * (a.fx * a.fx + a.fz * a.fz + a.hx * a.hx + a.hz * a.hz);
     let phi = run.jacobian.unwrap();
+    if !(phi.iter().all(|x| x.is_finite()) && th0.is_finite() && thd0.is_finite() && a_fx.is_finite())
+    {
+        return CycleSolution::failed(stance_time, CycleStatus::Diverged);
+    }
     let dp4 = section_jacobian(&phi);
     let (eigenvalues, max_abs) = spectrum(&dp4);
     let pitch_determinant = phi[(2, 2)] * phi[(5, 5)] - phi[(2, 5)] * phi[(5, 2)];
@@ -556,6 +632,55 @@ pub fn solve(p: &BoundingParams, stance_time: f64) -> CycleSolution {
     }
 }
 
+/// Checks the stance times of a problem or job: 1 to [`crate::bounds::MAX_STANCE_TIMES`] of
+/// them, each in [`crate::bounds::STANCE_TIME`], each cycle at most
+/// [`crate::bounds::MAX_CYCLE_STEPS`] steps and all of them together at most `max_work` steps.
+/// The error is the key (`stance_times[i]`, `stance_times` or `parameters.dt`) and the reason.
+pub fn check_stance_times(
+    p: &BoundingParams,
+    stance_times: &[f64],
+    max_work: f64,
+) -> Result<(), (String, String)> {
+    use crate::bounds::{MAX_CYCLE_STEPS, MAX_STANCE_TIMES, STANCE_TIME};
+    if stance_times.is_empty() || stance_times.len() > MAX_STANCE_TIMES {
+        return Err((
+            "stance_times".into(),
+            format!(
+                "{} stance times: give 1 to {MAX_STANCE_TIMES} (s)",
+                stance_times.len()
+            ),
+        ));
+    }
+    let mut work = 0.0;
+    for (i, t) in stance_times.iter().enumerate() {
+        STANCE_TIME
+            .check(*t)
+            .map_err(|m| (format!("stance_times[{i}]"), m))?;
+        let steps = p.steps(*t);
+        if steps > MAX_CYCLE_STEPS {
+            return Err((
+                "parameters.dt".into(),
+                format!(
+                    "one cycle of stance time {t} s takes {steps:.0} steps of dt = {} s (swing time {:.3} s); at most {MAX_CYCLE_STEPS:.0}: give a larger dt, a lower apex_height or a larger gravity",
+                    p.dt,
+                    p.swing_time()
+                ),
+            ));
+        }
+        work += steps;
+    }
+    if work > max_work {
+        return Err((
+            "stance_times".into(),
+            format!(
+                "{} stance times take {work:.0} integration steps in all; at most {max_work:.0}: give fewer stance times or a larger dt",
+                stance_times.len()
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Rows and columns (z, θ, ẋ, θ̇) of the full 6 × 6 cycle Jacobian.
 fn section_jacobian(phi: &Matrix6<f64>) -> Matrix4<f64> {
     let idx = [1, 2, 3, 5];
@@ -565,6 +690,10 @@ fn section_jacobian(phi: &Matrix6<f64>) -> Matrix4<f64> {
 /// Eigenvalues by decreasing modulus (ties: by real, then imaginary part) and the largest
 /// modulus.
 pub fn spectrum(m: &Matrix4<f64>) -> (Vec<Complex<f64>>, f64) {
+    if !m.iter().all(|x| x.is_finite()) {
+        // The eigen-solver would not terminate on a non-finite matrix.
+        return (Vec::new(), f64::NAN);
+    }
     let mut ev: Vec<Complex<f64>> = m.complex_eigenvalues().iter().copied().collect();
     ev.sort_by(|a, b| {
         b.norm()

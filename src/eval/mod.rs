@@ -31,13 +31,13 @@ use serde_json::{json, Value};
 use std::sync::Arc;
 
 pub use spec::{
-    global_kind, heights_of, model_error, parse, parse_with, resolve_method, HeightsSpec,
+    check_global_work, global_kind, heights_of, model_error, parse, parse_with, resolve_method, HeightsSpec,
     MethodSettings, ModelSource, ShippedModels,
 };
 
 /// Bad input: the field (a JSON path such as `contacts[2].normal`) and what to do about it.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{path}: {message}")]
+#[error("{}: {message}", crate::bounds::echo(path))]
 pub struct InputError {
     pub path: String,
     pub message: String,

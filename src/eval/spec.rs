@@ -7,6 +7,7 @@ use super::{
     FwpProblem, GlobalRegionProblem, InputError, KinematicsProblem, LimitCycleProblem,
     ModelRegionProblem, Problem, RegionProblem,
 };
+use crate::bounds::{self, echo, Range};
 use crate::cycle::BoundingParams;
 use crate::feasibility::contact::FRICTION_MODELS;
 use crate::feasibility::{
@@ -158,11 +159,63 @@ struct GlobalRegionSpec {
 }
 
 /// Trunk heights of a volume: a list, or a range `{from, to, step}` (both ends included).
-#[derive(Clone, Debug, Deserialize)]
-#[serde(untagged)]
+#[derive(Clone, Debug)]
 pub enum HeightsSpec {
     List(Vec<f64>),
     Range { from: f64, to: f64, step: f64 },
+}
+
+const HEIGHTS_FORM: &str = "a list of trunk heights (m), e.g. [0.5, 0.55], or a range { from = 0.5, to = 0.6, step = 0.05 }";
+
+/// By hand rather than `untagged`, so that a wrong value says what `heights` must be (and a
+/// NaN inside the list reaches the range check under its own index).
+impl<'de> Deserialize<'de> for HeightsSpec {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = HeightsSpec;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str(HEIGHTS_FORM)
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut a: A) -> Result<HeightsSpec, A::Error> {
+                let mut v = Vec::new();
+                while let Some(x) = a.next_element::<f64>()? {
+                    if v.len() >= bounds::MAX_HEIGHTS {
+                        return Err(serde::de::Error::custom(format!(
+                            "more than {} heights",
+                            bounds::MAX_HEIGHTS
+                        )));
+                    }
+                    v.push(x);
+                }
+                Ok(HeightsSpec::List(v))
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, mut a: A) -> Result<HeightsSpec, A::Error> {
+                let (mut from, mut to, mut step) = (None, None, None);
+                while let Some(k) = a.next_key::<String>()? {
+                    let slot = match k.as_str() {
+                        "from" => &mut from,
+                        "to" => &mut to,
+                        "step" => &mut step,
+                        other => {
+                            return Err(serde::de::Error::custom(format!(
+                                "unknown key \"{}\" of a heights range; use from, to and step",
+                                echo(other)
+                            )))
+                        }
+                    };
+                    *slot = Some(a.next_value::<f64>()?);
+                }
+                match (from, to, step) {
+                    (Some(from), Some(to), Some(step)) => Ok(HeightsSpec::Range { from, to, step }),
+                    _ => Err(serde::de::Error::custom(
+                        "a heights range needs from, to and step (m)",
+                    )),
+                }
+            }
+        }
+        d.deserialize_any(V)
+    }
 }
 
 #[derive(Deserialize)]
@@ -180,47 +233,51 @@ pub fn heights_of(h: &HeightsSpec) -> Result<Vec<f64>, InputError> {
     let v = match h {
         HeightsSpec::List(v) => v.clone(),
         HeightsSpec::Range { from, to, step } => {
-            if !(from.is_finite()
-                && to.is_finite()
-                && step.is_finite()
-                && *step > 0.0
-                && to >= from)
-            {
+            check("heights.from", &[*from], &bounds::POSITION)?;
+            check("heights.to", &[*to], &bounds::POSITION)?;
+            if !(step.is_finite() && *step > 0.0) {
                 return Err(InputError::new(
-                    "heights",
-                    "a range needs finite from <= to and step > 0",
+                    "heights.step",
+                    format!("{step}: give a positive step (m)"),
                 ));
             }
-            let n = ((to - from) / step + 1e-9).floor() as usize + 1;
-            if n > MAX_HEIGHTS {
+            if to < from {
                 return Err(InputError::new(
                     "heights",
-                    format!("{n} heights; at most {MAX_HEIGHTS} (use a larger step)"),
+                    format!("from {from} is above to {to}; give from <= to"),
                 ));
             }
+            let n = (to - from) / step + 1e-9;
+            if n >= bounds::MAX_HEIGHTS as f64 {
+                return Err(InputError::new(
+                    "heights",
+                    format!(
+                        "{:.0} heights; at most {} (use a larger step)",
+                        n.floor() + 1.0,
+                        bounds::MAX_HEIGHTS
+                    ),
+                ));
+            }
+            let n = n.floor() as usize + 1;
             // Rounded to 1e-12 m so that 0.45 + 3 × 0.05 reads 0.6.
             (0..n)
                 .map(|i| ((from + i as f64 * step) * 1e12).round() / 1e12)
                 .collect()
         }
     };
-    if v.is_empty() || v.len() > MAX_HEIGHTS || v.iter().any(|x| !x.is_finite()) {
+    if v.is_empty() || v.len() > bounds::MAX_HEIGHTS {
         return Err(InputError::new(
             "heights",
-            format!("give 1 to {MAX_HEIGHTS} finite trunk heights (m)"),
+            format!("give 1 to {} trunk heights (m)", bounds::MAX_HEIGHTS),
         ));
     }
+    check("heights", &v, &bounds::POSITION)?;
     Ok(v)
 }
 
 /// The default fraction of Voronoi samples placed in the boundary cells.
 pub const DEFAULT_REFINE: f64 = 0.5;
 
-/// The most slices of one volume.
-pub const MAX_HEIGHTS: usize = 1000;
-
-/// The most samples (grid points or Voronoi samples) of one global region.
-pub const MAX_SAMPLES: usize = 2_000_000;
 
 /// The method keys of a global region, as written (SPEC §4.6); shared with jobs.
 pub struct MethodSettings<'a> {
@@ -242,9 +299,48 @@ pub fn global_kind(region: Option<&str>) -> Result<RegionKind, InputError> {
         Some("actuation") => Ok(RegionKind::Actuation),
         Some(other) => Err(InputError::new(
             "region",
-            format!("unknown region \"{other}\"; use \"feasible\" or \"actuation\""),
+            format!(
+                "unknown region \"{}\"; use \"feasible\" or \"actuation\"",
+                echo(other)
+            ),
         )),
     }
+}
+
+/// Bounds the work of a global region (`heights` = 1) or a volume before it starts: SIP at its
+/// caps, the Voronoi samples (grid lattices are bounded per slice and in total as they run).
+pub fn check_global_work(method: &GlobalMethod, heights: usize) -> Result<(), InputError> {
+    let h = heights.max(1) as f64;
+    match method {
+        GlobalMethod::Sip(c) => {
+            let w = c.directions as f64 * c.max_iterations as f64 * h;
+            if w > bounds::MAX_SIP_WORK {
+                return Err(InputError::new(
+                    "directions",
+                    format!(
+                        "{} directions × {} max_iterations × {heights} height(s) = {w:.0} SIP steps at most; the bound is {:.0}: give fewer directions, iterations or heights",
+                        c.directions,
+                        c.max_iterations,
+                        bounds::MAX_SIP_WORK
+                    ),
+                ));
+            }
+        }
+        GlobalMethod::Voronoi { samples, .. } => {
+            let w = *samples as f64 * h;
+            if w > bounds::MAX_GLOBAL_SAMPLES {
+                return Err(InputError::new(
+                    "samples",
+                    format!(
+                        "{samples} samples × {heights} height(s) = {w:.0} local configurations; the bound is {:.0}: give fewer samples or heights",
+                        bounds::MAX_GLOBAL_SAMPLES
+                    ),
+                ));
+            }
+        }
+        GlobalMethod::Grid { .. } => {}
+    }
+    Ok(())
 }
 
 /// Validates a method and its settings; a setting of another method is an error.
@@ -253,7 +349,10 @@ pub fn resolve_method(m: &MethodSettings) -> Result<GlobalMethod, InputError> {
         if given {
             Err(InputError::new(
                 key,
-                format!("\"{key}\" is not a setting of method \"{}\"", m.method),
+                format!(
+                    "\"{key}\" is not a setting of method \"{}\"",
+                    echo(m.method)
+                ),
             ))
         } else {
             Ok(())
@@ -271,23 +370,29 @@ pub fn resolve_method(m: &MethodSettings) -> Result<GlobalMethod, InputError> {
             unused("refine", m.refine.is_some())?;
             let d = SipConfig::default();
             let directions = m.directions.unwrap_or(d.directions);
-            if !(3..=100_000).contains(&directions) {
-                return Err(InputError::new("directions", "give 3 to 100000 directions"));
+            if !(3..=bounds::MAX_DIRECTIONS).contains(&directions) {
+                return Err(InputError::new(
+                    "directions",
+                    format!("{directions}: give 3 to {} directions", bounds::MAX_DIRECTIONS),
+                ));
             }
             let alpha = m.alpha.unwrap_or(d.alpha);
             if !(alpha.is_finite() && alpha > 0.0 && alpha <= 1.0) {
                 return Err(InputError::new("alpha", "the gain must be in (0, 1]"));
             }
             let epsilon = m.epsilon.unwrap_or(d.epsilon);
-            if !(epsilon.is_finite() && epsilon > 0.0) {
+            if !(epsilon.is_finite() && (1e-9..=1.0).contains(&epsilon)) {
                 return Err(InputError::new(
                     "epsilon",
-                    "the tolerance must be a positive distance (m)",
+                    format!("{epsilon}: the tolerance is a distance in [1e-9, 1] m"),
                 ));
             }
             let max_iterations = m.max_iterations.unwrap_or(d.max_iterations);
-            if max_iterations == 0 {
-                return Err(InputError::new("max_iterations", "give at least 1"));
+            if !(1..=bounds::MAX_SIP_ITERATIONS).contains(&max_iterations) {
+                return Err(InputError::new(
+                    "max_iterations",
+                    format!("{max_iterations}: give 1 to {}", bounds::MAX_SIP_ITERATIONS),
+                ));
             }
             GlobalMethod::Sip(SipConfig {
                 directions,
@@ -302,10 +407,13 @@ pub fn resolve_method(m: &MethodSettings) -> Result<GlobalMethod, InputError> {
             unused("seed", m.seed.is_some())?;
             unused("refine", m.refine.is_some())?;
             let resolution = m.resolution.unwrap_or(0.01);
-            if !(resolution.is_finite() && resolution >= 1e-4) {
+            if !(resolution.is_finite() && (1e-4..=10.0).contains(&resolution)) {
                 return Err(InputError::new(
                     "resolution",
-                    "the grid spacing must be at least 1e-4 m",
+                    format!(
+                        "{resolution}: the grid spacing is in [1e-4, 10] m (the grid itself has at most {} points)",
+                        bounds::MAX_SAMPLES
+                    ),
                 ));
             }
             GlobalMethod::Grid { resolution }
@@ -314,14 +422,14 @@ pub fn resolve_method(m: &MethodSettings) -> Result<GlobalMethod, InputError> {
             unused("directions/alpha/epsilon/max_iterations", sip_keys)?;
             unused("resolution", m.resolution.is_some())?;
             let samples = m.samples.unwrap_or(200);
-            if !(1..=MAX_SAMPLES).contains(&samples) {
+            if !(1..=bounds::MAX_SAMPLES).contains(&samples) {
                 return Err(InputError::new(
                     "samples",
-                    format!("give 1 to {MAX_SAMPLES} samples"),
+                    format!("{samples}: give 1 to {} samples", bounds::MAX_SAMPLES),
                 ));
             }
             let refine = m.refine.unwrap_or(DEFAULT_REFINE);
-            if !(0.0..=0.9).contains(&refine) {
+            if !(refine.is_finite() && (0.0..=0.9).contains(&refine)) {
                 return Err(InputError::new(
                     "refine",
                     "the fraction of samples placed at the boundary must be in [0, 0.9]",
@@ -336,7 +444,10 @@ pub fn resolve_method(m: &MethodSettings) -> Result<GlobalMethod, InputError> {
         other => {
             return Err(InputError::new(
                 "method",
-                format!("unknown method \"{other}\"; use \"sip\", \"grid\" or \"voronoi\""),
+                format!(
+                    "unknown method \"{}\"; use \"sip\", \"grid\" or \"voronoi\"",
+                    echo(other)
+                ),
             ))
         }
     })
@@ -375,9 +486,15 @@ fn resolve_global(
         }
         (None, false) => Vec::new(),
     };
+    if let Some(p) = s.trunk.start {
+        check("trunk.start", &p, &bounds::POSITION)?;
+    }
+    check_global_work(&method, heights.len())?;
     let height = match (s.trunk.height, volume) {
-        (Some(h), _) if h.is_finite() => h,
-        (Some(_), _) => return Err(InputError::new("trunk.height", "must be finite (m)")),
+        (Some(h), _) => {
+            check("trunk.height", &[h], &bounds::POSITION)?;
+            h
+        }
         (None, true) => heights[0],
         (None, false) => {
             return Err(InputError::new(
@@ -386,6 +503,9 @@ fn resolve_global(
             ))
         }
     };
+    for (i, c) in s.contacts.iter().enumerate() {
+        check(&format!("contacts[{i}].position"), &c.position, &bounds::POSITION)?;
+    }
     let start = match s.trunk.start {
         Some(p) => p,
         None => {
@@ -493,24 +613,10 @@ fn resolve_limit_cycle(s: LimitCycleSpec) -> Result<LimitCycleProblem, InputErro
     }
     p.validate()
         .map_err(|(k, m)| InputError::new(format!("parameters.{k}"), m))?;
-    if s.stance_times.is_empty() {
-        return Err(InputError::new(
-            "stance_times",
-            "give at least one stance time (s)",
-        ));
-    }
-    for (i, t) in s.stance_times.iter().enumerate() {
-        if !(t.is_finite() && *t > 0.0 && *t < 10.0) {
-            return Err(InputError::new(
-                format!("stance_times[{i}]"),
-                format!("{t} is not a stance time; give seconds in (0, 10)"),
-            ));
-        }
-    }
+    crate::cycle::check_stance_times(&p, &s.stance_times, bounds::MAX_CYCLE_WORK)
+        .map_err(|(k, m)| InputError::new(k, m))?;
     if let Some(e) = s.fd_epsilon {
-        if !(e.is_finite() && e > 0.0) {
-            return Err(InputError::new("fd_epsilon", "must be a positive step"));
-        }
+        check("fd_epsilon", &[e], &bounds::FD_EPSILON)?;
     }
     Ok(LimitCycleProblem {
         parameters: p,
@@ -522,15 +628,16 @@ fn resolve_limit_cycle(s: LimitCycleSpec) -> Result<LimitCycleProblem, InputErro
 const KINDS: &str =
     "\"friction\", \"actuation\", \"feasible\", \"kinematics\", \"limit_cycle\", \"global_region\", \"volume\" or \"fwp\"";
 
-fn check_finite(path: &str, xs: &[f64]) -> Result<(), InputError> {
-    if xs.iter().all(|x| x.is_finite()) {
-        Ok(())
-    } else {
-        Err(InputError::new(
-            path,
-            "must be finite numbers (no NaN or infinity)",
-        ))
-    }
+/// Checks values against their physical range, under their own key (`path[i]` for a list).
+pub(crate) fn check(path: &str, xs: &[f64], r: &Range) -> Result<(), InputError> {
+    r.check_all(xs).map_err(|(i, m)| {
+        let at = if xs.len() > 1 {
+            format!("{path}[{i}]")
+        } else {
+            path.to_string()
+        };
+        InputError::new(at, m)
+    })
 }
 
 /// JSON has no NaN or infinity, but Python's `json.dump` writes them as bare `NaN`,
@@ -599,7 +706,8 @@ impl ModelSource for ShippedModels {
             None => Err(InputError::new(
                 "model",
                 format!(
-                    "no shipped model \"{name}\"{}; use one of {:?} or the path of a model.toml",
+                    "no shipped model \"{}\"{}; use one of {:?} or the path of a model.toml",
+                    echo(name),
                     did_you_mean(
                         name,
                         &shipped::names()
@@ -649,6 +757,7 @@ fn typed<T: serde::de::DeserializeOwned>(value: serde_json::Value) -> Result<T, 
 
 /// Parses and validates a problem (SPEC §4), looking models up in `models`.
 pub fn parse_with(text: &str, models: &dyn ModelSource) -> Result<Problem, InputError> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let value: serde_json::Value = match serde_json::from_str(text) {
         Ok(v) => v,
         Err(e) => match quote_non_finite(text).and_then(|t| serde_json::from_str(&t).ok()) {
@@ -697,7 +806,7 @@ pub fn parse_with(text: &str, models: &dyn ModelSource) -> Result<Problem, Input
         other => {
             return Err(InputError::new(
                 "kind",
-                format!("unknown kind \"{other}\"; use {KINDS}"),
+                format!("unknown kind \"{}\"; use {KINDS}", echo(other)),
             ))
         }
     };
@@ -718,7 +827,7 @@ fn resolve_kinematics(
     let names = model.joint_names();
     for (jn, v) in &s.joint_positions {
         let at = format!("joint_positions.{jn}");
-        check_finite(&at, &[*v])?;
+        check(&at, &[*v], &bounds::JOINT_POSITION)?;
         let found = model
             .limbs
             .iter()
@@ -757,20 +866,15 @@ fn resolve_model_region(
         s.bounding_box,
         s.solver,
     )?;
-    check_finite("trunk.position", &s.trunk.position)?;
+    check("trunk.position", &s.trunk.position, &bounds::POSITION)?;
     let rpy = s.trunk.rpy.unwrap_or([0.0; 3]);
-    check_finite("trunk.rpy", &rpy)?;
+    check("trunk.rpy", &rpy, &bounds::ANGLE)?;
     let payload = match s.payload {
         None => None,
         Some(p) => {
-            if !(p.mass.is_finite() && p.mass >= 0.0) {
-                return Err(InputError::new(
-                    "payload.mass",
-                    "must be a non-negative mass in kilograms",
-                ));
-            }
+            check("payload.mass", &[p.mass], &bounds::PAYLOAD)?;
             let position = p.position.unwrap_or([0.0; 3]);
-            check_finite("payload.position", &position)?;
+            check("payload.position", &position, &bounds::POSITION)?;
             Some(Payload {
                 mass: p.mass,
                 position,
@@ -792,7 +896,7 @@ fn resolve_model_region(
                 at("limb"),
                 format!(
                     "no limb \"{}\" in model \"{}\"{}; its limbs are {:?}",
-                    c.limb,
+                    echo(&c.limb),
                     model.name,
                     did_you_mean(&c.limb, &limb_names),
                     limb_names
@@ -802,7 +906,7 @@ fn resolve_model_region(
         if contacts.iter().any(|o| o.limb == limb) {
             return Err(InputError::new(
                 at("limb"),
-                format!("limb \"{}\" is in contact twice", c.limb),
+                format!("limb \"{}\" is in contact twice", echo(&c.limb)),
             ));
         }
         let (normal, kind_c) = resolve_contact_common(
@@ -861,11 +965,11 @@ fn resolve_common(
     solver: Option<String>,
 ) -> Result<Common, InputError> {
     let gravity = gravity.unwrap_or([0.0, 0.0, -STANDARD_GRAVITY]);
-    check_finite("gravity", &gravity)?;
+    check("gravity", &gravity, &bounds::GRAVITY)?;
     let external_force = external_force.unwrap_or([0.0; 3]);
-    check_finite("external_force", &external_force)?;
+    check("external_force", &external_force, &bounds::FORCE)?;
     let external_torque = external_torque.unwrap_or([0.0; 3]);
-    check_finite("external_torque", &external_torque)?;
+    check("external_torque", &external_torque, &bounds::TORQUE)?;
     if norm3(gravity) == 0.0 && norm3(external_force) == 0.0 {
         return Err(InputError::new(
             "gravity",
@@ -880,13 +984,16 @@ fn resolve_common(
             let model = FrictionModel::parse(name, edges).ok_or_else(|| {
                 InputError::new(
                     "friction.model",
-                    format!("unknown model \"{name}\"; use {FRICTION_MODELS}"),
+                    format!("unknown model \"{}\"; use {FRICTION_MODELS}", echo(name)),
                 )
             })?;
-            if model != FrictionModel::Cone && edges < 3 {
+            if !(3..=bounds::MAX_FRICTION_EDGES).contains(&edges) {
                 return Err(InputError::new(
                     "friction.edges",
-                    "a pyramid needs at least 3 edges",
+                    format!(
+                        "{edges}: a pyramid has 3 to {} edges",
+                        bounds::MAX_FRICTION_EDGES
+                    ),
                 ));
             }
             model
@@ -899,7 +1006,7 @@ fn resolve_common(
                 .map_err(|(k, m)| InputError::new(format!("tolerance.{k}"), m))?;
     }
     if let Some([lo, hi]) = bounding_box {
-        check_finite("bounding_box", &[lo[0], lo[1], hi[0], hi[1]])?;
+        check("bounding_box", &[lo[0], lo[1], hi[0], hi[1]], &bounds::POSITION)?;
         if !(lo[0] < hi[0] && lo[1] < hi[1]) {
             return Err(InputError::new(
                 "bounding_box",
@@ -912,7 +1019,10 @@ fn resolve_common(
         config.backend = Backend::parse(name).ok_or_else(|| {
             InputError::new(
                 "solver",
-                format!("unknown solver \"{name}\"; use \"auto\" or \"clarabel\""),
+                format!(
+                    "unknown solver \"{}\"; use \"auto\" or \"clarabel\"",
+                    echo(name)
+                ),
             )
         })?;
     }
@@ -934,9 +1044,9 @@ fn resolve_contact_common(
     kind: Option<&str>,
     max_normal_force: Option<f64>,
 ) -> Result<(Vec3, ContactKind), InputError> {
-    check_finite(&at("position"), &position)?;
+    check(&at("position"), &position, &bounds::POSITION)?;
     let n = normal.unwrap_or([0.0, 0.0, 1.0]);
-    check_finite(&at("normal"), &n)?;
+    check(&at("normal"), &n, &bounds::NORMAL)?;
     let len = norm3(n);
     if len < 1e-9 {
         return Err(InputError::new(
@@ -944,44 +1054,32 @@ fn resolve_contact_common(
             "is zero; give a vector pointing from the surface into the robot (it is normalised)",
         ));
     }
-    if !(mu.is_finite() && mu >= 0.0) {
-        return Err(InputError::new(
-            at("mu"),
-            "must be a non-negative friction coefficient",
-        ));
-    }
+    check(&at("mu"), &[mu], &bounds::MU)?;
     let ckind = match kind {
         None | Some("unilateral") => ContactKind::Unilateral,
         Some("bilateral") => ContactKind::Bilateral,
         Some(other) => {
             return Err(InputError::new(
                 at("kind"),
-                format!("unknown contact kind \"{other}\"; use \"unilateral\" or \"bilateral\""),
+                format!(
+                    "unknown contact kind \"{}\"; use \"unilateral\" or \"bilateral\"",
+                    echo(other)
+                ),
             ))
         }
     };
     if let Some(f) = max_normal_force {
-        if !(f.is_finite() && f >= 0.0) {
-            return Err(InputError::new(
-                at("max_normal_force"),
-                "must be a non-negative force in newtons",
-            ));
-        }
+        check(&at("max_normal_force"), &[f], &bounds::FORCE_CAP)?;
     }
     Ok((scale3(n, 1.0 / len), ckind))
 }
 
 fn resolve(kind: RegionKind, s: RegionSpec) -> Result<RegionProblem, InputError> {
-    if !(s.mass.is_finite() && s.mass > 0.0) {
-        return Err(InputError::new(
-            "mass",
-            "must be a positive number of kilograms",
-        ));
-    }
+    check("mass", &[s.mass], &bounds::MASS)?;
     let com_height = s.com_height.unwrap_or(0.0);
-    check_finite("com_height", &[com_height])?;
+    check("com_height", &[com_height], &bounds::POSITION)?;
     if let Some(c) = s.com {
-        check_finite("com", &c)?;
+        check("com", &c, &bounds::POSITION)?;
     }
     let common = resolve_common(
         s.gravity,
@@ -992,10 +1090,14 @@ fn resolve(kind: RegionKind, s: RegionSpec) -> Result<RegionProblem, InputError>
         s.bounding_box,
         s.solver,
     )?;
-    if s.contacts.is_empty() {
+    if s.contacts.is_empty() || s.contacts.len() > bounds::MAX_CONTACTS {
         return Err(InputError::new(
             "contacts",
-            "no contacts: give at least one contact",
+            format!(
+                "{} contacts: give 1 to {}",
+                s.contacts.len(),
+                bounds::MAX_CONTACTS
+            ),
         ));
     }
     let contacts = raw_contacts(s.contacts, &|c| {
@@ -1025,6 +1127,7 @@ fn resolve(kind: RegionKind, s: RegionSpec) -> Result<RegionProblem, InputError>
 /// The most contacts of one FWP (the Minkowski sum grows fast).
 pub const MAX_FWP_CONTACTS: usize = 6;
 
+
 fn resolve_fwp(s: FwpSpec) -> Result<FwpProblem, InputError> {
     let common = resolve_common(None, None, None, s.friction, None, None, None)?;
     if common.friction == FrictionModel::Cone {
@@ -1044,8 +1147,14 @@ fn resolve_fwp(s: FwpSpec) -> Result<FwpProblem, InputError> {
             "missing: a contact needs the limb's actuation (jacobian, torque limits) or a max_normal_force to bound its forces".to_string()
         })
     })?;
+    if s.wrenches.len() > bounds::MAX_WRENCHES {
+        return Err(InputError::new(
+            "wrenches",
+            format!("{} wrenches; give at most {}", s.wrenches.len(), bounds::MAX_WRENCHES),
+        ));
+    }
     for (i, w) in s.wrenches.iter().enumerate() {
-        check_finite(&format!("wrenches[{i}]"), w)?;
+        check(&format!("wrenches[{i}]"), w, &bounds::WRENCH)?;
     }
     let centre = match s.centre.as_deref() {
         None | Some("vertex_mean") => Centre::VertexMean,
@@ -1053,7 +1162,10 @@ fn resolve_fwp(s: FwpSpec) -> Result<FwpProblem, InputError> {
         Some(other) => {
             return Err(InputError::new(
                 "centre",
-                format!("unknown centre \"{other}\"; use \"vertex_mean\" or \"chebyshev\""),
+                format!(
+                    "unknown centre \"{}\"; use \"vertex_mean\" or \"chebyshev\"",
+                    echo(other)
+                ),
             ))
         }
     };
@@ -1121,8 +1233,14 @@ fn resolve_actuation(at: &str, a: ActuationSpec) -> Result<LegActuation, InputEr
             "rows must all have the same, non-zero length n_l (one column per joint)",
         ));
     }
-    for r in &a.jacobian {
-        check_finite(&p("jacobian"), r)?;
+    if nl > bounds::MAX_LIMB_DOF {
+        return Err(InputError::new(
+            p("jacobian"),
+            format!("{nl} columns; a limb has at most {} joints", bounds::MAX_LIMB_DOF),
+        ));
+    }
+    for (r, row) in a.jacobian.iter().enumerate() {
+        check(&format!("{}[{r}]", p("jacobian")), row, &bounds::JACOBIAN)?;
     }
     let len_ok = |name: &str, v: &[f64]| -> Result<(), InputError> {
         if v.len() != nl {
@@ -1134,7 +1252,7 @@ fn resolve_actuation(at: &str, a: ActuationSpec) -> Result<LegActuation, InputEr
                 ),
             ));
         }
-        check_finite(&p(name), v)
+        check(&p(name), v, &bounds::TORQUE)
     };
     let gravity_torque = a.gravity_torque.unwrap_or_else(|| vec![0.0; nl]);
     len_ok("gravity_torque", &gravity_torque)?;

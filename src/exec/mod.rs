@@ -226,7 +226,7 @@ pub fn run_chunk(plan: &Plan, c: u64, w: &mut Worker, cache: &ModelCache) -> Rec
 
 fn region_chunk(plan: &Plan, c: u64, w: &mut Worker, cache: &ModelCache) -> Vec<RegionRecord> {
     let analyses = &plan.regions().analyses;
-    let mut out = Vec::with_capacity(plan.chunk_size * analyses.len());
+    let mut out = Vec::with_capacity(plan.chunk_range(c).count() * analyses.len());
     for t in plan.chunk_range(c) {
         let tp = plan.task(t);
         let base = |analysis: &'static str, status: String, detail: Option<String>, time: f64| {

@@ -106,14 +106,17 @@ impl ProjectionConfig {
         let d = ProjectionConfig::default();
         let nonneg = |k: &'static str, v: Option<f64>, dflt: f64| match v {
             None => Ok(dflt),
-            Some(x) if x.is_finite() && x >= 0.0 => Ok(x),
-            Some(x) => Err((k, format!("{x} must be a non-negative number"))),
+            Some(x) if x.is_finite() && (0.0..=1e6).contains(&x) => Ok(x),
+            Some(x) => Err((k, format!("{x}: give a non-negative number, at most 1e6"))),
         };
         let max_solves = max_solves.unwrap_or(d.max_solves);
-        if max_solves < INITIAL_DIRECTIONS {
+        if !(INITIAL_DIRECTIONS..=crate::bounds::MAX_SOLVES).contains(&max_solves) {
             return Err((
                 "max_solves",
-                format!("must be at least {INITIAL_DIRECTIONS} (the initial directions)"),
+                format!(
+                    "{max_solves}: give {INITIAL_DIRECTIONS} (the initial directions) to {}",
+                    crate::bounds::MAX_SOLVES
+                ),
             ));
         }
         Ok(ProjectionConfig {

@@ -148,6 +148,9 @@ pub enum GlobalStatus {
     IkFailure,
     /// No feasible CoM was found.
     Empty,
+    /// Grid: the lattice of the domain has more than [`crate::bounds::MAX_SAMPLES`] points
+    /// (nothing is evaluated; give a coarser resolution).
+    TooManySamples,
 }
 
 impl GlobalStatus {
@@ -157,6 +160,7 @@ impl GlobalStatus {
             GlobalStatus::NotConverged => "not_converged",
             GlobalStatus::IkFailure => "ik_failure",
             GlobalStatus::Empty => "empty",
+            GlobalStatus::TooManySamples => "too_many_samples",
         }
     }
 }

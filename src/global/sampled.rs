@@ -206,6 +206,17 @@ pub fn grid(
     let mut samples = Vec::new();
     if domain.len() >= 3 {
         let (lo, hi) = bbox(&domain);
+        // Bounded before anything is allocated: the lattice points of the domain are about
+        // its area over h² (the bounding box's count would refuse thin slanted domains).
+        let estimate = domain.area() / (h * h);
+        let span = ((hi[0] - lo[0]) / h + 1.0) * ((hi[1] - lo[1]) / h + 1.0);
+        if !(estimate <= crate::bounds::MAX_SAMPLES as f64 && span <= 1e9) {
+            return GlobalRegion {
+                domain,
+                solves: ds,
+                ..GlobalRegion::failed(method, GlobalStatus::TooManySamples)
+            };
+        }
         let (i0, i1) = ((lo[0] / h).ceil() as i64, (hi[0] / h).floor() as i64);
         let (j0, j1) = ((lo[1] / h).ceil() as i64, (hi[1] / h).floor() as i64);
         for j in j0..=j1 {

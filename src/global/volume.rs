@@ -25,6 +25,9 @@ pub enum SliceStatus {
     IkFailure,
     Singular,
     NotConverged,
+    /// The grid's lattice, or the volume's sample budget
+    /// ([`crate::bounds::MAX_GLOBAL_SAMPLES`]), is exceeded: not computed.
+    TooManySamples,
 }
 
 impl SliceStatus {
@@ -35,6 +38,7 @@ impl SliceStatus {
             SliceStatus::IkFailure => "ik_failure",
             SliceStatus::Singular => "singular",
             SliceStatus::NotConverged => "not_converged",
+            SliceStatus::TooManySamples => "too_many_samples",
         }
     }
 }
@@ -89,7 +93,19 @@ pub fn volume(
 ) -> Volume {
     let mut slices = Vec::with_capacity(heights.len());
     let mut pts = Vec::new();
+    // Grid slices have no sample count up front: their samples are counted as they go, and
+    // once the budget is spent the remaining slices are not computed.
+    let mut samples_used = 0.0;
     for &h in heights {
+        if samples_used >= crate::bounds::MAX_GLOBAL_SAMPLES {
+            slices.push(Slice {
+                height: h,
+                status: SliceStatus::TooManySamples,
+                singular_ratio: None,
+                region: GlobalRegion::failed(*method, GlobalStatus::TooManySamples),
+            });
+            continue;
+        }
         let mut s = spec.clone();
         s.trunk.position[2] = h;
         let singular = match build_stance(model, &s) {
@@ -104,8 +120,10 @@ pub fn volume(
             StanceOutcome::IkFailed { .. } => None,
         };
         let region = global_region(model, &s, kind, cfg, method, ws);
+        samples_used += region.counts.total as f64;
         let status = match region.status {
             GlobalStatus::IkFailure => SliceStatus::IkFailure,
+            GlobalStatus::TooManySamples => SliceStatus::TooManySamples,
             _ if singular.is_some_and(|r| r < SINGULAR_RATIO) => SliceStatus::Singular,
             GlobalStatus::Empty => SliceStatus::Empty,
             GlobalStatus::NotConverged => SliceStatus::NotConverged,

@@ -14,7 +14,7 @@ pub use plan::{resolve, Plan, TaskParams};
 
 /// Bad job input: the file, the key (a TOML path) and what to do about it.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{file}{}: {message}", if key.is_empty() { String::new() } else { format!(": {key}") })]
+#[error("{file}{}: {message}", if key.is_empty() { String::new() } else { format!(": {}", crate::bounds::echo(key)) })]
 pub struct JobError {
     pub file: String,
     pub key: String,

@@ -10,7 +10,8 @@
 
 use super::spec::{AnalysisSpec, JobSpec, JOB_SCHEMA_VERSION};
 use super::JobError;
-use crate::cycle::{BoundingParams, SCALAR_PARAMETERS};
+use crate::bounds::{self, echo};
+use crate::cycle::{self, BoundingParams, SCALAR_PARAMETERS};
 use crate::eval::ModelSource;
 use crate::eval::{global_kind, heights_of, resolve_method, MethodSettings};
 use crate::feasibility::contact::FRICTION_MODELS;
@@ -132,6 +133,27 @@ pub struct BaseStance {
     pub terrain: [f64; 2],
 }
 
+/// The seeded horizontal trunk offsets of `[samples]`: sample `i` is a pure function of the
+/// seed and `i` (never materialised, so their number costs no memory).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Samples {
+    pub n: usize,
+    pub x: [f64; 2],
+    pub y: [f64; 2],
+    pub seed: u64,
+}
+
+impl Samples {
+    /// Sample `i`: the draws `2i` and `2i + 1` of SplitMix64 from the seed (x, then y).
+    pub fn get(&self, i: usize) -> [f64; 2] {
+        let mut rng = SplitMix64::skipped(self.seed, 2 * i as u64);
+        [
+            rng.uniform(self.x[0], self.x[1]),
+            rng.uniform(self.y[0], self.y[1]),
+        ]
+    }
+}
+
 /// A validated job, ready to run: everything the engine needs and nothing it must default.
 #[derive(Clone, Debug)]
 pub struct Plan {
@@ -149,7 +171,7 @@ pub struct Plan {
     pub points: Vec<Vec<(Param, Value)>>,
     pub axes: Vec<Axis>,
     /// Seeded horizontal trunk offsets, `None` without `[samples]`.
-    pub samples: Option<Vec<[f64; 2]>>,
+    pub samples: Option<Samples>,
     pub work: Work,
     pub chunk_size: usize,
     pub n_tasks: u64,
@@ -240,6 +262,18 @@ fn num(file: &str, key: &str, v: &toml::Value) -> Result<f64, JobError> {
         ));
     }
     Ok(x)
+}
+
+/// Checks values against their physical range under `key` (`key[i]` for a list).
+fn check(file: &str, key: &str, xs: &[f64], r: &bounds::Range) -> Result<(), JobError> {
+    r.check_all(xs).map_err(|(i, m)| {
+        let at = if xs.len() > 1 {
+            format!("{key}[{i}]")
+        } else {
+            key.to_string()
+        };
+        err(file, &at, m)
+    })
 }
 
 fn friction_of(file: &str, key: &str, name: &str, edges: usize) -> Result<FrictionModel, JobError> {
@@ -459,23 +493,22 @@ fn value_of(
         },
         _ => {
             let x = num(file, key, v)?;
-            match p {
-                Param::Mu if x < 0.0 => {
-                    Err(err(file, key, format!("μ = {x} is negative; give μ ≥ 0")))
+            let range = match p {
+                Param::Mu => &bounds::MU,
+                Param::PayloadKg => &bounds::PAYLOAD,
+                Param::Trunk(i) if *i < 3 => &bounds::POSITION,
+                Param::Trunk(_) => &bounds::ANGLE,
+                Param::Terrain(_) => &bounds::TILT,
+                Param::FeetOffset(_) | Param::FootOffset(..) => &bounds::POSITION,
+                Param::Override(OverrideKind::TorqueMax | OverrideKind::TorqueMin, _) => {
+                    &bounds::TORQUE
                 }
-                Param::PayloadKg if x < 0.0 => {
-                    Err(err(file, key, format!("payload {x} kg is negative")))
-                }
-                Param::Override(
-                    OverrideKind::TorqueScale | OverrideKind::LinkScale | OverrideKind::MassScale,
-                    _,
-                ) if x < 0.0 => Err(err(
-                    file,
-                    key,
-                    format!("factor {x} is negative; give a factor ≥ 0"),
-                )),
-                _ => Ok(Value::Num(x)),
-            }
+                Param::Override(..) => &bounds::FACTOR,
+                Param::Cycle(i) => &cycle::PARAMETER_RANGES[*i],
+                Param::Friction | Param::Legs => unreachable!("handled above"),
+            };
+            check(file, key, &[x], range)?;
+            Ok(Value::Num(x))
         }
     }
 }
@@ -531,6 +564,8 @@ fn analysis_of(file: &str, i: usize, a: &AnalysisSpec) -> Result<Analysis, JobEr
                 (Some(_), _) => return Err(err(file, &key("heights"), "heights belong to kind = \"volume\"; a global region is computed at the task's trunk height")),
                 (None, _) => None,
             };
+            crate::eval::check_global_work(&method, heights.as_ref().map_or(1, |h| h.len()))
+                .map_err(e)?;
             (kind, Some(GlobalAnalysis { method, heights }), false)
         }
         "limit_cycle" => {
@@ -623,8 +658,21 @@ pub fn resolve(
         .name
         .clone()
         .unwrap_or_else(|| default_name.to_string());
-    if name.is_empty() || name.contains('/') {
-        return Err(err(file, "name", "give a non-empty name without '/'"));
+    if name.is_empty()
+        || name.len() > 200
+        || name.contains('/')
+        || name.chars().any(char::is_control)
+        || name == "."
+        || name == ".."
+    {
+        return Err(err(
+            file,
+            "name",
+            format!(
+                "\"{}\": give a name of 1 to 200 characters without '/' or control characters",
+                echo(&name)
+            ),
+        ));
     }
     if spec.cycle.is_some() || spec.analyses.iter().any(|a| a.kind == "limit_cycle") {
         return resolve_cycles(text, file, name, raw, spec);
@@ -653,12 +701,11 @@ pub fn resolve(
     // The nominal stance.
     let at = |k: &str| format!("stance.{k}");
     let mut trunk = [0.0; 6];
+    check(file, &at("trunk_position"), &st.trunk_position, &bounds::POSITION)?;
     trunk[..3].copy_from_slice(&st.trunk_position);
     let rpy = st.trunk_rpy.unwrap_or([0.0; 3]);
+    check(file, &at("trunk_rpy"), &rpy, &bounds::ANGLE)?;
     trunk[3..].copy_from_slice(&rpy);
-    if trunk.iter().any(|x| !x.is_finite()) {
-        return Err(err(file, &at("trunk_position"), "must be finite"));
-    }
     let limb_names: Vec<String> = base_model.limbs.iter().map(|l| l.name.clone()).collect();
     let mut feet = vec![None; base_model.limbs.len()];
     for (l, p) in &st.feet {
@@ -667,30 +714,26 @@ pub fn resolve(
                 file,
                 &format!("stance.feet.{l}"),
                 format!(
-                    "no limb \"{l}\" in model \"{}\"{}",
+                    "no limb \"{}\" in model \"{}\"{}",
+                    echo(l),
                     base_model.name,
                     did_you_mean(l, &limb_names)
                 ),
             ));
         };
-        if p.iter().any(|x| !x.is_finite()) {
-            return Err(err(file, &format!("stance.feet.{l}"), "must be finite"));
-        }
+        check(file, &format!("stance.feet.{l}"), p, &bounds::POSITION)?;
         feet[i] = Some(*p);
     }
-    if !(st.mu.is_finite() && st.mu >= 0.0) {
-        return Err(err(
-            file,
-            &at("mu"),
-            format!("μ = {} is negative or not finite; give μ ≥ 0", st.mu),
-        ));
-    }
+    check(file, &at("mu"), &[st.mu], &bounds::MU)?;
     let edges = st.friction_edges.unwrap_or(4);
-    if edges < 3 {
+    if !(3..=bounds::MAX_FRICTION_EDGES).contains(&edges) {
         return Err(err(
             file,
             &at("friction_edges"),
-            "a pyramid needs at least 3 edges",
+            format!(
+                "{edges}: a pyramid has 3 to {} edges",
+                bounds::MAX_FRICTION_EDGES
+            ),
         ));
     }
     let friction = friction_of(
@@ -700,9 +743,15 @@ pub fn resolve(
         edges,
     )?;
     let payload_kg = st.payload_kg.unwrap_or(0.0);
-    if !(payload_kg.is_finite() && payload_kg >= 0.0) {
-        return Err(err(file, &at("payload_kg"), "must be a non-negative mass"));
-    }
+    check(file, &at("payload_kg"), &[payload_kg], &bounds::PAYLOAD)?;
+    let payload_position = st.payload_position.unwrap_or([0.0; 3]);
+    check(file, &at("payload_position"), &payload_position, &bounds::POSITION)?;
+    let terrain = [
+        st.terrain_roll.unwrap_or(0.0),
+        st.terrain_pitch.unwrap_or(0.0),
+    ];
+    check(file, &at("terrain_roll"), &terrain[..1], &bounds::TILT)?;
+    check(file, &at("terrain_pitch"), &terrain[1..], &bounds::TILT)?;
     let mut base = BaseStance {
         trunk,
         legs: Vec::new(),
@@ -710,11 +759,8 @@ pub fn resolve(
         mu: st.mu,
         friction,
         payload_kg,
-        payload_position: st.payload_position.unwrap_or([0.0; 3]),
-        terrain: [
-            st.terrain_roll.unwrap_or(0.0),
-            st.terrain_pitch.unwrap_or(0.0),
-        ],
+        payload_position,
+        terrain,
     };
     base.legs = legs_of(file, &at("legs"), &st.legs, &base_model, &base.feet)?;
     // Axes, points, samples.
@@ -725,27 +771,32 @@ pub fn resolve(
         &|at, p, v| value_of(file, at, p, v, &base_model, &base, edges),
     )?;
     let seed = spec.seed.unwrap_or(0);
-    let samples: Option<Vec<[f64; 2]>> = match &spec.samples {
+    let samples = match &spec.samples {
         None => None,
         Some(s) => {
-            if s.n == 0 {
-                return Err(err(file, "samples.n", "give at least one sample"));
-            }
-            if !(s.x[0] <= s.x[1] && s.y[0] <= s.y[1])
-                || s.x.iter().chain(&s.y).any(|v| !v.is_finite())
-            {
+            if !(1..=bounds::MAX_JOB_SAMPLES).contains(&s.n) {
                 return Err(err(
                     file,
-                    "samples",
-                    "x and y are [low, high] ranges (m) with low ≤ high",
+                    "samples.n",
+                    format!("{}: give 1 to {} samples", s.n, bounds::MAX_JOB_SAMPLES),
                 ));
             }
-            let mut rng = SplitMix64(s.seed.unwrap_or(seed));
-            Some(
-                (0..s.n)
-                    .map(|_| [rng.uniform(s.x[0], s.x[1]), rng.uniform(s.y[0], s.y[1])])
-                    .collect(),
-            )
+            for (k, r) in [("x", s.x), ("y", s.y)] {
+                check(file, &format!("samples.{k}"), &r, &bounds::POSITION)?;
+                if r[0] > r[1] {
+                    return Err(err(
+                        file,
+                        &format!("samples.{k}"),
+                        "a [low, high] range of trunk offsets (m) with low ≤ high",
+                    ));
+                }
+            }
+            Some(Samples {
+                n: s.n,
+                x: s.x,
+                y: s.y,
+                seed: s.seed.unwrap_or(seed),
+            })
         }
     };
     if spec.analyses.is_empty() {
@@ -789,14 +840,40 @@ pub fn resolve(
         }
         Ok(())
     };
-    for a in &axes {
-        for v in &a.values {
-            check_override(&format!("axes.\"{}\"", a.key), &a.param, v)?;
+    // A value can fail only by its range (checked) or by crossing the other torque limit,
+    // which is monotone in the value: the smallest and the largest value of each parameter
+    // stand for all of them (one model build each, however long the axis).
+    // Per parameter: the smallest and the largest value, each with the key it came from.
+    type Extreme = (f64, String);
+    let mut extremes: Vec<(&Param, Extreme, Extreme)> = Vec::new();
+    let sets = axes
+        .iter()
+        .flat_map(|a| {
+            a.values.iter().enumerate().map(move |(i, v)| {
+                (format!("axes.\"{}\"[{i}]", a.key), &a.param, v)
+            })
+        })
+        .chain(points.iter().enumerate().flat_map(|(i, pt)| {
+            pt.iter().map(move |(p, v)| (format!("points[{i}]"), p, v))
+        }));
+    for (key, p, v) in sets {
+        let (Param::Override(..), Value::Num(x)) = (p, v) else {
+            continue;
+        };
+        match extremes.iter_mut().find(|e| e.0 == p) {
+            None => extremes.push((p, (*x, key.clone()), (*x, key))),
+            Some(e) => {
+                if *x < e.1 .0 {
+                    e.1 = (*x, key);
+                } else if *x > e.2 .0 {
+                    e.2 = (*x, key);
+                }
+            }
         }
     }
-    for (i, pt) in points.iter().enumerate() {
-        for (p, v) in pt {
-            check_override(&format!("points[{i}]"), p, v)?;
+    for (p, lo, hi) in &extremes {
+        for (x, key) in [lo, hi] {
+            check_override(key, p, &Value::Num(*x))?;
         }
     }
     let extra_columns = extra_params
@@ -854,7 +931,7 @@ fn finish(
     seed: u64,
     points: Vec<Vec<(Param, Value)>>,
     axes: Vec<Axis>,
-    samples: Option<Vec<[f64; 2]>>,
+    samples: Option<Samples>,
     work: Work,
     extra_columns: Vec<String>,
     extra_params: Vec<Param>,
@@ -871,8 +948,8 @@ fn finish(
         sizes.push(format!("{} × {}", a.key, a.values.len()));
     }
     if let Some(s) = &samples {
-        n_tasks = n_tasks.saturating_mul(s.len() as u64);
-        sizes.push(format!("samples × {}", s.len()));
+        n_tasks = n_tasks.saturating_mul(s.n as u64);
+        sizes.push(format!("samples × {}", s.n));
     }
     if let Work::Cycles(c) = &work {
         n_tasks = n_tasks.saturating_mul(c.stance_times.len() as u64);
@@ -881,9 +958,31 @@ fn finish(
     if n_tasks > max_tasks {
         return Err(err(file, "axes", format!("the grid has {n_tasks} tasks ({}), more than run.max_tasks = {max_tasks}; shrink the axes or raise run.max_tasks", sizes.join(", "))));
     }
+    if max_tasks > bounds::MAX_TASKS {
+        return Err(err(
+            file,
+            "run.max_tasks",
+            format!("{max_tasks}: at most {}", bounds::MAX_TASKS),
+        ));
+    }
     let chunk_size = run.as_ref().and_then(|r| r.chunk_size).unwrap_or(64);
-    if chunk_size == 0 {
-        return Err(err(file, "run.chunk_size", "must be at least 1"));
+    if !(1..=bounds::MAX_CHUNK_SIZE).contains(&chunk_size) {
+        return Err(err(
+            file,
+            "run.chunk_size",
+            format!("{chunk_size}: give 1 to {} tasks", bounds::MAX_CHUNK_SIZE),
+        ));
+    }
+    let n_chunks = n_tasks.div_ceil(chunk_size as u64);
+    if n_chunks > bounds::MAX_CHUNKS {
+        return Err(err(
+            file,
+            "run.chunk_size",
+            format!(
+                "{n_tasks} tasks in chunks of {chunk_size} make {n_chunks} chunks (part files), more than {}; raise run.chunk_size",
+                bounds::MAX_CHUNKS
+            ),
+        ));
     }
     let max_failed_fraction = run
         .as_ref()
@@ -897,6 +996,16 @@ fn finish(
         ));
     }
     let output = spec.output.clone().unwrap_or_else(|| format!("out/{name}"));
+    if output.trim().is_empty() || output.len() > 4096 || output.contains('\0') {
+        return Err(err(
+            file,
+            "output",
+            format!(
+                "\"{}\" is not an output directory; give a path, e.g. output = \"out/{name}\" (or leave it out)",
+                echo(&output)
+            ),
+        ));
+    }
     // Canonical form and fingerprint.
     let mut canonical = toml_to_json(&toml::Value::Table(raw));
     if let Some(o) = canonical.as_object_mut() {
@@ -1041,22 +1150,6 @@ fn resolve_cycles(
             "missing: give [cycle] stance_times = [0.05, 0.1, …] (s)",
         ));
     };
-    if c.stance_times.is_empty() {
-        return Err(err(
-            file,
-            "cycle.stance_times",
-            "give at least one stance time (s)",
-        ));
-    }
-    for (i, t) in c.stance_times.iter().enumerate() {
-        if !(t.is_finite() && *t > 0.0 && *t < 10.0) {
-            return Err(err(
-                file,
-                &format!("cycle.stance_times[{i}]"),
-                format!("{t} is not a stance time; give seconds in (0, 10)"),
-            ));
-        }
-    }
     let mut params = BoundingParams::default();
     for (k, v) in c.parameters.iter().flatten() {
         let key = format!("cycle.parameters.{k}");
@@ -1075,7 +1168,8 @@ fn resolve_cycles(
                 file,
                 &key,
                 format!(
-                    "unknown parameter; use one of {}, bezier",
+                    "unknown parameter \"{}\"; use one of {}, bezier",
+                    echo(k),
                     SCALAR_PARAMETERS.join(", ")
                 ),
             ));
@@ -1093,7 +1187,8 @@ fn resolve_cycles(
                     file,
                     at,
                     format!(
-                        "unknown parameter \"{key}\" for a limit-cycle job; use cycle.<{}>",
+                        "unknown parameter \"{}\" for a limit-cycle job; use cycle.<{}>",
+                        echo(key),
                         SCALAR_PARAMETERS.join("|")
                     ),
                 )
@@ -1102,18 +1197,45 @@ fn resolve_cycles(
     let (axes, points) = parse_grid(file, &spec, &cycle_param, &|at, _, v| {
         num(file, at, v).map(Value::Num)
     })?;
-    // Every value must give valid parameters.
-    for (key, p, v) in axes.iter().flat_map(|a| {
-        a.values
-            .iter()
-            .map(move |v| (format!("axes.\"{}\"", a.key), &a.param, v))
-    }) {
+    // Every value must give valid parameters, and the slowest combination of them (the
+    // most steps per cycle: the highest apex, the lowest gravity, the smallest dt, the
+    // longest stance) a bounded cycle.
+    let values = axes
+        .iter()
+        .flat_map(|a| {
+            a.values
+                .iter()
+                .map(move |v| (format!("axes.\"{}\"", a.key), &a.param, v))
+        })
+        .chain(points.iter().enumerate().flat_map(|(i, pt)| {
+            pt.iter()
+                .map(move |(p, v)| (format!("points[{i}]"), p, v))
+        }));
+    let mut worst = params;
+    for (key, p, v) in values {
         if let (Param::Cycle(i), Value::Num(x)) = (p, v) {
             let mut q = params;
             q.set(*i, *x);
             q.validate().map_err(|(_, m)| err(file, &key, m))?;
+            match SCALAR_PARAMETERS[*i] {
+                "gravity" => worst.gravity = worst.gravity.min(*x),
+                "apex_height" => worst.apex_height = worst.apex_height.max(*x),
+                "dt" => worst.dt = worst.dt.min(*x),
+                _ => {}
+            }
         }
     }
+    let key = |k: String| format!("cycle.{k}");
+    cycle::check_stance_times(&params, &c.stance_times, f64::INFINITY)
+        .map_err(|(k, m)| err(file, &key(k), m))?;
+    let longest = c.stance_times.iter().fold(0.0, |a: f64, t| a.max(*t));
+    cycle::check_stance_times(&worst, &[longest], f64::INFINITY).map_err(|(k, m)| {
+        err(
+            file,
+            &key(k),
+            format!("{m} (with the axes' and points' most demanding values)"),
+        )
+    })?;
     let seed = spec.seed.unwrap_or(0);
     let work = Work::Cycles(CycleWork {
         params,
@@ -1209,24 +1331,13 @@ impl Plan {
     }
     /// The fingerprint of a chunk: the job's and the chunk's task range.
     pub fn chunk_fingerprint(&self, c: u64) -> String {
-        use sha2::{Digest, Sha256};
-        let r = self.chunk_range(c);
-        let mut h = Sha256::new();
-        h.update(self.fingerprint.as_bytes());
-        h.update(c.to_le_bytes());
-        h.update(r.start.to_le_bytes());
-        h.update(r.end.to_le_bytes());
-        h.finalize()
-            .iter()
-            .take(16)
-            .map(|b| format!("{b:02x}"))
-            .collect()
+        chunk_fingerprint(&self.fingerprint, c, self.chunk_range(c))
     }
 
     /// The inputs of task `t`.
     pub fn task(&self, t: u64) -> TaskParams {
         let r = self.regions();
-        let n_s = self.samples.as_ref().map_or(1, |s| s.len() as u64);
+        let n_s = self.samples.as_ref().map_or(1, |s| s.n as u64);
         let (p_idx, idx, s_idx) = self.decode(t, n_s);
         let b = &r.base;
         let mut tp = TaskParams {
@@ -1276,8 +1387,9 @@ impl Plan {
             }
         }
         if let Some(s) = &self.samples {
-            tp.trunk[0] += s[s_idx as usize][0];
-            tp.trunk[1] += s[s_idx as usize][1];
+            let d = s.get(s_idx as usize);
+            tp.trunk[0] += d[0];
+            tp.trunk[1] += d[1];
             tp.sample_id = Some(s_idx as u32);
         }
         tp.extra = extra;
@@ -1369,7 +1481,7 @@ impl Plan {
         if let Some(smp) = &self.samples {
             s.push_str(&format!(
                 "samples    {} trunk offsets (seeded)\n",
-                smp.len()
+                smp.n
             ));
         }
         let rows = match &self.work {
@@ -1416,6 +1528,21 @@ impl Plan {
         s.push_str(&format!("fingerprint {}\n", &self.fingerprint[..16]));
         s
     }
+}
+
+/// The fingerprint of chunk `c` covering the tasks `r` of the job of fingerprint `job`.
+pub fn chunk_fingerprint(job: &str, c: u64, r: std::ops::Range<u64>) -> String {
+    use sha2::{Digest, Sha256};
+    let mut h = Sha256::new();
+    h.update(job.as_bytes());
+    h.update(c.to_le_bytes());
+    h.update(r.start.to_le_bytes());
+    h.update(r.end.to_le_bytes());
+    h.finalize()
+        .iter()
+        .take(16)
+        .map(|b| format!("{b:02x}"))
+        .collect()
 }
 
 /// The column of a limit-cycle parameter (units in the name).

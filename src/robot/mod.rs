@@ -20,7 +20,7 @@ pub use overrides::Overrides;
 /// Bad model input: the file, the key (a TOML or override path, or `urdf`), what is wrong
 /// and how to fix it.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{file}{}{}: {message}", line.map_or(String::new(), |l| format!(":{l}")), if key.is_empty() { String::new() } else { format!(": {key}") })]
+#[error("{file}{}{}: {message}", line.map_or(String::new(), |l| format!(":{l}")), if key.is_empty() { String::new() } else { format!(": {}", crate::bounds::echo(key)) })]
 pub struct ModelError {
     pub file: String,
     pub key: String,
@@ -67,6 +67,7 @@ impl ModelDescription {
                 format!("the URDF does not parse: {e}; check that it is a valid URDF file"),
             )
         })?;
+        model::check_numbers(&side, &robot, file)?;
         let mut h = Sha256::new();
         h.update(sidecar.as_bytes());
         h.update([0u8]);

@@ -200,7 +200,86 @@ pub(crate) fn did_you_mean<'a>(
     name: &str,
     candidates: impl IntoIterator<Item = &'a String>,
 ) -> String {
+    if name.len() > crate::bounds::ECHO_CHARS {
+        return String::new();
+    }
     closest(name, candidates).map_or(String::new(), |c| format!(" (did you mean \"{c}\"?)"))
+}
+
+/// The most limbs of one model.
+pub const MAX_LIMBS: usize = 16;
+
+/// Checks every number of a sidecar against its physical range, under its own key, and that
+/// the URDF's numbers the model uses are finite (a NaN effort would read as "unlimited").
+pub(crate) fn check_numbers(
+    side: &Sidecar,
+    robot: &urdf_rs::Robot,
+    file: &str,
+) -> Result<(), ModelError> {
+    use crate::bounds::{self, Range};
+    let check = |key: &str, xs: &[f64], r: &Range| {
+        r.check_all(xs).map_err(|(i, m)| {
+            let at = if xs.len() > 1 {
+                format!("{key}[{i}]")
+            } else {
+                key.to_string()
+            };
+            ModelError::new(file, &at, m)
+        })
+    };
+    if side.limbs.is_empty() || side.limbs.len() > MAX_LIMBS {
+        return Err(ModelError::new(
+            file,
+            "limb",
+            format!("{} limbs: give 1 to {MAX_LIMBS} [[limb]] tables", side.limbs.len()),
+        ));
+    }
+    for l in &side.limbs {
+        let key = format!("limb.{}", bounds::echo(&l.name));
+        check(&format!("{key}.default"), &l.default, &bounds::JOINT_POSITION)?;
+        if let Some(o) = l.foot_offset {
+            check(&format!("{key}.foot_offset"), &o, &bounds::POSITION)?;
+        }
+    }
+    for (j, q) in &side.frozen {
+        check(&format!("frozen.{j}"), &[*q], &bounds::JOINT_POSITION)?;
+    }
+    if let Some(t) = &side.torque_limits {
+        for (what, table) in [("max", &t.max), ("min", &t.min)] {
+            for (k, v) in table {
+                check(&format!("torque_limits.{what}.{k}"), &[*v], &bounds::TORQUE)?;
+            }
+        }
+    }
+    let urdf = |what: String, xs: &[f64]| {
+        if xs.iter().all(|x| x.is_finite() && x.abs() <= 1e7) {
+            Ok(())
+        } else {
+            Err(ModelError::new(
+                &side.urdf,
+                "",
+                format!("{what} is {xs:?}: not finite (or beyond 1e7); fix the URDF"),
+            ))
+        }
+    };
+    for j in &robot.joints {
+        let n = bounds::echo(&j.name);
+        urdf(format!("joint \"{n}\" origin xyz"), &j.origin.xyz.0)?;
+        urdf(format!("joint \"{n}\" origin rpy"), &j.origin.rpy.0)?;
+        urdf(format!("joint \"{n}\" axis"), &j.axis.xyz.0)?;
+        if j.joint_type != urdf_rs::JointType::Continuous && j.joint_type != urdf_rs::JointType::Fixed {
+            urdf(format!("joint \"{n}\" limit lower/upper"), &[j.limit.lower, j.limit.upper])?;
+        }
+        if j.limit.effort.is_nan() {
+            urdf(format!("joint \"{n}\" limit effort"), &[j.limit.effort])?;
+        }
+    }
+    for l in &robot.links {
+        let n = bounds::echo(&l.name);
+        urdf(format!("link \"{n}\" inertial origin xyz"), &l.inertial.origin.xyz.0)?;
+        urdf(format!("link \"{n}\" inertial origin rpy"), &l.inertial.origin.rpy.0)?;
+    }
+    Ok(())
 }
 
 /// Builds the model from a parsed URDF, its sidecar and design overrides. `file` names the

@@ -31,15 +31,15 @@ pub struct Overrides {
 }
 
 fn check_factor(file: &str, key: &str, v: f64) -> Result<(), ModelError> {
-    if v.is_finite() && v >= 0.0 {
-        Ok(())
-    } else {
-        Err(ModelError::new(
-            file,
-            key,
-            format!("{v} is not a valid factor; give a finite number ≥ 0"),
-        ))
-    }
+    crate::bounds::FACTOR
+        .check(v)
+        .map_err(|m| ModelError::new(file, key, format!("factor {m}")))
+}
+
+fn check_torque(file: &str, key: &str, v: f64) -> Result<(), ModelError> {
+    crate::bounds::TORQUE
+        .check(v)
+        .map_err(|m| ModelError::new(file, key, format!("torque {m}")))
 }
 
 impl Overrides {
@@ -69,7 +69,11 @@ impl Overrides {
                     return Err(ModelError::new(
                         file,
                         &key,
-                        format!("no joint or joint class \"{k}\"{}", did_you_mean(k, &all)),
+                        format!(
+                            "no joint or joint class \"{}\"{}",
+                            crate::bounds::echo(k),
+                            did_you_mean(k, &all)
+                        ),
                     ));
                 }
             };
@@ -88,7 +92,11 @@ impl Overrides {
                     return Err(ModelError::new(
                         file,
                         &key,
-                        format!("no link \"{k}\" in the URDF{}", did_you_mean(k, &links)),
+                        format!(
+                            "no link \"{}\" in the URDF{}",
+                            crate::bounds::echo(k),
+                            did_you_mean(k, &links)
+                        ),
                     ));
                 }
             }
@@ -106,32 +114,21 @@ impl Overrides {
                     file,
                     &format!("overrides.{table}.{k}"),
                     format!(
-                        "no limb joint or joint class \"{k}\"{}",
+                        "no limb joint or joint class \"{}\"{}",
+                        crate::bounds::echo(k),
                         did_you_mean(k, &names)
                     ),
                 )
             })
         };
         for (k, v) in &self.torque_max {
-            if !v.is_finite() {
-                return Err(ModelError::new(
-                    file,
-                    &format!("overrides.torque_max.{k}"),
-                    "give a finite torque (N·m)",
-                ));
-            }
+            check_torque(file, &format!("overrides.torque_max.{k}"), *v)?;
             for jn in resolve(model, "torque_max", k)? {
                 model.joint_mut(&jn).unwrap().torque_max = *v;
             }
         }
         for (k, v) in &self.torque_min {
-            if !v.is_finite() {
-                return Err(ModelError::new(
-                    file,
-                    &format!("overrides.torque_min.{k}"),
-                    "give a finite torque (N·m)",
-                ));
-            }
+            check_torque(file, &format!("overrides.torque_min.{k}"), *v)?;
             for jn in resolve(model, "torque_min", k)? {
                 model.joint_mut(&jn).unwrap().torque_min = *v;
             }

@@ -70,7 +70,11 @@ pub struct Dataset {
     lock: PathBuf,
     manifest: Mutex<File>,
     props: WriterProperties,
-    plan_fingerprints: Vec<String>,
+    /// The job's fingerprint, chunk size and task count: a chunk's fingerprint is computed
+    /// when needed (a plan may have millions of chunks).
+    job_fingerprint: String,
+    chunk_size: u64,
+    n_tasks: u64,
     schema: std::sync::Arc<arrow_schema::Schema>,
     extra_columns: Vec<String>,
     model_name: String,
@@ -86,7 +90,9 @@ fn fsync_dir(p: &Path) {
 fn hostname() -> String {
     fs::read_to_string("/proc/sys/kernel/hostname")
         .map(|s| s.trim().to_string())
-        .unwrap_or_default()
+        .ok()
+        .filter(|h| !h.is_empty() && !h.contains(char::is_whitespace))
+        .unwrap_or_else(|| "localhost".into())
 }
 
 /// Reads the finished chunks of every shard's manifest: chunk → fingerprint. A torn last
@@ -173,27 +179,7 @@ impl Dataset {
         }
         // The lock of this shard.
         let lock = root.join(".lock").join(shard.tag());
-        let me = format!("{} {}", std::process::id(), hostname());
-        match OpenOptions::new().write(true).create_new(true).open(&lock) {
-            Ok(mut f) => {
-                let _ = f.write_all(me.as_bytes());
-            }
-            Err(_) => {
-                let held = fs::read_to_string(&lock).unwrap_or_default();
-                let mut it = held.split_whitespace();
-                let pid = it.next().unwrap_or("");
-                let host = it.next().unwrap_or("");
-                let alive = host == hostname() && !pid.is_empty() && process_alive(pid);
-                if alive || host != hostname() {
-                    return Err(serr(
-                        &lock,
-                        format!("{} of this output is held by another run (pid {pid} on {host}); wait for it, or delete the lock if no run is active", shard.tag()),
-                    ));
-                }
-                fs::write(&lock, me.as_bytes())
-                    .map_err(|e| serr(&lock, format!("cannot take the lock: {e}")))?;
-            }
-        }
+        take_lock(&lock, &shard)?;
         if !job_json.exists() {
             let v = serde_json::json!({
                 "name": plan.name,
@@ -206,8 +192,14 @@ impl Dataset {
                 &job_json,
                 serde_json::to_string_pretty(&v).unwrap().as_bytes(),
             )?;
-            write_atomic(&root.join("job.toml"), plan.job_text.as_bytes())?;
         }
+        // A kill between the two writes leaves job.json without job.toml: the job as given
+        // is never lost.
+        let job_toml = root.join("job.toml");
+        if !job_toml.exists() {
+            write_atomic(&job_toml, plan.job_text.as_bytes())?;
+        }
+        remove_stray_temporaries(root);
         // Stray staging files of this shard (a kill during a write).
         let staging = root.join(".staging").join(shard.tag());
         let _ = fs::remove_dir_all(&staging);
@@ -261,9 +253,9 @@ impl Dataset {
             lock,
             manifest: Mutex::new(manifest),
             props,
-            plan_fingerprints: (0..plan.n_chunks())
-                .map(|c| plan.chunk_fingerprint(c))
-                .collect(),
+            job_fingerprint: plan.fingerprint.clone(),
+            chunk_size: plan.chunk_size as u64,
+            n_tasks: plan.n_tasks,
             schema: match plan.work {
                 Work::Regions(_) => schema::regions_schema(&plan.extra_columns),
                 Work::Cycles(_) => schema::cycles_schema(),
@@ -274,13 +266,22 @@ impl Dataset {
         })
     }
 
+    fn chunk_fingerprint(&self, c: u64) -> String {
+        let lo = c * self.chunk_size;
+        crate::job::plan::chunk_fingerprint(
+            &self.job_fingerprint,
+            c,
+            lo..(lo + self.chunk_size).min(self.n_tasks),
+        )
+    }
+
     /// Chunks of this shard still to run: those without both a manifest line with the right
     /// fingerprint and their part file.
     pub fn pending(&self, plan: &Plan) -> Vec<u64> {
         let done = finished_chunks(&self.root);
         plan.shard_chunks(self.shard.index, self.shard.count)
             .filter(|c| {
-                !(done.get(c) == Some(&self.plan_fingerprints[*c as usize])
+                !(done.get(c) == Some(&self.chunk_fingerprint(*c))
                     && part_path(&self.root, self.table, *c).exists())
             })
             .collect()
@@ -290,6 +291,103 @@ impl Dataset {
     pub fn close(self) {
         let _ = fs::remove_file(&self.lock);
         let _ = fs::remove_dir(&self.staging);
+    }
+}
+
+/// The owner of a lock file as written by [`take_lock`]: `"<pid> <host>"`.
+fn lock_owner(text: &str) -> Option<(u32, String)> {
+    let mut it = text.split_whitespace();
+    let pid = it.next()?.parse().ok()?;
+    let host = it.next()?.to_string();
+    it.next().is_none().then_some((pid, host))
+}
+
+/// Takes the lock of a shard. The owner is written under a temporary name, synced and
+/// hard-linked into place, so a lock file always holds its owner in full: a kill leaves
+/// either no lock or a complete one (and a stray temporary, removed at the next start). A lock
+/// whose owner is not running on this host — or that is empty or unreadable as an owner,
+/// which only a crashed older engine or a full disk can leave — is stale: it is moved aside
+/// (one rename, so two runs cannot both break it) and taken anew.
+fn take_lock(lock: &Path, shard: &Shard) -> Result<(), StoreError> {
+    let me = format!("{} {}", std::process::id(), hostname());
+    let tmp = lock.with_file_name(format!(".{}.{}.tmp", shard.tag(), std::process::id()));
+    let write_tmp = || -> std::io::Result<()> {
+        let mut f = File::create(&tmp)?;
+        f.write_all(me.as_bytes())?;
+        f.sync_all()
+    };
+    write_tmp().map_err(|e| serr(&tmp, format!("cannot write the lock: {e}")))?;
+    let result = (|| {
+        for _ in 0..3 {
+            match fs::hard_link(&tmp, lock) {
+                Ok(()) => {
+                    if let Some(d) = lock.parent() {
+                        fsync_dir(d);
+                    }
+                    return Ok(());
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
+                Err(e) => return Err(serr(lock, format!("cannot take the lock: {e}"))),
+            }
+            let held = match fs::read(lock) {
+                Ok(b) => b,
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => continue,
+                Err(e) => return Err(serr(lock, format!("cannot read the lock: {e}"))),
+            };
+            let text = String::from_utf8_lossy(&held).to_string();
+            if let Some((pid, host)) = lock_owner(&text) {
+                if host != hostname() || process_alive(&pid.to_string()) {
+                    return Err(serr(
+                        lock,
+                        format!("{} of this output is held by another run (pid {pid} on {}); wait for it, or delete the lock if no run is active", shard.tag(), crate::bounds::echo(&host)),
+                    ));
+                }
+            }
+            // Stale: move it aside and check that what moved is what was judged stale (a
+            // run may have broken it and taken it in between; then it is put back).
+            let aside = lock.with_file_name(format!(".{}.stale.{}", shard.tag(), std::process::id()));
+            if fs::rename(lock, &aside).is_err() {
+                continue;
+            }
+            let moved = fs::read(&aside).unwrap_or_default();
+            if moved != held {
+                let _ = fs::hard_link(&aside, lock);
+                let _ = fs::remove_file(&aside);
+                continue;
+            }
+            let _ = fs::remove_file(&aside);
+        }
+        Err(serr(
+            lock,
+            format!("{} of this output: the lock changed hands while it was taken; another run is starting — wait for it", shard.tag()),
+        ))
+    })();
+    let _ = fs::remove_file(&tmp);
+    result
+}
+
+/// Removes the temporaries (`*.<pid>.tmp`, stale locks moved aside) of processes that are
+/// not running: what a kill during a write leaves in the output's root and `.lock`.
+fn remove_stray_temporaries(root: &Path) {
+    for dir in [root.to_path_buf(), root.join(".lock")] {
+        let Ok(entries) = fs::read_dir(&dir) else {
+            continue;
+        };
+        for e in entries.filter_map(|e| e.ok()) {
+            let name = e.file_name().to_string_lossy().to_string();
+            let pid = if let Some(stem) = name.strip_suffix(".tmp") {
+                stem.rsplit('.').next()
+            } else if name.contains(".stale.") {
+                name.rsplit('.').next()
+            } else {
+                None
+            };
+            if let Some(pid) = pid.filter(|p| p.parse::<u32>().is_ok()) {
+                if pid != std::process::id().to_string() && !process_alive(pid) {
+                    let _ = fs::remove_file(e.path());
+                }
+            }
+        }
     }
 }
 
@@ -362,7 +460,7 @@ impl ChunkSink for Dataset {
         fsync_dir(&self.root.join(self.table));
         let line = format!(
             "{}\n",
-            serde_json::json!({"chunk": chunk, "fingerprint": self.plan_fingerprints[chunk as usize], "rows": records.len()})
+            serde_json::json!({"chunk": chunk, "fingerprint": self.chunk_fingerprint(chunk), "rows": records.len()})
         );
         let mut m = self.manifest.lock().unwrap();
         m.write_all(line.as_bytes())

@@ -56,6 +56,9 @@ pub enum WrenchStatus {
     /// Jacobian).
     Unbounded,
     SolverError,
+    /// The Minkowski sum needs more than [`crate::bounds::MAX_WRENCH_CANDIDATES`] vertex
+    /// tests (too many contacts or pyramid edges for a V form).
+    TooManyVertices,
 }
 
 impl WrenchStatus {
@@ -65,6 +68,7 @@ impl WrenchStatus {
             WrenchStatus::Empty => "empty",
             WrenchStatus::Unbounded => "unbounded",
             WrenchStatus::SolverError => "solver_error",
+            WrenchStatus::TooManyVertices => "too_many_vertices",
         }
     }
 }
@@ -288,8 +292,14 @@ pub fn minkowski_vertices(cones: &[BoundedCone]) -> Result<Vec<Wrench>, WrenchSt
         .collect();
     let mut lp = Simplex::new();
     let mut prefixes: Vec<Vec<usize>> = (0..cones[0].vertices.len()).map(|v| vec![v]).collect();
+    let mut tests = 0usize;
     for k in 1..cones.len() {
-        let mut next = Vec::with_capacity(prefixes.len() * cones[k].vertices.len());
+        let n = prefixes.len() * cones[k].vertices.len();
+        tests += n;
+        if tests > crate::bounds::MAX_WRENCH_CANDIDATES {
+            return Err(WrenchStatus::TooManyVertices);
+        }
+        let mut next = Vec::with_capacity(n);
         for pre in &prefixes {
             for v in 0..cones[k].vertices.len() {
                 let mut c = pre.clone();

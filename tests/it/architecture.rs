@@ -4,8 +4,9 @@
 
 use crate::common::repo;
 
-const LAYERS: [(&str, u32); 18] = [
+const LAYERS: [(&str, u32); 19] = [
     ("math", 0),
+    ("bounds", 0),
     ("lp", 1),
     ("geometry", 2),
     ("feasibility", 3),

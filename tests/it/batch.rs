@@ -364,7 +364,7 @@ fn bad_jobs_are_rejected_before_any_work() {
         (SMALL.replace("payload_kg = [0.0, 20.0]", "mu = [0.5, -0.2]"), "axes.\"mu\"[1]"),
         (
             format!(
-                "{}\n[samples]\nn = 100000000\nx = [0.0, 0.1]\ny = [0.0, 0.1]\n",
+                "{}\n[samples]\nn = 10000000\nx = [0.0, 0.1]\ny = [0.0, 0.1]\n",
                 SMALL.replace("payload_kg = [0.0, 20.0]", "payload_kg = [0.0, 20.0]\n\"trunk.x\" = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9]\n\"trunk.y\" = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9]\n\"trunk.z\" = [0.5, 0.51, 0.52, 0.53, 0.54, 0.55, 0.56, 0.57, 0.58, 0.59]")
             ),
             "more than run.max_tasks",
