@@ -76,12 +76,24 @@ pub const STANCE_TIME: Range = closed(1e-3, 10.0, "s");
 /// A finite-difference step.
 pub const FD_EPSILON: Range = closed(1e-12, 1.0, "");
 
+/// A number as messages write it: plain for everyday magnitudes, scientific otherwise
+/// (`1e300`, `1e-5`), never three hundred digits.
+pub fn show(x: f64) -> String {
+    let a = x.abs();
+    if a == 0.0 || !a.is_finite() || (1e-4..1e7).contains(&a) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
 impl Range {
     /// `Ok` when `x` is finite and inside the range; else the reason, with the range.
     pub fn check(&self, x: f64) -> Result<(), String> {
         if !x.is_finite() {
             return Err(format!(
-                "{x} is not a finite number; give a value in {}",
+                "{} is not a finite number; give a value in {}",
+                show(x),
                 self.describe()
             ));
         }
@@ -91,7 +103,11 @@ impl Range {
             x < self.lo
         };
         if low || x > self.hi {
-            return Err(format!("{x} is out of range; give a value in {}", self.describe()));
+            return Err(format!(
+                "{} is out of range; give a value in {}",
+                show(x),
+                self.describe()
+            ));
         }
         Ok(())
     }
@@ -114,8 +130,8 @@ impl Range {
         format!(
             "{}{}, {}]{unit}",
             if self.lo_open { "(" } else { "[" },
-            self.lo,
-            self.hi
+            show(self.lo),
+            show(self.hi)
         )
     }
 }
@@ -163,10 +179,14 @@ pub const MAX_HEIGHTS: usize = 1000;
 /// The most stance times of one limit-cycle problem or job.
 pub const MAX_STANCE_TIMES: usize = 10_000;
 /// The most integration steps of one bounding cycle (period / dt).
-pub const MAX_CYCLE_STEPS: f64 = 1e6;
-/// The most integration steps of one limit-cycle problem, summed over its stance times (about
-/// 12 µs a step on one core: ~25 s).
-pub const MAX_CYCLE_WORK: f64 = 2e6;
+pub const MAX_CYCLE_STEPS: f64 = 2e5;
+/// The most cycles the periodic-orbit search of one stance time integrates (a converged
+/// search takes about 100; each is `steps` RK4 steps of ~0.5 µs).
+pub const MAX_CYCLE_INTEGRATIONS: usize = 300;
+/// The most integration steps of one limit-cycle problem, summed over its stance times'
+/// cycles (with [`MAX_CYCLE_INTEGRATIONS`], at most ~30 s on one core; about 590 stance
+/// times at the default dt — a job has no such sum, each task is one stance time).
+pub const MAX_CYCLE_WORK: f64 = 2e5;
 /// The most characters of the input an error message quotes back.
 pub const ECHO_CHARS: usize = 80;
 

@@ -467,8 +467,9 @@ impl CycleSolution {
 
 /// Solves the periodic orbit of one stance time and its spectrum. Bounded: at most
 /// [`crate::bounds::MAX_CYCLE_STEPS`] steps per cycle (else `too_many_steps`), 20 outer and 40
-/// inner Newton iterations with at most 21 halvings each; a non-finite state ends it as
-/// `diverged`.
+/// inner Newton iterations with at most 21 halvings each, and at most
+/// [`crate::bounds::MAX_CYCLE_INTEGRATIONS`] cycles integrated by the search (else
+/// `not_converged`); a non-finite state ends it as `diverged`.
 pub fn solve(p: &BoundingParams, stance_time: f64) -> CycleSolution {
     let steps = p.steps(stance_time);
     if steps.is_nan() || steps > crate::bounds::MAX_CYCLE_STEPS {
@@ -495,11 +496,25 @@ pub fn solve(p: &BoundingParams, stance_time: f64) -> CycleSolution {
         hz: a_hz,
     };
     let s0 = |th: f64, thd: f64| Vector6::new(0.0, p.apex_height, th, 0.0, 0.0, thd);
+    // The search integrates at most MAX_CYCLE_INTEGRATIONS cycles; past that every cycle
+    // reads NaN, which ends each Newton loop at once (status not_converged).
+    let budget = std::cell::Cell::new(crate::bounds::MAX_CYCLE_INTEGRATIONS);
+    let counted = |a: Amplitudes, s: &Vector6<f64>, jac: bool, linear: bool| {
+        if budget.get() == 0 {
+            return CycleRun {
+                end: Vector6::from_element(f64::NAN),
+                jacobian: jac.then(|| Matrix6::from_element(f64::NAN)),
+                pitch_sum: f64::NAN,
+            };
+        }
+        budget.set(budget.get() - 1);
+        integrate(p, &sch, a, s, jac, linear)
+    };
     // 2. Inner Newton on (θ0, θ̇0) for a given a_fx: from the fixed point of the small-angle
     //    model (an affine map, solved exactly), then Newton on the full model with the exact
     //    Jacobian Φ_θ − I and backtracking on the residual.
     let pitch_residual = |a: Amplitudes, th: f64, thd: f64, jac: bool| {
-        let run = one_cycle(p, &sch, a, &s0(th, thd), jac);
+        let run = counted(a, &s0(th, thd), jac, false);
         ([run.end[2] - th, run.end[5] - thd], run.jacobian)
     };
     let newton_step = |r: [f64; 2], j: &Matrix6<f64>| {
@@ -511,7 +526,7 @@ pub fn solve(p: &BoundingParams, stance_time: f64) -> CycleSolution {
         )
     };
     let linear_guess = |a: Amplitudes| {
-        let run = integrate(p, &sch, a, &s0(0.0, 0.0), true, true);
+        let run = counted(a, &s0(0.0, 0.0), true, true);
         newton_step([run.end[2], run.end[5]], &run.jacobian.unwrap())
     };
     let norm = |r: [f64; 2]| r[0].abs().max(r[1].abs());
@@ -551,7 +566,7 @@ pub fn solve(p: &BoundingParams, stance_time: f64) -> CycleSolution {
     // The part of the cost that depends on a_fx (the vertical terms are constant): differenced
     // alone, it keeps its digits (the full cost is ~1e7, this part ~1e3).
     let cost_var = |a: Amplitudes, th: f64, thd: f64| {
-        let run = one_cycle(p, &sch, a, &s0(th, thd), false);
+        let run = counted(a, &s0(th, thd), false, false);
         run.pitch_sum + sch.steps as f64 * (a.fx * a.fx + a.hx * a.hx)
     };
     // 3. Outer 1-D Newton on a_fx, derivatives by central differences of the cost.
@@ -662,7 +677,7 @@ pub fn check_stance_times(
                 "parameters.dt".into(),
                 format!(
                     "one cycle of stance time {t} s takes {steps:.0} steps of dt = {} s (swing time {:.3} s); at most {MAX_CYCLE_STEPS:.0}: give a larger dt, a lower apex_height or a larger gravity",
-                    p.dt,
+                    crate::bounds::show(p.dt),
                     p.swing_time()
                 ),
             ));

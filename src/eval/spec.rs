@@ -204,7 +204,9 @@ impl<'de> Deserialize<'de> for HeightsSpec {
                             )))
                         }
                     };
-                    *slot = Some(a.next_value::<f64>()?);
+                    *slot = Some(a.next_value::<f64>().map_err(|e| {
+                        serde::de::Error::custom(format!("heights.{k}: {e}"))
+                    })?);
                 }
                 match (from, to, step) {
                     (Some(from), Some(to), Some(step)) => Ok(HeightsSpec::Range { from, to, step }),
@@ -235,10 +237,14 @@ pub fn heights_of(h: &HeightsSpec) -> Result<Vec<f64>, InputError> {
         HeightsSpec::Range { from, to, step } => {
             check("heights.from", &[*from], &bounds::POSITION)?;
             check("heights.to", &[*to], &bounds::POSITION)?;
-            if !(step.is_finite() && *step > 0.0) {
+            if !(step.is_finite() && *step > 0.0 && *step <= bounds::POSITION.hi) {
                 return Err(InputError::new(
                     "heights.step",
-                    format!("{step}: give a positive step (m)"),
+                    format!(
+                        "{}: give a positive step (m), at most {}",
+                        bounds::show(*step),
+                        bounds::POSITION.hi
+                    ),
                 ));
             }
             if to < from {
@@ -384,7 +390,10 @@ pub fn resolve_method(m: &MethodSettings) -> Result<GlobalMethod, InputError> {
             if !(epsilon.is_finite() && (1e-9..=1.0).contains(&epsilon)) {
                 return Err(InputError::new(
                     "epsilon",
-                    format!("{epsilon}: the tolerance is a distance in [1e-9, 1] m"),
+                    format!(
+                        "{}: the tolerance is a distance in [1e-9, 1] m",
+                        bounds::show(epsilon)
+                    ),
                 ));
             }
             let max_iterations = m.max_iterations.unwrap_or(d.max_iterations);
@@ -411,7 +420,8 @@ pub fn resolve_method(m: &MethodSettings) -> Result<GlobalMethod, InputError> {
                 return Err(InputError::new(
                     "resolution",
                     format!(
-                        "{resolution}: the grid spacing is in [1e-4, 10] m (the grid itself has at most {} points)",
+                        "{}: the grid spacing is in [1e-4, 10] m (the grid itself has at most {} points)",
+                        bounds::show(resolution),
                         bounds::MAX_SAMPLES
                     ),
                 ));

@@ -281,7 +281,10 @@ fn friction_of(file: &str, key: &str, name: &str, edges: usize) -> Result<Fricti
         err(
             file,
             key,
-            format!("unknown friction model \"{name}\"; use {FRICTION_MODELS}"),
+            format!(
+                "unknown friction model \"{}\"; use {FRICTION_MODELS}",
+                echo(name)
+            ),
         )
     })
 }
@@ -409,7 +412,8 @@ fn param_of(file: &str, at: &str, key: &str, model: &RobotModel) -> Result<Param
         file,
         at,
         format!(
-            "unknown parameter \"{key}\"; use one of {}",
+            "unknown parameter \"{}\"; use one of {}",
+            echo(key),
             known.join(", ")
         ),
     ))

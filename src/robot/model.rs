@@ -56,9 +56,24 @@ pub struct TorqueLimitSpec {
 impl Sidecar {
     /// Parses a sidecar; `file` names it in errors.
     pub fn parse(text: &str, file: &str) -> Result<Self, ModelError> {
-        toml::from_str(text).map_err(|e| {
-            ModelError::new(file, "", e.message().to_string())
+        // Syntax first (with the line), then the keys and types (with the key's path).
+        let table: toml::Table = toml::from_str(text).map_err(|e| {
+            ModelError::new(file, "", format!("{}; fix the TOML syntax", e.message().trim()))
                 .with_span(e.span().map(|s| line_of(text, s.start)))
+        })?;
+        serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
+            let path = e.path().to_string();
+            let inner = e.into_inner().to_string();
+            let hint = if inner.contains("unknown field") {
+                "; remove it or fix its spelling"
+            } else {
+                ""
+            };
+            ModelError::new(
+                file,
+                if path == "." { "" } else { &path },
+                format!("{}{hint}", inner.trim()),
+            )
         })
     }
 }

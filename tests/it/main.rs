@@ -19,6 +19,7 @@ mod cycle;
 mod fixtures;
 mod geometry;
 mod global;
+mod hostile;
 mod lp;
 mod reference;
 mod regions;
