@@ -53,8 +53,6 @@ pub const MASS: Range = positive(1e5, "kg");
 pub const PAYLOAD: Range = closed(0.0, 1e5, "kg");
 /// A component of the gravity vector (m/s²).
 pub const GRAVITY: Range = closed(-1e3, 1e3, "m/s²");
-/// The norm of the gravity vector when it is given (m/s²): zero is checked separately.
-pub const GRAVITY_NORM: Range = closed(0.0, 1e3, "m/s²");
 /// A component of an external force (N) or a force cap.
 pub const FORCE: Range = closed(-1e7, 1e7, "N");
 /// A normal-force cap (N).
@@ -174,6 +172,14 @@ pub const MAX_GLOBAL_SAMPLES: f64 = 1e6;
 pub const MAX_SIP_WORK: f64 = 1e7;
 /// The most candidate vertex tests (one LP each) of one wrench polytope's Minkowski sum.
 pub const MAX_WRENCH_CANDIDATES: usize = 1_000_000;
+/// The most contacts of one FWP (the Minkowski sum grows fast).
+pub const MAX_FWP_CONTACTS: usize = 6;
+/// The double description of a face form gives up beyond this many rays (`null` face form).
+pub const MAX_DD_RAYS: usize = 2_000_000;
+/// The most limbs of one model.
+pub const MAX_LIMBS: usize = 16;
+/// The most joints of one model limb (humanoid arms have 7).
+pub const MAX_LIMB_JOINTS: usize = 8;
 /// The most slices of one volume.
 pub const MAX_HEIGHTS: usize = 1000;
 /// The most stance times of one limit-cycle problem or job.

@@ -64,8 +64,6 @@ pub enum Problem {
     Fwp(FwpProblem),
 }
 
-/// The double description of a face form gives up beyond this many rays (`null` face form).
-pub const MAX_DD_RAYS: usize = 2_000_000;
 
 /// A wrench-polytope problem (SPEC §4.4): raw contacts (with actuation, or a normal-force
 /// cap), gravito-inertial wrenches to rate, and the centre of the feasibility factor.
@@ -240,7 +238,7 @@ pub fn solve(problem: &Problem, ws: &mut Workspace) -> Solution {
             let need_h = p.with_face_form || p.centre == Centre::Chebyshev;
             let face = |poly: &WrenchPolytope| {
                 (need_h && poly.status == WrenchStatus::Ok)
-                    .then(|| polytope_face_form(&poly.vertices, MAX_DD_RAYS))
+                    .then(|| polytope_face_form(&poly.vertices, crate::bounds::MAX_DD_RAYS))
                     .flatten()
             };
             let face_forms = [face(&fwp), face(&cwc)];

@@ -1134,8 +1134,6 @@ fn resolve(kind: RegionKind, s: RegionSpec) -> Result<RegionProblem, InputError>
     })
 }
 
-/// The most contacts of one FWP (the Minkowski sum grows fast).
-pub const MAX_FWP_CONTACTS: usize = 6;
 
 
 fn resolve_fwp(s: FwpSpec) -> Result<FwpProblem, InputError> {
@@ -1146,10 +1144,10 @@ fn resolve_fwp(s: FwpSpec) -> Result<FwpProblem, InputError> {
             "wrench polytopes need a polyhedral friction model: use \"pyramid_outer\" or \"pyramid_inner\"",
         ));
     }
-    if s.contacts.is_empty() || s.contacts.len() > MAX_FWP_CONTACTS {
+    if s.contacts.is_empty() || s.contacts.len() > bounds::MAX_FWP_CONTACTS {
         return Err(InputError::new(
             "contacts",
-            format!("give 1 to {MAX_FWP_CONTACTS} contacts"),
+            format!("give 1 to {} contacts", bounds::MAX_FWP_CONTACTS),
         ));
     }
     let contacts = raw_contacts(s.contacts, &|c| {

@@ -126,8 +126,7 @@ impl LimbModel {
     }
 }
 
-/// The largest number of joints of one limb (humanoid arms have 7).
-pub const MAX_LIMB_JOINTS: usize = 8;
+pub use crate::bounds::MAX_LIMB_JOINTS;
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct RobotModel {
@@ -221,9 +220,6 @@ pub(crate) fn did_you_mean<'a>(
     closest(name, candidates).map_or(String::new(), |c| format!(" (did you mean \"{c}\"?)"))
 }
 
-/// The most limbs of one model.
-pub const MAX_LIMBS: usize = 16;
-
 /// Checks every number of a sidecar against its physical range, under its own key, and that
 /// the URDF's numbers the model uses are finite (a NaN effort would read as "unlimited").
 pub(crate) fn check_numbers(
@@ -242,11 +238,15 @@ pub(crate) fn check_numbers(
             ModelError::new(file, &at, m)
         })
     };
-    if side.limbs.is_empty() || side.limbs.len() > MAX_LIMBS {
+    if side.limbs.is_empty() || side.limbs.len() > crate::bounds::MAX_LIMBS {
         return Err(ModelError::new(
             file,
             "limb",
-            format!("{} limbs: give 1 to {MAX_LIMBS} [[limb]] tables", side.limbs.len()),
+            format!(
+                "{} limbs: give 1 to {} [[limb]] tables",
+                side.limbs.len(),
+                crate::bounds::MAX_LIMBS
+            ),
         ));
     }
     for l in &side.limbs {

@@ -16,7 +16,7 @@
 //! | `terrain_roll_rad`, `terrain_pitch_rad` | f64 | terrain tilt of the contact normals |
 //! | `sample_id` | u32, null | the seeded sample, null without `[samples]` |
 //! | *job-specific parameters* | f64, null | one per override or foot-offset parameter of the job's axes and points, e.g. `torque_scale_kfe`, `foot_lf_dz_m`; null where the task does not set it |
-//! | `status` | string | `ok`, `degenerate`, `empty`, `unbounded`, `max_solves`, `solver_error`, `ik_unreachable`, `ik_joint_limit`, `model_error`; global rows: `ok`, `not_converged`, `ik_failure`, `empty`; volume rows also `singular`; wrench-polytope rows `ok`, `empty`, `unbounded`, `solver_error` |
+//! | `status` | string | `ok`, `degenerate`, `empty`, `unbounded`, `max_solves`, `solver_error`, `ik_unreachable`, `ik_joint_limit`, `model_error`; global rows: `ok`, `not_converged`, `ik_failure`, `empty`, `too_many_samples`; volume rows also `singular`; wrench-polytope rows `ok`, `empty`, `unbounded`, `solver_error`, `too_many_vertices` |
 //! | `detail` | string, null | what failed (IK: the limbs and joints); global and volume rows: directions converged or samples feasible, and the singular ratio |
 //! | `area_m2`, `margin_m` | f64, null | region area; signed distance of the CoM to its boundary (positive inside; for a global region, of the CoM at the task's trunk pose) |
 //! | `volume_m3` | f64, null | volume rows: the volume of the hull of the task's slices (the same on each slice row) |
@@ -36,7 +36,7 @@
 //! | `model` | string | `hyq_bounding` |
 //! | `stance_time_s` | f64 | |
 //! | `mass_kg`, `gravity_mps2`, `radius_of_gyration_m`, `hip_spacing_m`, `com_offset_m`, `foot_depth_m`, `apex_height_m`, `dt_s` | f64 | the task's model parameters |
-//! | `status` | string | `converged`, `not_converged` |
+//! | `status` | string | `converged`, `not_converged`, `diverged`, `too_many_steps` |
 //! | `theta0_rad`, `theta_dot0_radps` | f64 | fixed point at the apex |
 //! | `front_x_ns`, `front_z_ns`, `hind_x_ns`, `hind_z_ns` | f64 | impulse amplitudes (N·s) |
 //! | `residual`, `cost` | f64 | periodicity residual (max abs), cost (Eq. 3-7) |

@@ -166,8 +166,10 @@ pub fn table_rows(root: &Path, table: &str) -> Vec<String> {
     out
 }
 
-/// Killed with SIGKILL at random moments, resumed each time, the run ends with exactly the
-/// rows of an uninterrupted run: same ids and values, no duplicates, no partial files.
+/// Killed with SIGKILL at random moments (at least 20 kills), resumed each time, the run ends
+/// with exactly the rows of an uninterrupted run: same ids and values, no duplicates, no
+/// partial files. (`hostile::every_kill_state_is_recovered` injects each state a kill can
+/// leave, one by one.)
 #[test]
 fn kill_and_resume_gives_the_uninterrupted_dataset() {
     let dir = tmp("crash");
@@ -178,15 +180,16 @@ fn kill_and_resume_gives_the_uninterrupted_dataset() {
     assert_eq!(code, 0, "{err}");
     let want = rows(&reference);
     assert_eq!(want.len(), 2048);
-    // Kill times spread over a run on two threads (about half the one-thread reference), so
-    // that kills land mid-run in debug and release builds alike. A dataset that completes
-    // before enough kills is checked, then the next round starts from an empty directory.
-    let span = (started.elapsed().as_millis() as u64 / 2).max(20);
+    // Kill times spread over the first half of a run on two threads (about a quarter of the
+    // one-thread reference), so that kills land mid-run in debug and release builds alike.
+    // A dataset that completes before enough kills is checked, then the next round starts
+    // from an empty directory.
+    let span = (started.elapsed().as_millis() as u64 / 4).max(20);
     // A fixed pseudo-random schedule of kill times (ms).
     let mut s: u64 = 0x2545_F491_4F6C_DD1D;
     let mut kills = 0;
     let mut round = 0;
-    while kills < 12 && round < 8 {
+    while kills < 24 && round < 20 {
         round += 1;
         let out = dir.join(format!("killed-{round}"));
         for _ in 0..40 {
@@ -227,7 +230,7 @@ fn kill_and_resume_gives_the_uninterrupted_dataset() {
         assert_eq!(ids.len(), 2048, "duplicated task ids");
     }
     assert!(
-        kills >= 10,
+        kills >= 20,
         "only {kills} runs were still going when killed"
     );
 }

@@ -875,3 +875,221 @@ fn byte_order_marks_are_accepted() {
         assert_eq!(answers[0], answers[1], "{name}");
     }
 }
+
+/// −0 and 0 in every numeric field of the quick examples: valid or refused (exit 0 or 2),
+/// never a panic, a signal or a hang; an answer is JSON with a status.
+#[test]
+fn zeros_in_every_field_answer_or_refuse() {
+    let dir = tmp("zeros");
+    let mut n = 0;
+    for f in QUICK_JSON {
+        let v: serde_json::Value = serde_json::from_str(&example(f)).unwrap();
+        let mut leaves = Vec::new();
+        json_leaves(&v, "", "", &mut leaves);
+        for (path, _) in &leaves {
+            for raw in ["-0.0", "0"] {
+                let p = dir.join("p.json");
+                std::fs::write(&p, json_with(&v, path, raw)).unwrap();
+                let o = legfeas(&dir, &["eval".into(), p.to_str().unwrap().into()], &[]);
+                let what = format!("{f} {path} = {raw}");
+                assert!(matches!(o.code, Some(0) | Some(2)), "{what}: {:?} {}", o.code, o.stderr);
+                assert!(!o.stderr.contains("panicked"), "{what}: {}", o.stderr);
+                if o.code == Some(0) {
+                    let a: serde_json::Value = serde_json::from_str(&o.stdout).unwrap();
+                    assert!(
+                        a.get("status").is_some() || a.get("cycles").is_some(),
+                        "{what}: no status"
+                    );
+                }
+                n += 1;
+            }
+        }
+    }
+    assert!(n > 200, "{n}");
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let p = e.unwrap().path();
+        let q = to.join(p.file_name().unwrap());
+        if p.is_dir() {
+            copy_dir(&p, &q);
+        } else {
+            std::fs::copy(&p, &q).unwrap();
+        }
+    }
+}
+
+/// A pid that is not running (a child that has exited and been reaped).
+fn dead_pid() -> u32 {
+    let mut c = Command::new("true").spawn().unwrap();
+    let pid = c.id();
+    c.wait().unwrap();
+    pid
+}
+
+/// Every state a kill (or a full disk) can leave in an output is recovered from by the next
+/// run: the rows equal an uninterrupted run's, and nothing a reader would pick up, nor any
+/// temporary, is left behind.
+#[test]
+fn every_kill_state_is_recovered() {
+    let dir = tmp("states");
+    let job = repo().join("jobs/hyq_payload_knee.toml");
+    let run = |out: &Path| {
+        legfeas(
+            &dir,
+            &[
+                "run".into(),
+                job.to_str().unwrap().into(),
+                "--quiet".into(),
+                "--threads".into(),
+                "2".into(),
+                "--output".into(),
+                out.to_str().unwrap().into(),
+            ],
+            &[],
+        )
+    };
+    let reference = dir.join("reference");
+    let o = run(&reference);
+    assert_eq!(o.code, Some(0), "{}", o.stderr);
+    let want = crate::batch::table_rows(&reference, "regions");
+    let host = std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .unwrap()
+        .trim()
+        .to_string();
+    let manifest = |out: &Path| out.join("manifest/shard-0-of-1.jsonl");
+    let drop_last_line = |out: &Path| {
+        let t = std::fs::read_to_string(manifest(out)).unwrap();
+        let mut lines: Vec<&str> = t.lines().collect();
+        lines.pop();
+        std::fs::write(manifest(out), lines.join("\n") + "\n").unwrap();
+    };
+    type Inject<'a> = Box<dyn Fn(&Path) + 'a>;
+    let states: Vec<(&str, Inject)> = vec![
+        ("empty lock", Box::new(|o| std::fs::write(o.join(".lock/shard-0-of-1"), "").unwrap())),
+        ("garbage lock", Box::new(|o| std::fs::write(o.join(".lock/shard-0-of-1"), "hello lock file\n").unwrap())),
+        ("lock of a dead run", Box::new(|o| std::fs::write(o.join(".lock/shard-0-of-1"), format!("{} {host}", dead_pid())).unwrap())),
+        ("torn manifest line", Box::new(|o| {
+            drop_last_line(o);
+            let mut t = std::fs::read(manifest(o)).unwrap();
+            t.extend_from_slice(b"{\"chunk\": 7, \"fingerpr");
+            std::fs::write(manifest(o), t).unwrap();
+        })),
+        ("part not yet in the manifest", Box::new(|o| drop_last_line(o))),
+        ("manifest line without its part", Box::new(|o| std::fs::remove_file(o.join("regions/part-0000003.parquet")).unwrap())),
+        ("stray staging file", Box::new(|o| {
+            drop_last_line(o);
+            std::fs::create_dir_all(o.join(".staging/shard-0-of-1")).unwrap();
+            std::fs::write(o.join(".staging/shard-0-of-1/part-0000007.parquet.tmp"), b"PAR1 half a part").unwrap();
+        })),
+        ("job.json written, job.toml not", Box::new(|o| std::fs::remove_file(o.join("job.toml")).unwrap())),
+        ("temporaries of a dead run", Box::new(|o| {
+            let p = dead_pid();
+            std::fs::write(o.join(format!("job.toml.{p}.tmp")), b"schema_ver").unwrap();
+            std::fs::write(o.join(format!(".lock/.shard-0-of-1.{p}.tmp")), format!("{p} {host}")).unwrap();
+            std::fs::write(o.join(format!(".lock/.shard-0-of-1.stale.{p}")), b"").unwrap();
+        })),
+    ];
+    // States of a fresh output: killed while job.json was being written.
+    let fresh: Vec<(&str, Inject)> = vec![
+        ("half-written job.json in a fresh output", Box::new(|o| {
+            for d in ["regions", "manifest", ".staging", ".lock"] {
+                std::fs::create_dir_all(o.join(d)).unwrap();
+            }
+            std::fs::write(o.join(format!("job.json.{}.tmp", dead_pid())), b"{\"name\": \"hyq_pay").unwrap();
+        })),
+        ("empty lock in a fresh output", Box::new(|o| {
+            std::fs::create_dir_all(o.join(".lock")).unwrap();
+            std::fs::write(o.join(".lock/shard-0-of-1"), "").unwrap();
+        })),
+    ];
+    let check = |what: &str, out: &Path| {
+        let o = run(out);
+        assert_eq!(o.code, Some(0), "{what}: {}", o.stderr);
+        assert!(crate::batch::table_rows(out, "regions") == want, "{what}: rows differ");
+        for p in listing(out) {
+            let rel = p.strip_prefix(out).unwrap().to_string_lossy().to_string();
+            let ok = rel == "job.json"
+                || rel == "job.toml"
+                || ["regions", "manifest", ".staging", ".lock"].contains(&rel.as_str())
+                || rel.starts_with("regions/part-") && rel.ends_with(".parquet")
+                || rel == "manifest/shard-0-of-1.jsonl";
+            assert!(ok, "{what}: stray {rel}");
+        }
+        assert_eq!(
+            std::fs::read_to_string(out.join("job.toml")).unwrap(),
+            example("hyq_payload_knee.toml"),
+            "{what}: job.toml"
+        );
+    };
+    for (what, inject) in &states {
+        let out = dir.join(what.replace(' ', "-"));
+        copy_dir(&reference, &out);
+        inject(&out);
+        check(what, &out);
+    }
+    for (what, inject) in &fresh {
+        let out = dir.join(what.replace(' ', "-"));
+        inject(&out);
+        check(what, &out);
+    }
+    // A lock held by a live run is respected.
+    let out = dir.join("live");
+    copy_dir(&reference, &out);
+    std::fs::write(out.join(".lock/shard-0-of-1"), format!("{} {host}", std::process::id())).unwrap();
+    let before = snapshot(&out);
+    let o = run(&out);
+    assert_eq!(o.code, Some(2), "{}", o.stderr);
+    assert!(o.stderr.contains("held by another run"), "{}", o.stderr);
+    assert!(snapshot(&out) == before);
+}
+
+/// The README's table of ranges and bounds is the code's (`src/bounds.rs`).
+#[test]
+fn readme_states_the_bounds_in_force() {
+    use legfeas::bounds::*;
+    let readme = std::fs::read_to_string(repo().join("README.md")).unwrap();
+    let section = &readme[readme.find("## Accepted input and its bounds").unwrap()..];
+    let section = &section[..section[3..].find("\n## ").unwrap()];
+    let mut ranges = vec![
+        POSITION, ANGLE, TILT, MU, MASS, PAYLOAD, GRAVITY, FORCE, FORCE_CAP, TORQUE, JACOBIAN,
+        NORMAL, FACTOR, JOINT_POSITION, WRENCH, STANCE_TIME, FD_EPSILON,
+    ];
+    ranges.extend(legfeas::cycle::PARAMETER_RANGES);
+    ranges.push(legfeas::cycle::BEZIER_RANGE);
+    for r in ranges {
+        assert!(section.contains(&r.describe()), "README lacks {}", r.describe());
+    }
+    for (name, v) in [
+        ("MAX_FILE_BYTES", MAX_FILE_BYTES.to_string()),
+        ("MAX_TASKS", MAX_TASKS.to_string()),
+        ("MAX_CHUNKS", MAX_CHUNKS.to_string()),
+        ("MAX_CHUNK_SIZE", MAX_CHUNK_SIZE.to_string()),
+        ("MAX_JOB_SAMPLES", MAX_JOB_SAMPLES.to_string()),
+        ("MAX_FRICTION_EDGES", format!("3 … {MAX_FRICTION_EDGES}")),
+        ("MAX_CONTACTS", MAX_CONTACTS.to_string()),
+        ("MAX_LIMB_DOF", MAX_LIMB_DOF.to_string()),
+        ("MAX_WRENCHES", MAX_WRENCHES.to_string()),
+        ("MAX_SOLVES", MAX_SOLVES.to_string()),
+        ("MAX_DIRECTIONS", MAX_DIRECTIONS.to_string()),
+        ("MAX_SIP_ITERATIONS", MAX_SIP_ITERATIONS.to_string()),
+        ("MAX_SIP_WORK", show(MAX_SIP_WORK)),
+        ("MAX_SAMPLES", MAX_SAMPLES.to_string()),
+        ("MAX_GLOBAL_SAMPLES", show(MAX_GLOBAL_SAMPLES)),
+        ("MAX_HEIGHTS", MAX_HEIGHTS.to_string()),
+        ("MAX_STANCE_TIMES", MAX_STANCE_TIMES.to_string()),
+        ("MAX_CYCLE_WORK", MAX_CYCLE_WORK.to_string()),
+        ("MAX_CYCLE_STEPS", MAX_CYCLE_STEPS.to_string()),
+        ("MAX_CYCLE_INTEGRATIONS", MAX_CYCLE_INTEGRATIONS.to_string()),
+        ("MAX_WRENCH_CANDIDATES", MAX_WRENCH_CANDIDATES.to_string()),
+        ("MAX_FWP_CONTACTS", MAX_FWP_CONTACTS.to_string()),
+        ("MAX_LIMBS", MAX_LIMBS.to_string()),
+        ("ECHO_CHARS", ECHO_CHARS.to_string()),
+        ("MAX_LIMB_JOINTS", MAX_LIMB_JOINTS.to_string()),
+        ("MAX_DD_RAYS", MAX_DD_RAYS.to_string()),
+    ] {
+        assert!(section.contains(&v), "README lacks {name} = {v}");
+    }
+}

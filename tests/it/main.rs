@@ -17,6 +17,7 @@ mod cli;
 mod common;
 mod cycle;
 mod fixtures;
+mod fuzz;
 mod geometry;
 mod global;
 mod hostile;
