@@ -55,9 +55,11 @@
 //! * [`exec`] — runs a plan: rayon over chunks, one worker (solver workspace, model
 //!   variants) per thread, records pushed into a [`exec::ChunkSink`]; never names Parquet or
 //!   the terminal.
-//! * [`io`] — the edge that reads files: models given by the path of their sidecar.
+//! * [`io`] — the edge that reads files: bounded UTF-8 text (a byte-order mark dropped),
+//!   models given by the path of their sidecar.
 //! * [`store`] — the edge that writes files: the Parquet dataset (one fixed schema,
-//!   [`store::schema`]), staging and atomic renames, the manifest, locks, resume.
+//!   [`store::schema`]), staging and atomic renames, the manifest, locks (written whole by a
+//!   hard link, broken when stale), resume from any state a kill leaves.
 //! * [`bench`] — `legfeas bench`: the criterion workloads from the installed binary on 1 and
 //!   2 threads (median, min, max, items per second, scaling), as a table and JSON.
 //! * [`plot`] — the edge that draws: SVG (and PNG) figures from records — regions with feet,

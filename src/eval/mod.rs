@@ -1,5 +1,5 @@
-//! Layer 6 (eval) — may use: math, lp, geometry, feasibility, cycle, robot, global, serde,
-//! serde_json.
+//! Layer 6 (eval) — may use: math, bounds, lp, geometry, feasibility, cycle, robot, global,
+//! serde, serde_json.
 //!
 //! The `legfeas eval` contract (SPEC §4): a JSON problem in, a JSON result out. This module
 //! takes text and returns values; reading files, timing and printing are the binary's.

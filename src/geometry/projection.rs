@@ -1,4 +1,4 @@
-//! Layer 2 (geometry) — may use: math, lp, geometry.
+//! Layer 2 (geometry) — may use: math, bounds, lp, geometry.
 //!
 //! Iterative projection (Bretl & Lall; thesis Alg. 1 and 2) over any [`SupportOracle`].
 //!

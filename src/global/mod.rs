@@ -1,4 +1,4 @@
-//! Layer 5 (global) — may use: math, lp, geometry, feasibility, robot, rayon.
+//! Layer 5 (global) — may use: math, bounds, lp, geometry, feasibility, robot, rayon.
 //!
 //! Global regions and volumes (thesis §5-3-3, §5-3-4, §5-4; SPEC §2.5): CoM positions at
 //! which the robot, with its footholds fixed and its trunk moved horizontally (height and

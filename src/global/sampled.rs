@@ -1,4 +1,4 @@
-//! Layer 5 (global) — may use: math, lp, geometry, feasibility, robot, rayon.
+//! Layer 5 (global) — may use: math, bounds, lp, geometry, feasibility, robot, rayon.
 //!
 //! The grid (thesis §5-3-3) and Voronoi methods: local regions at samples of the sampling
 //! domain, each globally feasible sample's local region clipped to its cell, `G` the convex

@@ -1,4 +1,4 @@
-//! Layer 5 (global) — may use: math, lp, geometry, feasibility, robot, nalgebra.
+//! Layer 5 (global) — may use: math, bounds, lp, geometry, feasibility, robot, nalgebra.
 //!
 //! The 3D feasible volume (thesis §5-4, Fig. 5-10): the global region at each of a list of
 //! trunk heights, the convex hull of the stacked slices (points `(x, y, height)`) and its

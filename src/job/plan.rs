@@ -1569,9 +1569,11 @@ pub const CYCLE_COLUMNS: [&str; 8] = [
     "dt_s",
 ];
 
-/// Paths where two canonical jobs differ, with both values (for "the job changed" errors).
+/// Paths where two canonical jobs differ, with both values shortened (for "the job changed"
+/// errors).
 pub fn differences(old: &serde_json::Value, new: &serde_json::Value) -> Vec<String> {
     fn walk(path: &str, a: &serde_json::Value, b: &serde_json::Value, out: &mut Vec<String>) {
+        let e = |v: &serde_json::Value| echo(&v.to_string());
         match (a, b) {
             (serde_json::Value::Object(x), serde_json::Value::Object(y)) => {
                 let keys: std::collections::BTreeSet<&String> = x.keys().chain(y.keys()).collect();
@@ -1583,13 +1585,13 @@ pub fn differences(old: &serde_json::Value, new: &serde_json::Value) -> Vec<Stri
                     };
                     match (x.get(k), y.get(k)) {
                         (Some(u), Some(v)) => walk(&p, u, v, out),
-                        (Some(u), None) => out.push(format!("{p} removed (was {u})")),
-                        (None, Some(v)) => out.push(format!("{p} added ({v})")),
+                        (Some(u), None) => out.push(format!("{p} removed (was {})", e(u))),
+                        (None, Some(v)) => out.push(format!("{p} added ({})", e(v))),
                         (None, None) => {}
                     }
                 }
             }
-            _ if a != b => out.push(format!("{path} changed from {a} to {b}")),
+            _ if a != b => out.push(format!("{path} changed from {} to {}", e(a), e(b))),
             _ => {}
         }
     }

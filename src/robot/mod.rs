@@ -1,4 +1,4 @@
-//! Layer 4 (robot) — may use: math, lp, geometry, feasibility, urdf-rs, toml, serde.
+//! Layer 4 (robot) — may use: math, bounds, lp, geometry, feasibility, urdf-rs, toml, serde.
 //!
 //! Robot models from URDF (SPEC §2.4): the immutable [`RobotModel`] built from a parsed URDF
 //! and its sidecar ([`model`]), design overrides ([`overrides`]), kinematics per limb —

@@ -1,4 +1,4 @@
-//! Layer 4 (robot) — may use: math, lp, geometry, feasibility, urdf-rs, toml, serde.
+//! Layer 4 (robot) — may use: math, bounds, lp, geometry, feasibility, urdf-rs, toml, serde.
 //!
 //! [`RobotModel`]: an immutable description of a legged robot, built from a parsed URDF and
 //! its sidecar ([`Sidecar`]), shared by threads. Built once and validated at construction:

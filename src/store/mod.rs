@@ -147,6 +147,11 @@ impl Dataset {
                 if old["fingerprint"].as_str() != Some(plan.fingerprint.as_str()) {
                     if !restart {
                         let mut diff = differences(&old["job"], &plan.canonical);
+                        if diff.len() > 5 {
+                            let n = diff.len() - 5;
+                            diff.truncate(5);
+                            diff.push(format!("{n} more"));
+                        }
                         if diff.is_empty() {
                             diff.push(
                                 "the model files, the engine version or the output schema changed"

@@ -1,4 +1,4 @@
-//! Layer 4 (wrench) — may use: math, lp, feasibility.
+//! Layer 4 (wrench) — may use: math, bounds, lp, feasibility.
 //!
 //! Wrench polytopes (thesis Ch. 4; SPEC §2.6): the 6-D, dynamics-capable counterpart of the
 //! regions.

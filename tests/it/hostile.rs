@@ -1093,3 +1093,38 @@ fn readme_states_the_bounds_in_force() {
         assert!(section.contains(&v), "README lacks {name} = {v}");
     }
 }
+
+/// A changed job pointed at an existing dataset is refused with the differences, shortened
+/// (a 200 000-value axis is not quoted in full), and the dataset is untouched.
+#[test]
+fn a_changed_job_is_refused_in_a_short_message() {
+    let dir = tmp("changed");
+    let out = dir.join("out");
+    let job = dir.join("job.toml");
+    let text = example("hyq_payload_knee.toml");
+    std::fs::write(&job, &text).unwrap();
+    let args = |j: &Path| -> Vec<String> {
+        vec![
+            "run".into(),
+            j.to_str().unwrap().into(),
+            "--quiet".into(),
+            "--output".into(),
+            out.to_str().unwrap().into(),
+        ]
+    };
+    let o = legfeas(&dir, &args(&job), &[]);
+    assert_eq!(o.code, Some(0), "{}", o.stderr);
+    let before = snapshot(&out);
+    let long: Vec<String> = (0..200_000).map(|i| format!("{}", i as f64 * 1e-3)).collect();
+    let changed = text.replacen(
+        "[axes]",
+        &format!("[axes]\n\"feet.dx\" = [{}]", long.join(", ")),
+        1,
+    );
+    std::fs::write(&job, changed).unwrap();
+    let o = legfeas(&dir, &args(&job), &[]);
+    assert_eq!(o.code, Some(2), "{}", &o.stderr[..o.stderr.len().min(500)]);
+    assert!(o.stderr.contains("axes.feet.dx added"), "{}", &o.stderr[..o.stderr.len().min(500)]);
+    assert!(o.stderr.len() < 1000, "{} bytes", o.stderr.len());
+    assert!(snapshot(&out) == before);
+}
