@@ -32,7 +32,10 @@ fn benches(c: &mut Criterion) {
         .collect();
     let specs: Vec<_> = tasks.iter().map(|t| plan.stance_spec(t)).collect();
     drop(model);
-    let a = &r.analyses[0];
+    let legfeas::analysis::Analysis::Local { kind, config } = &r.analyses[0] else {
+        panic!("the example job's first analysis is a local region");
+    };
+    let (kind, config) = (*kind, *config);
     let mut g = c.benchmark_group("engine_4096_tasks");
     g.sample_size(10).measurement_time(Duration::from_secs(10));
     g.bench_function("compute_only", |b| {
@@ -40,7 +43,7 @@ fn benches(c: &mut Criterion) {
         b.iter(|| {
             for (m, s) in models.iter().zip(&specs) {
                 if let StanceOutcome::Ready(ms) = build_stance(m, s) {
-                    let r = compute_region(&ms.stance, a.kind, &a.config, &mut ws);
+                    let r = compute_region(&ms.stance, kind, &config, &mut ws);
                     // The derived columns, as the engine computes them.
                     std::hint::black_box((
                         r.polygon.signed_distance([ms.com[0], ms.com[1]]),

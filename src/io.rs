@@ -4,7 +4,7 @@
 //! mark dropped); [`FileModels`] resolves a problem's `"model"` to a shipped model by name, or
 //! reads a model sidecar from a path (its URDF relative to it).
 
-use crate::eval::{model_error, InputError, ModelSource, ShippedModels};
+use crate::analysis::{model_error, InputError, ModelSource, ShippedModels};
 use crate::robot::{shipped, ModelDescription, Sidecar};
 use std::path::{Path, PathBuf};
 

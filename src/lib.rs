@@ -11,9 +11,13 @@
 //! I/O):
 //!
 //! ```text
-//! math(0), bounds(0) ← lp(1) ← geometry(2) ← feasibility(3), cycle(3) ← robot(4), wrench(4) ← global(5)
-//!   ← eval(6) ← job(7) ← exec(8) ← io, store, plot(9) ← app, bench(10) ← bin: main.rs(11)
+//! math(0), bounds(0) ← lp(1) ← geometry(2) ← feasibility(3), cycle(3) ← robot(4), wrench(4)
+//!   ← global(5) ← analysis(6) ← eval(7), job(7) ← exec(8) ← io, store, plot(9)
+//!   ← app, bench(10) ← bin: main.rs(11)
 //! ```
+//!
+//! Siblings do not use each other: `eval` and `job` are two front ends over `analysis`;
+//! `io` and `store` are the two file edges.
 //!
 //! * [`bounds`] — the one table of accepted input: the physical range of every kind of
 //!   numeric input (finite, with its unit) and the upper bound of every size, checked by the
@@ -47,6 +51,11 @@
 //!   CoM, point membership, the SIP algorithm (Alg. 3), the grid and Voronoi methods
 //!   (samples evaluated in parallel, merged in order), and volumes over trunk heights with
 //!   the reasons a slice vanishes.
+//! * [`analysis`] — one home per analysis: the settings of each kind (the same keys in a
+//!   problem and a job), validated once into one resolved type ([`analysis::Analysis`], an
+//!   enum whose variants carry exactly their settings), the shared settings parsers
+//!   (tolerance, solver, friction model, global method, heights, work bounds), the
+//!   wrench-polytope analysis of a stance, and where model names are looked up.
 //! * [`eval`] — the `legfeas eval` contract of SPEC §4: the JSON problem (unknown keys
 //!   rejected, bad input named by field), its validation into a resolved problem, and the
 //!   JSON result. Reads no files itself: it takes text and a [`eval::ModelSource`].
@@ -80,6 +89,7 @@
 // Index loops read better than iterator chains in the dense numerical kernels.
 #![allow(clippy::needless_range_loop)]
 
+pub mod analysis;
 pub mod app;
 pub mod bench;
 pub mod bounds;

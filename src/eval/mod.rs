@@ -1,5 +1,5 @@
-//! Layer 6 (eval) — may use: math, bounds, lp, geometry, feasibility, cycle, robot, global,
-//! serde, serde_json.
+//! Layer 7 (eval) — may use: everything below (the analyses' settings and models from
+//! [`crate::analysis`]), serde, serde_json; not `job`, its sibling front end.
 //!
 //! The `legfeas eval` contract (SPEC §4): a JSON problem in, a JSON result out. This module
 //! takes text and returns values; reading files, timing and printing are the binary's.
@@ -30,27 +30,8 @@ use nalgebra::Vector3;
 use serde_json::{json, Value};
 use std::sync::Arc;
 
-pub use spec::{
-    check_global_work, global_kind, heights_of, model_error, parse, parse_with, resolve_method, HeightsSpec,
-    MethodSettings, ModelSource, ShippedModels,
-};
-
-/// Bad input: the field (a JSON path such as `contacts[2].normal`) and what to do about it.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{}: {message}", crate::bounds::echo(path))]
-pub struct InputError {
-    pub path: String,
-    pub message: String,
-}
-
-impl InputError {
-    pub fn new(path: impl Into<String>, message: impl Into<String>) -> Self {
-        InputError {
-            path: path.into(),
-            message: message.into(),
-        }
-    }
-}
+pub use crate::analysis::{model_error, InputError, ModelSource, ShippedModels};
+pub use spec::{parse, parse_with};
 
 /// A resolved, validated problem.
 #[derive(Clone, Debug, PartialEq)]

@@ -1,25 +1,25 @@
-//! Layer 6 (eval) — the JSON mirror of SPEC §4 and its validation.
+//! Layer 7 (eval) — the JSON mirror of SPEC §4 and its validation.
 //!
 //! The `*Spec` structs mirror the JSON one to one (`deny_unknown_fields`, `Option` for the
 //! optional keys); [`parse`] is the only place defaults are applied and values checked.
 
 use super::{
     FwpProblem, GlobalRegionProblem, InputError, KinematicsProblem, LimitCycleProblem,
-    ModelRegionProblem, Problem, RegionProblem,
+    ModelRegionProblem, ModelSource, Problem, RegionProblem, ShippedModels,
 };
-use crate::bounds::{self, echo, Range};
+use crate::analysis::{
+    self, check, check_global_work, global_kind, heights_of, resolve_method, HeightsSpec,
+    MethodSettings, ToleranceSpec,
+};
+use crate::bounds::{self, echo};
 use crate::cycle::BoundingParams;
-use crate::feasibility::contact::FRICTION_MODELS;
 use crate::feasibility::{
-    Backend, ComBox, Contact, ContactKind, FrictionModel, LegActuation, RegionConfig, RegionKind,
-    Stance,
+    ComBox, Contact, ContactKind, FrictionModel, LegActuation, RegionConfig, RegionKind, Stance,
 };
-use crate::geometry::ProjectionConfig;
-use crate::global::{GlobalMethod, SipConfig};
 use crate::math::*;
 use crate::robot::model::did_you_mean;
 use crate::robot::stance::{LimbContact, ModelStanceSpec, Payload, TrunkPose};
-use crate::robot::{shipped, ModelDescription, ModelError, Overrides, RobotModel};
+use crate::robot::Overrides;
 use crate::wrench::Centre;
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -64,15 +64,6 @@ struct FwpSpec {
 struct FrictionSpec {
     model: Option<String>,
     edges: Option<usize>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct ToleranceSpec {
-    area: Option<f64>,
-    area_rel: Option<f64>,
-    distance: Option<f64>,
-    max_solves: Option<usize>,
 }
 
 #[derive(Deserialize)]
@@ -158,68 +149,6 @@ struct GlobalRegionSpec {
     with_samples: Option<bool>,
 }
 
-/// Trunk heights of a volume: a list, or a range `{from, to, step}` (both ends included).
-#[derive(Clone, Debug)]
-pub enum HeightsSpec {
-    List(Vec<f64>),
-    Range { from: f64, to: f64, step: f64 },
-}
-
-const HEIGHTS_FORM: &str = "a list of trunk heights (m), e.g. [0.5, 0.55], or a range { from = 0.5, to = 0.6, step = 0.05 }";
-
-/// By hand rather than `untagged`, so that a wrong value says what `heights` must be (and a
-/// NaN inside the list reaches the range check under its own index).
-impl<'de> Deserialize<'de> for HeightsSpec {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct V;
-        impl<'de> serde::de::Visitor<'de> for V {
-            type Value = HeightsSpec;
-            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-                f.write_str(HEIGHTS_FORM)
-            }
-            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut a: A) -> Result<HeightsSpec, A::Error> {
-                let mut v = Vec::new();
-                while let Some(x) = a.next_element::<f64>()? {
-                    if v.len() >= bounds::MAX_HEIGHTS {
-                        return Err(serde::de::Error::custom(format!(
-                            "more than {} heights",
-                            bounds::MAX_HEIGHTS
-                        )));
-                    }
-                    v.push(x);
-                }
-                Ok(HeightsSpec::List(v))
-            }
-            fn visit_map<A: serde::de::MapAccess<'de>>(self, mut a: A) -> Result<HeightsSpec, A::Error> {
-                let (mut from, mut to, mut step) = (None, None, None);
-                while let Some(k) = a.next_key::<String>()? {
-                    let slot = match k.as_str() {
-                        "from" => &mut from,
-                        "to" => &mut to,
-                        "step" => &mut step,
-                        other => {
-                            return Err(serde::de::Error::custom(format!(
-                                "unknown key \"{}\" of a heights range; use from, to and step",
-                                echo(other)
-                            )))
-                        }
-                    };
-                    *slot = Some(a.next_value::<f64>().map_err(|e| {
-                        serde::de::Error::custom(format!("heights.{k}: {e}"))
-                    })?);
-                }
-                match (from, to, step) {
-                    (Some(from), Some(to), Some(step)) => Ok(HeightsSpec::Range { from, to, step }),
-                    _ => Err(serde::de::Error::custom(
-                        "a heights range needs from, to and step (m)",
-                    )),
-                }
-            }
-        }
-        d.deserialize_any(V)
-    }
-}
-
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct GlobalTrunkSpec {
@@ -228,239 +157,6 @@ struct GlobalTrunkSpec {
     rpy: Option<[f64; 3]>,
     /// Trunk xy of the default configuration (SIP's start); default: the footholds' centroid.
     start: Option<[f64; 2]>,
-}
-
-/// The heights of a volume, validated: finite, at least one, at most `MAX_HEIGHTS`.
-pub fn heights_of(h: &HeightsSpec) -> Result<Vec<f64>, InputError> {
-    let v = match h {
-        HeightsSpec::List(v) => v.clone(),
-        HeightsSpec::Range { from, to, step } => {
-            check("heights.from", &[*from], &bounds::POSITION)?;
-            check("heights.to", &[*to], &bounds::POSITION)?;
-            if !(step.is_finite() && *step > 0.0 && *step <= bounds::POSITION.hi) {
-                return Err(InputError::new(
-                    "heights.step",
-                    format!(
-                        "{}: give a positive step (m), at most {}",
-                        bounds::show(*step),
-                        bounds::POSITION.hi
-                    ),
-                ));
-            }
-            if to < from {
-                return Err(InputError::new(
-                    "heights",
-                    format!("from {from} is above to {to}; give from <= to"),
-                ));
-            }
-            let n = (to - from) / step + 1e-9;
-            if n >= bounds::MAX_HEIGHTS as f64 {
-                return Err(InputError::new(
-                    "heights",
-                    format!(
-                        "{:.0} heights; at most {} (use a larger step)",
-                        n.floor() + 1.0,
-                        bounds::MAX_HEIGHTS
-                    ),
-                ));
-            }
-            let n = n.floor() as usize + 1;
-            // Rounded to 1e-12 m so that 0.45 + 3 × 0.05 reads 0.6.
-            (0..n)
-                .map(|i| ((from + i as f64 * step) * 1e12).round() / 1e12)
-                .collect()
-        }
-    };
-    if v.is_empty() || v.len() > bounds::MAX_HEIGHTS {
-        return Err(InputError::new(
-            "heights",
-            format!("give 1 to {} trunk heights (m)", bounds::MAX_HEIGHTS),
-        ));
-    }
-    check("heights", &v, &bounds::POSITION)?;
-    Ok(v)
-}
-
-/// The default fraction of Voronoi samples placed in the boundary cells.
-pub const DEFAULT_REFINE: f64 = 0.5;
-
-
-/// The method keys of a global region, as written (SPEC §4.6); shared with jobs.
-pub struct MethodSettings<'a> {
-    pub method: &'a str,
-    pub directions: Option<usize>,
-    pub alpha: Option<f64>,
-    pub epsilon: Option<f64>,
-    pub max_iterations: Option<usize>,
-    pub resolution: Option<f64>,
-    pub samples: Option<usize>,
-    pub seed: Option<u64>,
-    pub refine: Option<f64>,
-}
-
-/// The region of a global region: `"feasible"` (default) or `"actuation"`.
-pub fn global_kind(region: Option<&str>) -> Result<RegionKind, InputError> {
-    match region {
-        None | Some("feasible") => Ok(RegionKind::Feasible),
-        Some("actuation") => Ok(RegionKind::Actuation),
-        Some(other) => Err(InputError::new(
-            "region",
-            format!(
-                "unknown region \"{}\"; use \"feasible\" or \"actuation\"",
-                echo(other)
-            ),
-        )),
-    }
-}
-
-/// Bounds the work of a global region (`heights` = 1) or a volume before it starts: SIP at its
-/// caps, the Voronoi samples (grid lattices are bounded per slice and in total as they run).
-pub fn check_global_work(method: &GlobalMethod, heights: usize) -> Result<(), InputError> {
-    let h = heights.max(1) as f64;
-    match method {
-        GlobalMethod::Sip(c) => {
-            let w = c.directions as f64 * c.max_iterations as f64 * h;
-            if w > bounds::MAX_SIP_WORK {
-                return Err(InputError::new(
-                    "directions",
-                    format!(
-                        "{} directions × {} max_iterations × {heights} height(s) = {w:.0} SIP steps at most; the bound is {:.0}: give fewer directions, iterations or heights",
-                        c.directions,
-                        c.max_iterations,
-                        bounds::MAX_SIP_WORK
-                    ),
-                ));
-            }
-        }
-        GlobalMethod::Voronoi { samples, .. } => {
-            let w = *samples as f64 * h;
-            if w > bounds::MAX_GLOBAL_SAMPLES {
-                return Err(InputError::new(
-                    "samples",
-                    format!(
-                        "{samples} samples × {heights} height(s) = {w:.0} local configurations; the bound is {:.0}: give fewer samples or heights",
-                        bounds::MAX_GLOBAL_SAMPLES
-                    ),
-                ));
-            }
-        }
-        GlobalMethod::Grid { .. } => {}
-    }
-    Ok(())
-}
-
-/// Validates a method and its settings; a setting of another method is an error.
-pub fn resolve_method(m: &MethodSettings) -> Result<GlobalMethod, InputError> {
-    let unused = |key: &str, given: bool| -> Result<(), InputError> {
-        if given {
-            Err(InputError::new(
-                key,
-                format!(
-                    "\"{key}\" is not a setting of method \"{}\"",
-                    echo(m.method)
-                ),
-            ))
-        } else {
-            Ok(())
-        }
-    };
-    let sip_keys = m.directions.is_some()
-        || m.alpha.is_some()
-        || m.epsilon.is_some()
-        || m.max_iterations.is_some();
-    Ok(match m.method {
-        "sip" => {
-            unused("resolution", m.resolution.is_some())?;
-            unused("samples", m.samples.is_some())?;
-            unused("seed", m.seed.is_some())?;
-            unused("refine", m.refine.is_some())?;
-            let d = SipConfig::default();
-            let directions = m.directions.unwrap_or(d.directions);
-            if !(3..=bounds::MAX_DIRECTIONS).contains(&directions) {
-                return Err(InputError::new(
-                    "directions",
-                    format!("{directions}: give 3 to {} directions", bounds::MAX_DIRECTIONS),
-                ));
-            }
-            let alpha = m.alpha.unwrap_or(d.alpha);
-            if !(alpha.is_finite() && alpha > 0.0 && alpha <= 1.0) {
-                return Err(InputError::new("alpha", "the gain must be in (0, 1]"));
-            }
-            let epsilon = m.epsilon.unwrap_or(d.epsilon);
-            if !(epsilon.is_finite() && (1e-9..=1.0).contains(&epsilon)) {
-                return Err(InputError::new(
-                    "epsilon",
-                    format!(
-                        "{}: the tolerance is a distance in [1e-9, 1] m",
-                        bounds::show(epsilon)
-                    ),
-                ));
-            }
-            let max_iterations = m.max_iterations.unwrap_or(d.max_iterations);
-            if !(1..=bounds::MAX_SIP_ITERATIONS).contains(&max_iterations) {
-                return Err(InputError::new(
-                    "max_iterations",
-                    format!("{max_iterations}: give 1 to {}", bounds::MAX_SIP_ITERATIONS),
-                ));
-            }
-            GlobalMethod::Sip(SipConfig {
-                directions,
-                alpha,
-                epsilon,
-                max_iterations,
-            })
-        }
-        "grid" => {
-            unused("directions/alpha/epsilon/max_iterations", sip_keys)?;
-            unused("samples", m.samples.is_some())?;
-            unused("seed", m.seed.is_some())?;
-            unused("refine", m.refine.is_some())?;
-            let resolution = m.resolution.unwrap_or(0.01);
-            if !(resolution.is_finite() && (1e-4..=10.0).contains(&resolution)) {
-                return Err(InputError::new(
-                    "resolution",
-                    format!(
-                        "{}: the grid spacing is in [1e-4, 10] m (the grid itself has at most {} points)",
-                        bounds::show(resolution),
-                        bounds::MAX_SAMPLES
-                    ),
-                ));
-            }
-            GlobalMethod::Grid { resolution }
-        }
-        "voronoi" => {
-            unused("directions/alpha/epsilon/max_iterations", sip_keys)?;
-            unused("resolution", m.resolution.is_some())?;
-            let samples = m.samples.unwrap_or(200);
-            if !(1..=bounds::MAX_SAMPLES).contains(&samples) {
-                return Err(InputError::new(
-                    "samples",
-                    format!("{samples}: give 1 to {} samples", bounds::MAX_SAMPLES),
-                ));
-            }
-            let refine = m.refine.unwrap_or(DEFAULT_REFINE);
-            if !(refine.is_finite() && (0.0..=0.9).contains(&refine)) {
-                return Err(InputError::new(
-                    "refine",
-                    "the fraction of samples placed at the boundary must be in [0, 0.9]",
-                ));
-            }
-            GlobalMethod::Voronoi {
-                samples,
-                seed: m.seed.unwrap_or(0),
-                refine,
-            }
-        }
-        other => {
-            return Err(InputError::new(
-                "method",
-                format!(
-                    "unknown method \"{}\"; use \"sip\", \"grid\" or \"voronoi\"",
-                    echo(other)
-                ),
-            ))
-        }
-    })
 }
 
 fn resolve_global(
@@ -638,17 +334,7 @@ fn resolve_limit_cycle(s: LimitCycleSpec) -> Result<LimitCycleProblem, InputErro
 const KINDS: &str =
     "\"friction\", \"actuation\", \"feasible\", \"kinematics\", \"limit_cycle\", \"global_region\", \"volume\" or \"fwp\"";
 
-/// Checks values against their physical range, under their own key (`path[i]` for a list).
-pub(crate) fn check(path: &str, xs: &[f64], r: &Range) -> Result<(), InputError> {
-    r.check_all(xs).map_err(|(i, m)| {
-        let at = if xs.len() > 1 {
-            format!("{path}[{i}]")
-        } else {
-            path.to_string()
-        };
-        InputError::new(at, m)
-    })
-}
+
 
 /// JSON has no NaN or infinity, but Python's `json.dump` writes them as bare `NaN`,
 /// `Infinity` and `-Infinity`. Those tokens (outside strings) are turned into the strings
@@ -693,53 +379,6 @@ const NON_FINITE: &str = "legfeas:non-finite:";
 /// Parses and validates a problem (SPEC §4) with the shipped models only.
 pub fn parse(text: &str) -> Result<Problem, InputError> {
     parse_with(text, &ShippedModels)
-}
-
-/// Where model names in problems are looked up.
-pub trait ModelSource {
-    /// The parsed sidecar and URDF of a model (no overrides applied yet).
-    fn describe(&self, name: &str) -> Result<ModelDescription, InputError>;
-    /// The model with design overrides.
-    fn load(&self, name: &str, overrides: &Overrides) -> Result<RobotModel, InputError> {
-        self.describe(name)?.build(overrides).map_err(model_error)
-    }
-}
-
-/// The models compiled into the library (`models/`).
-pub struct ShippedModels;
-
-impl ModelSource for ShippedModels {
-    fn describe(&self, name: &str) -> Result<ModelDescription, InputError> {
-        match shipped::SHIPPED.iter().find(|s| s.0 == name) {
-            Some(s) => ModelDescription::parse(s.1, s.2, &format!("models/{}/model.toml", s.0))
-                .map_err(model_error),
-            None => Err(InputError::new(
-                "model",
-                format!(
-                    "no shipped model \"{}\"{}; use one of {:?} or the path of a model.toml",
-                    echo(name),
-                    did_you_mean(
-                        name,
-                        &shipped::names()
-                            .iter()
-                            .map(|s| s.to_string())
-                            .collect::<Vec<_>>()
-                    ),
-                    shipped::names()
-                ),
-            )),
-        }
-    }
-}
-
-/// A model error inside a problem: reported under `model` (or `overrides.…`).
-pub fn model_error(e: ModelError) -> InputError {
-    let path = if e.key.starts_with("overrides") {
-        e.key.clone()
-    } else {
-        "model".to_string()
-    };
-    InputError::new(path, e.to_string())
 }
 
 fn typed<T: serde::de::DeserializeOwned>(value: serde_json::Value) -> Result<T, InputError> {
@@ -988,33 +627,14 @@ fn resolve_common(
     }
     let friction = match friction {
         None => FrictionModel::default(),
-        Some(f) => {
-            let edges = f.edges.unwrap_or(4);
-            let name = f.model.as_deref().unwrap_or("pyramid_outer");
-            let model = FrictionModel::parse(name, edges).ok_or_else(|| {
-                InputError::new(
-                    "friction.model",
-                    format!("unknown model \"{}\"; use {FRICTION_MODELS}", echo(name)),
-                )
-            })?;
-            if !(3..=bounds::MAX_FRICTION_EDGES).contains(&edges) {
-                return Err(InputError::new(
-                    "friction.edges",
-                    format!(
-                        "{edges}: a pyramid has 3 to {} edges",
-                        bounds::MAX_FRICTION_EDGES
-                    ),
-                ));
-            }
-            model
-        }
+        Some(f) => analysis::friction(f.model.as_deref(), f.edges)
+            .map_err(|e| InputError::new(format!("friction.{}", e.path), e.message))?,
     };
-    let mut config = RegionConfig::default();
-    if let Some(t) = tolerance {
-        config.projection =
-            ProjectionConfig::with_tolerances(t.area, t.area_rel, t.distance, t.max_solves)
-                .map_err(|(k, m)| InputError::new(format!("tolerance.{k}"), m))?;
-    }
+    let mut config = RegionConfig {
+        projection: analysis::projection(tolerance.as_ref())?,
+        backend: analysis::backend(solver.as_deref())?,
+        ..RegionConfig::default()
+    };
     if let Some([lo, hi]) = bounding_box {
         check("bounding_box", &[lo[0], lo[1], hi[0], hi[1]], &bounds::POSITION)?;
         if !(lo[0] < hi[0] && lo[1] < hi[1]) {
@@ -1024,17 +644,6 @@ fn resolve_common(
             ));
         }
         config.clip_box = Some(ComBox { lo, hi });
-    }
-    if let Some(name) = solver.as_deref() {
-        config.backend = Backend::parse(name).ok_or_else(|| {
-            InputError::new(
-                "solver",
-                format!(
-                    "unknown solver \"{}\"; use \"auto\" or \"clarabel\"",
-                    echo(name)
-                ),
-            )
-        })?;
     }
     Ok(Common {
         gravity,

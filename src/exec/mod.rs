@@ -14,14 +14,11 @@
 use crate::cycle::{self, BoundingParams, CycleSolution};
 use crate::feasibility::{compute_region, RegionStatus, RegionWorkspace};
 use crate::global::{global_region, volume, GlobalMethod};
-use crate::job::plan::{Analysis, GlobalAnalysis, Work};
+use crate::analysis::Analysis;
+use crate::job::plan::Work;
 use crate::job::Plan;
 use crate::robot::stance::{build_stance, ModelStanceSpec, StanceOutcome};
 use crate::robot::{IkStatus, Overrides, RobotModel};
-use crate::wrench::{
-    capped_cwc, factor_direct, gravito_inertial, vertex_mean, wrench_polytope, WrenchSet,
-    WrenchStatus,
-};
 use rayon::prelude::*;
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
@@ -296,10 +293,10 @@ fn region_chunk(plan: &Plan, c: u64, w: &mut Worker, cache: &ModelCache) -> Vec<
                     "ik_joint_limit"
                 };
                 for a in analyses {
-                    if let Some(g) = &a.global {
+                    if matches!(a, Analysis::Global { .. } | Analysis::Volume { .. }) {
                         // Global analyses move the trunk: the task's own pose failing is one
                         // outcome among others, reported by the analysis itself.
-                        let rows = global_rows(&model, &spec, a, g, None, &mut w.region);
+                        let rows = global_rows(&model, &spec, a, None, &mut w.region);
                         out.extend(rows.into_iter().map(|r| r.into_record(&base, a)));
                         continue;
                     }
@@ -314,47 +311,39 @@ fn region_chunk(plan: &Plan, c: u64, w: &mut Worker, cache: &ModelCache) -> Vec<
             }
             StanceOutcome::Ready(ms) => {
                 for a in analyses {
-                    if a.wrench {
-                        let t1 = Instant::now();
-                        let mut rec = base(a.name(), String::new(), None, 0.0);
-                        rec.com = Some(ms.com);
-                        rec.mass = Some(ms.stance.mass);
-                        let st = &ms.stance;
-                        let fwp = wrench_polytope(&st.contacts, st.friction, WrenchSet::Feasible);
-                        rec.status = fwp.status.name().into();
-                        if fwp.status == WrenchStatus::Ok {
-                            let w =
-                                gravito_inertial(st.mass, ms.com, [0.0; 3], [0.0; 3], st.gravity);
-                            let c = vertex_mean(&fwp.vertices);
-                            rec.wrench_vertices = Some(fwp.vertices.len() as u32);
-                            rec.feasibility_factor = factor_direct(&fwp.cones, &c, &w);
-                            let cwc = capped_cwc(&st.contacts, st.friction, &fwp);
-                            if cwc.status == WrenchStatus::Ok {
-                                let cc = vertex_mean(&cwc.vertices);
-                                rec.cwc_factor = factor_direct(&cwc.cones, &cc, &w);
-                            }
-                        }
-                        rec.compute_time_us = t1.elapsed().as_secs_f64() * 1e6 + stance_time;
-                        stance_time = 0.0;
-                        out.push(rec);
-                        continue;
-                    }
-                    if let Some(g) = &a.global {
-                        let t1 = Instant::now();
-                        let com = Some((ms.com, ms.stance.mass));
-                        let rows = global_rows(&model, &spec, a, g, com, &mut w.region);
-                        let n = rows.len().max(1) as f64;
-                        let time = t1.elapsed().as_secs_f64() * 1e6 / n;
-                        out.extend(rows.into_iter().map(|r| {
-                            let mut rec = r.into_record(&base, a);
-                            rec.compute_time_us = time + stance_time;
+                    let (kind, config) = match a {
+                        Analysis::WrenchPolytope => {
+                            let t1 = Instant::now();
+                            let f = crate::analysis::wrench::static_factor(&ms.stance, ms.com);
+                            let mut rec = base(a.name(), f.status.name().into(), None, 0.0);
+                            rec.com = Some(ms.com);
+                            rec.mass = Some(ms.stance.mass);
+                            rec.wrench_vertices = f.vertices.map(|n| n as u32);
+                            rec.feasibility_factor = f.factor;
+                            rec.cwc_factor = f.cwc_factor;
+                            rec.compute_time_us = t1.elapsed().as_secs_f64() * 1e6 + stance_time;
                             stance_time = 0.0;
-                            rec
-                        }));
-                        continue;
-                    }
+                            out.push(rec);
+                            continue;
+                        }
+                        Analysis::Global { .. } | Analysis::Volume { .. } => {
+                            let t1 = Instant::now();
+                            let com = Some((ms.com, ms.stance.mass));
+                            let rows = global_rows(&model, &spec, a, com, &mut w.region);
+                            let n = rows.len().max(1) as f64;
+                            let time = t1.elapsed().as_secs_f64() * 1e6 / n;
+                            out.extend(rows.into_iter().map(|r| {
+                                let mut rec = r.into_record(&base, a);
+                                rec.compute_time_us = time + stance_time;
+                                stance_time = 0.0;
+                                rec
+                            }));
+                            continue;
+                        }
+                        Analysis::Local { kind, config } => (*kind, config),
+                    };
                     let t1 = Instant::now();
-                    let r = compute_region(&ms.stance, a.kind, &a.config, &mut w.region);
+                    let r = compute_region(&ms.stance, kind, config, &mut w.region);
                     let mut rec = base(a.name(), r.status.name().into(), None, 0.0);
                     rec.com = Some(ms.com);
                     rec.mass = Some(ms.stance.mass);
@@ -443,13 +432,16 @@ fn global_rows(
     model: &RobotModel,
     spec: &ModelStanceSpec,
     a: &Analysis,
-    g: &GlobalAnalysis,
     com: Option<([f64; 3], f64)>,
     ws: &mut RegionWorkspace,
 ) -> Vec<GlobalRow> {
-    match &g.heights {
-        None => {
-            let r = global_region(model, spec, a.kind, &a.config, &g.method, ws);
+    match a {
+        Analysis::Global {
+            kind,
+            config,
+            method,
+        } => {
+            let r = global_region(model, spec, *kind, config, method, ws);
             vec![GlobalRow {
                 height: None,
                 status: r.status.name(),
@@ -460,8 +452,13 @@ fn global_rows(
                 com,
             }]
         }
-        Some(h) => {
-            let v = volume(model, spec, a.kind, &a.config, &g.method, h, ws);
+        Analysis::Volume {
+            kind,
+            config,
+            method,
+            heights,
+        } => {
+            let v = volume(model, spec, *kind, config, method, heights, ws);
             v.slices
                 .into_iter()
                 .map(|s| GlobalRow {
@@ -478,6 +475,7 @@ fn global_rows(
                 })
                 .collect()
         }
+        Analysis::Local { .. } | Analysis::WrenchPolytope => Vec::new(),
     }
 }
 

@@ -5,7 +5,8 @@
 //! [`plan::Plan`]: the task grid (design axes × stance variations × samples for region jobs,
 //! parameter axes × stance times for limit-cycle jobs), its chunks and shards, the analyses
 //! with their settings, and the fingerprints that resume uses. Pure: it takes text and a
-//! [`crate::eval::ModelSource`], reads no files.
+//! [`crate::analysis::ModelSource`], reads no files. It does not use `eval`: both are front
+//! ends over [`crate::analysis`].
 
 pub mod plan;
 pub mod spec;

@@ -12,12 +12,9 @@ use super::spec::{AnalysisSpec, JobSpec, JOB_SCHEMA_VERSION};
 use super::JobError;
 use crate::bounds::{self, echo};
 use crate::cycle::{self, BoundingParams, SCALAR_PARAMETERS};
-use crate::eval::ModelSource;
-use crate::eval::{global_kind, heights_of, resolve_method, MethodSettings};
-use crate::feasibility::contact::FRICTION_MODELS;
-use crate::feasibility::{Backend, ContactKind, FrictionModel, RegionConfig, RegionKind};
-use crate::geometry::ProjectionConfig;
-use crate::global::GlobalMethod;
+pub use crate::analysis::Analysis;
+use crate::analysis::{InputError, ModelSource};
+use crate::feasibility::{ContactKind, FrictionModel};
 use crate::math::*;
 use crate::robot::model::did_you_mean;
 use crate::robot::stance::{LimbContact, ModelStanceSpec, Payload, TrunkPose};
@@ -74,49 +71,6 @@ pub struct Axis {
     pub key: String,
     pub param: Param,
     pub values: Vec<Value>,
-}
-
-/// One analysis run on every task.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Analysis {
-    pub kind: RegionKind,
-    pub config: RegionConfig,
-    /// Global regions and volumes: the method, and the heights of a volume.
-    pub global: Option<GlobalAnalysis>,
-    /// The wrench-polytope analysis (`kind = "wrench_polytope"`): the FWP of the stance and the
-    /// feasibility factor of its static gravito-inertial wrench.
-    pub wrench: bool,
-}
-
-#[derive(Clone, Debug, PartialEq)]
-pub struct GlobalAnalysis {
-    pub method: GlobalMethod,
-    /// `Some` for a volume: the trunk heights that replace the task's trunk z.
-    pub heights: Option<Vec<f64>>,
-}
-
-impl Analysis {
-    /// The `analysis` column: `friction`, `actuation`, `feasible`, `global_feasible`,
-    /// `global_actuation`, `volume_feasible`, `volume_actuation` or `wrench_polytope`.
-    pub fn name(&self) -> &'static str {
-        if self.wrench {
-            return "wrench_polytope";
-        }
-        match (&self.global, self.kind) {
-            (None, k) => k.name(),
-            (Some(g), RegionKind::Actuation) if g.heights.is_some() => "volume_actuation",
-            (Some(g), _) if g.heights.is_some() => "volume_feasible",
-            (Some(_), RegionKind::Actuation) => "global_actuation",
-            (Some(_), _) => "global_feasible",
-        }
-    }
-    /// Rows per task: one, or one per height of a volume.
-    pub fn rows(&self) -> usize {
-        self.global
-            .as_ref()
-            .and_then(|g| g.heights.as_ref())
-            .map_or(1, |h| h.len())
-    }
 }
 
 /// The nominal stance that axes and points modify.
@@ -276,16 +230,16 @@ fn check(file: &str, key: &str, xs: &[f64], r: &bounds::Range) -> Result<(), Job
     })
 }
 
-fn friction_of(file: &str, key: &str, name: &str, edges: usize) -> Result<FrictionModel, JobError> {
-    FrictionModel::parse(name, edges).ok_or_else(|| {
-        err(
-            file,
-            key,
-            format!(
-                "unknown friction model \"{}\"; use {FRICTION_MODELS}",
-                echo(name)
-            ),
-        )
+/// A friction model under the job's keys: `key` for the model, `edges_key` for the edges.
+fn friction_of(
+    file: &str,
+    key: &str,
+    edges_key: &str,
+    name: &str,
+    edges: Option<usize>,
+) -> Result<FrictionModel, JobError> {
+    crate::analysis::friction(Some(name), edges).map_err(|e: InputError| {
+        err(file, if e.path == "edges" { edges_key } else { key }, e.message)
     })
 }
 
@@ -466,11 +420,17 @@ fn value_of(
     v: &toml::Value,
     model: &RobotModel,
     base: &BaseStance,
-    edges: usize,
+    edges: Option<usize>,
 ) -> Result<Value, JobError> {
     match p {
         Param::Friction => match v {
-            toml::Value::String(s) => Ok(Value::Friction(friction_of(file, key, s, edges)?)),
+            toml::Value::String(s) => Ok(Value::Friction(friction_of(
+                file,
+                key,
+                "stance.friction_edges",
+                s,
+                edges,
+            )?)),
             other => Err(err(
                 file,
                 key,
@@ -529,75 +489,8 @@ fn set_override(o: &mut Overrides, k: OverrideKind, name: &str, x: f64) {
 }
 
 fn analysis_of(file: &str, i: usize, a: &AnalysisSpec) -> Result<Analysis, JobError> {
-    let key = |k: &str| format!("analysis[{i}].{k}");
-    let global_keys = a.has_global_settings();
-    let (kind, global, wrench) = match a.kind.as_str() {
-        "friction" | "actuation" | "feasible" if global_keys => {
-            return Err(err(file, &key("kind"), format!("region, method and its settings belong to kind = \"global_region\" or \"volume\", not \"{}\"", a.kind)))
-        }
-        "friction" => (RegionKind::Friction, None, false),
-        "actuation" => (RegionKind::Actuation, None, false),
-        "feasible" => (RegionKind::Feasible, None, false),
-        "wrench_polytope" => {
-            if global_keys || a.tolerance.is_some() || a.solver.is_some() {
-                return Err(err(file, &key("kind"), "a wrench_polytope analysis has no settings: remove region, method, heights, tolerance and solver"));
-            }
-            (RegionKind::Feasible, None, true)
-        }
-        g @ ("global_region" | "volume") => {
-            let e = |x: crate::eval::InputError| err(file, &key(&x.path), x.message);
-            let kind = global_kind(a.region.as_deref()).map_err(e)?;
-            let Some(method) = a.method.as_deref() else {
-                return Err(err(file, &key("method"), "give the method: \"sip\", \"grid\" or \"voronoi\""));
-            };
-            let method = resolve_method(&MethodSettings {
-                method,
-                directions: a.directions,
-                alpha: a.alpha,
-                epsilon: a.epsilon,
-                max_iterations: a.max_iterations,
-                resolution: a.resolution,
-                samples: a.samples,
-                seed: a.seed,
-                refine: a.refine,
-            })
-            .map_err(e)?;
-            let heights = match (&a.heights, g) {
-                (Some(h), "volume") => Some(heights_of(h).map_err(e)?),
-                (None, "volume") => return Err(err(file, &key("heights"), "a volume needs heights: a list of trunk heights (m) or { from, to, step }")),
-                (Some(_), _) => return Err(err(file, &key("heights"), "heights belong to kind = \"volume\"; a global region is computed at the task's trunk height")),
-                (None, _) => None,
-            };
-            crate::eval::check_global_work(&method, heights.as_ref().map_or(1, |h| h.len()))
-                .map_err(e)?;
-            (kind, Some(GlobalAnalysis { method, heights }), false)
-        }
-        "limit_cycle" => {
-            return Err(err(file, &key("kind"), "a limit_cycle analysis belongs to a limit-cycle job ([cycle] instead of [model] and [stance])"))
-        }
-        other => return Err(err(file, &key("kind"), format!("unknown analysis \"{other}\"; use \"friction\", \"actuation\", \"feasible\", \"global_region\", \"volume\" or \"wrench_polytope\""))),
-    };
-    let mut config = RegionConfig::default();
-    if let Some(t) = &a.tolerance {
-        config.projection =
-            ProjectionConfig::with_tolerances(t.area, t.area_rel, t.distance, t.max_solves)
-                .map_err(|(k, m)| err(file, &key(&format!("tolerance.{k}")), m))?;
-    }
-    if let Some(name) = a.solver.as_deref() {
-        config.backend = Backend::parse(name).ok_or_else(|| {
-            err(
-                file,
-                &key("solver"),
-                format!("unknown solver \"{name}\"; use \"auto\" or \"clarabel\""),
-            )
-        })?;
-    }
-    Ok(Analysis {
-        kind,
-        config,
-        global,
-        wrench,
-    })
+    a.resolve()
+        .map_err(|e| err(file, &format!("analysis[{i}].{}", e.path), e.message))
 }
 
 fn toml_to_json(v: &toml::Value) -> serde_json::Value {
@@ -729,20 +622,11 @@ pub fn resolve(
         feet[i] = Some(*p);
     }
     check(file, &at("mu"), &[st.mu], &bounds::MU)?;
-    let edges = st.friction_edges.unwrap_or(4);
-    if !(3..=bounds::MAX_FRICTION_EDGES).contains(&edges) {
-        return Err(err(
-            file,
-            &at("friction_edges"),
-            format!(
-                "{edges}: a pyramid has 3 to {} edges",
-                bounds::MAX_FRICTION_EDGES
-            ),
-        ));
-    }
+    let edges = st.friction_edges;
     let friction = friction_of(
         file,
         &at("friction"),
+        &at("friction_edges"),
         st.friction.as_deref().unwrap_or("pyramid_outer"),
         edges,
     )?;
@@ -1491,24 +1375,7 @@ impl Plan {
         let rows = match &self.work {
             Work::Regions(r) => {
                 for a in &r.analyses {
-                    let p = &a.config.projection;
-                    let global = match &a.global {
-                        None => String::new(),
-                        Some(g) => format!(
-                            "; {:?}{}",
-                            g.method,
-                            g.heights.as_ref().map_or(String::new(), |h| format!(
-                                ", {} heights {} … {} m",
-                                h.len(),
-                                h[0],
-                                h[h.len() - 1]
-                            ))
-                        ),
-                    };
-                    s.push_str(&format!(
-                        "analysis   {} (area {:e} m², area_rel {:e}, distance {:e} m, max_solves {}, solver {:?}{global})\n",
-                        a.name(), p.area_abs, p.area_rel, p.distance, p.max_solves, a.config.backend
-                    ));
+                    s.push_str(&format!("analysis   {} ({})\n", a.name(), a.describe()));
                 }
                 r.analyses.iter().map(|a| a.rows()).sum()
             }

@@ -1,6 +1,7 @@
 //! Layer 7 (job) — the job file (TOML) mirrored one to one: `deny_unknown_fields`,
 //! `Option` for optional keys. Only [`super::plan::resolve`] applies defaults.
 
+pub use crate::analysis::AnalysisSpec;
 use crate::robot::Overrides;
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -66,54 +67,6 @@ pub struct SamplesSpec {
     pub x: [f64; 2],
     pub y: [f64; 2],
     pub seed: Option<u64>,
-}
-
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct AnalysisSpec {
-    pub kind: String,
-    pub tolerance: Option<ToleranceSpec>,
-    pub solver: Option<String>,
-    /// Global regions and volumes: `"feasible"` or `"actuation"`, the method and its
-    /// settings (SPEC §4.6), and the trunk heights of a volume.
-    pub region: Option<String>,
-    pub method: Option<String>,
-    pub directions: Option<usize>,
-    pub alpha: Option<f64>,
-    pub epsilon: Option<f64>,
-    pub max_iterations: Option<usize>,
-    pub resolution: Option<f64>,
-    pub samples: Option<usize>,
-    pub seed: Option<u64>,
-    pub refine: Option<f64>,
-    pub heights: Option<crate::eval::HeightsSpec>,
-}
-
-impl AnalysisSpec {
-    /// Whether any global-region or volume setting (region, method and its settings,
-    /// heights) is given.
-    pub fn has_global_settings(&self) -> bool {
-        self.region.is_some()
-            || self.method.is_some()
-            || self.directions.is_some()
-            || self.alpha.is_some()
-            || self.epsilon.is_some()
-            || self.max_iterations.is_some()
-            || self.resolution.is_some()
-            || self.samples.is_some()
-            || self.seed.is_some()
-            || self.refine.is_some()
-            || self.heights.is_some()
-    }
-}
-
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ToleranceSpec {
-    pub area: Option<f64>,
-    pub area_rel: Option<f64>,
-    pub distance: Option<f64>,
-    pub max_solves: Option<usize>,
 }
 
 #[derive(Clone, Debug, Deserialize)]

@@ -1,10 +1,11 @@
 //! The layer rule of the crate doc, enforced: a module uses only modules of lower layers
-//! (`io` and `store` are siblings and do not use each other), and the numerical layers touch
-//! no files, environment, process or terminal.
+//! (`eval` and `job` are siblings, two front ends over `analysis`, and do not use each other;
+//! nor do `io` and `store`), and the numerical layers touch no files, environment, process or
+//! terminal. Both `crate::x::…` paths and grouped `use crate::{x, y::…}` imports are seen.
 
 use crate::common::repo;
 
-const LAYERS: [(&str, u32); 19] = [
+const LAYERS: [(&str, u32); 20] = [
     ("math", 0),
     ("bounds", 0),
     ("lp", 1),
@@ -14,7 +15,8 @@ const LAYERS: [(&str, u32); 19] = [
     ("robot", 4),
     ("wrench", 4),
     ("global", 5),
-    ("eval", 6),
+    ("analysis", 6),
+    ("eval", 7),
     ("job", 7),
     ("exec", 8),
     ("io", 9),
@@ -52,26 +54,69 @@ fn sources() -> Vec<(String, String)> {
     out
 }
 
+/// The top-level modules a source names: `crate::x` anywhere, and each item of a grouped
+/// `use crate::{x, y::z, …}` (nested braces included).
+fn dependencies(text: &str) -> Vec<String> {
+    let ident = |s: &str| -> String {
+        s.chars()
+            .take_while(|c| c.is_alphanumeric() || *c == '_')
+            .collect()
+    };
+    let mut out = Vec::new();
+    for (i, _) in text.match_indices("crate::") {
+        let rest = &text[i + 7..];
+        if let Some(group) = rest.strip_prefix('{') {
+            // The top-level items of the group: split at depth-0 commas.
+            let (mut depth, mut start) = (0, 0);
+            for (k, c) in group.char_indices() {
+                match c {
+                    '{' => depth += 1,
+                    '}' if depth == 0 => {
+                        out.push(ident(group[start..k].trim()));
+                        break;
+                    }
+                    '}' => depth -= 1,
+                    ',' if depth == 0 => {
+                        out.push(ident(group[start..k].trim()));
+                        start = k + 1;
+                    }
+                    _ => {}
+                }
+            }
+        } else {
+            out.push(ident(rest));
+        }
+    }
+    out.retain(|d| !d.is_empty() && d != "self");
+    out
+}
+
+#[test]
+fn grouped_imports_are_seen() {
+    let deps = dependencies("use crate::{eval::{a, b}, job::Plan, self};\nlet x = crate::math::X;");
+    assert_eq!(deps, ["eval", "job", "math"]);
+}
+
 #[test]
 fn modules_use_only_lower_layers() {
     let mut checked = 0;
     for (module, text) in sources() {
         let own =
             layer(&module).unwrap_or_else(|| panic!("module {module} is not in the layer map"));
-        for (i, _) in text.match_indices("crate::") {
-            let dep: String = text[i + 7..]
-                .chars()
-                .take_while(|c| c.is_alphanumeric() || *c == '_')
-                .collect();
-            if dep == module || dep.is_empty() {
+        for dep in dependencies(&text) {
+            if dep == module {
                 continue;
             }
             let Some(l) = layer(&dep) else { continue };
             assert!(l < own, "{module} (layer {own}) uses {dep} (layer {l})");
-            assert!(
-                !(module == "io" && dep == "store" || module == "store" && dep == "io"),
-                "io and store are siblings"
-            );
+            for pair in [("io", "store"), ("eval", "job")] {
+                assert!(
+                    !(module == pair.0 && dep == pair.1 || module == pair.1 && dep == pair.0),
+                    "{} and {} are siblings",
+                    pair.0,
+                    pair.1
+                );
+            }
             checked += 1;
         }
     }

@@ -599,8 +599,24 @@ fn cases() -> Vec<Case> {
     let mut c = case("big.json", Vec::new(), "eval {}", &["more than"]);
     c.text = None;
     out.push(c);
-    // 4. Model sidecars: the HyQ sidecar with bad numbers, used by an eval problem.
+    // 4. Model sidecars: every number of the HyQ sidecar mutated, then names, types and
+    //    syntax, each used by an eval problem.
     let side = std::fs::read_to_string(repo().join("models/hyq/model.toml")).unwrap();
+    let st: toml::Table = toml::from_str(&side).unwrap();
+    let mut leaves = Vec::new();
+    toml_leaves(&toml::Value::Table(st.clone()), "", "", &mut leaves);
+    for (path, key) in &leaves {
+        for new in [
+            toml::Value::Float(f64::NAN),
+            toml::Value::Float(f64::NEG_INFINITY),
+            toml::Value::Float(1e300),
+            toml::Value::String("7".into()),
+        ] {
+            let mut c = case("model.toml", toml_with(&st, path, new), "eval {DIR}/p.json", &[key.as_str()]);
+            c.names_file = true;
+            out.push(c);
+        }
+    }
     for (from, to, needle) in [
         ("default = [-0.2, 0.75, -1.5]", "default = [nan, 0.75, -1.5]", "limb.lf.default[0]"),
         ("default = [-0.2, 0.75, -1.5]", "default = [-0.2, inf, -1.5]", "limb.lf.default[1]"),
@@ -828,7 +844,7 @@ fn extreme_valid_inputs_finish_with_a_status() {
     let cases: Vec<(&str, String, &str)> = vec![
         (
             "slow cycle",
-            r#"{"kind": "limit_cycle", "stance_times": [0.1], "parameters": {"apex_height": 10, "dt": 1.5e-5}}"#.into(),
+            r#"{"kind": "limit_cycle", "stance_times": [0.1], "parameters": {"apex_height": 10, "dt": 5e-5}}"#.into(),
             "not_converged",
         ),
         (

@@ -1,0 +1,368 @@
+//! Layer 6 (analysis) — may use: math, bounds, lp, geometry, feasibility, cycle, robot,
+//! wrench, global, serde.
+//!
+//! One home per analysis: the settings each kind of analysis takes, as written in an `eval`
+//! problem or a job's `[[analysis]]` (the same keys in both), validated once into one
+//! resolved type, and what the analysis computes on a task's stance. `eval` and `job` are two
+//! front ends over it, side by side (neither uses the other); `exec` schedules it.
+//!
+//! * [`Analysis`] — a job's analysis: an enum whose variants carry exactly their settings;
+//!   [`AnalysisSpec`] is its `[[analysis]]` table and [`AnalysisSpec::resolve`] its only
+//!   validation.
+//! * the shared settings: [`ToleranceSpec`] → a projection config, the solver name, the
+//!   friction model ([`projection`], [`backend`], [`friction`]);
+//! * [`global`] — global regions and volumes: region, method and its settings, heights, work
+//!   bounds;
+//! * [`wrench`] — the wrench-polytope analysis of a stance;
+//! * [`ModelSource`] — where model names are looked up ([`ShippedModels`]: the compiled-in
+//!   models; `io::FileModels` adds paths).
+
+pub mod global;
+pub mod wrench;
+
+pub use global::{
+    check_global_work, global_kind, heights_of, resolve_method, HeightsSpec, MethodSettings,
+    DEFAULT_REFINE,
+};
+
+use crate::bounds::{self, echo, Range};
+use crate::feasibility::contact::FRICTION_MODELS;
+use crate::feasibility::{Backend, FrictionModel, RegionConfig, RegionKind};
+use crate::geometry::ProjectionConfig;
+use crate::global::GlobalMethod;
+use crate::robot::model::did_you_mean;
+use crate::robot::{shipped, ModelDescription, ModelError, Overrides, RobotModel};
+use serde::Deserialize;
+
+/// Bad input: the key (a path such as `contacts[2].normal` or `tolerance.area`, relative to
+/// what was given) and what to do about it.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{}: {message}", crate::bounds::echo(path))]
+pub struct InputError {
+    pub path: String,
+    pub message: String,
+}
+
+impl InputError {
+    pub fn new(path: impl Into<String>, message: impl Into<String>) -> Self {
+        InputError {
+            path: path.into(),
+            message: message.into(),
+        }
+    }
+}
+
+/// Checks values against their physical range, under their own key (`path[i]` for a list).
+pub fn check(path: &str, xs: &[f64], r: &Range) -> Result<(), InputError> {
+    r.check_all(xs).map_err(|(i, m)| {
+        let at = if xs.len() > 1 {
+            format!("{path}[{i}]")
+        } else {
+            path.to_string()
+        };
+        InputError::new(at, m)
+    })
+}
+
+/// The projection tolerances of a region (`tolerance`).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ToleranceSpec {
+    pub area: Option<f64>,
+    pub area_rel: Option<f64>,
+    pub distance: Option<f64>,
+    pub max_solves: Option<usize>,
+}
+
+/// The projection config of `tolerance` (the defaults where it is absent).
+pub fn projection(t: Option<&ToleranceSpec>) -> Result<ProjectionConfig, InputError> {
+    match t {
+        None => Ok(ProjectionConfig::default()),
+        Some(t) => ProjectionConfig::with_tolerances(t.area, t.area_rel, t.distance, t.max_solves)
+            .map_err(|(k, m)| InputError::new(format!("tolerance.{k}"), m)),
+    }
+}
+
+/// The solver of `solver`: `"auto"` (default) or `"clarabel"`.
+pub fn backend(name: Option<&str>) -> Result<Backend, InputError> {
+    match name {
+        None => Ok(Backend::default()),
+        Some(n) => Backend::parse(n).ok_or_else(|| {
+            InputError::new(
+                "solver",
+                format!(
+                    "unknown solver \"{}\"; use \"auto\" or \"clarabel\"",
+                    echo(n)
+                ),
+            )
+        }),
+    }
+}
+
+/// The friction model of a name and a pyramid's edge count (keys `model` and `edges`; each
+/// front end names them its own way).
+pub fn friction(name: Option<&str>, edges: Option<usize>) -> Result<FrictionModel, InputError> {
+    let edges = edges.unwrap_or(4);
+    let name = name.unwrap_or("pyramid_outer");
+    let model = FrictionModel::parse(name, edges).ok_or_else(|| {
+        InputError::new(
+            "model",
+            format!("unknown friction model \"{}\"; use {FRICTION_MODELS}", echo(name)),
+        )
+    })?;
+    if !(3..=bounds::MAX_FRICTION_EDGES).contains(&edges) {
+        return Err(InputError::new(
+            "edges",
+            format!(
+                "{edges}: a pyramid has 3 to {} edges",
+                bounds::MAX_FRICTION_EDGES
+            ),
+        ));
+    }
+    Ok(model)
+}
+
+/// One analysis of a job, with exactly its settings.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Analysis {
+    /// A local region (`friction`, `actuation`, `feasible`) of the task's stance.
+    Local { kind: RegionKind, config: RegionConfig },
+    /// The global region of `kind` (feasible or actuation) with the task's stance as the
+    /// default configuration: one row.
+    Global {
+        kind: RegionKind,
+        config: RegionConfig,
+        method: GlobalMethod,
+    },
+    /// The volume over trunk heights (which replace the task's trunk z): one row per height.
+    Volume {
+        kind: RegionKind,
+        config: RegionConfig,
+        method: GlobalMethod,
+        heights: Vec<f64>,
+    },
+    /// The FWP of the task's stance and the feasibility factor of its static
+    /// gravito-inertial wrench ([`wrench`]).
+    WrenchPolytope,
+}
+
+impl Analysis {
+    /// The `analysis` column: `friction`, `actuation`, `feasible`, `global_feasible`,
+    /// `global_actuation`, `volume_feasible`, `volume_actuation` or `wrench_polytope`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Analysis::Local { kind, .. } => kind.name(),
+            Analysis::Global { kind, .. } if *kind == RegionKind::Actuation => "global_actuation",
+            Analysis::Global { .. } => "global_feasible",
+            Analysis::Volume { kind, .. } if *kind == RegionKind::Actuation => "volume_actuation",
+            Analysis::Volume { .. } => "volume_feasible",
+            Analysis::WrenchPolytope => "wrench_polytope",
+        }
+    }
+
+    /// Rows per task: one, or one per height of a volume.
+    pub fn rows(&self) -> usize {
+        match self {
+            Analysis::Volume { heights, .. } => heights.len(),
+            _ => 1,
+        }
+    }
+
+    /// A one-line summary of the settings, with units (`legfeas plan`).
+    pub fn describe(&self) -> String {
+        let proj = |c: &RegionConfig| {
+            let p = &c.projection;
+            format!(
+                "tolerance: area {} m², area_rel {}, distance {} m, max_solves {}; solver {}",
+                bounds::show(p.area_abs),
+                bounds::show(p.area_rel),
+                bounds::show(p.distance),
+                p.max_solves,
+                match c.backend {
+                    Backend::Auto => "auto",
+                    Backend::Clarabel => "clarabel",
+                }
+            )
+        };
+        match self {
+            Analysis::Local { config, .. } => proj(config),
+            Analysis::Global { config, method, .. } => {
+                format!("{}; {}", global::describe_method(method), proj(config))
+            }
+            Analysis::Volume {
+                config,
+                method,
+                heights,
+                ..
+            } => format!(
+                "{}; {} heights {} … {} m; {}",
+                global::describe_method(method),
+                heights.len(),
+                heights[0],
+                heights[heights.len() - 1],
+                proj(config)
+            ),
+            Analysis::WrenchPolytope => {
+                "FWP vertices; factor of the static wrench about the vertex mean".into()
+            }
+        }
+    }
+}
+
+/// A job's `[[analysis]]` table, mirrored one to one (the keys of `eval` problems).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AnalysisSpec {
+    pub kind: String,
+    pub tolerance: Option<ToleranceSpec>,
+    pub solver: Option<String>,
+    /// Global regions and volumes: `"feasible"` or `"actuation"`, the method and its
+    /// settings, and the trunk heights of a volume.
+    pub region: Option<String>,
+    pub method: Option<String>,
+    pub directions: Option<usize>,
+    pub alpha: Option<f64>,
+    pub epsilon: Option<f64>,
+    pub max_iterations: Option<usize>,
+    pub resolution: Option<f64>,
+    pub samples: Option<usize>,
+    pub seed: Option<u64>,
+    pub refine: Option<f64>,
+    pub heights: Option<HeightsSpec>,
+}
+
+impl AnalysisSpec {
+    /// Whether any global-region or volume setting (region, method and its settings,
+    /// heights) is given.
+    pub fn has_global_settings(&self) -> bool {
+        self.region.is_some()
+            || self.method.is_some()
+            || self.directions.is_some()
+            || self.alpha.is_some()
+            || self.epsilon.is_some()
+            || self.max_iterations.is_some()
+            || self.resolution.is_some()
+            || self.samples.is_some()
+            || self.seed.is_some()
+            || self.refine.is_some()
+            || self.heights.is_some()
+    }
+
+    /// Validates the table into its analysis (the only place its defaults are applied);
+    /// errors are keyed relative to the table.
+    pub fn resolve(&self) -> Result<Analysis, InputError> {
+        let global_keys = self.has_global_settings();
+        let local = |kind: RegionKind| -> Result<Analysis, InputError> {
+            if global_keys {
+                return Err(InputError::new("kind", format!("region, method and its settings belong to kind = \"global_region\" or \"volume\", not \"{}\"", self.kind)));
+            }
+            Ok(Analysis::Local {
+                kind,
+                config: self.config()?,
+            })
+        };
+        match self.kind.as_str() {
+            "friction" => local(RegionKind::Friction),
+            "actuation" => local(RegionKind::Actuation),
+            "feasible" => local(RegionKind::Feasible),
+            "wrench_polytope" => {
+                if global_keys || self.tolerance.is_some() || self.solver.is_some() {
+                    return Err(InputError::new("kind", "a wrench_polytope analysis has no settings: remove region, method, heights, tolerance and solver"));
+                }
+                Ok(Analysis::WrenchPolytope)
+            }
+            g @ ("global_region" | "volume") => {
+                let kind = global_kind(self.region.as_deref())?;
+                let Some(method) = self.method.as_deref() else {
+                    return Err(InputError::new(
+                        "method",
+                        "give the method: \"sip\", \"grid\" or \"voronoi\"",
+                    ));
+                };
+                let method = resolve_method(&MethodSettings {
+                    method,
+                    directions: self.directions,
+                    alpha: self.alpha,
+                    epsilon: self.epsilon,
+                    max_iterations: self.max_iterations,
+                    resolution: self.resolution,
+                    samples: self.samples,
+                    seed: self.seed,
+                    refine: self.refine,
+                })?;
+                let config = self.config()?;
+                match (&self.heights, g) {
+                    (Some(h), "volume") => {
+                        let heights = heights_of(h)?;
+                        check_global_work(&method, heights.len())?;
+                        Ok(Analysis::Volume { kind, config, method, heights })
+                    }
+                    (None, "volume") => Err(InputError::new("heights", "a volume needs heights: a list of trunk heights (m) or { from, to, step }")),
+                    (Some(_), _) => Err(InputError::new("heights", "heights belong to kind = \"volume\"; a global region is computed at the task's trunk height")),
+                    (None, _) => {
+                        check_global_work(&method, 1)?;
+                        Ok(Analysis::Global { kind, config, method })
+                    }
+                }
+            }
+            "limit_cycle" => Err(InputError::new("kind", "a limit_cycle analysis belongs to a limit-cycle job ([cycle] instead of [model] and [stance])")),
+            other => Err(InputError::new("kind", format!("unknown analysis \"{}\"; use \"friction\", \"actuation\", \"feasible\", \"global_region\", \"volume\" or \"wrench_polytope\"", echo(other)))),
+        }
+    }
+
+    fn config(&self) -> Result<RegionConfig, InputError> {
+        Ok(RegionConfig {
+            projection: projection(self.tolerance.as_ref())?,
+            backend: backend(self.solver.as_deref())?,
+            ..RegionConfig::default()
+        })
+    }
+}
+
+/// Where model names in problems are looked up.
+pub trait ModelSource {
+    /// The parsed sidecar and URDF of a model (no overrides applied yet).
+    fn describe(&self, name: &str) -> Result<ModelDescription, InputError>;
+    /// The model with design overrides.
+    fn load(&self, name: &str, overrides: &Overrides) -> Result<RobotModel, InputError> {
+        self.describe(name)?.build(overrides).map_err(model_error)
+    }
+}
+
+/// The models compiled into the library (`models/`).
+pub struct ShippedModels;
+
+impl ModelSource for ShippedModels {
+    fn describe(&self, name: &str) -> Result<ModelDescription, InputError> {
+        match shipped::SHIPPED.iter().find(|s| s.0 == name) {
+            Some(s) => ModelDescription::parse(s.1, s.2, &format!("models/{}/model.toml", s.0))
+                .map_err(model_error),
+            None => Err(InputError::new(
+                "model",
+                format!(
+                    "no shipped model \"{}\"{}; use one of {:?} or the path of a model.toml",
+                    echo(name),
+                    did_you_mean(
+                        name,
+                        &shipped::names()
+                            .iter()
+                            .map(|s| s.to_string())
+                            .collect::<Vec<_>>()
+                    ),
+                    shipped::names()
+                ),
+            )),
+        }
+    }
+}
+
+/// A model error inside a problem: reported under `model` (or `overrides.…`).
+pub fn model_error(e: ModelError) -> InputError {
+    let path = if e.key.starts_with("overrides") {
+        e.key.clone()
+    } else {
+        "model".to_string()
+    };
+    InputError::new(path, e.to_string())
+}
+
