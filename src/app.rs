@@ -1,5 +1,5 @@
-//! Layer 10 (app) — use cases over the library, no terminal formatting: [`plan_job`] and
-//! [`run_job`] wire files in ([`crate::io`]), the plan ([`crate::job`]), the engine
+//! Layer 10 (app) — use cases over the library, no terminal formatting: [`plan_job`],
+//! [`read_problem`], [`run_plan`] and [`run_job`] wire files in ([`crate::io`]), the plan ([`crate::job`]), the engine
 //! ([`crate::exec`]) and the dataset ([`crate::store`]). The binary parses arguments and
 //! prints; integration tests call these directly.
 
@@ -9,8 +9,35 @@ use crate::job::{resolve, Plan};
 use crate::store::{Dataset, Shard};
 use std::path::{Path, PathBuf};
 
+/// An error of a use case: each layer's own error, wrapped (bad input of every kind, an
+/// unusable output, a failed write, a figure that cannot be drawn). All mean exit 2.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    #[error(transparent)]
+    File(#[from] crate::io::FileError),
+    #[error("{file}: {error}")]
+    Problem {
+        file: String,
+        error: crate::analysis::InputError,
+    },
+    #[error(transparent)]
+    Job(#[from] crate::job::JobError),
+    #[error(transparent)]
+    Store(#[from] crate::store::StoreError),
+    #[error(transparent)]
+    Exec(#[from] crate::exec::ExecError),
+    #[error(transparent)]
+    Plot(#[from] crate::plot::PlotError),
+    /// A command-line value that cannot be used: the flag (or variable) and the fix.
+    #[error("{0}")]
+    Usage(String),
+    /// A figure that cannot be made from what it was given.
+    #[error("{0}")]
+    Figure(String),
+}
+
 /// Reads and validates a job file.
-pub fn plan_job(path: &Path) -> Result<Plan, String> {
+pub fn plan_job(path: &Path) -> Result<Plan, Error> {
     let shown = path.display().to_string();
     let text = crate::io::read_text(path, "job file")?;
     let stem = path
@@ -19,15 +46,17 @@ pub fn plan_job(path: &Path) -> Result<Plan, String> {
         .unwrap_or("job")
         .to_string();
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    resolve(&text, &shown, &stem, &FileModels { base }).map_err(|e| e.to_string())
+    Ok(resolve(&text, &shown, &stem, &FileModels { base })?)
 }
 
 /// Reads and validates an `eval` problem file (models resolved relative to it).
-pub fn read_problem(path: &Path) -> Result<crate::eval::Problem, String> {
+pub fn read_problem(path: &Path) -> Result<crate::eval::Problem, Error> {
     let text = crate::io::read_text(path, "problem file")?;
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    crate::eval::parse_with(&text, &FileModels { base })
-        .map_err(|e| format!("{}: {e}", path.display()))
+    crate::eval::parse_with(&text, &FileModels { base }).map_err(|error| Error::Problem {
+        file: path.display().to_string(),
+        error,
+    })
 }
 
 /// How to run a job: execution concerns only (the job file alone fixes the numbers).
@@ -53,31 +82,43 @@ pub struct RunSummary {
     pub too_many_failures: bool,
 }
 
-/// Error of a run: bad input or an unusable output (exit 2).
-pub type RunError = String;
-
-/// Runs (or resumes) one shard of a job.
+/// Runs (or resumes) one shard of a job file.
 pub fn run_job(
     path: &Path,
     opts: &RunOptions,
     progress: &dyn Progress,
-) -> Result<RunSummary, RunError> {
-    let plan = plan_job(path)?;
+) -> Result<RunSummary, Error> {
+    run_plan(&plan_job(path)?, opts, progress)
+}
+
+/// Runs (or resumes) one shard of a planned job.
+pub fn run_plan(
+    plan: &Plan,
+    opts: &RunOptions,
+    progress: &dyn Progress,
+) -> Result<RunSummary, Error> {
     if opts.shard.count == 0 || opts.shard.index >= opts.shard.count {
-        return Err(format!(
+        return Err(Error::Usage(format!(
             "--shard-index {} is not below --shard-count {}",
             opts.shard.index, opts.shard.count
-        ));
+        )));
+    }
+    if opts.threads > crate::bounds::MAX_THREADS {
+        return Err(Error::Usage(format!(
+            "--threads {}: give 0 (all cores) to {}",
+            opts.threads,
+            crate::bounds::MAX_THREADS
+        )));
     }
     let root = opts
         .output
         .clone()
         .unwrap_or_else(|| PathBuf::from(&plan.output));
-    let ds = Dataset::open(&plan, &root, opts.shard, opts.restart).map_err(|e| e.to_string())?;
+    let ds = Dataset::open(plan, &root, opts.shard, opts.restart)?;
     let chunks = plan.shard_chunks(opts.shard.index, opts.shard.count);
-    let pending = ds.pending(&plan);
+    let pending = ds.pending(plan);
     let skipped = (chunks.end - chunks.start) - pending.len() as u64;
-    let result = exec::run(&plan, &pending, opts.threads, &ds, progress);
+    let result = exec::run(plan, &pending, opts.threads, &ds, progress);
     ds.close();
     let counts = result?;
     let too_many =
@@ -105,12 +146,16 @@ pub mod figures {
     use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
     use std::path::Path;
 
-    use super::read_problem;
+    use super::{read_problem, Error};
+
+    fn fig(message: String) -> Error {
+        Error::Figure(message)
+    }
 
     /// The friction, actuation and feasible regions of a region problem (raw or on a model)
     /// overlaid, with the global feasible region by SIP (32 directions) for a model problem,
     /// the projected feet, the CoM and its margin in the feasible region.
-    pub fn regions(path: &Path) -> Result<RegionFigure, String> {
+    pub fn regions(path: &Path) -> Result<RegionFigure, Error> {
         let problem = read_problem(path)?;
         let mut ws = RegionWorkspace::new();
         let (stance, config, com, title, global) = match &problem {
@@ -118,12 +163,12 @@ pub mod figures {
             Problem::ModelRegion(p) => {
                 let built = crate::robot::stance::build_stance(&p.model, &p.spec);
                 let crate::robot::stance::StanceOutcome::Ready(ms) = built else {
-                    return Err(format!("{}: a foothold is out of reach (IK): nothing to draw", path.display()));
+                    return Err(fig(format!("{}: a foothold is out of reach (IK): nothing to draw", path.display())));
                 };
                 let g = sip(&p.model, &p.spec, RegionKind::Feasible, &p.config, &SipConfig::default(), &mut ws);
                 (ms.stance, p.config, Some([ms.com[0], ms.com[1]]), format!("{} regions", p.model.name), Some(g))
             }
-            _ => return Err(format!("{}: `plot regions` takes a friction, actuation or feasible problem (SPEC §4.1, §4.2)", path.display())),
+            _ => return Err(fig(format!("{}: `plot regions` takes a friction, actuation or feasible problem (SPEC §4.1, §4.2)", path.display()))),
         };
         let mut layers = Vec::new();
         let mut margin = None;
@@ -169,13 +214,13 @@ pub mod figures {
     }
 
     /// A volume problem's slices and areas.
-    pub fn volume(path: &Path) -> Result<SlicesFigure, String> {
+    pub fn volume(path: &Path) -> Result<SlicesFigure, Error> {
         let problem = read_problem(path)?;
         let Problem::Volume(_) = &problem else {
-            return Err(format!(
+            return Err(fig(format!(
                 "{}: `plot volume` takes a volume problem (SPEC §4.6)",
                 path.display()
-            ));
+            )));
         };
         let Solution::Volume { volume, kind } = solve(&problem, &mut Workspace::default()) else {
             unreachable!()
@@ -201,13 +246,13 @@ pub mod figures {
     }
 
     /// `max |λ|` of the bounding limit cycles against stance time (a limit_cycle problem).
-    pub fn cycles(path: &Path) -> Result<LineChart, String> {
+    pub fn cycles(path: &Path) -> Result<LineChart, Error> {
         let problem = read_problem(path)?;
         let Problem::LimitCycle(_) = &problem else {
-            return Err(format!(
+            return Err(fig(format!(
                 "{}: `plot cycles` takes a limit_cycle problem (SPEC §4.5)",
                 path.display()
-            ));
+            )));
         };
         let Solution::LimitCycle { cycles, .. } = solve(&problem, &mut Workspace::default()) else {
             unreachable!()
@@ -255,28 +300,28 @@ pub mod figures {
     }
 
     /// Every record batch of a dataset's `regions` table, part by part.
-    fn batches(dataset: &Path) -> Result<Vec<RecordBatch>, String> {
+    fn batches(dataset: &Path) -> Result<Vec<RecordBatch>, Error> {
         let dir = dataset.join("regions");
         let mut parts: Vec<_> = std::fs::read_dir(&dir)
-            .map_err(|e| format!("{}: not a legfeas dataset ({e})", dataset.display()))?
+            .map_err(|e| fig(format!("{}: not a legfeas dataset ({e})", dataset.display())))?
             .filter_map(|e| e.ok().map(|e| e.path()))
             .filter(|p| p.extension().is_some_and(|x| x == "parquet"))
             .collect();
         parts.sort();
         let mut out = Vec::new();
         for p in parts {
-            let f = std::fs::File::open(&p).map_err(|e| format!("{}: {e}", p.display()))?;
+            let f = std::fs::File::open(&p).map_err(|e| fig(format!("{}: {e}", p.display())))?;
             let reader = ParquetRecordBatchReaderBuilder::try_new(f)
                 .and_then(|b| b.build())
-                .map_err(|e| format!("{}: {e}", p.display()))?;
+                .map_err(|e| fig(format!("{}: {e}", p.display())))?;
             for batch in reader {
-                out.push(batch.map_err(|e| format!("{}: {e}", p.display()))?);
+                out.push(batch.map_err(|e| fig(format!("{}: {e}", p.display())))?);
             }
         }
         Ok(out)
     }
 
-    fn col<'a>(b: &'a RecordBatch, name: &str) -> Result<Col<'a>, String> {
+    fn col<'a>(b: &'a RecordBatch, name: &str) -> Result<Col<'a>, Error> {
         let a = b.column_by_name(name).ok_or_else(|| {
             let names: Vec<_> = b
                 .schema()
@@ -284,7 +329,7 @@ pub mod figures {
                 .iter()
                 .map(|f| f.name().clone())
                 .collect();
-            format!("no column \"{name}\"; the columns are {}", names.join(", "))
+            fig(format!("no column \"{name}\"; the columns are {}", names.join(", ")))
         })?;
         let any = a.as_any();
         if let Some(a) = any.downcast_ref::<Float64Array>() {
@@ -296,12 +341,12 @@ pub mod figures {
         } else if let Some(a) = any.downcast_ref::<StringArray>() {
             Ok(Col::S(a))
         } else {
-            Err(format!("column \"{name}\" is neither a number nor text"))
+            Err(fig(format!("column \"{name}\" is neither a number nor text")))
         }
     }
 
     /// The rows of `b` that match every `COLUMN=VALUE` (numbers compared as numbers).
-    fn matching(b: &RecordBatch, filters: &[(String, String)]) -> Result<Vec<usize>, String> {
+    fn matching(b: &RecordBatch, filters: &[(String, String)]) -> Result<Vec<usize>, Error> {
         let cf: Vec<(Col, &String)> = filters
             .iter()
             .map(|(k, v)| col(b, k).map(|c| (c, v)))
@@ -325,7 +370,7 @@ pub mod figures {
         y: &str,
         lines: Option<&str>,
         filters: &[(String, String)],
-    ) -> Result<LineChart, String> {
+    ) -> Result<LineChart, Error> {
         let mut groups: std::collections::BTreeMap<String, Vec<(f64, f64)>> = Default::default();
         let mut f = filters.to_vec();
         f.push(("analysis".into(), analysis.into()));
@@ -345,10 +390,10 @@ pub mod figures {
             }
         }
         if groups.is_empty() {
-            return Err(format!(
+            return Err(fig(format!(
                 "{}: no row of analysis \"{analysis}\" matches",
                 dataset.display()
-            ));
+            )));
         }
         let series = groups
             .into_iter()
@@ -372,7 +417,7 @@ pub mod figures {
     /// The regions of the dataset rows that match every `COLUMN=VALUE` (e.g. one task's
     /// analyses) overlaid, with the CoM and its margin in the first feasible row. The
     /// dataset does not store footholds, so no feet are drawn.
-    pub fn rows(dataset: &Path, filters: &[(String, String)]) -> Result<RegionFigure, String> {
+    pub fn rows(dataset: &Path, filters: &[(String, String)]) -> Result<RegionFigure, Error> {
         let mut layers = Vec::new();
         let (mut com, mut margin) = (None, None);
         for b in batches(dataset)? {
@@ -385,20 +430,20 @@ pub mod figures {
             let verts = b
                 .column_by_name("vertices")
                 .and_then(|a| a.as_any().downcast_ref::<ListArray>())
-                .ok_or("no vertices column")?;
+                .ok_or_else(|| fig("no vertices column".into()))?;
             for i in matching(&b, filters)? {
                 let v = verts.value(i);
-                let st = v.as_any().downcast_ref::<StructArray>().ok_or("vertices")?;
+                let st = v.as_any().downcast_ref::<StructArray>().ok_or_else(|| fig("vertices".into()))?;
                 let xs = st
                     .column(0)
                     .as_any()
                     .downcast_ref::<Float64Array>()
-                    .ok_or("x_m")?;
+                    .ok_or_else(|| fig("x_m".into()))?;
                 let ys = st
                     .column(1)
                     .as_any()
                     .downcast_ref::<Float64Array>()
-                    .ok_or("y_m")?;
+                    .ok_or_else(|| fig("y_m".into()))?;
                 let analysis = ca.text(i).unwrap_or_default();
                 if com.is_none() {
                     com = cx.num(i).zip(cy.num(i)).map(|(x, y)| [x, y]);
@@ -413,7 +458,7 @@ pub mod figures {
             }
         }
         if layers.is_empty() {
-            return Err(format!("{}: no row matches", dataset.display()));
+            return Err(fig(format!("{}: no row matches", dataset.display())));
         }
         // The largest region at the back.
         let area = |p: &[[f64; 2]]| {

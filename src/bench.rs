@@ -11,7 +11,7 @@
 //! (throughput on 2 threads over 1 thread).
 
 use crate::eval::{parse, solve, Problem, Workspace};
-use crate::exec::{self, MemorySink, NoProgress};
+use crate::exec::{self, ExecError, MemorySink, NoProgress};
 use crate::job::{resolve, Plan};
 use rayon::prelude::*;
 use serde_json::{json, Value};
@@ -169,17 +169,23 @@ fn median(v: &mut [f64]) -> f64 {
 }
 
 /// Measures every workload; `filter` keeps the workloads whose name contains it.
-pub fn run(cfg: &BenchConfig, filter: Option<&str>) -> Result<Vec<WorkloadResult>, String> {
+pub fn run(cfg: &BenchConfig, filter: Option<&str>) -> Result<Vec<WorkloadResult>, ExecError> {
+    let pool_of = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .map_err(|e| ExecError::Threads {
+                threads,
+                message: e.to_string(),
+            })
+    };
     let mut out = Vec::new();
     for w in workloads()
         .into_iter()
         .filter(|w| filter.is_none_or(|f| w.name.contains(f)))
     {
         // Calibrate the batch on one thread (one warm-up item first).
-        let one = rayon::ThreadPoolBuilder::new()
-            .num_threads(1)
-            .build()
-            .map_err(|e| e.to_string())?;
+        let one = pool_of(1)?;
         let t = one.install(|| {
             run_items(&w, 1);
             let t0 = Instant::now();
@@ -189,10 +195,7 @@ pub fn run(cfg: &BenchConfig, filter: Option<&str>) -> Result<Vec<WorkloadResult
         let batch = ((cfg.batch_seconds / t.max(1e-9)).ceil() as usize).clamp(2, 1_000_000);
         let mut figures = Vec::new();
         for &threads in &cfg.threads {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .map_err(|e| format!("cannot start {threads} threads: {e}"))?;
+            let pool = pool_of(threads)?;
             let mut per_item: Vec<f64> = (0..cfg.rounds)
                 .map(|_| {
                     pool.install(|| {

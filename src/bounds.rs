@@ -136,6 +136,8 @@ impl Range {
 
 /// The most bytes of a job, problem or model file read into memory.
 pub const MAX_FILE_BYTES: u64 = 64 << 20;
+/// The most worker threads of a run.
+pub const MAX_THREADS: usize = 1024;
 /// The most tasks of one job (`run.max_tasks` may raise the default up to this).
 pub const MAX_TASKS: u64 = 1_000_000_000;
 /// The most chunks (part files) of one job.

@@ -8,28 +8,38 @@ use crate::analysis::{model_error, InputError, ModelSource, ShippedModels};
 use crate::robot::{shipped, ModelDescription, Sidecar};
 use std::path::{Path, PathBuf};
 
+/// A file that cannot be read as the text it should be.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{}: {message}", crate::bounds::echo(path))]
+pub struct FileError {
+    pub path: String,
+    pub message: String,
+}
+
 /// Reads a text file the user gave (`what` says which, for messages): a regular file of at
 /// most [`crate::bounds::MAX_FILE_BYTES`], UTF-8, a leading byte-order mark dropped.
-pub fn read_text(path: &Path, what: &str) -> Result<String, String> {
+pub fn read_text(path: &Path, what: &str) -> Result<String, FileError> {
     use crate::bounds::MAX_FILE_BYTES;
-    let shown = path.display();
-    let meta =
-        std::fs::metadata(path).map_err(|e| format!("{shown}: cannot read the {what}: {e}"))?;
+    let fail = |message: String| FileError {
+        path: path.display().to_string(),
+        message,
+    };
+    let meta = std::fs::metadata(path).map_err(|e| fail(format!("cannot read the {what}: {e}")))?;
     if !meta.is_file() {
-        return Err(format!("{shown}: the {what} is not a regular file"));
+        return Err(fail(format!("the {what} is not a regular file")));
     }
     if meta.len() > MAX_FILE_BYTES {
-        return Err(format!(
-            "{shown}: the {what} has {} bytes, more than {MAX_FILE_BYTES}; is it the right file?",
+        return Err(fail(format!(
+            "the {what} has {} bytes, more than {MAX_FILE_BYTES}; is it the right file?",
             meta.len()
-        ));
+        )));
     }
-    let bytes = std::fs::read(path).map_err(|e| format!("{shown}: cannot read the {what}: {e}"))?;
+    let bytes = std::fs::read(path).map_err(|e| fail(format!("cannot read the {what}: {e}")))?;
     let text = String::from_utf8(bytes).map_err(|e| {
-        format!(
-            "{shown}: the {what} is not UTF-8 text (invalid byte at offset {})",
+        fail(format!(
+            "the {what} is not UTF-8 text (invalid byte at offset {})",
             e.utf8_error().valid_up_to()
-        )
+        ))
     })?;
     Ok(match text.strip_prefix('\u{feff}') {
         Some(t) => t.to_string(),
@@ -53,7 +63,7 @@ impl ModelSource for FileModels {
         }
         let shown = path.display().to_string();
         let side_text =
-            read_text(&path, "model sidecar").map_err(|e| InputError::new("model", e))?;
+            read_text(&path, "model sidecar").map_err(|e| InputError::new("model", e.to_string()))?;
         let side = Sidecar::parse(&side_text, &shown).map_err(model_error)?;
         let urdf_path = path.parent().unwrap_or(Path::new(".")).join(&side.urdf);
         let urdf = read_text(&urdf_path, "URDF").map_err(|e| {

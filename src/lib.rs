@@ -74,7 +74,9 @@
 //! * [`plot`] — the edge that draws: SVG (and PNG) figures from records — regions with feet,
 //!   CoM and margin; volume slices; line charts (`max |λ|` against stance time, design
 //!   studies). Never called from the numerics.
-//! * [`app`] — use cases (plan a job, run a job) over the layers, for the binary and tests.
+//! * [`app`] — use cases (plan a job, run a job, read a problem, figures) over the layers,
+//!   for the binary and tests, and the crate's one [`Error`]: each layer's error wrapped
+//!   (bad input, an unusable output, a failed write, a figure that cannot be drawn).
 //! * `main.rs` (binary only) — argument parsing, file reading, timing, printing, exit codes
 //!   (0 answer, 2 bad input).
 //!
@@ -107,3 +109,5 @@ pub mod plot;
 pub mod robot;
 pub mod store;
 pub mod wrench;
+
+pub use app::Error;

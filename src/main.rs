@@ -6,7 +6,7 @@
 //! error (nothing computed is lost: finished chunks stay, and the run resumes).
 
 use clap::{Parser, Subcommand};
-use legfeas::app::{plan_job, run_job, RunOptions};
+use legfeas::app::{plan_job, run_plan, Error, RunOptions};
 use legfeas::exec::{Counts, Progress};
 use legfeas::store::Shard;
 use std::io::{IsTerminal, Write};
@@ -133,13 +133,13 @@ enum Figure {
 }
 
 /// `COLUMN=VALUE` arguments.
-fn pairs(filters: &[String]) -> Result<Vec<(String, String)>, String> {
+fn pairs(filters: &[String]) -> Result<Vec<(String, String)>, Error> {
     filters
         .iter()
         .map(|f| {
             f.split_once('=')
                 .map(|(k, v)| (k.to_string(), v.to_string()))
-                .ok_or_else(|| format!("--where {f}: write COLUMN=VALUE"))
+                .ok_or_else(|| Error::Usage(format!("--where {f}: write COLUMN=VALUE")))
         })
         .collect()
 }
@@ -148,27 +148,29 @@ fn plot(
     figure: Figure,
     out: Option<std::path::PathBuf>,
     force: bool,
-) -> Result<std::path::PathBuf, String> {
+) -> Result<std::path::PathBuf, Error> {
     use legfeas::app::figures;
     use legfeas::plot;
     let Some(out) = out else {
-        return Err("give the figure file with --out FIG.svg (or .png)".into());
+        return Err(Error::Usage(
+            "give the figure file with --out FIG.svg (or .png)".into(),
+        ));
     };
     let png = match out.extension().and_then(|e| e.to_str()) {
         Some("svg") => false,
         Some("png") => true,
         _ => {
-            return Err(format!(
+            return Err(Error::Usage(format!(
                 "--out {}: the figure file must end in .svg or .png",
                 out.display()
-            ))
+            )))
         }
     };
     if out.exists() && !force {
-        return Err(format!(
+        return Err(Error::Usage(format!(
             "--out {}: the file exists; give another path or --force",
             out.display()
-        ));
+        )));
     }
     let svg = match figure {
         Figure::Regions { problem } => plot::region_svg(&figures::regions(&problem)?)?,
@@ -198,7 +200,7 @@ fn plot(
     } else {
         svg.into_bytes()
     };
-    std::fs::write(&out, bytes).map_err(|e| format!("--out {}: {e}", out.display()))?;
+    std::fs::write(&out, bytes).map_err(|e| Error::Usage(format!("--out {}: {e}", out.display())))?;
     Ok(out)
 }
 
@@ -206,7 +208,7 @@ fn bench(
     filter: Option<&str>,
     quick: bool,
     json: Option<std::path::PathBuf>,
-) -> Result<std::path::PathBuf, String> {
+) -> Result<std::path::PathBuf, Error> {
     let path = json.unwrap_or_else(|| {
         let t = std::time::SystemTime::now()
             .duration_since(std::time::UNIX_EPOCH)
@@ -216,10 +218,10 @@ fn bench(
     });
     // Refuse before measuring, not after.
     if path.exists() {
-        return Err(format!(
+        return Err(Error::Usage(format!(
             "--json {}: the file exists; give another path (results are never overwritten)",
             path.display()
-        ));
+        )));
     }
     let cfg = if quick {
         legfeas::bench::BenchConfig::quick()
@@ -228,10 +230,10 @@ fn bench(
     };
     let results = legfeas::bench::run(&cfg, filter)?;
     if results.is_empty() {
-        return Err(format!(
+        return Err(Error::Usage(format!(
             "--filter {}: no workload matches",
             filter.unwrap_or_default()
-        ));
+        )));
     }
     let machine = legfeas::bench::machine();
     println!(
@@ -248,20 +250,20 @@ fn bench(
         .write(true)
         .create_new(true)
         .open(&path)
-        .map_err(|e| format!("--json {}: cannot create the file: {e}", path.display()))?;
+        .map_err(|e| Error::Usage(format!("--json {}: cannot create the file: {e}", path.display())))?;
     f.write_all(text.as_bytes())
-        .map_err(|e| format!("--json {}: {e}", path.display()))?;
+        .map_err(|e| Error::Usage(format!("--json {}: {e}", path.display())))?;
     Ok(path)
 }
 
-fn eval(path: &std::path::Path, repeat: Option<usize>) -> Result<serde_json::Value, String> {
+fn eval(path: &std::path::Path, repeat: Option<usize>) -> Result<serde_json::Value, Error> {
     let problem = legfeas::app::read_problem(path)?;
     let mut ws = legfeas::eval::Workspace::default();
     let solution = legfeas::eval::solve(&problem, &mut ws);
     let mut out = legfeas::eval::to_json(&solution);
     if let Some(n) = repeat {
         if n == 0 {
-            return Err("--repeat: give at least 1 run".into());
+            return Err(Error::Usage("--repeat: give at least 1 run".into()));
         }
         let mut times: Vec<f64> = (0..n)
             .map(|_| {
@@ -339,7 +341,7 @@ impl Progress for Printer {
 
 /// The shard index a cluster scheduler gives, with the variable it came from: the first of
 /// these that is set. A value that is not an index is an error naming the variable.
-fn shard_from_env() -> Result<Option<(u64, &'static str)>, String> {
+fn shard_from_env() -> Result<Option<(u64, &'static str)>, Error> {
     for v in [
         "SLURM_ARRAY_TASK_ID",
         "JOB_COMPLETION_INDEX",
@@ -350,10 +352,10 @@ fn shard_from_env() -> Result<Option<(u64, &'static str)>, String> {
             let s = s.to_string_lossy();
             return match s.trim().parse() {
                 Ok(i) => Ok(Some((i, v))),
-                Err(_) => Err(format!(
+                Err(_) => Err(Error::Usage(format!(
                     "{v}={}: not a shard index (a non-negative integer); unset it or give --shard-index",
                     legfeas::bounds::echo(&s)
-                )),
+                ))),
             };
         }
     }
@@ -362,8 +364,9 @@ fn shard_from_env() -> Result<Option<(u64, &'static str)>, String> {
 
 /// Prints an error the one way (shortened past a few lines: an error never floods the
 /// terminal with the input it quotes) and gives the exit code of bad input.
-fn fail(e: &str) -> ExitCode {
+fn fail(e: &Error) -> ExitCode {
     const MAX: usize = 2000;
+    let e = e.to_string();
     if e.chars().count() > MAX {
         let head: String = e.chars().take(MAX).collect();
         eprintln!("legfeas: {head}… (message shortened)");
@@ -375,9 +378,9 @@ fn fail(e: &str) -> ExitCode {
 
 /// The shard of a run: `--shard-index`, else the scheduler's variable when the job is split,
 /// else 0; checked against the count, naming where the index came from.
-fn shard_of(index: Option<u64>, count: u64) -> Result<Shard, String> {
+fn shard_of(index: Option<u64>, count: u64) -> Result<Shard, Error> {
     if count == 0 {
-        return Err("--shard-count 0: give at least 1".into());
+        return Err(Error::Usage("--shard-count 0: give at least 1".into()));
     }
     let (index, from) = match index {
         Some(i) => (i, "--shard-index".to_string()),
@@ -388,52 +391,44 @@ fn shard_of(index: Option<u64>, count: u64) -> Result<Shard, String> {
         None => (0, "the default shard index".into()),
     };
     if index >= count {
-        return Err(format!(
+        return Err(Error::Usage(format!(
             "{from} {index} is not below --shard-count {count} (shards are numbered 0 to {})",
             count - 1
-        ));
+        )));
     }
     Ok(Shard { index, count })
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
-    match cli.command {
-        Command::Eval { problem, repeat } => match eval(&problem, repeat) {
-            Ok(v) => {
-                println!(
-                    "{}",
-                    serde_json::to_string_pretty(&v).expect("JSON values serialise")
-                );
-                ExitCode::SUCCESS
-            }
-            Err(e) => fail(&e),
-        },
-        Command::Plot { figure, out, force } => match plot(figure, out, force) {
-            Ok(path) => {
-                eprintln!("legfeas: wrote {}", path.display());
-                ExitCode::SUCCESS
-            }
-            Err(e) => fail(&e),
-        },
+    match command(Cli::parse().command) {
+        Ok(code) => code,
+        Err(e) => fail(&e),
+    }
+}
+
+/// Runs one command; every error comes back here, to be printed the one way.
+fn command(cmd: Command) -> Result<ExitCode, Error> {
+    match cmd {
+        Command::Eval { problem, repeat } => {
+            let v = eval(&problem, repeat)?;
+            println!(
+                "{}",
+                serde_json::to_string_pretty(&v).expect("JSON values serialise")
+            );
+        }
+        Command::Plot { figure, out, force } => {
+            let path = plot(figure, out, force)?;
+            eprintln!("legfeas: wrote {}", path.display());
+        }
         Command::Bench {
             filter,
             quick,
             json,
-        } => match bench(filter.as_deref(), quick, json) {
-            Ok(path) => {
-                println!("\nwrote {}", path.display());
-                ExitCode::SUCCESS
-            }
-            Err(e) => fail(&e),
-        },
-        Command::Plan { job } => match plan_job(&job) {
-            Ok(p) => {
-                print!("{}", p.describe());
-                ExitCode::SUCCESS
-            }
-            Err(e) => fail(&e),
-        },
+        } => {
+            let path = bench(filter.as_deref(), quick, json)?;
+            println!("\nwrote {}", path.display());
+        }
+        Command::Plan { job } => print!("{}", plan_job(&job)?.describe()),
         Command::Run {
             job,
             threads,
@@ -443,68 +438,53 @@ fn main() -> ExitCode {
             restart,
             quiet,
         } => {
-            let shard = match shard_of(shard_index, shard_count) {
-                Ok(s) => s,
-                Err(e) => return fail(&e),
-            };
-            let index = shard.index;
+            let shard = shard_of(shard_index, shard_count)?;
             let opts = RunOptions {
                 threads,
                 shard,
                 output,
                 restart,
             };
-            let total = plan_job(&job).map(|p| {
-                let r = p.shard_chunks(index, shard_count.max(1));
-                (r.start * p.chunk_size as u64).min(p.n_tasks)
-                    ..(r.end * p.chunk_size as u64).min(p.n_tasks)
-            });
+            // The job is parsed once: the plan gives the shard's task count and runs.
+            let plan = plan_job(&job)?;
+            let r = plan.shard_chunks(shard.index, shard.count);
+            let total = (r.end * plan.chunk_size as u64).min(plan.n_tasks)
+                - (r.start * plan.chunk_size as u64).min(plan.n_tasks);
             let printer = Printer {
                 tty: std::io::stderr().is_terminal(),
                 quiet,
                 start: Instant::now(),
-                total_tasks: total.map(|r| r.end - r.start).unwrap_or(0),
+                total_tasks: total,
                 state: Mutex::new((Counts::default(), Instant::now())),
             };
-            match run_job(&job, &opts, &printer) {
-                Ok(s) => {
-                    if !quiet {
-                        if printer.tty {
-                            eprintln!();
-                        }
-                        let st: Vec<String> = s
-                            .counts
-                            .by_status
-                            .iter()
-                            .map(|(k, v)| format!("{k} {v}"))
-                            .collect();
-                        eprintln!(
-                            "legfeas: {} chunks ({} already done), {} tasks, {} rows in {:.1} s [{}] -> {}",
-                            s.chunks,
-                            s.skipped,
-                            s.counts.tasks,
-                            s.counts.rows,
-                            printer.start.elapsed().as_secs_f64(),
-                            st.join(", "),
-                            s.output.display()
-                        );
-                    }
-                    if s.too_many_failures {
-                        eprintln!(
-                            "legfeas: too many solver failures (above run.max_failed_fraction)"
-                        );
-                        ExitCode::from(1)
-                    } else {
-                        ExitCode::SUCCESS
-                    }
-                }
-                Err(e) => {
-                    if printer.tty && !quiet {
-                        eprintln!();
-                    }
-                    fail(&e)
-                }
+            let result = run_plan(&plan, &opts, &printer);
+            if printer.tty && !quiet {
+                eprintln!();
+            }
+            let s = result?;
+            if !quiet {
+                let st: Vec<String> = s
+                    .counts
+                    .by_status
+                    .iter()
+                    .map(|(k, v)| format!("{k} {v}"))
+                    .collect();
+                eprintln!(
+                    "legfeas: {} chunks ({} already done), {} tasks, {} rows in {:.1} s [{}] -> {}",
+                    s.chunks,
+                    s.skipped,
+                    s.counts.tasks,
+                    s.counts.rows,
+                    printer.start.elapsed().as_secs_f64(),
+                    st.join(", "),
+                    s.output.display()
+                );
+            }
+            if s.too_many_failures {
+                eprintln!("legfeas: too many solver failures (above run.max_failed_fraction)");
+                return Ok(ExitCode::from(1));
             }
         }
     }
+    Ok(ExitCode::SUCCESS)
 }

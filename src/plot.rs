@@ -74,8 +74,13 @@ const COLORS: [RGBColor; 8] = [
     RGBColor(127, 127, 127),
 ];
 
-fn e<E: std::fmt::Debug>(x: E) -> String {
-    format!("drawing: {x:?}")
+/// A figure that could not be drawn or encoded.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct PlotError(pub String);
+
+fn e<E: std::fmt::Debug>(x: E) -> PlotError {
+    PlotError(format!("drawing: {x:?}"))
 }
 
 /// Bounds of points with a relative pad, square when `equal`.
@@ -121,7 +126,7 @@ fn closed(p: &[[f64; 2]]) -> Vec<(f64, f64)> {
     v
 }
 
-fn draw_regions(root: &DrawingArea<SVGBackend, Shift>, f: &RegionFigure) -> Result<(), String> {
+fn draw_regions(root: &DrawingArea<SVGBackend, Shift>, f: &RegionFigure) -> Result<(), PlotError> {
     root.fill(&WHITE).map_err(e)?;
     let pts = f
         .layers
@@ -202,7 +207,7 @@ fn draw_regions(root: &DrawingArea<SVGBackend, Shift>, f: &RegionFigure) -> Resu
     Ok(())
 }
 
-fn draw_lines(root: &DrawingArea<SVGBackend, Shift>, f: &LineChart) -> Result<(), String> {
+fn draw_lines(root: &DrawingArea<SVGBackend, Shift>, f: &LineChart) -> Result<(), PlotError> {
     root.fill(&WHITE).map_err(e)?;
     let x_any = f
         .series
@@ -281,7 +286,7 @@ fn draw_lines(root: &DrawingArea<SVGBackend, Shift>, f: &LineChart) -> Result<()
     Ok(())
 }
 
-fn draw_slices(root: &DrawingArea<SVGBackend, Shift>, f: &SlicesFigure) -> Result<(), String> {
+fn draw_slices(root: &DrawingArea<SVGBackend, Shift>, f: &SlicesFigure) -> Result<(), PlotError> {
     root.fill(&WHITE).map_err(e)?;
     let root = root
         .titled(
@@ -389,8 +394,8 @@ fn draw_slices(root: &DrawingArea<SVGBackend, Shift>, f: &SlicesFigure) -> Resul
 
 fn svg(
     size: (u32, u32),
-    draw: impl FnOnce(&DrawingArea<SVGBackend, Shift>) -> Result<(), String>,
-) -> Result<String, String> {
+    draw: impl FnOnce(&DrawingArea<SVGBackend, Shift>) -> Result<(), PlotError>,
+) -> Result<String, PlotError> {
     let mut s = String::new();
     {
         let root = SVGBackend::with_string(&mut s, size).into_drawing_area();
@@ -400,21 +405,21 @@ fn svg(
     Ok(s)
 }
 
-pub fn region_svg(f: &RegionFigure) -> Result<String, String> {
+pub fn region_svg(f: &RegionFigure) -> Result<String, PlotError> {
     svg(REGION_SIZE, |r| draw_regions(r, f))
 }
 
-pub fn line_svg(f: &LineChart) -> Result<String, String> {
+pub fn line_svg(f: &LineChart) -> Result<String, PlotError> {
     svg(SIZE, |r| draw_lines(r, f))
 }
 
-pub fn slices_svg(f: &SlicesFigure) -> Result<String, String> {
+pub fn slices_svg(f: &SlicesFigure) -> Result<String, PlotError> {
     svg(SIZE, |r| draw_slices(r, f))
 }
 
 /// Renders an SVG to PNG bytes (system fonts; `sans-serif` is DejaVu Sans, Liberation Sans or
 /// whatever sans face is installed).
-pub fn png(svg: &str) -> Result<Vec<u8>, String> {
+pub fn png(svg: &str) -> Result<Vec<u8>, PlotError> {
     use resvg::{tiny_skia, usvg};
     let mut opt = usvg::Options::default();
     let db = opt.fontdb_mut();
@@ -431,9 +436,9 @@ pub fn png(svg: &str) -> Result<Vec<u8>, String> {
             break;
         }
     }
-    let tree = usvg::Tree::from_str(svg, &opt).map_err(|x| format!("SVG: {x}"))?;
+    let tree = usvg::Tree::from_str(svg, &opt).map_err(|x| PlotError(format!("SVG: {x}")))?;
     let size = tree.size().to_int_size();
-    let mut pix = tiny_skia::Pixmap::new(size.width(), size.height()).ok_or("empty figure")?;
+    let mut pix = tiny_skia::Pixmap::new(size.width(), size.height()).ok_or_else(|| PlotError("empty figure".into()))?;
     resvg::render(&tree, tiny_skia::Transform::default(), &mut pix.as_mut());
-    pix.encode_png().map_err(|x| format!("PNG: {x}"))
+    pix.encode_png().map_err(|x| PlotError(format!("PNG: {x}")))
 }

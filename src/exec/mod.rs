@@ -87,9 +87,21 @@ impl Counts {
     }
 }
 
+/// Why a sink could not take a chunk (the sink's own error, e.g. the store's).
+pub type SinkError = Box<dyn std::error::Error + Send + Sync>;
+
 /// Where the records of a finished chunk go (the Parquet dataset, or memory in tests).
 pub trait ChunkSink: Sync {
-    fn write_chunk(&self, chunk: u64, records: &Records) -> Result<(), String>;
+    fn write_chunk(&self, chunk: u64, records: &Records) -> Result<(), SinkError>;
+}
+
+/// Why a run stopped early (chunks already written stay valid).
+#[derive(Debug, thiserror::Error)]
+pub enum ExecError {
+    #[error("--threads {threads}: cannot start the worker threads: {message}")]
+    Threads { threads: usize, message: String },
+    #[error(transparent)]
+    Sink(SinkError),
 }
 
 /// Progress of a run, called from the worker threads.
@@ -105,7 +117,7 @@ impl Progress for NoProgress {}
 #[derive(Default)]
 pub struct MemorySink(pub Mutex<Vec<(u64, Records)>>);
 impl ChunkSink for MemorySink {
-    fn write_chunk(&self, chunk: u64, records: &Records) -> Result<(), String> {
+    fn write_chunk(&self, chunk: u64, records: &Records) -> Result<(), SinkError> {
         self.0.lock().unwrap().push((chunk, records.clone()));
         Ok(())
     }
@@ -499,11 +511,14 @@ pub fn run(
     threads: usize,
     sink: &dyn ChunkSink,
     progress: &dyn Progress,
-) -> Result<Counts, String> {
+) -> Result<Counts, ExecError> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .map_err(|e| format!("cannot start {threads} threads: {e}"))?;
+        .map_err(|e| ExecError::Threads {
+            threads,
+            message: e.to_string(),
+        })?;
     let total = Mutex::new(Counts::default());
     let cache = ModelCache::default();
     pool.install(|| {
@@ -511,12 +526,12 @@ pub fn run(
             .par_iter()
             .try_for_each_init(Worker::default, |w, &c| {
                 let recs = run_chunk(plan, c, w, &cache);
-                sink.write_chunk(c, &recs)?;
+                sink.write_chunk(c, &recs).map_err(ExecError::Sink)?;
                 let n = plan.chunk_range(c).count() as u64;
                 let cnt = count(&recs, n);
                 progress.chunk_done(c, &cnt);
                 total.lock().unwrap().add(&cnt);
-                Ok::<(), String>(())
+                Ok::<(), ExecError>(())
             })
     })?;
     Ok(total.into_inner().unwrap())

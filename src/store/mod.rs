@@ -20,7 +20,7 @@
 
 pub mod schema;
 
-use crate::exec::{ChunkSink, Records};
+use crate::exec::{ChunkSink, Records, SinkError};
 use crate::job::plan::Work;
 use crate::job::plan::{differences, OUTPUT_SCHEMA_VERSION};
 use crate::job::Plan;
@@ -440,28 +440,24 @@ fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), StoreError> {
 }
 
 impl ChunkSink for Dataset {
-    fn write_chunk(&self, chunk: u64, records: &Records) -> Result<(), String> {
+    fn write_chunk(&self, chunk: u64, records: &Records) -> Result<(), SinkError> {
         let batch = match records {
             Records::Regions(r) => {
                 schema::to_record_batch(&self.schema, &self.model_name, &self.extra_columns, r)
             }
             Records::Cycles(c) => schema::cycles_batch(&self.schema, c),
         }
-        .map_err(|e| format!("building the chunk {chunk} batch: {e}"))?;
+        .map_err(|e| serr(&self.root, format!("building the chunk {chunk} batch: {e}")))?;
         let tmp = self.staging.join(format!("part-{chunk:07}.parquet.tmp"));
-        let file =
-            File::create(&tmp).map_err(|e| format!("{}: cannot write: {e}", tmp.display()))?;
+        let file = File::create(&tmp).map_err(|e| serr(&tmp, format!("cannot write: {e}")))?;
         let mut w = ArrowWriter::try_new(file, self.schema.clone(), Some(self.props.clone()))
-            .map_err(|e| e.to_string())?;
-        w.write(&batch).map_err(|e| e.to_string())?;
-        let file = w
-            .into_inner()
-            .map_err(|e| format!("{}: {e}", tmp.display()))?;
+            .map_err(|e| serr(&tmp, e.to_string()))?;
+        w.write(&batch).map_err(|e| serr(&tmp, e.to_string()))?;
+        let file = w.into_inner().map_err(|e| serr(&tmp, e.to_string()))?;
         file.sync_all()
-            .map_err(|e| format!("{}: cannot sync: {e}", tmp.display()))?;
+            .map_err(|e| serr(&tmp, format!("cannot sync: {e}")))?;
         let dest = part_path(&self.root, self.table, chunk);
-        fs::rename(&tmp, &dest)
-            .map_err(|e| format!("{}: cannot rename into place: {e}", dest.display()))?;
+        fs::rename(&tmp, &dest).map_err(|e| serr(&dest, format!("cannot rename into place: {e}")))?;
         fsync_dir(&self.root.join(self.table));
         let line = format!(
             "{}\n",
@@ -470,7 +466,7 @@ impl ChunkSink for Dataset {
         let mut m = self.manifest.lock().unwrap();
         m.write_all(line.as_bytes())
             .and_then(|_| m.sync_data())
-            .map_err(|e| format!("manifest: {e}"))?;
+            .map_err(|e| serr(&self.root.join("manifest"), e.to_string()))?;
         Ok(())
     }
 }
