@@ -303,7 +303,12 @@ pub mod figures {
     fn batches(dataset: &Path) -> Result<Vec<RecordBatch>, Error> {
         let dir = dataset.join("regions");
         let mut parts: Vec<_> = std::fs::read_dir(&dir)
-            .map_err(|e| fig(format!("{}: not a legfeas dataset ({e})", dataset.display())))?
+            .map_err(|e| {
+                fig(format!(
+                    "{}: not a legfeas dataset ({e})",
+                    dataset.display()
+                ))
+            })?
             .filter_map(|e| e.ok().map(|e| e.path()))
             .filter(|p| p.extension().is_some_and(|x| x == "parquet"))
             .collect();
@@ -329,7 +334,10 @@ pub mod figures {
                 .iter()
                 .map(|f| f.name().clone())
                 .collect();
-            fig(format!("no column \"{name}\"; the columns are {}", names.join(", ")))
+            fig(format!(
+                "no column \"{name}\"; the columns are {}",
+                names.join(", ")
+            ))
         })?;
         let any = a.as_any();
         if let Some(a) = any.downcast_ref::<Float64Array>() {
@@ -341,7 +349,9 @@ pub mod figures {
         } else if let Some(a) = any.downcast_ref::<StringArray>() {
             Ok(Col::S(a))
         } else {
-            Err(fig(format!("column \"{name}\" is neither a number nor text")))
+            Err(fig(format!(
+                "column \"{name}\" is neither a number nor text"
+            )))
         }
     }
 
@@ -433,7 +443,10 @@ pub mod figures {
                 .ok_or_else(|| fig("no vertices column".into()))?;
             for i in matching(&b, filters)? {
                 let v = verts.value(i);
-                let st = v.as_any().downcast_ref::<StructArray>().ok_or_else(|| fig("vertices".into()))?;
+                let st = v
+                    .as_any()
+                    .downcast_ref::<StructArray>()
+                    .ok_or_else(|| fig("vertices".into()))?;
                 let xs = st
                     .column(0)
                     .as_any()

@@ -62,8 +62,8 @@ impl ModelSource for FileModels {
             return ShippedModels.describe(name);
         }
         let shown = path.display().to_string();
-        let side_text =
-            read_text(&path, "model sidecar").map_err(|e| InputError::new("model", e.to_string()))?;
+        let side_text = read_text(&path, "model sidecar")
+            .map_err(|e| InputError::new("model", e.to_string()))?;
         let side = Sidecar::parse(&side_text, &shown).map_err(model_error)?;
         let urdf_path = path.parent().unwrap_or(Path::new(".")).join(&side.urdf);
         let urdf = read_text(&urdf_path, "URDF").map_err(|e| {

@@ -200,7 +200,8 @@ fn plot(
     } else {
         svg.into_bytes()
     };
-    std::fs::write(&out, bytes).map_err(|e| Error::Usage(format!("--out {}: {e}", out.display())))?;
+    std::fs::write(&out, bytes)
+        .map_err(|e| Error::Usage(format!("--out {}: {e}", out.display())))?;
     Ok(out)
 }
 
@@ -250,7 +251,12 @@ fn bench(
         .write(true)
         .create_new(true)
         .open(&path)
-        .map_err(|e| Error::Usage(format!("--json {}: cannot create the file: {e}", path.display())))?;
+        .map_err(|e| {
+            Error::Usage(format!(
+                "--json {}: cannot create the file: {e}",
+                path.display()
+            ))
+        })?;
     f.write_all(text.as_bytes())
         .map_err(|e| Error::Usage(format!("--json {}: {e}", path.display())))?;
     Ok(path)

@@ -438,7 +438,8 @@ pub fn png(svg: &str) -> Result<Vec<u8>, PlotError> {
     }
     let tree = usvg::Tree::from_str(svg, &opt).map_err(|x| PlotError(format!("SVG: {x}")))?;
     let size = tree.size().to_int_size();
-    let mut pix = tiny_skia::Pixmap::new(size.width(), size.height()).ok_or_else(|| PlotError("empty figure".into()))?;
+    let mut pix = tiny_skia::Pixmap::new(size.width(), size.height())
+        .ok_or_else(|| PlotError("empty figure".into()))?;
     resvg::render(&tree, tiny_skia::Transform::default(), &mut pix.as_mut());
     pix.encode_png().map_err(|x| PlotError(format!("PNG: {x}")))
 }

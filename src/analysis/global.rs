@@ -27,7 +27,10 @@ impl<'de> Deserialize<'de> for HeightsSpec {
             fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
                 f.write_str(HEIGHTS_FORM)
             }
-            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut a: A) -> Result<HeightsSpec, A::Error> {
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut a: A,
+            ) -> Result<HeightsSpec, A::Error> {
                 let mut v = Vec::new();
                 while let Some(x) = a.next_element::<f64>()? {
                     if v.len() >= bounds::MAX_HEIGHTS {
@@ -40,7 +43,10 @@ impl<'de> Deserialize<'de> for HeightsSpec {
                 }
                 Ok(HeightsSpec::List(v))
             }
-            fn visit_map<A: serde::de::MapAccess<'de>>(self, mut a: A) -> Result<HeightsSpec, A::Error> {
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                mut a: A,
+            ) -> Result<HeightsSpec, A::Error> {
                 let (mut from, mut to, mut step) = (None, None, None);
                 while let Some(k) = a.next_key::<String>()? {
                     let slot = match k.as_str() {
@@ -54,9 +60,10 @@ impl<'de> Deserialize<'de> for HeightsSpec {
                             )))
                         }
                     };
-                    *slot = Some(a.next_value::<f64>().map_err(|e| {
-                        serde::de::Error::custom(format!("heights.{k}: {e}"))
-                    })?);
+                    *slot = Some(
+                        a.next_value::<f64>()
+                            .map_err(|e| serde::de::Error::custom(format!("heights.{k}: {e}")))?,
+                    );
                 }
                 match (from, to, step) {
                     (Some(from), Some(to), Some(step)) => Ok(HeightsSpec::Range { from, to, step }),
@@ -123,7 +130,6 @@ pub fn heights_of(h: &HeightsSpec) -> Result<Vec<f64>, InputError> {
 
 /// The default fraction of Voronoi samples placed in the boundary cells.
 pub const DEFAULT_REFINE: f64 = 0.5;
-
 
 /// The method keys of a global region, as written (SPEC §4.6); shared with jobs.
 pub struct MethodSettings<'a> {
@@ -219,7 +225,10 @@ pub fn resolve_method(m: &MethodSettings) -> Result<GlobalMethod, InputError> {
             if !(3..=bounds::MAX_DIRECTIONS).contains(&directions) {
                 return Err(InputError::new(
                     "directions",
-                    format!("{directions}: give 3 to {} directions", bounds::MAX_DIRECTIONS),
+                    format!(
+                        "{directions}: give 3 to {} directions",
+                        bounds::MAX_DIRECTIONS
+                    ),
                 ));
             }
             let alpha = m.alpha.unwrap_or(d.alpha);
@@ -302,7 +311,6 @@ pub fn resolve_method(m: &MethodSettings) -> Result<GlobalMethod, InputError> {
         }
     })
 }
-
 
 /// A method and its settings in words, with units (`legfeas plan`).
 pub fn describe_method(m: &GlobalMethod) -> String {

@@ -107,7 +107,10 @@ pub fn friction(name: Option<&str>, edges: Option<usize>) -> Result<FrictionMode
     let model = FrictionModel::parse(name, edges).ok_or_else(|| {
         InputError::new(
             "model",
-            format!("unknown friction model \"{}\"; use {FRICTION_MODELS}", echo(name)),
+            format!(
+                "unknown friction model \"{}\"; use {FRICTION_MODELS}",
+                echo(name)
+            ),
         )
     })?;
     if !(3..=bounds::MAX_FRICTION_EDGES).contains(&edges) {
@@ -126,7 +129,10 @@ pub fn friction(name: Option<&str>, edges: Option<usize>) -> Result<FrictionMode
 #[derive(Clone, Debug, PartialEq)]
 pub enum Analysis {
     /// A local region (`friction`, `actuation`, `feasible`) of the task's stance.
-    Local { kind: RegionKind, config: RegionConfig },
+    Local {
+        kind: RegionKind,
+        config: RegionConfig,
+    },
     /// The global region of `kind` (feasible or actuation) with the task's stance as the
     /// default configuration: one row.
     Global {
@@ -365,4 +371,3 @@ pub fn model_error(e: ModelError) -> InputError {
     };
     InputError::new(path, e.to_string())
 }
-

@@ -614,7 +614,10 @@ pub fn solve(p: &BoundingParams, stance_time: f64) -> CycleSolution {
     let cost =
         run.pitch_sum + sch.steps as f64 * (a.fx * a.fx + a.fz * a.fz + a.hx * a.hx + a.hz * a.hz);
     let phi = run.jacobian.unwrap();
-    if !(phi.iter().all(|x| x.is_finite()) && th0.is_finite() && thd0.is_finite() && a_fx.is_finite())
+    if !(phi.iter().all(|x| x.is_finite())
+        && th0.is_finite()
+        && thd0.is_finite()
+        && a_fx.is_finite())
     {
         return CycleSolution::failed(stance_time, CycleStatus::Diverged);
     }

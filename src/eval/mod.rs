@@ -45,7 +45,6 @@ pub enum Problem {
     Fwp(FwpProblem),
 }
 
-
 /// A wrench-polytope problem (SPEC §4.4): raw contacts (with actuation, or a normal-force
 /// cap), gravito-inertial wrenches to rate, and the centre of the feasibility factor.
 #[derive(Clone, Debug, PartialEq)]

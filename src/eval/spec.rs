@@ -210,7 +210,11 @@ fn resolve_global(
         }
     };
     for (i, c) in s.contacts.iter().enumerate() {
-        check(&format!("contacts[{i}].position"), &c.position, &bounds::POSITION)?;
+        check(
+            &format!("contacts[{i}].position"),
+            &c.position,
+            &bounds::POSITION,
+        )?;
     }
     let start = match s.trunk.start {
         Some(p) => p,
@@ -333,8 +337,6 @@ fn resolve_limit_cycle(s: LimitCycleSpec) -> Result<LimitCycleProblem, InputErro
 
 const KINDS: &str =
     "\"friction\", \"actuation\", \"feasible\", \"kinematics\", \"limit_cycle\", \"global_region\", \"volume\" or \"fwp\"";
-
-
 
 /// JSON has no NaN or infinity, but Python's `json.dump` writes them as bare `NaN`,
 /// `Infinity` and `-Infinity`. Those tokens (outside strings) are turned into the strings
@@ -636,7 +638,11 @@ fn resolve_common(
         ..RegionConfig::default()
     };
     if let Some([lo, hi]) = bounding_box {
-        check("bounding_box", &[lo[0], lo[1], hi[0], hi[1]], &bounds::POSITION)?;
+        check(
+            "bounding_box",
+            &[lo[0], lo[1], hi[0], hi[1]],
+            &bounds::POSITION,
+        )?;
         if !(lo[0] < hi[0] && lo[1] < hi[1]) {
             return Err(InputError::new(
                 "bounding_box",
@@ -743,8 +749,6 @@ fn resolve(kind: RegionKind, s: RegionSpec) -> Result<RegionProblem, InputError>
     })
 }
 
-
-
 fn resolve_fwp(s: FwpSpec) -> Result<FwpProblem, InputError> {
     let common = resolve_common(None, None, None, s.friction, None, None, None)?;
     if common.friction == FrictionModel::Cone {
@@ -767,7 +771,11 @@ fn resolve_fwp(s: FwpSpec) -> Result<FwpProblem, InputError> {
     if s.wrenches.len() > bounds::MAX_WRENCHES {
         return Err(InputError::new(
             "wrenches",
-            format!("{} wrenches; give at most {}", s.wrenches.len(), bounds::MAX_WRENCHES),
+            format!(
+                "{} wrenches; give at most {}",
+                s.wrenches.len(),
+                bounds::MAX_WRENCHES
+            ),
         ));
     }
     for (i, w) in s.wrenches.iter().enumerate() {
@@ -853,7 +861,10 @@ fn resolve_actuation(at: &str, a: ActuationSpec) -> Result<LegActuation, InputEr
     if nl > bounds::MAX_LIMB_DOF {
         return Err(InputError::new(
             p("jacobian"),
-            format!("{nl} columns; a limb has at most {} joints", bounds::MAX_LIMB_DOF),
+            format!(
+                "{nl} columns; a limb has at most {} joints",
+                bounds::MAX_LIMB_DOF
+            ),
         ));
     }
     for (r, row) in a.jacobian.iter().enumerate() {

@@ -11,10 +11,10 @@
 //! that ran it or on what ran before (the workspace holds scratch, not state that changes
 //! answers), so 1 and N threads, or any sharding, give the same rows.
 
+use crate::analysis::Analysis;
 use crate::cycle::{self, BoundingParams, CycleSolution};
 use crate::feasibility::{compute_region, RegionStatus, RegionWorkspace};
 use crate::global::{global_region, volume, GlobalMethod};
-use crate::analysis::Analysis;
 use crate::job::plan::Work;
 use crate::job::Plan;
 use crate::robot::stance::{build_stance, ModelStanceSpec, StanceOutcome};

@@ -10,10 +10,10 @@
 
 use super::spec::{AnalysisSpec, JobSpec, JOB_SCHEMA_VERSION};
 use super::JobError;
-use crate::bounds::{self, echo};
-use crate::cycle::{self, BoundingParams, SCALAR_PARAMETERS};
 pub use crate::analysis::Analysis;
 use crate::analysis::{InputError, ModelSource};
+use crate::bounds::{self, echo};
+use crate::cycle::{self, BoundingParams, SCALAR_PARAMETERS};
 use crate::feasibility::{ContactKind, FrictionModel};
 use crate::math::*;
 use crate::robot::model::did_you_mean;
@@ -239,7 +239,11 @@ fn friction_of(
     edges: Option<usize>,
 ) -> Result<FrictionModel, JobError> {
     crate::analysis::friction(Some(name), edges).map_err(|e: InputError| {
-        err(file, if e.path == "edges" { edges_key } else { key }, e.message)
+        err(
+            file,
+            if e.path == "edges" { edges_key } else { key },
+            e.message,
+        )
     })
 }
 
@@ -598,7 +602,12 @@ pub fn resolve(
     // The nominal stance.
     let at = |k: &str| format!("stance.{k}");
     let mut trunk = [0.0; 6];
-    check(file, &at("trunk_position"), &st.trunk_position, &bounds::POSITION)?;
+    check(
+        file,
+        &at("trunk_position"),
+        &st.trunk_position,
+        &bounds::POSITION,
+    )?;
     trunk[..3].copy_from_slice(&st.trunk_position);
     let rpy = st.trunk_rpy.unwrap_or([0.0; 3]);
     check(file, &at("trunk_rpy"), &rpy, &bounds::ANGLE)?;
@@ -633,7 +642,12 @@ pub fn resolve(
     let payload_kg = st.payload_kg.unwrap_or(0.0);
     check(file, &at("payload_kg"), &[payload_kg], &bounds::PAYLOAD)?;
     let payload_position = st.payload_position.unwrap_or([0.0; 3]);
-    check(file, &at("payload_position"), &payload_position, &bounds::POSITION)?;
+    check(
+        file,
+        &at("payload_position"),
+        &payload_position,
+        &bounds::POSITION,
+    )?;
     let terrain = [
         st.terrain_roll.unwrap_or(0.0),
         st.terrain_pitch.unwrap_or(0.0),
@@ -734,16 +748,19 @@ pub fn resolve(
     // Per parameter: the smallest and the largest value, each with the key it came from.
     type Extreme = (f64, String);
     let mut extremes: Vec<(&Param, Extreme, Extreme)> = Vec::new();
-    let sets = axes
-        .iter()
-        .flat_map(|a| {
-            a.values.iter().enumerate().map(move |(i, v)| {
-                (format!("axes.\"{}\"[{i}]", a.key), &a.param, v)
+    let sets =
+        axes.iter()
+            .flat_map(|a| {
+                a.values
+                    .iter()
+                    .enumerate()
+                    .map(move |(i, v)| (format!("axes.\"{}\"[{i}]", a.key), &a.param, v))
             })
-        })
-        .chain(points.iter().enumerate().flat_map(|(i, pt)| {
-            pt.iter().map(move |(p, v)| (format!("points[{i}]"), p, v))
-        }));
+            .chain(
+                points.iter().enumerate().flat_map(|(i, pt)| {
+                    pt.iter().map(move |(p, v)| (format!("points[{i}]"), p, v))
+                }),
+            );
     for (key, p, v) in sets {
         let (Param::Override(..), Value::Num(x)) = (p, v) else {
             continue;
@@ -1088,17 +1105,18 @@ fn resolve_cycles(
     // Every value must give valid parameters, and the slowest combination of them (the
     // most steps per cycle: the highest apex, the lowest gravity, the smallest dt, the
     // longest stance) a bounded cycle.
-    let values = axes
-        .iter()
-        .flat_map(|a| {
-            a.values
-                .iter()
-                .map(move |v| (format!("axes.\"{}\"", a.key), &a.param, v))
-        })
-        .chain(points.iter().enumerate().flat_map(|(i, pt)| {
-            pt.iter()
-                .map(move |(p, v)| (format!("points[{i}]"), p, v))
-        }));
+    let values =
+        axes.iter()
+            .flat_map(|a| {
+                a.values
+                    .iter()
+                    .map(move |v| (format!("axes.\"{}\"", a.key), &a.param, v))
+            })
+            .chain(
+                points.iter().enumerate().flat_map(|(i, pt)| {
+                    pt.iter().map(move |(p, v)| (format!("points[{i}]"), p, v))
+                }),
+            );
     let mut worst = params;
     for (key, p, v) in values {
         if let (Param::Cycle(i), Value::Num(x)) = (p, v) {
@@ -1367,10 +1385,7 @@ impl Plan {
             ));
         }
         if let Some(smp) = &self.samples {
-            s.push_str(&format!(
-                "samples    {} trunk offsets (seeded)\n",
-                smp.n
-            ));
+            s.push_str(&format!("samples    {} trunk offsets (seeded)\n", smp.n));
         }
         let rows = match &self.work {
             Work::Regions(r) => {

@@ -58,8 +58,12 @@ impl Sidecar {
     pub fn parse(text: &str, file: &str) -> Result<Self, ModelError> {
         // Syntax first (with the line), then the keys and types (with the key's path).
         let table: toml::Table = toml::from_str(text).map_err(|e| {
-            ModelError::new(file, "", format!("{}; fix the TOML syntax", e.message().trim()))
-                .with_span(e.span().map(|s| line_of(text, s.start)))
+            ModelError::new(
+                file,
+                "",
+                format!("{}; fix the TOML syntax", e.message().trim()),
+            )
+            .with_span(e.span().map(|s| line_of(text, s.start)))
         })?;
         serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
             let path = e.path().to_string();
@@ -251,7 +255,11 @@ pub(crate) fn check_numbers(
     }
     for l in &side.limbs {
         let key = format!("limb.{}", bounds::echo(&l.name));
-        check(&format!("{key}.default"), &l.default, &bounds::JOINT_POSITION)?;
+        check(
+            &format!("{key}.default"),
+            &l.default,
+            &bounds::JOINT_POSITION,
+        )?;
         if let Some(o) = l.foot_offset {
             check(&format!("{key}.foot_offset"), &o, &bounds::POSITION)?;
         }
@@ -282,8 +290,13 @@ pub(crate) fn check_numbers(
         urdf(format!("joint \"{n}\" origin xyz"), &j.origin.xyz.0)?;
         urdf(format!("joint \"{n}\" origin rpy"), &j.origin.rpy.0)?;
         urdf(format!("joint \"{n}\" axis"), &j.axis.xyz.0)?;
-        if j.joint_type != urdf_rs::JointType::Continuous && j.joint_type != urdf_rs::JointType::Fixed {
-            urdf(format!("joint \"{n}\" limit lower/upper"), &[j.limit.lower, j.limit.upper])?;
+        if j.joint_type != urdf_rs::JointType::Continuous
+            && j.joint_type != urdf_rs::JointType::Fixed
+        {
+            urdf(
+                format!("joint \"{n}\" limit lower/upper"),
+                &[j.limit.lower, j.limit.upper],
+            )?;
         }
         if j.limit.effort.is_nan() {
             urdf(format!("joint \"{n}\" limit effort"), &[j.limit.effort])?;
@@ -291,8 +304,14 @@ pub(crate) fn check_numbers(
     }
     for l in &robot.links {
         let n = bounds::echo(&l.name);
-        urdf(format!("link \"{n}\" inertial origin xyz"), &l.inertial.origin.xyz.0)?;
-        urdf(format!("link \"{n}\" inertial origin rpy"), &l.inertial.origin.rpy.0)?;
+        urdf(
+            format!("link \"{n}\" inertial origin xyz"),
+            &l.inertial.origin.xyz.0,
+        )?;
+        urdf(
+            format!("link \"{n}\" inertial origin rpy"),
+            &l.inertial.origin.rpy.0,
+        )?;
     }
     Ok(())
 }

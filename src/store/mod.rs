@@ -20,7 +20,7 @@
 
 pub mod schema;
 
-use crate::exec::{ChunkSink, Records, SinkError};
+use crate::exec::{ChunkSink, CycleRecord, Records, RegionRecord, SinkError};
 use crate::job::plan::Work;
 use crate::job::plan::{differences, OUTPUT_SCHEMA_VERSION};
 use crate::job::Plan;
@@ -62,6 +62,12 @@ impl Shard {
     }
 }
 
+/// The column table of a dataset's table.
+enum Columns {
+    Regions(Vec<schema::Column<RegionRecord>>),
+    Cycles(Vec<schema::Column<CycleRecord>>),
+}
+
 /// An open output dataset for one shard of one plan.
 pub struct Dataset {
     pub root: PathBuf,
@@ -76,7 +82,7 @@ pub struct Dataset {
     chunk_size: u64,
     n_tasks: u64,
     schema: std::sync::Arc<arrow_schema::Schema>,
-    extra_columns: Vec<String>,
+    columns: Columns,
     model_name: String,
     table: &'static str,
 }
@@ -240,6 +246,10 @@ impl Dataset {
             KeyValue::new("legfeas.seed".into(), plan.seed.to_string()),
             KeyValue::new("legfeas.job_fingerprint".into(), plan.fingerprint.clone()),
         ];
+        let columns = match plan.work {
+            Work::Regions(_) => Columns::Regions(schema::regions_columns(&plan.extra_columns)),
+            Work::Cycles(_) => Columns::Cycles(schema::cycles_columns()),
+        };
         let props = WriterProperties::builder()
             .set_compression(Compression::ZSTD(
                 ZstdLevel::try_new(1).expect("valid level"),
@@ -261,11 +271,11 @@ impl Dataset {
             job_fingerprint: plan.fingerprint.clone(),
             chunk_size: plan.chunk_size as u64,
             n_tasks: plan.n_tasks,
-            schema: match plan.work {
-                Work::Regions(_) => schema::regions_schema(&plan.extra_columns),
-                Work::Cycles(_) => schema::cycles_schema(),
+            schema: match &columns {
+                Columns::Regions(c) => schema::schema(c),
+                Columns::Cycles(c) => schema::schema(c),
             },
-            extra_columns: plan.extra_columns.clone(),
+            columns,
             model_name: plan.model_name.clone(),
             table: plan.table(),
         })
@@ -350,7 +360,8 @@ fn take_lock(lock: &Path, shard: &Shard) -> Result<(), StoreError> {
             }
             // Stale: move it aside and check that what moved is what was judged stale (a
             // run may have broken it and taken it in between; then it is put back).
-            let aside = lock.with_file_name(format!(".{}.stale.{}", shard.tag(), std::process::id()));
+            let aside =
+                lock.with_file_name(format!(".{}.stale.{}", shard.tag(), std::process::id()));
             if fs::rename(lock, &aside).is_err() {
                 continue;
             }
@@ -441,11 +452,17 @@ fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), StoreError> {
 
 impl ChunkSink for Dataset {
     fn write_chunk(&self, chunk: u64, records: &Records) -> Result<(), SinkError> {
-        let batch = match records {
-            Records::Regions(r) => {
-                schema::to_record_batch(&self.schema, &self.model_name, &self.extra_columns, r)
+        let model = &self.model_name;
+        let batch = match (records, &self.columns) {
+            (Records::Regions(r), Columns::Regions(c)) => {
+                schema::batch(&self.schema, c, model, &|x: &RegionRecord, k| x.extra[k], r)
             }
-            Records::Cycles(c) => schema::cycles_batch(&self.schema, c),
+            (Records::Cycles(r), Columns::Cycles(c)) => {
+                schema::batch(&self.schema, c, model, &|_: &CycleRecord, _| f64::NAN, r)
+            }
+            _ => Err(arrow_schema::ArrowError::InvalidArgumentError(
+                "records of another table".into(),
+            )),
         }
         .map_err(|e| serr(&self.root, format!("building the chunk {chunk} batch: {e}")))?;
         let tmp = self.staging.join(format!("part-{chunk:07}.parquet.tmp"));
@@ -457,7 +474,8 @@ impl ChunkSink for Dataset {
         file.sync_all()
             .map_err(|e| serr(&tmp, format!("cannot sync: {e}")))?;
         let dest = part_path(&self.root, self.table, chunk);
-        fs::rename(&tmp, &dest).map_err(|e| serr(&dest, format!("cannot rename into place: {e}")))?;
+        fs::rename(&tmp, &dest)
+            .map_err(|e| serr(&dest, format!("cannot rename into place: {e}")))?;
         fsync_dir(&self.root.join(self.table));
         let line = format!(
             "{}\n",

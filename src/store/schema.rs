@@ -1,357 +1,399 @@
 //! Layer 9 (store). The one place where output columns, types and units are defined
-//! (output schema version [`crate::job::plan::OUTPUT_SCHEMA_VERSION`]).
+//! (output schema version [`crate::job::plan::OUTPUT_SCHEMA_VERSION`]): one column table per
+//! table — [`regions_columns`] and [`cycles_columns`] — each column with its name (units in
+//! the name), type, nullability, meaning and the accessor that reads it from a record. The
+//! Arrow schema and every record batch are built from that table and nothing else, so a
+//! column cannot be mislabelled by its position; the README's column lists are
+//! [`markdown`] of these tables (a test keeps them equal).
 //!
-//! `regions` table, one row per task and analysis, columns in this order:
-//!
-//! | column | type | meaning |
-//! |---|---|---|
-//! | `task_id` | u64 | stable task id (row-major index of points × axes × samples) |
-//! | `chunk_id` | u32 | the chunk (and part file) of the task |
-//! | `analysis` | string | `friction`, `actuation`, `feasible`; `global_feasible`, `global_actuation` (one row per task); `volume_feasible`, `volume_actuation` (one row per height, `trunk_z_m` the height); `wrench_polytope` |
-//! | `model` | string | model name |
-//! | `stance_legs` | string | stance limbs, e.g. `lf,rf,lh` |
-//! | `friction_model` | string | `pyramid_outer`, `pyramid_inner`, `cone` |
-//! | `mu`, `payload_kg` | f64 | friction coefficient, payload mass |
-//! | `trunk_x_m` … `trunk_z_m`, `trunk_roll_rad` … `trunk_yaw_rad` | f64 | trunk pose |
-//! | `terrain_roll_rad`, `terrain_pitch_rad` | f64 | terrain tilt of the contact normals |
-//! | `sample_id` | u32, null | the seeded sample, null without `[samples]` |
-//! | *job-specific parameters* | f64, null | one per override or foot-offset parameter of the job's axes and points, e.g. `torque_scale_kfe`, `foot_lf_dz_m`; null where the task does not set it |
-//! | `status` | string | `ok`, `degenerate`, `empty`, `unbounded`, `max_solves`, `solver_error`, `ik_unreachable`, `ik_joint_limit`, `model_error`; global rows: `ok`, `not_converged`, `ik_failure`, `empty`, `too_many_samples`; volume rows also `singular`; wrench-polytope rows `ok`, `empty`, `unbounded`, `solver_error`, `too_many_vertices` |
-//! | `detail` | string, null | what failed (IK: the limbs and joints); global and volume rows: directions converged or samples feasible, and the singular ratio |
-//! | `area_m2`, `margin_m` | f64, null | region area; signed distance of the CoM to its boundary (positive inside; for a global region, of the CoM at the task's trunk pose) |
-//! | `volume_m3` | f64, null | volume rows: the volume of the hull of the task's slices (the same on each slice row) |
-//! | `feasibility_factor`, `cwc_factor` | f64, null | wrench-polytope rows: `s` of the static gravito-inertial wrench against the FWP and the capped CWC (vertex-mean centres) |
-//! | `com_x_m`, `com_y_m`, `com_z_m`, `mass_kg` | f64, null | whole-body CoM and mass of the configuration |
-//! | `centroid_x_m`, `centroid_y_m`, `chebyshev_x_m`, `chebyshev_y_m`, `chebyshev_radius_m` | f64, null | region centroid, largest inscribed disc |
-//! | `n_vertices`, `solves` | u32 | polygon size, LP/SOCP solves |
-//! | `wrench_vertices` | u32, null | wrench-polytope rows: the FWP's vertex count |
-//! | `vertices` | list<struct<x_m: f64, y_m: f64>> | the region, counter-clockwise |
-//! | `compute_time_us` | f64 | computation time of the row (the stance build counts in a task's first row) |
-//!
-//! `limit_cycles` table, one row per task (parameter set and stance time):
-//!
-//! | column | type | meaning |
-//! |---|---|---|
-//! | `task_id`, `chunk_id` | u64, u32 | |
-//! | `model` | string | `hyq_bounding` |
-//! | `stance_time_s` | f64 | |
-//! | `mass_kg`, `gravity_mps2`, `radius_of_gyration_m`, `hip_spacing_m`, `com_offset_m`, `foot_depth_m`, `apex_height_m`, `dt_s` | f64 | the task's model parameters |
-//! | `status` | string | `converged`, `not_converged`, `diverged`, `too_many_steps` |
-//! | `theta0_rad`, `theta_dot0_radps` | f64 | fixed point at the apex |
-//! | `front_x_ns`, `front_z_ns`, `hind_x_ns`, `hind_z_ns` | f64 | impulse amplitudes (N·s) |
-//! | `residual`, `cost` | f64 | periodicity residual (max abs), cost (Eq. 3-7) |
-//! | `max_abs_eigenvalue`, `pitch_determinant` | f64 | |
-//! | `eigenvalues` | list<struct<re: f64, im: f64>> | spectrum of the exact Poincaré Jacobian, by decreasing modulus |
-//! | `conservation_vertical_ns`, `conservation_vertical_relative`, `conservation_horizontal_ns` | f64 | Eq. 3-8 (J = a), relative to m g T, Eq. 3-9 |
-//! | `stable` | bool | no eigenvalue outside the unit circle |
-//! | `compute_time_us` | f64 | |
+//! Nullable `f64` columns hold null for a missing or non-finite value; non-nullable ones hold
+//! the value as computed (a failed limit cycle's NaN stays NaN).
 
 use crate::exec::{CycleRecord, RegionRecord};
 use crate::job::plan::{CYCLE_COLUMNS, TERRAIN_COLUMNS, TRUNK_COLUMNS};
-use arrow_array::BooleanArray;
 use arrow_array::{
-    ArrayRef, Float64Array, ListArray, RecordBatch, StringArray, StructArray, UInt32Array,
-    UInt64Array,
+    ArrayRef, BooleanArray, Float64Array, ListArray, RecordBatch, StringArray, StructArray,
+    UInt32Array, UInt64Array,
 };
 use arrow_buffer::OffsetBuffer;
-use arrow_schema::{DataType, Field, Fields, Schema};
+use arrow_schema::{ArrowError, DataType, Field, Fields, Schema};
 use std::sync::Arc;
 
-/// The always-present parameter columns, in order: `mu`, `payload_kg`, the trunk pose, the
-/// terrain tilt.
-fn fixed_params() -> impl Iterator<Item = &'static str> {
-    ["mu", "payload_kg"]
-        .into_iter()
-        .chain(TRUNK_COLUMNS)
-        .chain(TERRAIN_COLUMNS)
+/// How a column reads its value from a record of type `R`.
+pub enum Get<R> {
+    U64(fn(&R) -> u64),
+    U32(fn(&R) -> Option<u32>),
+    Str(fn(&R) -> Option<&str>),
+    F64(fn(&R) -> Option<f64>),
+    Bool(fn(&R) -> bool),
+    /// A list of `(a, b)` pairs stored as `list<struct<a: f64, b: f64>>` with these names.
+    Pairs(fn(&R) -> Vec<[f64; 2]>, [&'static str; 2]),
+    /// The dataset's model name (the same on every row).
+    Model,
+    /// The `k`-th job-specific parameter column.
+    Extra(usize),
 }
-const RESULTS: [&str; 15] = [
-    "area_m2",
-    "margin_m",
-    "volume_m3",
-    "feasibility_factor",
-    "cwc_factor",
-    "com_x_m",
-    "com_y_m",
-    "com_z_m",
-    "mass_kg",
-    "centroid_x_m",
-    "centroid_y_m",
-    "chebyshev_x_m",
-    "chebyshev_y_m",
-    "chebyshev_radius_m",
-    "compute_time_us",
-];
 
-fn vertex_fields() -> Fields {
+/// One column of a table.
+pub struct Column<R> {
+    pub name: String,
+    pub nullable: bool,
+    /// What it holds, with its unit where the name does not say it (the README's words).
+    pub doc: &'static str,
+    pub get: Get<R>,
+}
+
+fn col<R>(name: &str, nullable: bool, doc: &'static str, get: Get<R>) -> Column<R> {
+    Column {
+        name: name.to_string(),
+        nullable,
+        doc,
+        get,
+    }
+}
+
+impl<R> Column<R> {
+    /// The column's type as the README writes it.
+    pub fn type_name(&self) -> String {
+        let t = match &self.get {
+            Get::U64(_) => "u64".to_string(),
+            Get::U32(_) => "u32".into(),
+            Get::Str(_) | Get::Model => "string".into(),
+            Get::F64(_) | Get::Extra(_) => "f64".into(),
+            Get::Bool(_) => "bool".into(),
+            Get::Pairs(_, [a, b]) => format!("list<struct<{a}: f64, {b}: f64>>"),
+        };
+        if self.nullable {
+            format!("{t}, null")
+        } else {
+            t
+        }
+    }
+
+    fn field(&self) -> Field {
+        let dt = match &self.get {
+            Get::U64(_) => DataType::UInt64,
+            Get::U32(_) => DataType::UInt32,
+            Get::Str(_) | Get::Model => DataType::Utf8,
+            Get::F64(_) | Get::Extra(_) => DataType::Float64,
+            Get::Bool(_) => DataType::Boolean,
+            Get::Pairs(_, names) => DataType::List(Arc::new(Field::new(
+                "item",
+                DataType::Struct(pair_fields(names)),
+                false,
+            ))),
+        };
+        Field::new(self.name.as_str(), dt, self.nullable)
+    }
+}
+
+fn pair_fields(names: &[&'static str; 2]) -> Fields {
     Fields::from(vec![
-        Field::new("x_m", DataType::Float64, false),
-        Field::new("y_m", DataType::Float64, false),
+        Field::new(names[0], DataType::Float64, false),
+        Field::new(names[1], DataType::Float64, false),
     ])
 }
 
-/// The schema of the `regions` table for a job with these job-specific parameter columns.
-pub fn regions_schema(extra: &[String]) -> Arc<Schema> {
-    let mut f = vec![
-        Field::new("task_id", DataType::UInt64, false),
-        Field::new("chunk_id", DataType::UInt32, false),
-        Field::new("analysis", DataType::Utf8, false),
-        Field::new("model", DataType::Utf8, false),
-        Field::new("stance_legs", DataType::Utf8, false),
-        Field::new("friction_model", DataType::Utf8, false),
+const STATUS_DOC: &str = "`ok`, `degenerate`, `empty`, `unbounded`, `max_solves`, `solver_error`, `ik_unreachable`, `ik_joint_limit`, `model_error`; global rows `ok`, `not_converged`, `ik_failure`, `empty`, `too_many_samples`; volume rows also `singular`; wrench-polytope rows `ok`, `empty`, `unbounded`, `solver_error`, `too_many_vertices`";
+
+/// The columns of the `regions` table, in order, for a job whose job-specific parameter
+/// columns are `extra`.
+pub fn regions_columns(extra: &[String]) -> Vec<Column<RegionRecord>> {
+    type R = RegionRecord;
+    let mut c = vec![
+        col("task_id", false, "stable task id (row-major index of points × axes × samples)", Get::U64(|r: &R| r.task_id)),
+        col("chunk_id", false, "the chunk (and part file) of the task", Get::U32(|r: &R| Some(r.chunk_id))),
+        col("analysis", false, "`friction`, `actuation`, `feasible`; `global_feasible`, `global_actuation` (one row per task); `volume_feasible`, `volume_actuation` (one row per height, `trunk_z_m` the height); `wrench_polytope`", Get::Str(|r: &R| Some(r.analysis))),
+        col("model", false, "model name", Get::Model),
+        col("stance_legs", false, "stance limbs, e.g. `lf,rf,lh`", Get::Str(|r: &R| Some(r.stance_legs.as_str()))),
+        col("friction_model", false, "`pyramid_outer`, `pyramid_inner`, `cone`", Get::Str(|r: &R| Some(r.friction_model))),
+        col("mu", false, "friction coefficient", Get::F64(|r: &R| Some(r.mu))),
+        col("payload_kg", false, "payload mass", Get::F64(|r: &R| Some(r.payload_kg))),
     ];
-    for c in fixed_params() {
-        f.push(Field::new(c, DataType::Float64, false));
-    }
-    f.push(Field::new("sample_id", DataType::UInt32, true));
-    for c in extra {
-        f.push(Field::new(c, DataType::Float64, true));
-    }
-    f.push(Field::new("status", DataType::Utf8, false));
-    f.push(Field::new("detail", DataType::Utf8, true));
-    for c in &RESULTS[..RESULTS.len() - 1] {
-        f.push(Field::new(*c, DataType::Float64, true));
-    }
-    f.push(Field::new("n_vertices", DataType::UInt32, false));
-    f.push(Field::new("solves", DataType::UInt32, false));
-    f.push(Field::new("wrench_vertices", DataType::UInt32, true));
-    f.push(Field::new(
-        "vertices",
-        DataType::List(Arc::new(Field::new(
-            "item",
-            DataType::Struct(vertex_fields()),
+    let trunk: [fn(&R) -> Option<f64>; 6] = [
+        |r| Some(r.trunk[0]),
+        |r| Some(r.trunk[1]),
+        |r| Some(r.trunk[2]),
+        |r| Some(r.trunk[3]),
+        |r| Some(r.trunk[4]),
+        |r| Some(r.trunk[5]),
+    ];
+    for (name, get) in TRUNK_COLUMNS.iter().zip(trunk) {
+        c.push(col(
+            name,
             false,
-        ))),
-        false,
-    ));
-    f.push(Field::new("compute_time_us", DataType::Float64, false));
-    Arc::new(Schema::new(f))
-}
-
-fn f64s(it: impl Iterator<Item = Option<f64>>) -> ArrayRef {
-    Arc::new(
-        it.map(|x| x.filter(|v| v.is_finite()))
-            .collect::<Float64Array>(),
-    )
-}
-
-/// Records → one Arrow batch of `schema` (pure: no files).
-pub fn to_record_batch(
-    schema: &Arc<Schema>,
-    model: &str,
-    extra: &[String],
-    r: &[RegionRecord],
-) -> Result<RecordBatch, arrow_schema::ArrowError> {
-    let mut cols: Vec<ArrayRef> = vec![
-        Arc::new(r.iter().map(|x| x.task_id).collect::<UInt64Array>()),
-        Arc::new(r.iter().map(|x| x.chunk_id).collect::<UInt32Array>()),
-        Arc::new(r.iter().map(|x| Some(x.analysis)).collect::<StringArray>()),
-        Arc::new(r.iter().map(|_| Some(model)).collect::<StringArray>()),
-        Arc::new(
-            r.iter()
-                .map(|x| Some(x.stance_legs.as_str()))
-                .collect::<StringArray>(),
-        ),
-        Arc::new(
-            r.iter()
-                .map(|x| Some(x.friction_model))
-                .collect::<StringArray>(),
-        ),
-    ];
-    let fixed = |x: &RegionRecord, i: usize| match i {
-        0 => x.mu,
-        1 => x.payload_kg,
-        2..=7 => x.trunk[i - 2],
-        _ => x.terrain[i - 8],
-    };
-    for i in 0..fixed_params().count() {
-        cols.push(Arc::new(
-            r.iter().map(|x| fixed(x, i)).collect::<Float64Array>(),
+            "the task's trunk pose (samples included)",
+            Get::F64(get),
         ));
     }
-    cols.push(Arc::new(
-        r.iter().map(|x| x.sample_id).collect::<UInt32Array>(),
-    ));
-    for k in 0..extra.len() {
-        cols.push(f64s(r.iter().map(|x| Some(x.extra[k]))));
-    }
-    cols.push(Arc::new(
-        r.iter()
-            .map(|x| Some(x.status.as_str()))
-            .collect::<StringArray>(),
-    ));
-    cols.push(Arc::new(
-        r.iter()
-            .map(|x| x.detail.as_deref())
-            .collect::<StringArray>(),
-    ));
-    let com = |x: &RegionRecord, i: usize| x.com.map(|c| c[i]);
-    cols.push(f64s(r.iter().map(|x| x.area)));
-    cols.push(f64s(r.iter().map(|x| x.margin)));
-    cols.push(f64s(r.iter().map(|x| x.volume)));
-    cols.push(f64s(r.iter().map(|x| x.feasibility_factor)));
-    cols.push(f64s(r.iter().map(|x| x.cwc_factor)));
-    for i in 0..3 {
-        cols.push(f64s(r.iter().map(|x| com(x, i))));
-    }
-    cols.push(f64s(r.iter().map(|x| x.mass)));
-    for i in 0..2 {
-        cols.push(f64s(r.iter().map(|x| x.centroid.map(|c| c[i]))));
-    }
-    for i in 0..2 {
-        cols.push(f64s(r.iter().map(|x| x.chebyshev.map(|c| c.0[i]))));
-    }
-    cols.push(f64s(r.iter().map(|x| x.chebyshev.map(|c| c.1))));
-    cols.push(Arc::new(
-        r.iter()
-            .map(|x| x.vertices.len() as u32)
-            .collect::<UInt32Array>(),
-    ));
-    cols.push(Arc::new(
-        r.iter().map(|x| x.solves).collect::<UInt32Array>(),
-    ));
-    cols.push(Arc::new(
-        r.iter().map(|x| x.wrench_vertices).collect::<UInt32Array>(),
-    ));
-    let xs: Float64Array = r
-        .iter()
-        .flat_map(|x| x.vertices.iter().map(|v| v[0]))
-        .collect();
-    let ys: Float64Array = r
-        .iter()
-        .flat_map(|x| x.vertices.iter().map(|v| v[1]))
-        .collect();
-    let points = StructArray::try_new(vertex_fields(), vec![Arc::new(xs), Arc::new(ys)], None)?;
-    let offsets = OffsetBuffer::<i32>::from_lengths(r.iter().map(|x| x.vertices.len()));
-    let item = Arc::new(Field::new("item", DataType::Struct(vertex_fields()), false));
-    cols.push(Arc::new(ListArray::try_new(
-        item,
-        offsets,
-        Arc::new(points),
-        None,
-    )?));
-    cols.push(Arc::new(
-        r.iter()
-            .map(|x| x.compute_time_us)
-            .collect::<Float64Array>(),
-    ));
-    RecordBatch::try_new(schema.clone(), cols)
-}
-
-fn eig_fields() -> Fields {
-    Fields::from(vec![
-        Field::new("re", DataType::Float64, false),
-        Field::new("im", DataType::Float64, false),
-    ])
-}
-
-const CYCLE_RESULTS: [&str; 14] = [
-    "theta0_rad",
-    "theta_dot0_radps",
-    "front_x_ns",
-    "front_z_ns",
-    "hind_x_ns",
-    "hind_z_ns",
-    "residual",
-    "cost",
-    "max_abs_eigenvalue",
-    "pitch_determinant",
-    "conservation_vertical_ns",
-    "conservation_vertical_relative",
-    "conservation_horizontal_ns",
-    "compute_time_us",
-];
-
-/// The schema of the `limit_cycles` table.
-pub fn cycles_schema() -> Arc<Schema> {
-    let mut f = vec![
-        Field::new("task_id", DataType::UInt64, false),
-        Field::new("chunk_id", DataType::UInt32, false),
-        Field::new("model", DataType::Utf8, false),
-        Field::new("stance_time_s", DataType::Float64, false),
-    ];
-    for c in CYCLE_COLUMNS {
-        f.push(Field::new(c, DataType::Float64, false));
-    }
-    f.push(Field::new("status", DataType::Utf8, false));
-    for c in &CYCLE_RESULTS[..13] {
-        f.push(Field::new(*c, DataType::Float64, false));
-    }
-    f.push(Field::new(
-        "eigenvalues",
-        DataType::List(Arc::new(Field::new(
-            "item",
-            DataType::Struct(eig_fields()),
+    let terrain: [fn(&R) -> Option<f64>; 2] = [|r| Some(r.terrain[0]), |r| Some(r.terrain[1])];
+    for (name, get) in TERRAIN_COLUMNS.iter().zip(terrain) {
+        c.push(col(
+            name,
             false,
-        ))),
-        false,
+            "terrain tilt of every contact normal",
+            Get::F64(get),
+        ));
+    }
+    c.push(col(
+        "sample_id",
+        true,
+        "the seeded sample, null without `[samples]`",
+        Get::U32(|r: &R| r.sample_id),
     ));
-    f.push(Field::new("stable", DataType::Boolean, false));
-    f.push(Field::new("compute_time_us", DataType::Float64, false));
-    Arc::new(Schema::new(f))
+    for (k, name) in extra.iter().enumerate() {
+        c.push(col(name, true, "a job-specific parameter: one column per override or foot-offset parameter of the job's axes and points, e.g. `torque_scale_kfe`, `foot_lf_dz_m`; null where the task does not set it", Get::Extra(k)));
+    }
+    c.extend([
+        col("status", false, STATUS_DOC, Get::Str(|r: &R| Some(r.status.as_str()))),
+        col("detail", true, "what failed (IK: the limbs and joints); global and volume rows: directions converged or samples feasible, and the singular ratio", Get::Str(|r: &R| r.detail.as_deref())),
+        col("area_m2", true, "region area", Get::F64(|r: &R| r.area)),
+        col("margin_m", true, "signed distance of the whole-body CoM to the region's boundary, positive inside (global rows: of the CoM at the task's trunk pose)", Get::F64(|r: &R| r.margin)),
+        col("volume_m3", true, "volume rows: the volume of the hull of the task's slices (the same on each slice row)", Get::F64(|r: &R| r.volume)),
+        col("feasibility_factor", true, "wrench-polytope rows: `s` of the static gravito-inertial wrench against the FWP (vertex-mean centre)", Get::F64(|r: &R| r.feasibility_factor)),
+        col("cwc_factor", true, "wrench-polytope rows: `s` against the CWC capped like the FWP (vertex-mean centre)", Get::F64(|r: &R| r.cwc_factor)),
+        col("com_x_m", true, "whole-body CoM of the configuration", Get::F64(|r: &R| r.com.map(|c| c[0]))),
+        col("com_y_m", true, "whole-body CoM of the configuration", Get::F64(|r: &R| r.com.map(|c| c[1]))),
+        col("com_z_m", true, "whole-body CoM of the configuration", Get::F64(|r: &R| r.com.map(|c| c[2]))),
+        col("mass_kg", true, "whole-body mass of the configuration (payload included)", Get::F64(|r: &R| r.mass)),
+        col("centroid_x_m", true, "region centroid", Get::F64(|r: &R| r.centroid.map(|c| c[0]))),
+        col("centroid_y_m", true, "region centroid", Get::F64(|r: &R| r.centroid.map(|c| c[1]))),
+        col("chebyshev_x_m", true, "centre of the largest disc inside the region", Get::F64(|r: &R| r.chebyshev.map(|c| c.0[0]))),
+        col("chebyshev_y_m", true, "centre of the largest disc inside the region", Get::F64(|r: &R| r.chebyshev.map(|c| c.0[1]))),
+        col("chebyshev_radius_m", true, "radius of the largest disc inside the region", Get::F64(|r: &R| r.chebyshev.map(|c| c.1))),
+        col("n_vertices", false, "polygon size", Get::U32(|r: &R| Some(r.vertices.len() as u32))),
+        col("solves", false, "LP/SOCP solves", Get::U32(|r: &R| Some(r.solves))),
+        col("wrench_vertices", true, "wrench-polytope rows: the FWP's vertex count", Get::U32(|r: &R| r.wrench_vertices)),
+        col("vertices", false, "the region, counter-clockwise", Get::Pairs(|r: &R| r.vertices.clone(), ["x_m", "y_m"])),
+        col("compute_time_us", false, "computation time of the row (the stance build counts in the task's first row)", Get::F64(|r: &R| Some(r.compute_time_us))),
+    ]);
+    c
 }
 
-/// Limit-cycle records → one Arrow batch (pure: no files).
-pub fn cycles_batch(
-    schema: &Arc<Schema>,
-    r: &[CycleRecord],
-) -> Result<RecordBatch, arrow_schema::ArrowError> {
-    let f64col = |g: &dyn Fn(&CycleRecord) -> f64| -> ArrayRef {
-        Arc::new(r.iter().map(g).collect::<Float64Array>())
-    };
-    let mut cols: Vec<ArrayRef> = vec![
-        Arc::new(r.iter().map(|x| x.task_id).collect::<UInt64Array>()),
-        Arc::new(r.iter().map(|x| x.chunk_id).collect::<UInt32Array>()),
-        Arc::new(
-            r.iter()
-                .map(|_| Some("hyq_bounding"))
-                .collect::<StringArray>(),
+/// The columns of the `limit_cycles` table, in order.
+pub fn cycles_columns() -> Vec<Column<CycleRecord>> {
+    type R = CycleRecord;
+    let mut c = vec![
+        col(
+            "task_id",
+            false,
+            "stable task id (row-major index of points × axes × stance times)",
+            Get::U64(|r: &R| r.task_id),
         ),
-        f64col(&|x| x.solution.stance_time),
+        col(
+            "chunk_id",
+            false,
+            "the chunk (and part file) of the task",
+            Get::U32(|r: &R| Some(r.chunk_id)),
+        ),
+        col("model", false, "`hyq_bounding`", Get::Model),
+        col(
+            "stance_time_s",
+            false,
+            "stance time",
+            Get::F64(|r: &R| Some(r.solution.stance_time)),
+        ),
     ];
-    for i in 0..CYCLE_COLUMNS.len() {
-        cols.push(f64col(&|x| x.params.get(i)));
+    let params: [fn(&R) -> Option<f64>; 8] = [
+        |r| Some(r.params.mass),
+        |r| Some(r.params.gravity),
+        |r| Some(r.params.radius_of_gyration),
+        |r| Some(r.params.hip_spacing),
+        |r| Some(r.params.com_offset),
+        |r| Some(r.params.foot_depth),
+        |r| Some(r.params.apex_height),
+        |r| Some(r.params.dt),
+    ];
+    for (name, get) in CYCLE_COLUMNS.iter().zip(params) {
+        c.push(col(
+            name,
+            false,
+            "the task's bounding-model parameter",
+            Get::F64(get),
+        ));
     }
-    cols.push(Arc::new(
-        r.iter()
-            .map(|x| Some(x.solution.status.name()))
-            .collect::<StringArray>(),
-    ));
-    cols.push(f64col(&|x| x.solution.theta0));
-    cols.push(f64col(&|x| x.solution.theta_dot0));
-    cols.push(f64col(&|x| x.solution.amplitudes.fx));
-    cols.push(f64col(&|x| x.solution.amplitudes.fz));
-    cols.push(f64col(&|x| x.solution.amplitudes.hx));
-    cols.push(f64col(&|x| x.solution.amplitudes.hz));
-    cols.push(f64col(&|x| x.solution.residual));
-    cols.push(f64col(&|x| x.solution.cost));
-    cols.push(f64col(&|x| x.solution.max_abs_eigenvalue));
-    cols.push(f64col(&|x| x.solution.pitch_determinant));
-    cols.push(f64col(&|x| x.solution.conservation_vertical));
-    cols.push(f64col(&|x| x.solution.conservation_vertical_relative));
-    cols.push(f64col(&|x| x.solution.conservation_horizontal));
-    let re: Float64Array = r
-        .iter()
-        .flat_map(|x| x.solution.eigenvalues.iter().map(|e| e.re))
-        .collect();
-    let im: Float64Array = r
-        .iter()
-        .flat_map(|x| x.solution.eigenvalues.iter().map(|e| e.im))
-        .collect();
-    let pairs = StructArray::try_new(eig_fields(), vec![Arc::new(re), Arc::new(im)], None)?;
-    let offsets = OffsetBuffer::<i32>::from_lengths(r.iter().map(|x| x.solution.eigenvalues.len()));
-    let item = Arc::new(Field::new("item", DataType::Struct(eig_fields()), false));
-    cols.push(Arc::new(ListArray::try_new(
-        item,
-        offsets,
-        Arc::new(pairs),
-        None,
-    )?));
-    cols.push(Arc::new(
-        r.iter()
-            .map(|x| Some(x.solution.stable))
-            .collect::<BooleanArray>(),
-    ));
-    cols.push(f64col(&|x| x.compute_time_us));
-    RecordBatch::try_new(schema.clone(), cols)
+    c.extend([
+        col(
+            "status",
+            false,
+            "`converged`, `not_converged`, `diverged`, `too_many_steps`",
+            Get::Str(|r: &R| Some(r.solution.status.name())),
+        ),
+        col(
+            "theta0_rad",
+            false,
+            "pitch of the fixed point at the apex",
+            Get::F64(|r: &R| Some(r.solution.theta0)),
+        ),
+        col(
+            "theta_dot0_radps",
+            false,
+            "pitch rate of the fixed point at the apex",
+            Get::F64(|r: &R| Some(r.solution.theta_dot0)),
+        ),
+        col(
+            "front_x_ns",
+            false,
+            "impulse amplitude (N·s)",
+            Get::F64(|r: &R| Some(r.solution.amplitudes.fx)),
+        ),
+        col(
+            "front_z_ns",
+            false,
+            "impulse amplitude (N·s)",
+            Get::F64(|r: &R| Some(r.solution.amplitudes.fz)),
+        ),
+        col(
+            "hind_x_ns",
+            false,
+            "impulse amplitude (N·s)",
+            Get::F64(|r: &R| Some(r.solution.amplitudes.hx)),
+        ),
+        col(
+            "hind_z_ns",
+            false,
+            "impulse amplitude (N·s)",
+            Get::F64(|r: &R| Some(r.solution.amplitudes.hz)),
+        ),
+        col(
+            "residual",
+            false,
+            "periodicity residual (max abs)",
+            Get::F64(|r: &R| Some(r.solution.residual)),
+        ),
+        col(
+            "cost",
+            false,
+            "cost (Eq. 3-7)",
+            Get::F64(|r: &R| Some(r.solution.cost)),
+        ),
+        col(
+            "max_abs_eigenvalue",
+            false,
+            "largest modulus of the Poincaré map's eigenvalues",
+            Get::F64(|r: &R| Some(r.solution.max_abs_eigenvalue)),
+        ),
+        col(
+            "pitch_determinant",
+            false,
+            "`det Φ_θ`",
+            Get::F64(|r: &R| Some(r.solution.pitch_determinant)),
+        ),
+        col(
+            "conservation_vertical_ns",
+            false,
+            "Eq. 3-8 with `J = a`",
+            Get::F64(|r: &R| Some(r.solution.conservation_vertical)),
+        ),
+        col(
+            "conservation_vertical_relative",
+            false,
+            "Eq. 3-8 relative to `m g T`",
+            Get::F64(|r: &R| Some(r.solution.conservation_vertical_relative)),
+        ),
+        col(
+            "conservation_horizontal_ns",
+            false,
+            "Eq. 3-9",
+            Get::F64(|r: &R| Some(r.solution.conservation_horizontal)),
+        ),
+        col(
+            "eigenvalues",
+            false,
+            "spectrum of the exact Poincaré Jacobian, by decreasing modulus",
+            Get::Pairs(
+                |r: &R| {
+                    r.solution
+                        .eigenvalues
+                        .iter()
+                        .map(|e| [e.re, e.im])
+                        .collect()
+                },
+                ["re", "im"],
+            ),
+        ),
+        col(
+            "stable",
+            false,
+            "no eigenvalue outside the unit circle",
+            Get::Bool(|r: &R| r.solution.stable),
+        ),
+        col(
+            "compute_time_us",
+            false,
+            "computation time of the row",
+            Get::F64(|r: &R| Some(r.compute_time_us)),
+        ),
+    ]);
+    c
+}
+
+/// The Arrow schema of a column table.
+pub fn schema<R>(columns: &[Column<R>]) -> Arc<Schema> {
+    Arc::new(Schema::new(
+        columns.iter().map(Column::field).collect::<Vec<_>>(),
+    ))
+}
+
+/// Records → one Arrow batch of `schema` (built from the same `columns`), `model` the
+/// dataset's model and `extra` each record's job-specific values (pure: no files).
+pub fn batch<R>(
+    schema: &Arc<Schema>,
+    columns: &[Column<R>],
+    model: &str,
+    extra: &dyn Fn(&R, usize) -> f64,
+    records: &[R],
+) -> Result<RecordBatch, ArrowError> {
+    let f64s = |nullable: bool, it: &mut dyn Iterator<Item = Option<f64>>| -> ArrayRef {
+        if nullable {
+            Arc::new(
+                it.map(|x| x.filter(|v| v.is_finite()))
+                    .collect::<Float64Array>(),
+            )
+        } else {
+            Arc::new(it.map(|x| x.unwrap_or(f64::NAN)).collect::<Float64Array>())
+        }
+    };
+    let mut arrays: Vec<ArrayRef> = Vec::with_capacity(columns.len());
+    for c in columns {
+        let a: ArrayRef = match &c.get {
+            Get::U64(g) => Arc::new(records.iter().map(g).collect::<UInt64Array>()),
+            Get::U32(g) => Arc::new(records.iter().map(g).collect::<UInt32Array>()),
+            Get::Str(g) => Arc::new(records.iter().map(g).collect::<StringArray>()),
+            Get::Model => Arc::new(records.iter().map(|_| Some(model)).collect::<StringArray>()),
+            Get::F64(g) => f64s(c.nullable, &mut records.iter().map(g)),
+            Get::Extra(k) => f64s(c.nullable, &mut records.iter().map(|r| Some(extra(r, *k)))),
+            Get::Bool(g) => Arc::new(records.iter().map(|r| Some(g(r))).collect::<BooleanArray>()),
+            Get::Pairs(g, names) => {
+                let lists: Vec<Vec<[f64; 2]>> = records.iter().map(g).collect();
+                let a: Float64Array = lists.iter().flatten().map(|p| p[0]).collect();
+                let b: Float64Array = lists.iter().flatten().map(|p| p[1]).collect();
+                let pairs =
+                    StructArray::try_new(pair_fields(names), vec![Arc::new(a), Arc::new(b)], None)?;
+                let offsets = OffsetBuffer::<i32>::from_lengths(lists.iter().map(Vec::len));
+                let item = Arc::new(Field::new(
+                    "item",
+                    DataType::Struct(pair_fields(names)),
+                    false,
+                ));
+                Arc::new(ListArray::try_new(item, offsets, Arc::new(pairs), None)?)
+            }
+        };
+        arrays.push(a);
+    }
+    RecordBatch::try_new(schema.clone(), arrays)
+}
+
+/// A column table as the README's Markdown table (`| column | type | meaning |`).
+pub fn markdown<R>(columns: &[Column<R>]) -> String {
+    let mut s = String::from("| column | type | meaning |\n|---|---|---|\n");
+    for c in columns {
+        s.push_str(&format!(
+            "| `{}` | {} | {} |\n",
+            c.name,
+            c.type_name(),
+            c.doc
+        ));
+    }
+    s
 }

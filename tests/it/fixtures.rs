@@ -47,7 +47,11 @@ fn outputs() -> BTreeMap<String, String> {
                 .args(["eval", f.to_str().unwrap()])
                 .output()
                 .unwrap();
-            assert!(o.status.success(), "{name}: {}", String::from_utf8_lossy(&o.stderr));
+            assert!(
+                o.status.success(),
+                "{name}: {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
             let mut v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
             without_timing(&mut v);
             hex(serde_json::to_string(&v).unwrap().as_bytes())
@@ -59,7 +63,11 @@ fn outputs() -> BTreeMap<String, String> {
                 .arg(&dir)
                 .output()
                 .unwrap();
-            assert!(o.status.success(), "{name}: {}", String::from_utf8_lossy(&o.stderr));
+            assert!(
+                o.status.success(),
+                "{name}: {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
             let table = if dir.join("limit_cycles").exists() {
                 "limit_cycles"
             } else {

@@ -273,7 +273,12 @@ fn cases() -> Vec<Case> {
         }
         let mut w = v.clone();
         w["colour"] = serde_json::json!(3);
-        out.push(case(&format!("u-{f}"), w.to_string(), "eval {}", &["colour"]));
+        out.push(case(
+            &format!("u-{f}"),
+            w.to_string(),
+            "eval {}",
+            &["colour"],
+        ));
         let mut w = v.clone();
         w["kind"] = serde_json::json!(huge);
         let c = case(&format!("k-{f}"), w.to_string(), "eval {}", &["kind"]);
@@ -289,7 +294,8 @@ fn cases() -> Vec<Case> {
         }
     }
     // Names: 10 MB or unknown model, limb, friction model, solver, method, centre, region.
-    let model: serde_json::Value = serde_json::from_str(&example("hyq_model_feasible.json")).unwrap();
+    let model: serde_json::Value =
+        serde_json::from_str(&example("hyq_model_feasible.json")).unwrap();
     for (path, value, needle) in [
         ("model", huge.as_str(), "model"),
         ("model", "hyqq", "did you mean"),
@@ -310,14 +316,32 @@ fn cases() -> Vec<Case> {
     // Sizes past every bound.
     let mut w = model.clone();
     w["friction"] = serde_json::json!({"model": "pyramid_outer", "edges": 1_000_000_000u64});
-    out.push(case("edges.json", w.to_string(), "eval {}", &["friction.edges"]));
+    out.push(case(
+        "edges.json",
+        w.to_string(),
+        "eval {}",
+        &["friction.edges"],
+    ));
     let mut w = model.clone();
     w["tolerance"] = serde_json::json!({"max_solves": 1_000_000_000_000u64});
-    out.push(case("solves.json", w.to_string(), "eval {}", &["max_solves"]));
+    out.push(case(
+        "solves.json",
+        w.to_string(),
+        "eval {}",
+        &["max_solves"],
+    ));
     let sip: serde_json::Value = serde_json::from_str(&example("hyq_global_sip.json")).unwrap();
     for (k, x, needle) in [
-        ("directions", serde_json::json!(1_000_000_000u64), "directions"),
-        ("max_iterations", serde_json::json!(1_000_000_000u64), "max_iterations"),
+        (
+            "directions",
+            serde_json::json!(1_000_000_000u64),
+            "directions",
+        ),
+        (
+            "max_iterations",
+            serde_json::json!(1_000_000_000u64),
+            "max_iterations",
+        ),
         ("epsilon", serde_json::json!(1e-300), "epsilon"),
         ("alpha", serde_json::json!(0.0), "alpha"),
     ] {
@@ -336,7 +360,10 @@ fn cases() -> Vec<Case> {
     }
     let vol: serde_json::Value = serde_json::from_str(&example("hyq_volume.json")).unwrap();
     for (h, needle) in [
-        (serde_json::json!({"from": 0.0, "to": 100.0, "step": 1e-6}), "heights"),
+        (
+            serde_json::json!({"from": 0.0, "to": 100.0, "step": 1e-6}),
+            "heights",
+        ),
         (serde_json::json!({"from": 0.5, "to": 0.6}), "heights"),
         (serde_json::json!([0.5, "high"]), "heights"),
         (serde_json::json!(vec![0.5; 2000]), "heights"),
@@ -351,7 +378,12 @@ fn cases() -> Vec<Case> {
     w["method"] = serde_json::json!("voronoi");
     w.as_object_mut().unwrap().remove("directions");
     w["samples"] = serde_json::json!(5000);
-    out.push(case("volume-work.json", w.to_string(), "eval {}", &["samples"]));
+    out.push(case(
+        "volume-work.json",
+        w.to_string(),
+        "eval {}",
+        &["samples"],
+    ));
     let cyc = r#"{"kind": "limit_cycle", "stance_times": [0.1], "parameters": {PARAM}}"#;
     for (p, needle) in [
         ("\"dt\": 10.0", "parameters.dt"),
@@ -362,9 +394,17 @@ fn cases() -> Vec<Case> {
         ("\"bezier\": [1e-300, 0, 0, 0, 0]", "parameters.bezier"),
         ("\"bezier\": [1, 1, 1, 1]", "parameters.bezier"),
         ("\"apex_height\": 10, \"dt\": 1e-5", "parameters.dt"),
-        ("\"radius_of_gyration\": -0.4", "parameters.radius_of_gyration"),
+        (
+            "\"radius_of_gyration\": -0.4",
+            "parameters.radius_of_gyration",
+        ),
     ] {
-        out.push(case("cycle.json", cyc.replace("PARAM", p), "eval {}", &[needle]));
+        out.push(case(
+            "cycle.json",
+            cyc.replace("PARAM", p),
+            "eval {}",
+            &[needle],
+        ));
     }
     let many: Vec<f64> = (0..20_000).map(|i| 0.05 + i as f64 * 1e-5).collect();
     out.push(case(
@@ -389,7 +429,12 @@ fn cases() -> Vec<Case> {
     out.push(case("jac.json", w.to_string(), "eval {}", &["jacobian"]));
     let mut w = raw.clone();
     w["contacts"] = serde_json::json!(vec![raw["contacts"][0].clone(); 100]);
-    out.push(case("contacts.json", w.to_string(), "eval {}", &["contacts"]));
+    out.push(case(
+        "contacts.json",
+        w.to_string(),
+        "eval {}",
+        &["contacts"],
+    ));
     for (what, text, needle) in [
         ("array.json", "[1, 2]", "JSON object"),
         ("empty.json", "", "JSON"),
@@ -399,7 +444,12 @@ fn cases() -> Vec<Case> {
     ] {
         out.push(case(what, text, "eval {}", &[needle]));
     }
-    out.push(case("latin1.json", vec![b'{', 0xe9, b'}'], "eval {}", &["UTF-8"]));
+    out.push(case(
+        "latin1.json",
+        vec![b'{', 0xe9, b'}'],
+        "eval {}",
+        &["UTF-8"],
+    ));
     // 2. Job files: every numeric leaf of every example job set to NaN, ±inf, ±1e300, a
     //    string; empty and huge values; truncations; sizes past every bound.
     let mut toml_files: Vec<String> = std::fs::read_dir(repo().join("jobs"))
@@ -436,17 +486,37 @@ fn cases() -> Vec<Case> {
         let text = example(f);
         for cut in [text.len() / 4, text.len() / 2] {
             // A cut inside a table still parses: only require the file to be named.
-            out.push(case(&format!("t{cut}-{f}"), &text.as_bytes()[..cut], "run {} --quiet", &[]));
+            out.push(case(
+                &format!("t{cut}-{f}"),
+                &text.as_bytes()[..cut],
+                "run {} --quiet",
+                &[],
+            ));
         }
         let mut w = t.clone();
         w.insert("colour".into(), toml::Value::Integer(3));
-        out.push(case(&format!("u-{f}"), toml::to_string(&w).unwrap(), "run {} --quiet", &["colour"]));
+        out.push(case(
+            &format!("u-{f}"),
+            toml::to_string(&w).unwrap(),
+            "run {} --quiet",
+            &["colour"],
+        ));
         let mut w = t.clone();
         w.insert("output".into(), toml::Value::String(String::new()));
-        out.push(case(&format!("o-{f}"), toml::to_string(&w).unwrap(), "run {} --quiet", &["output"]));
+        out.push(case(
+            &format!("o-{f}"),
+            toml::to_string(&w).unwrap(),
+            "run {} --quiet",
+            &["output"],
+        ));
         let mut w = t.clone();
         w.insert("name".into(), toml::Value::String(huge.clone()));
-        out.push(case(&format!("n-{f}"), toml::to_string(&w).unwrap(), "run {} --quiet", &["name"]));
+        out.push(case(
+            &format!("n-{f}"),
+            toml::to_string(&w).unwrap(),
+            "run {} --quiet",
+            &["name"],
+        ));
         for (k, x) in [
             ("chunk_size", toml::Value::Integer(1_000_000_000_000)),
             ("chunk_size", toml::Value::Integer(i64::MAX)),
@@ -458,7 +528,12 @@ fn cases() -> Vec<Case> {
             let mut run = toml::Table::new();
             run.insert(k.into(), x);
             w.insert("run".into(), toml::Value::Table(run));
-            out.push(case(&format!("r-{f}"), toml::to_string(&w).unwrap(), "run {} --quiet", &[k]));
+            out.push(case(
+                &format!("r-{f}"),
+                toml::to_string(&w).unwrap(),
+                "run {} --quiet",
+                &[k],
+            ));
         }
     }
     let knee: toml::Table = toml::from_str(&example("hyq_payload_knee.toml")).unwrap();
@@ -475,16 +550,41 @@ fn cases() -> Vec<Case> {
     for (k, v, needle) in [
         ("payload_position", nan3.clone(), "stance.payload_position"),
         ("trunk_rpy", nan3.clone(), "stance.trunk_rpy"),
-        ("terrain_roll", toml::Value::Float(f64::NAN), "stance.terrain_roll"),
-        ("terrain_pitch", toml::Value::Float(f64::INFINITY), "stance.terrain_pitch"),
-        ("terrain_pitch", toml::Value::Float(2.0), "stance.terrain_pitch"),
-        ("friction_edges", toml::Value::Integer(1_000_000_000), "stance.friction_edges"),
-        ("friction", toml::Value::String(huge.clone()), "stance.friction"),
+        (
+            "terrain_roll",
+            toml::Value::Float(f64::NAN),
+            "stance.terrain_roll",
+        ),
+        (
+            "terrain_pitch",
+            toml::Value::Float(f64::INFINITY),
+            "stance.terrain_pitch",
+        ),
+        (
+            "terrain_pitch",
+            toml::Value::Float(2.0),
+            "stance.terrain_pitch",
+        ),
+        (
+            "friction_edges",
+            toml::Value::Integer(1_000_000_000),
+            "stance.friction_edges",
+        ),
+        (
+            "friction",
+            toml::Value::String(huge.clone()),
+            "stance.friction",
+        ),
         ("legs", toml::Value::Array(vec![]), "stance.legs"),
         ("mu", toml::Value::Float(-0.5), "stance.mu"),
         ("payload_kg", toml::Value::Float(1e300), "stance.payload_kg"),
     ] {
-        out.push(case("stance.toml", stance(k, v), "run {} --quiet", &[needle]));
+        out.push(case(
+            "stance.toml",
+            stance(k, v),
+            "run {} --quiet",
+            &[needle],
+        ));
     }
     let samples = |n: i64| {
         format!(
@@ -492,19 +592,39 @@ fn cases() -> Vec<Case> {
             example("hyq_payload_knee.toml")
         )
     };
-    out.push(case("samples.toml", samples(10_000_000_000_000), "run {} --quiet", &["samples.n"]));
-    out.push(case("samples.toml", samples(10_000_000), "run {} --quiet", &["max_tasks"]));
+    out.push(case(
+        "samples.toml",
+        samples(10_000_000_000_000),
+        "run {} --quiet",
+        &["samples.n"],
+    ));
+    out.push(case(
+        "samples.toml",
+        samples(10_000_000),
+        "run {} --quiet",
+        &["max_tasks"],
+    ));
     let axis = |k: &str, v: &str| {
         example("hyq_payload_knee.toml").replacen("[axes]", &format!("[axes]\n{k} = {v}"), 1)
     };
-    let long: Vec<String> = (0..2_000_000).map(|i| format!("{}", i as f64 * 1e-6)).collect();
+    let long: Vec<String> = (0..2_000_000)
+        .map(|i| format!("{}", i as f64 * 1e-6))
+        .collect();
     for (k, v, needle) in [
         ("\"feet.dx\"", format!("[{}]", long.join(", ")), "max_tasks"),
         ("\"trunk.z\"", "[0.5, nan]".to_string(), "trunk.z"),
         ("\"feet.lf.dz\"", "[0.0, 1e300]".to_string(), "feet.lf.dz"),
         ("\"feet.xx.dz\"", "[0.0]".to_string(), "feet.xx.dz"),
-        (&format!("\"{}\"", "y".repeat(1 << 20)), "[1.0]".to_string(), "unknown parameter"),
-        ("\"torque_max.kfe\"", "[1e300]".to_string(), "torque_max.kfe"),
+        (
+            &format!("\"{}\"", "y".repeat(1 << 20)),
+            "[1.0]".to_string(),
+            "unknown parameter",
+        ),
+        (
+            "\"torque_max.kfe\"",
+            "[1e300]".to_string(),
+            "torque_max.kfe",
+        ),
         ("\"torque_min.kfe\"", "[1000.0]".to_string(), "torque_min"),
         ("\"link_scale.kfe\"", "[-1.0]".to_string(), "link_scale.kfe"),
     ] {
@@ -512,14 +632,39 @@ fn cases() -> Vec<Case> {
     }
     let global = example("hyq_global_study.toml");
     for (from, to, needle) in [
-        ("directions = 32\n", "directions = 32\nmax_iterations = 1000000000\n", "max_iterations"),
-        ("heights = { from = 0.45, to = 0.75, step = 0.05 }", "heights = [0.5, nan]", "heights"),
-        ("heights = { from = 0.45, to = 0.75, step = 0.05 }", "heights = \"tall\"", "heights"),
-        ("heights = { from = 0.45, to = 0.75, step = 0.05 }", "heights = { from = 0.45, to = 0.75, step = 0.0 }", "heights.step"),
-        ("heights = { from = 0.45, to = 0.75, step = 0.05 }", "heights = { from = 0.45, to = 0.75, step = 1e-9 }", "heights"),
+        (
+            "directions = 32\n",
+            "directions = 32\nmax_iterations = 1000000000\n",
+            "max_iterations",
+        ),
+        (
+            "heights = { from = 0.45, to = 0.75, step = 0.05 }",
+            "heights = [0.5, nan]",
+            "heights",
+        ),
+        (
+            "heights = { from = 0.45, to = 0.75, step = 0.05 }",
+            "heights = \"tall\"",
+            "heights",
+        ),
+        (
+            "heights = { from = 0.45, to = 0.75, step = 0.05 }",
+            "heights = { from = 0.45, to = 0.75, step = 0.0 }",
+            "heights.step",
+        ),
+        (
+            "heights = { from = 0.45, to = 0.75, step = 0.05 }",
+            "heights = { from = 0.45, to = 0.75, step = 1e-9 }",
+            "heights",
+        ),
     ] {
         assert!(global.contains(from), "{from}");
-        out.push(case("global.toml", global.replacen(from, to, 1), "run {} --quiet", &[needle]));
+        out.push(case(
+            "global.toml",
+            global.replacen(from, to, 1),
+            "run {} --quiet",
+            &[needle],
+        ));
     }
     let cycles = example("bounding_sweep.toml");
     let inline = "parameters = { mass = 80.0 }";
@@ -537,13 +682,21 @@ fn cases() -> Vec<Case> {
     }
     out.push(case(
         "cycles.toml",
-        cycles.replacen("\"cycle.com_offset\" = [0.0, 0.02]", "\"cycle.dt\" = [1e-3, 1e-6]", 1),
+        cycles.replacen(
+            "\"cycle.com_offset\" = [0.0, 0.02]",
+            "\"cycle.dt\" = [1e-3, 1e-6]",
+            1,
+        ),
         "run {} --quiet",
         &["cycle.dt"],
     ));
     out.push(case(
         "cycles.toml",
-        cycles.replacen("[axes]", "[axes]\n\"cycle.apex_height\" = [0.07, 10.0]\n\"cycle.dt\" = [1e-3, 1e-5]", 1),
+        cycles.replacen(
+            "[axes]",
+            "[axes]\n\"cycle.apex_height\" = [0.07, 10.0]\n\"cycle.dt\" = [1e-3, 1e-5]",
+            1,
+        ),
         "run {} --quiet",
         &["most demanding"],
     ));
@@ -585,12 +738,25 @@ fn cases() -> Vec<Case> {
         ("SLURM_ARRAY_TASK_ID", "abc", "SLURM_ARRAY_TASK_ID"),
         ("SLURM_ARRAY_TASK_ID", "-1", "SLURM_ARRAY_TASK_ID"),
         ("SLURM_ARRAY_TASK_ID", "3", "SLURM_ARRAY_TASK_ID 3"),
-        ("SLURM_ARRAY_TASK_ID", "99999999999999999999999", "SLURM_ARRAY_TASK_ID"),
+        (
+            "SLURM_ARRAY_TASK_ID",
+            "99999999999999999999999",
+            "SLURM_ARRAY_TASK_ID",
+        ),
         ("JOB_COMPLETION_INDEX", "x", "JOB_COMPLETION_INDEX"),
-        ("AWS_BATCH_JOB_ARRAY_INDEX", "1.5", "AWS_BATCH_JOB_ARRAY_INDEX"),
+        (
+            "AWS_BATCH_JOB_ARRAY_INDEX",
+            "1.5",
+            "AWS_BATCH_JOB_ARRAY_INDEX",
+        ),
         ("HQ_TASK_ID", "", "HQ_TASK_ID"),
     ] {
-        let mut c = case("job.toml", job.clone(), "run {} --shard-count 3 --quiet", &[needle]);
+        let mut c = case(
+            "job.toml",
+            job.clone(),
+            "run {} --shard-count 3 --quiet",
+            &[needle],
+        );
         c.names_file = false;
         c.env.push((var, value.to_string()));
         out.push(c);
@@ -612,24 +778,69 @@ fn cases() -> Vec<Case> {
             toml::Value::Float(1e300),
             toml::Value::String("7".into()),
         ] {
-            let mut c = case("model.toml", toml_with(&st, path, new), "eval {DIR}/p.json", &[key.as_str()]);
+            let mut c = case(
+                "model.toml",
+                toml_with(&st, path, new),
+                "eval {DIR}/p.json",
+                &[key.as_str()],
+            );
             c.names_file = true;
             out.push(c);
         }
     }
     for (from, to, needle) in [
-        ("default = [-0.2, 0.75, -1.5]", "default = [nan, 0.75, -1.5]", "limb.lf.default[0]"),
-        ("default = [-0.2, 0.75, -1.5]", "default = [-0.2, inf, -1.5]", "limb.lf.default[1]"),
-        ("default = [-0.2, 0.75, -1.5]", "default = [-0.2, 0.75, 1e300]", "limb.lf.default[2]"),
-        ("default = [-0.2, 0.75, -1.5]", "default = [-0.2, 0.75]", "limb.lf.default"),
-        ("default = [-0.2, 0.75, -1.5]", "default = [-0.2, 0.75, -1.5]\nfoot_offset = [0.0, nan, 0.0]", "limb.lf.foot_offset[1]"),
-        ("default = [-0.2, 0.75, -1.5]", "default = \"standing\"", "default"),
-        ("[[limb]]", "[frozen]\nlf_haa_joint = nan\n\n[[limb]]", "frozen.lf_haa_joint"),
-        ("[[limb]]", "[torque_limits.max]\nkfe = 1e300\n\n[[limb]]", "torque_limits.max.kfe"),
-        ("[[limb]]", "[torque_limits.min]\nkfe = -inf\n\n[[limb]]", "torque_limits.min.kfe"),
+        (
+            "default = [-0.2, 0.75, -1.5]",
+            "default = [nan, 0.75, -1.5]",
+            "limb.lf.default[0]",
+        ),
+        (
+            "default = [-0.2, 0.75, -1.5]",
+            "default = [-0.2, inf, -1.5]",
+            "limb.lf.default[1]",
+        ),
+        (
+            "default = [-0.2, 0.75, -1.5]",
+            "default = [-0.2, 0.75, 1e300]",
+            "limb.lf.default[2]",
+        ),
+        (
+            "default = [-0.2, 0.75, -1.5]",
+            "default = [-0.2, 0.75]",
+            "limb.lf.default",
+        ),
+        (
+            "default = [-0.2, 0.75, -1.5]",
+            "default = [-0.2, 0.75, -1.5]\nfoot_offset = [0.0, nan, 0.0]",
+            "limb.lf.foot_offset[1]",
+        ),
+        (
+            "default = [-0.2, 0.75, -1.5]",
+            "default = \"standing\"",
+            "default",
+        ),
+        (
+            "[[limb]]",
+            "[frozen]\nlf_haa_joint = nan\n\n[[limb]]",
+            "frozen.lf_haa_joint",
+        ),
+        (
+            "[[limb]]",
+            "[torque_limits.max]\nkfe = 1e300\n\n[[limb]]",
+            "torque_limits.max.kfe",
+        ),
+        (
+            "[[limb]]",
+            "[torque_limits.min]\nkfe = -inf\n\n[[limb]]",
+            "torque_limits.min.kfe",
+        ),
         ("trunk = \"trunk\"", "trunk = \"trunkk\"", "trunk"),
         ("foot = \"lf_foot\"", "foot = \"lf_fot\"", "lf_fot"),
-        ("urdf = \"hyq_no_sensors.urdf\"", "urdf = \"missing.urdf\"", "missing.urdf"),
+        (
+            "urdf = \"hyq_no_sensors.urdf\"",
+            "urdf = \"missing.urdf\"",
+            "missing.urdf",
+        ),
         ("[joint_classes]", "[joint_classes", "model.toml"),
     ] {
         assert!(side.contains(from), "{from}");
@@ -718,7 +929,9 @@ fn check(i: usize, c: &Case, dir: &Path, dataset: &Path) -> Option<String> {
         Some(format!(
             "case {i} ({} {:?} {:?}): {why}: exit {:?} in {:.1} s: {head}",
             c.file,
-            args.iter().map(|a| a.chars().take(60).collect::<String>()).collect::<Vec<_>>(),
+            args.iter()
+                .map(|a| a.chars().take(60).collect::<String>())
+                .collect::<Vec<_>>(),
             c.env,
             o.code,
             o.elapsed.as_secs_f64()
@@ -762,7 +975,11 @@ fn four_hundred_bad_inputs_exit_2_naming_file_and_key() {
         &dir,
         &[
             "run".into(),
-            repo().join("jobs/hyq_payload_knee.toml").to_str().unwrap().into(),
+            repo()
+                .join("jobs/hyq_payload_knee.toml")
+                .to_str()
+                .unwrap()
+                .into(),
             "--quiet".into(),
             "--output".into(),
             dataset.to_str().unwrap().into(),
@@ -836,7 +1053,8 @@ fn extreme_valid_inputs_finish_with_a_status() {
     let six: Vec<serde_json::Value> = (0..6)
         .map(|i| {
             let mut c = fwp["contacts"][i % n].clone();
-            c["position"][0] = serde_json::json!(c["position"][0].as_f64().unwrap() + 0.01 * i as f64);
+            c["position"][0] =
+                serde_json::json!(c["position"][0].as_f64().unwrap() + 0.01 * i as f64);
             c
         })
         .collect();
@@ -879,7 +1097,11 @@ fn byte_order_marks_are_accepted() {
         let mut answers = Vec::new();
         for bom in [false, true] {
             let p = dir.join(name);
-            let mut bytes = if bom { vec![0xef, 0xbb, 0xbf] } else { Vec::new() };
+            let mut bytes = if bom {
+                vec![0xef, 0xbb, 0xbf]
+            } else {
+                Vec::new()
+            };
             bytes.extend(example(name).into_bytes());
             std::fs::write(&p, bytes).unwrap();
             let mut a: Vec<String> = args.iter().map(|s| s.to_string()).collect();
@@ -908,7 +1130,12 @@ fn zeros_in_every_field_answer_or_refuse() {
                 std::fs::write(&p, json_with(&v, path, raw)).unwrap();
                 let o = legfeas(&dir, &["eval".into(), p.to_str().unwrap().into()], &[]);
                 let what = format!("{f} {path} = {raw}");
-                assert!(matches!(o.code, Some(0) | Some(2)), "{what}: {:?} {}", o.code, o.stderr);
+                assert!(
+                    matches!(o.code, Some(0) | Some(2)),
+                    "{what}: {:?} {}",
+                    o.code,
+                    o.stderr
+                );
                 assert!(!o.stderr.contains("panicked"), "{what}: {}", o.stderr);
                 if o.code == Some(0) {
                     let a: serde_json::Value = serde_json::from_str(&o.stdout).unwrap();
@@ -984,47 +1211,103 @@ fn every_kill_state_is_recovered() {
     };
     type Inject<'a> = Box<dyn Fn(&Path) + 'a>;
     let states: Vec<(&str, Inject)> = vec![
-        ("empty lock", Box::new(|o| std::fs::write(o.join(".lock/shard-0-of-1"), "").unwrap())),
-        ("garbage lock", Box::new(|o| std::fs::write(o.join(".lock/shard-0-of-1"), "hello lock file\n").unwrap())),
-        ("lock of a dead run", Box::new(|o| std::fs::write(o.join(".lock/shard-0-of-1"), format!("{} {host}", dead_pid())).unwrap())),
-        ("torn manifest line", Box::new(|o| {
-            drop_last_line(o);
-            let mut t = std::fs::read(manifest(o)).unwrap();
-            t.extend_from_slice(b"{\"chunk\": 7, \"fingerpr");
-            std::fs::write(manifest(o), t).unwrap();
-        })),
-        ("part not yet in the manifest", Box::new(|o| drop_last_line(o))),
-        ("manifest line without its part", Box::new(|o| std::fs::remove_file(o.join("regions/part-0000003.parquet")).unwrap())),
-        ("stray staging file", Box::new(|o| {
-            drop_last_line(o);
-            std::fs::create_dir_all(o.join(".staging/shard-0-of-1")).unwrap();
-            std::fs::write(o.join(".staging/shard-0-of-1/part-0000007.parquet.tmp"), b"PAR1 half a part").unwrap();
-        })),
-        ("job.json written, job.toml not", Box::new(|o| std::fs::remove_file(o.join("job.toml")).unwrap())),
-        ("temporaries of a dead run", Box::new(|o| {
-            let p = dead_pid();
-            std::fs::write(o.join(format!("job.toml.{p}.tmp")), b"schema_ver").unwrap();
-            std::fs::write(o.join(format!(".lock/.shard-0-of-1.{p}.tmp")), format!("{p} {host}")).unwrap();
-            std::fs::write(o.join(format!(".lock/.shard-0-of-1.stale.{p}")), b"").unwrap();
-        })),
+        (
+            "empty lock",
+            Box::new(|o| std::fs::write(o.join(".lock/shard-0-of-1"), "").unwrap()),
+        ),
+        (
+            "garbage lock",
+            Box::new(|o| {
+                std::fs::write(o.join(".lock/shard-0-of-1"), "hello lock file\n").unwrap()
+            }),
+        ),
+        (
+            "lock of a dead run",
+            Box::new(|o| {
+                std::fs::write(
+                    o.join(".lock/shard-0-of-1"),
+                    format!("{} {host}", dead_pid()),
+                )
+                .unwrap()
+            }),
+        ),
+        (
+            "torn manifest line",
+            Box::new(|o| {
+                drop_last_line(o);
+                let mut t = std::fs::read(manifest(o)).unwrap();
+                t.extend_from_slice(b"{\"chunk\": 7, \"fingerpr");
+                std::fs::write(manifest(o), t).unwrap();
+            }),
+        ),
+        (
+            "part not yet in the manifest",
+            Box::new(|o| drop_last_line(o)),
+        ),
+        (
+            "manifest line without its part",
+            Box::new(|o| std::fs::remove_file(o.join("regions/part-0000003.parquet")).unwrap()),
+        ),
+        (
+            "stray staging file",
+            Box::new(|o| {
+                drop_last_line(o);
+                std::fs::create_dir_all(o.join(".staging/shard-0-of-1")).unwrap();
+                std::fs::write(
+                    o.join(".staging/shard-0-of-1/part-0000007.parquet.tmp"),
+                    b"PAR1 half a part",
+                )
+                .unwrap();
+            }),
+        ),
+        (
+            "job.json written, job.toml not",
+            Box::new(|o| std::fs::remove_file(o.join("job.toml")).unwrap()),
+        ),
+        (
+            "temporaries of a dead run",
+            Box::new(|o| {
+                let p = dead_pid();
+                std::fs::write(o.join(format!("job.toml.{p}.tmp")), b"schema_ver").unwrap();
+                std::fs::write(
+                    o.join(format!(".lock/.shard-0-of-1.{p}.tmp")),
+                    format!("{p} {host}"),
+                )
+                .unwrap();
+                std::fs::write(o.join(format!(".lock/.shard-0-of-1.stale.{p}")), b"").unwrap();
+            }),
+        ),
     ];
     // States of a fresh output: killed while job.json was being written.
     let fresh: Vec<(&str, Inject)> = vec![
-        ("half-written job.json in a fresh output", Box::new(|o| {
-            for d in ["regions", "manifest", ".staging", ".lock"] {
-                std::fs::create_dir_all(o.join(d)).unwrap();
-            }
-            std::fs::write(o.join(format!("job.json.{}.tmp", dead_pid())), b"{\"name\": \"hyq_pay").unwrap();
-        })),
-        ("empty lock in a fresh output", Box::new(|o| {
-            std::fs::create_dir_all(o.join(".lock")).unwrap();
-            std::fs::write(o.join(".lock/shard-0-of-1"), "").unwrap();
-        })),
+        (
+            "half-written job.json in a fresh output",
+            Box::new(|o| {
+                for d in ["regions", "manifest", ".staging", ".lock"] {
+                    std::fs::create_dir_all(o.join(d)).unwrap();
+                }
+                std::fs::write(
+                    o.join(format!("job.json.{}.tmp", dead_pid())),
+                    b"{\"name\": \"hyq_pay",
+                )
+                .unwrap();
+            }),
+        ),
+        (
+            "empty lock in a fresh output",
+            Box::new(|o| {
+                std::fs::create_dir_all(o.join(".lock")).unwrap();
+                std::fs::write(o.join(".lock/shard-0-of-1"), "").unwrap();
+            }),
+        ),
     ];
     let check = |what: &str, out: &Path| {
         let o = run(out);
         assert_eq!(o.code, Some(0), "{what}: {}", o.stderr);
-        assert!(crate::batch::table_rows(out, "regions") == want, "{what}: rows differ");
+        assert!(
+            crate::batch::table_rows(out, "regions") == want,
+            "{what}: rows differ"
+        );
         for p in listing(out) {
             let rel = p.strip_prefix(out).unwrap().to_string_lossy().to_string();
             let ok = rel == "job.json"
@@ -1054,7 +1337,11 @@ fn every_kill_state_is_recovered() {
     // A lock held by a live run is respected.
     let out = dir.join("live");
     copy_dir(&reference, &out);
-    std::fs::write(out.join(".lock/shard-0-of-1"), format!("{} {host}", std::process::id())).unwrap();
+    std::fs::write(
+        out.join(".lock/shard-0-of-1"),
+        format!("{} {host}", std::process::id()),
+    )
+    .unwrap();
     let before = snapshot(&out);
     let o = run(&out);
     assert_eq!(o.code, Some(2), "{}", o.stderr);
@@ -1070,13 +1357,32 @@ fn readme_states_the_bounds_in_force() {
     let section = &readme[readme.find("## Accepted input and its bounds").unwrap()..];
     let section = &section[..section[3..].find("\n## ").unwrap()];
     let mut ranges = vec![
-        POSITION, ANGLE, TILT, MU, MASS, PAYLOAD, GRAVITY, FORCE, FORCE_CAP, TORQUE, JACOBIAN,
-        NORMAL, FACTOR, JOINT_POSITION, WRENCH, STANCE_TIME, FD_EPSILON,
+        POSITION,
+        ANGLE,
+        TILT,
+        MU,
+        MASS,
+        PAYLOAD,
+        GRAVITY,
+        FORCE,
+        FORCE_CAP,
+        TORQUE,
+        JACOBIAN,
+        NORMAL,
+        FACTOR,
+        JOINT_POSITION,
+        WRENCH,
+        STANCE_TIME,
+        FD_EPSILON,
     ];
     ranges.extend(legfeas::cycle::PARAMETER_RANGES);
     ranges.push(legfeas::cycle::BEZIER_RANGE);
     for r in ranges {
-        assert!(section.contains(&r.describe()), "README lacks {}", r.describe());
+        assert!(
+            section.contains(&r.describe()),
+            "README lacks {}",
+            r.describe()
+        );
     }
     for (name, v) in [
         ("MAX_FILE_BYTES", MAX_FILE_BYTES.to_string()),
@@ -1131,7 +1437,9 @@ fn a_changed_job_is_refused_in_a_short_message() {
     let o = legfeas(&dir, &args(&job), &[]);
     assert_eq!(o.code, Some(0), "{}", o.stderr);
     let before = snapshot(&out);
-    let long: Vec<String> = (0..200_000).map(|i| format!("{}", i as f64 * 1e-3)).collect();
+    let long: Vec<String> = (0..200_000)
+        .map(|i| format!("{}", i as f64 * 1e-3))
+        .collect();
     let changed = text.replacen(
         "[axes]",
         &format!("[axes]\n\"feet.dx\" = [{}]", long.join(", ")),
@@ -1140,7 +1448,11 @@ fn a_changed_job_is_refused_in_a_short_message() {
     std::fs::write(&job, changed).unwrap();
     let o = legfeas(&dir, &args(&job), &[]);
     assert_eq!(o.code, Some(2), "{}", &o.stderr[..o.stderr.len().min(500)]);
-    assert!(o.stderr.contains("axes.feet.dx added"), "{}", &o.stderr[..o.stderr.len().min(500)]);
+    assert!(
+        o.stderr.contains("axes.feet.dx added"),
+        "{}",
+        &o.stderr[..o.stderr.len().min(500)]
+    );
     assert!(o.stderr.len() < 1000, "{} bytes", o.stderr.len());
     assert!(snapshot(&out) == before);
 }

@@ -25,4 +25,5 @@ mod lp;
 mod reference;
 mod regions;
 mod robot;
+mod schema;
 mod wrench;
