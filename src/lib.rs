@@ -61,9 +61,9 @@
 //!   JSON result. Reads no files itself: it takes text and a [`eval::ModelSource`].
 //! * [`job`] — job files (TOML): the spec mirror, validation into a [`job::Plan`] (the task
 //!   grid of design axes × stance variations × samples, chunks, shards, fingerprints). Pure.
-//! * [`exec`] — runs a plan: rayon over chunks, one worker (solver workspace, model
-//!   variants) per thread, records pushed into a [`exec::ChunkSink`]; never names Parquet or
-//!   the terminal.
+//! * [`exec`] — runs a plan, scheduling only: rayon over chunks, one worker (solver
+//!   workspace, model variants) per thread, each analysis' rows from `analysis`, records
+//!   pushed into a [`exec::ChunkSink`]; never names Parquet or the terminal.
 //! * [`io`] — the edge that reads files: bounded UTF-8 text (a byte-order mark dropped),
 //!   models given by the path of their sidecar.
 //! * [`store`] — the edge that writes files: the Parquet dataset (one fixed schema,

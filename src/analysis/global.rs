@@ -2,10 +2,13 @@
 //! of, the method and its settings, the heights of a volume, and the bound on the work they
 //! imply; validated once, for `eval` problems and job analyses alike.
 
-use super::{check, InputError};
+use super::{check, InputError, Row};
 use crate::bounds::{self, echo};
-use crate::feasibility::RegionKind;
-use crate::global::{GlobalMethod, SipConfig};
+use crate::feasibility::{RegionConfig, RegionKind, RegionWorkspace};
+use crate::geometry::ConvexPolygon;
+use crate::global::{global_region, volume, GlobalMethod, GlobalRegion, SipConfig, SipStatus};
+use crate::robot::stance::ModelStanceSpec;
+use crate::robot::RobotModel;
 use serde::Deserialize;
 
 /// Trunk heights of a volume: a list, or a range `{from, to, step}` (both ends included).
@@ -329,4 +332,86 @@ pub fn describe_method(m: &GlobalMethod) -> String {
             refine,
         } => format!("voronoi: {samples} samples, seed {seed}, refine {refine}"),
     }
+}
+
+/// What a global region says of itself in the `detail` column.
+fn detail(g: &GlobalRegion) -> String {
+    match g.method {
+        GlobalMethod::Sip(_) => {
+            let ok = g
+                .directions
+                .iter()
+                .filter(|d| d.status == SipStatus::Converged)
+                .count();
+            format!("sip: {ok} of {} directions converged", g.directions.len())
+        }
+        _ => format!(
+            "{}: {} of {} samples feasible",
+            g.method.name(),
+            g.counts.feasible,
+            g.counts.total
+        ),
+    }
+}
+
+/// A row of a region polygon: area, centroid, Chebyshev disc and vertices.
+fn polygon_row(status: &str, detail: String, polygon: ConvexPolygon, solves: usize) -> Row {
+    let mut row = Row {
+        status: status.into(),
+        detail: Some(detail),
+        solves: solves as u32,
+        ..Row::default()
+    };
+    if !polygon.is_empty() {
+        let a = polygon.area();
+        row.area = a.is_finite().then_some(a);
+        row.centroid = polygon.centroid();
+        row.chebyshev = polygon.chebyshev().map(|c| (c.center, c.radius));
+    }
+    row.vertices = polygon.into_vertices();
+    row
+}
+
+/// The row of the global region of `kind` with `spec` as the default configuration; `com`
+/// is that configuration's CoM and mass when it could be built (its margin is reported).
+pub fn region_row(
+    model: &RobotModel,
+    spec: &ModelStanceSpec,
+    (kind, config, method): (RegionKind, &RegionConfig, &GlobalMethod),
+    com: Option<([f64; 3], f64)>,
+    ws: &mut RegionWorkspace,
+) -> Row {
+    let r = global_region(model, spec, kind, config, method, ws);
+    let margin = com.and_then(|(c, _)| r.polygon.signed_distance([c[0], c[1]]));
+    let mut row = polygon_row(r.status.name(), detail(&r), r.polygon, r.solves);
+    if let Some((c, m)) = com {
+        row.com = Some(c);
+        row.mass = Some(m);
+        row.margin = margin;
+    }
+    row
+}
+
+/// The rows of the volume over `heights` (one per height, which replaces the trunk z).
+pub fn volume_rows(
+    model: &RobotModel,
+    spec: &ModelStanceSpec,
+    (kind, config, method): (RegionKind, &RegionConfig, &GlobalMethod),
+    heights: &[f64],
+    ws: &mut RegionWorkspace,
+) -> Vec<Row> {
+    let v = volume(model, spec, kind, config, method, heights, ws);
+    v.slices
+        .into_iter()
+        .map(|s| {
+            let d = match s.singular_ratio {
+                Some(r) => format!("{}; singular_ratio {r:.3e}", detail(&s.region)),
+                None => "the default pose is out of reach at this height".into(),
+            };
+            let mut row = polygon_row(s.status.name(), d, s.region.polygon, s.region.solves);
+            row.height = Some(s.height);
+            row.volume = Some(v.volume);
+            row
+        })
+        .collect()
 }

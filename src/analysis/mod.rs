@@ -11,13 +11,16 @@
 //!   validation.
 //! * the shared settings: [`ToleranceSpec`] → a projection config, the solver name, the
 //!   friction model ([`projection`], [`backend`], [`friction`]);
-//! * [`global`] — global regions and volumes: region, method and its settings, heights, work
-//!   bounds;
-//! * [`wrench`] — the wrench-polytope analysis of a stance;
+//! * [`Analysis::run`] — what an analysis computes on one task's stance: its [`Row`]s (one,
+//!   or one per height of a volume), whatever the stance's outcome (an IK failure is a row
+//!   with its status);
+//! * [`local`] — local regions; [`global`] — global regions and volumes: region, method and
+//!   its settings, heights, work bounds; [`wrench`] — the wrench-polytope analysis;
 //! * [`ModelSource`] — where model names are looked up ([`ShippedModels`]: the compiled-in
 //!   models; `io::FileModels` adds paths).
 
 pub mod global;
+pub mod local;
 pub mod wrench;
 
 pub use global::{
@@ -27,11 +30,14 @@ pub use global::{
 
 use crate::bounds::{self, echo, Range};
 use crate::feasibility::contact::FRICTION_MODELS;
-use crate::feasibility::{Backend, FrictionModel, RegionConfig, RegionKind};
+use crate::feasibility::{Backend, FrictionModel, RegionConfig, RegionKind, RegionWorkspace};
 use crate::geometry::ProjectionConfig;
 use crate::global::GlobalMethod;
 use crate::robot::model::did_you_mean;
-use crate::robot::{shipped, ModelDescription, ModelError, Overrides, RobotModel};
+use crate::robot::stance::{ModelStanceSpec, StanceOutcome};
+use crate::robot::{
+    shipped, IkOutcome, IkStatus, ModelDescription, ModelError, Overrides, RobotModel,
+};
 use serde::Deserialize;
 
 /// Bad input: the key (a path such as `contacts[2].normal` or `tolerance.area`, relative to
@@ -125,6 +131,73 @@ pub fn friction(name: Option<&str>, edges: Option<usize>) -> Result<FrictionMode
     Ok(model)
 }
 
+/// What one analysis says of one task: the results of a row of the `regions` table (the task's
+/// inputs are the engine's to add). `None` and empty where the analysis has no such value.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Row {
+    /// `ok`, `degenerate`, `empty`, `unbounded`, `max_solves`, `solver_error`, the stance
+    /// failures `ik_unreachable`, `ik_joint_limit`, `model_error`, or a global, volume or
+    /// wrench status.
+    pub status: String,
+    /// What failed (IK: `limb: status (joint)`), or what a global region says of itself.
+    pub detail: Option<String>,
+    /// Volume rows: the height that replaces the task's trunk z.
+    pub height: Option<f64>,
+    pub area: Option<f64>,
+    pub margin: Option<f64>,
+    /// Volume rows: the volume of the hull of all the task's slices (m³), on every slice row.
+    pub volume: Option<f64>,
+    /// Wrench-polytope rows: the factors of the static gravito-inertial wrench and the FWP's
+    /// vertex count.
+    pub feasibility_factor: Option<f64>,
+    pub cwc_factor: Option<f64>,
+    pub wrench_vertices: Option<u32>,
+    pub com: Option<[f64; 3]>,
+    pub mass: Option<f64>,
+    pub centroid: Option<[f64; 2]>,
+    pub chebyshev: Option<([f64; 2], f64)>,
+    pub vertices: Vec<[f64; 2]>,
+    pub solves: u32,
+}
+
+impl Row {
+    /// A row that only says why there is no result.
+    pub fn failed(status: &str, detail: String) -> Row {
+        Row {
+            status: status.into(),
+            detail: Some(detail),
+            ..Row::default()
+        }
+    }
+}
+
+/// The row of a stance whose IK failed: `ik_unreachable` when a foothold is out of reach,
+/// else `ik_joint_limit`, with the failing limbs (and joints) in the detail.
+fn ik_failure(model: &RobotModel, spec: &ModelStanceSpec, ik: &[IkOutcome]) -> Row {
+    let unreachable = ik
+        .iter()
+        .any(|k| matches!(k.status, IkStatus::Unreachable { .. }));
+    let detail = spec
+        .contacts
+        .iter()
+        .zip(ik)
+        .filter(|(_, k)| k.status != IkStatus::Converged)
+        .map(|(c, k)| match &k.status {
+            IkStatus::JointLimit { joint, .. } => {
+                format!("{}: joint_limit ({joint})", model.limbs[c.limb].name)
+            }
+            s => format!("{}: {}", model.limbs[c.limb].name, s.name()),
+        })
+        .collect::<Vec<_>>()
+        .join("; ");
+    let status = if unreachable {
+        "ik_unreachable"
+    } else {
+        "ik_joint_limit"
+    };
+    Row::failed(status, detail)
+}
+
 /// One analysis of a job, with exactly its settings.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Analysis {
@@ -171,6 +244,55 @@ impl Analysis {
         match self {
             Analysis::Volume { heights, .. } => heights.len(),
             _ => 1,
+        }
+    }
+
+    /// The rows of this analysis for one task: `spec` is the task's stance and `built` its
+    /// outcome (built once per task, shared by the task's analyses). Global analyses move
+    /// the trunk, so the task's own pose failing is one outcome among others for them.
+    pub fn run(
+        &self,
+        model: &RobotModel,
+        spec: &ModelStanceSpec,
+        built: &StanceOutcome,
+        ws: &mut RegionWorkspace,
+    ) -> Vec<Row> {
+        let ready = match built {
+            StanceOutcome::Ready(ms) => Some(ms),
+            StanceOutcome::IkFailed { .. } => None,
+        };
+        match (self, built) {
+            (
+                Analysis::Global {
+                    kind,
+                    config,
+                    method,
+                },
+                _,
+            ) => {
+                let com = ready.map(|ms| (ms.com, ms.stance.mass));
+                vec![global::region_row(
+                    model,
+                    spec,
+                    (*kind, config, method),
+                    com,
+                    ws,
+                )]
+            }
+            (
+                Analysis::Volume {
+                    kind,
+                    config,
+                    method,
+                    heights,
+                },
+                _,
+            ) => global::volume_rows(model, spec, (*kind, config, method), heights, ws),
+            (_, StanceOutcome::IkFailed { ik, .. }) => vec![ik_failure(model, spec, ik)],
+            (Analysis::Local { kind, config }, StanceOutcome::Ready(ms)) => {
+                vec![local::row(ms, *kind, config, ws)]
+            }
+            (Analysis::WrenchPolytope, StanceOutcome::Ready(ms)) => vec![wrench::row(ms)],
         }
     }
 

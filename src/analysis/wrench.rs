@@ -44,3 +44,17 @@ pub fn static_factor(stance: &Stance, com: Vec3) -> StaticFactor {
     }
     out
 }
+
+/// The row of the wrench-polytope analysis of the stance `ms`.
+pub fn row(ms: &crate::robot::stance::ModelStance) -> super::Row {
+    let f = static_factor(&ms.stance, ms.com);
+    super::Row {
+        status: f.status.name().into(),
+        com: Some(ms.com),
+        mass: Some(ms.stance.mass),
+        wrench_vertices: f.vertices.map(|n| n as u32),
+        feasibility_factor: f.factor,
+        cwc_factor: f.cwc_factor,
+        ..super::Row::default()
+    }
+}
