@@ -23,8 +23,8 @@ use nalgebra::Rotation3;
 
 /// Version of the output schema (columns, types, units). 2: the global, volume and
 /// wrench-polytope analyses with the `volume_m3`, `feasibility_factor`, `cwc_factor` and
-/// `wrench_vertices` columns.
-pub const OUTPUT_SCHEMA_VERSION: u32 = 2;
+/// `wrench_vertices` columns. 3: the job-wide `[model] overrides` are columns too.
+pub const OUTPUT_SCHEMA_VERSION: u32 = 3;
 /// Default upper bound on the number of tasks of a job (a grid larger than this is almost
 /// certainly a mistake).
 pub const DEFAULT_MAX_TASKS: u64 = 100_000_000;
@@ -481,6 +481,33 @@ fn value_of(
     }
 }
 
+/// The overrides of a set as parameters, in a fixed order (table, then name).
+fn override_params(o: &Overrides) -> Vec<Param> {
+    let tables = [
+        (OverrideKind::TorqueScale, &o.torque_scale),
+        (OverrideKind::TorqueMax, &o.torque_max),
+        (OverrideKind::TorqueMin, &o.torque_min),
+        (OverrideKind::LinkScale, &o.link_scale),
+        (OverrideKind::MassScale, &o.mass_scale),
+    ];
+    tables
+        .into_iter()
+        .flat_map(|(k, t)| t.keys().map(move |n| Param::Override(k, n.clone())))
+        .collect()
+}
+
+/// The value of one override in a set, if it is set.
+fn override_value(o: &Overrides, k: OverrideKind, name: &str) -> Option<f64> {
+    let t = match k {
+        OverrideKind::TorqueScale => &o.torque_scale,
+        OverrideKind::TorqueMax => &o.torque_max,
+        OverrideKind::TorqueMin => &o.torque_min,
+        OverrideKind::LinkScale => &o.link_scale,
+        OverrideKind::MassScale => &o.mass_scale,
+    };
+    t.get(name).copied()
+}
+
 fn set_override(o: &mut Overrides, k: OverrideKind, name: &str, x: f64) {
     let t = match k {
         OverrideKind::TorqueScale => &mut o.torque_scale,
@@ -732,6 +759,13 @@ pub fn resolve(
     for p in points.iter().flatten() {
         if is_extra(&p.0) && !extra_params.contains(&p.0) {
             extra_params.push(p.0.clone());
+        }
+    }
+    // The job-wide overrides shaped every row too: each is a column (the axes' or points'
+    // value where they set the same parameter).
+    for k in override_params(&base_overrides) {
+        if !extra_params.contains(&k) {
+            extra_params.push(k);
         }
     }
     let check_override = |key: &str, p: &Param, v: &Value| -> Result<(), JobError> {
@@ -1259,7 +1293,15 @@ impl Plan {
             extra: Vec::new(),
             sample_id: None,
         };
-        let mut extra = vec![f64::NAN; self.extra_params.len()];
+        let mut extra: Vec<f64> = self
+            .extra_params
+            .iter()
+            .map(|p| match p {
+                Param::Override(k, n) => override_value(&r.base_overrides, *k, n),
+                _ => None,
+            })
+            .map(|v| v.unwrap_or(f64::NAN))
+            .collect();
         let sets = self.points[p_idx].iter().cloned().chain(
             self.axes
                 .iter()

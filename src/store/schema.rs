@@ -142,7 +142,7 @@ pub fn regions_columns(extra: &[String]) -> Vec<Column<RegionRecord>> {
         Get::U32(|r: &R| r.sample_id),
     ));
     for (k, name) in extra.iter().enumerate() {
-        c.push(col(name, true, "a job-specific parameter: one column per override or foot-offset parameter of the job's axes and points, e.g. `torque_scale_kfe`, `foot_lf_dz_m`; null where the task does not set it", Get::Extra(k)));
+        c.push(col(name, true, "a job-specific parameter: one column per design override (of `[model] overrides`, the axes or the points) and per foot-offset parameter of the axes and points, e.g. `torque_scale_kfe`, `foot_lf_dz_m`; null where the task does not set it", Get::Extra(k)));
     }
     c.extend([
         col("status", false, STATUS_DOC, Get::Str(|r: &R| Some(r.row.status.as_str()))),

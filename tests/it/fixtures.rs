@@ -29,6 +29,27 @@ fn without_timing(v: &mut serde_json::Value) {
     }
 }
 
+/// Columns added to an example's dataset since its fixture was recorded (the fixture holds
+/// the rows without them): schema 3 made the job-wide `[model] overrides` columns.
+const ADDED: &[(&str, &[&str])] = &[
+    ("hyq_fwp_study.toml", &["torque_scale_hfe"]),
+    ("hyq_global_study.toml", &["torque_scale_hfe"]),
+    ("hyq_payload_knee.toml", &["torque_scale_hfe"]),
+    ("hyq_steps.toml", &["torque_scale_hfe", "torque_scale_kfe"]),
+];
+
+/// The rows of a dataset without the cells of `skip` columns.
+fn rows_without(rows: Vec<String>, skip: &[&str]) -> Vec<String> {
+    rows.into_iter()
+        .map(|r| {
+            r.split(' ')
+                .filter(|c| !skip.iter().any(|s| c.starts_with(&format!("{s}="))))
+                .collect::<Vec<_>>()
+                .join(" ")
+        })
+        .collect()
+}
+
 fn outputs() -> BTreeMap<String, String> {
     let mut files: Vec<_> = std::fs::read_dir(repo().join("jobs"))
         .unwrap()
@@ -73,7 +94,20 @@ fn outputs() -> BTreeMap<String, String> {
             } else {
                 "regions"
             };
-            hex(table_rows(&dir, table).join("\n").as_bytes())
+            let skip = ADDED
+                .iter()
+                .find(|(f, _)| *f == name)
+                .map_or(&[][..], |(_, c)| *c);
+            let rows = table_rows(&dir, table);
+            if name == "hyq_steps.toml" {
+                // The added columns hold the job-wide override values on every row.
+                let (hfe, kfe) = (0.6f64.to_bits(), 0.5f64.to_bits());
+                assert!(rows
+                    .iter()
+                    .all(|r| r.contains(&format!("torque_scale_hfe={hfe:x}"))
+                        && r.contains(&format!("torque_scale_kfe={kfe:x}"))));
+            }
+            hex(rows_without(rows, skip).join("\n").as_bytes())
         };
         out.insert(name, digest);
     }
