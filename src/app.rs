@@ -143,7 +143,6 @@ pub mod figures {
         Array, Float64Array, ListArray, RecordBatch, StringArray, StructArray, UInt32Array,
         UInt64Array,
     };
-    use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
     use std::path::Path;
 
     use super::{read_problem, Error};
@@ -299,31 +298,9 @@ pub mod figures {
         }
     }
 
-    /// Every record batch of a dataset's `regions` table, part by part.
+    /// Every record batch of a dataset's `regions` table, part by part (read by the store).
     fn batches(dataset: &Path) -> Result<Vec<RecordBatch>, Error> {
-        let dir = dataset.join("regions");
-        let mut parts: Vec<_> = std::fs::read_dir(&dir)
-            .map_err(|e| {
-                fig(format!(
-                    "{}: not a legfeas dataset ({e})",
-                    dataset.display()
-                ))
-            })?
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.extension().is_some_and(|x| x == "parquet"))
-            .collect();
-        parts.sort();
-        let mut out = Vec::new();
-        for p in parts {
-            let f = std::fs::File::open(&p).map_err(|e| fig(format!("{}: {e}", p.display())))?;
-            let reader = ParquetRecordBatchReaderBuilder::try_new(f)
-                .and_then(|b| b.build())
-                .map_err(|e| fig(format!("{}: {e}", p.display())))?;
-            for batch in reader {
-                out.push(batch.map_err(|e| fig(format!("{}: {e}", p.display())))?);
-            }
-        }
-        Ok(out)
+        Ok(crate::store::read_table(dataset, "regions")?)
     }
 
     fn col<'a>(b: &'a RecordBatch, name: &str) -> Result<Col<'a>, Error> {

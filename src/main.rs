@@ -412,6 +412,13 @@ fn main() -> ExitCode {
     }
 }
 
+/// The plan's notes (not errors: e.g. a former analysis name), on stderr.
+fn notes(plan: &legfeas::job::Plan) {
+    for n in &plan.notes {
+        eprintln!("legfeas: note: {n}");
+    }
+}
+
 /// Runs one command; every error comes back here, to be printed the one way.
 fn command(cmd: Command) -> Result<ExitCode, Error> {
     match cmd {
@@ -434,7 +441,11 @@ fn command(cmd: Command) -> Result<ExitCode, Error> {
             let path = bench(filter.as_deref(), quick, json)?;
             println!("\nwrote {}", path.display());
         }
-        Command::Plan { job } => print!("{}", plan_job(&job)?.describe()),
+        Command::Plan { job } => {
+            let plan = plan_job(&job)?;
+            notes(&plan);
+            print!("{}", plan.describe());
+        }
         Command::Run {
             job,
             threads,
@@ -453,6 +464,9 @@ fn command(cmd: Command) -> Result<ExitCode, Error> {
             };
             // The job is parsed once: the plan gives the shard's task count and runs.
             let plan = plan_job(&job)?;
+            if !quiet {
+                notes(&plan);
+            }
             let r = plan.shard_chunks(shard.index, shard.count);
             let total = (r.end * plan.chunk_size as u64).min(plan.n_tasks)
                 - (r.start * plan.chunk_size as u64).min(plan.n_tasks);

@@ -198,6 +198,18 @@ fn ik_failure(model: &RobotModel, spec: &ModelStanceSpec, ik: &[IkOutcome]) -> R
     Row::failed(status, detail)
 }
 
+/// The canonical name of an analysis kind, and a note when `kind` is a former or alias name
+/// (accepted, the note names the canonical one). One name per kind in problems and jobs.
+pub fn canonical_kind(kind: &str) -> (&str, Option<String>) {
+    match kind {
+        "fwp" => (
+            "wrench_polytope",
+            Some("kind \"fwp\" is the former name of \"wrench_polytope\"; write kind = \"wrench_polytope\"".into()),
+        ),
+        k => (k, None),
+    }
+}
+
 /// One analysis of a job, with exactly its settings.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Analysis {
@@ -389,7 +401,7 @@ impl AnalysisSpec {
                 config: self.config()?,
             })
         };
-        match self.kind.as_str() {
+        match canonical_kind(&self.kind).0 {
             "friction" => local(RegionKind::Friction),
             "actuation" => local(RegionKind::Actuation),
             "feasible" => local(RegionKind::Feasible),

@@ -56,6 +56,8 @@ pub struct FwpProblem {
     pub with_vertices: bool,
     /// Also compute and report the face forms (FWP and CWC, by double description).
     pub with_face_form: bool,
+    /// Said in the result when the problem used a former kind name (`"fwp"`).
+    pub note: Option<String>,
 }
 
 /// A global region or a volume (SPEC §4.6): the model-based problem whose trunk pose is the
@@ -487,7 +489,7 @@ pub fn to_json(solution: &Solution) -> Value {
             face_forms,
         } => {
             let mut v = json!({
-                "kind": "fwp",
+                "kind": "wrench_polytope",
                 "status": fwp.status.name(),
                 "n_vertices": fwp.vertices.len(),
                 "cwc_n_vertices": cwc.vertices.len(),
@@ -503,6 +505,9 @@ pub fn to_json(solution: &Solution) -> Value {
             });
             if problem.with_vertices {
                 v["vertices"] = json!(fwp.vertices);
+            }
+            if let Some(n) = &problem.note {
+                v["note"] = json!(n);
             }
             if problem.with_face_form {
                 let ff = |h: &Option<FaceForm>| {

@@ -336,7 +336,7 @@ fn resolve_limit_cycle(s: LimitCycleSpec) -> Result<LimitCycleProblem, InputErro
 }
 
 const KINDS: &str =
-    "\"friction\", \"actuation\", \"feasible\", \"kinematics\", \"limit_cycle\", \"global_region\", \"volume\" or \"fwp\"";
+    "\"friction\", \"actuation\", \"feasible\", \"kinematics\", \"limit_cycle\", \"global_region\", \"volume\" or \"wrench_polytope\"";
 
 /// JSON has no NaN or infinity, but Python's `json.dump` writes them as bare `NaN`,
 /// `Infinity` and `-Infinity`. Those tokens (outside strings) are turned into the strings
@@ -443,7 +443,8 @@ pub fn parse_with(text: &str, models: &dyn ModelSource) -> Result<Problem, Input
         }
     };
     let has_model = obj.contains_key("model");
-    let region_kind = match kind.as_str() {
+    let (kind, note) = crate::analysis::canonical_kind(&kind);
+    let region_kind = match kind {
         "friction" => RegionKind::Friction,
         "actuation" => RegionKind::Actuation,
         "feasible" => RegionKind::Feasible,
@@ -453,7 +454,9 @@ pub fn parse_with(text: &str, models: &dyn ModelSource) -> Result<Problem, Input
             return resolve_global(typed(value)?, false, models).map(Problem::GlobalRegion)
         }
         "volume" => return resolve_global(typed(value)?, true, models).map(Problem::Volume),
-        "fwp" => return resolve_fwp(typed(value)?).map(Problem::Fwp),
+        "wrench_polytope" => {
+            return resolve_fwp(typed(value)?).map(|p| Problem::Fwp(FwpProblem { note, ..p }))
+        }
         other => {
             return Err(InputError::new(
                 "kind",
@@ -801,6 +804,7 @@ fn resolve_fwp(s: FwpSpec) -> Result<FwpProblem, InputError> {
         centre,
         with_vertices: s.with_vertices.unwrap_or(false),
         with_face_form: s.with_face_form.unwrap_or(false),
+        note: None,
     })
 }
 

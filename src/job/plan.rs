@@ -134,6 +134,9 @@ pub struct Plan {
     pub extra_columns: Vec<String>,
     /// The parameters behind [`Plan::extra_columns`], in the same order.
     pub extra_params: Vec<Param>,
+    /// What the user should know but that is not an error (a former analysis name), with
+    /// the file and the key.
+    pub notes: Vec<String>,
 }
 
 /// What the tasks compute.
@@ -826,7 +829,7 @@ pub fn resolve(
         base,
         analyses,
     });
-    finish(
+    let mut plan = finish(
         text,
         file,
         name,
@@ -839,7 +842,18 @@ pub fn resolve(
         work,
         extra_columns,
         extra_params,
-    )
+    )?;
+    plan.notes = spec
+        .analyses
+        .iter()
+        .enumerate()
+        .filter_map(|(i, a)| {
+            crate::analysis::canonical_kind(&a.kind)
+                .1
+                .map(|n| format!("{file}: analysis[{i}].kind: {n}"))
+        })
+        .collect();
+    Ok(plan)
 }
 
 /// The model name and hash of a work.
@@ -984,6 +998,7 @@ fn finish(
         max_failed_fraction,
         extra_columns,
         extra_params,
+        notes: Vec::new(),
     })
 }
 

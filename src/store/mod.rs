@@ -125,6 +125,30 @@ pub fn finished_chunks(root: &Path) -> BTreeMap<u64, String> {
     done
 }
 
+/// Every record batch of a dataset's `table`, part by part in chunk order (the parts a
+/// reader sees: staging files are not among them).
+pub fn read_table(root: &Path, table: &str) -> Result<Vec<arrow_array::RecordBatch>, StoreError> {
+    use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+    let dir = root.join(table);
+    let mut parts: Vec<PathBuf> = fs::read_dir(&dir)
+        .map_err(|e| serr(root, format!("not a legfeas dataset (no {table}/: {e})")))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "parquet"))
+        .collect();
+    parts.sort();
+    let mut out = Vec::new();
+    for p in parts {
+        let f = File::open(&p).map_err(|e| serr(&p, e.to_string()))?;
+        let reader = ParquetRecordBatchReaderBuilder::try_new(f)
+            .and_then(|b| b.build())
+            .map_err(|e| serr(&p, e.to_string()))?;
+        for batch in reader {
+            out.push(batch.map_err(|e| serr(&p, e.to_string()))?);
+        }
+    }
+    Ok(out)
+}
+
 pub fn part_path(root: &Path, table: &str, chunk: u64) -> PathBuf {
     root.join(table).join(format!("part-{chunk:07}.parquet"))
 }

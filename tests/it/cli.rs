@@ -584,3 +584,47 @@ fn plot_figures() {
     assert_eq!(code, 2);
     assert!(err.contains("no column \"payload\""), "{err}");
 }
+
+/// One name per analysis kind: the former `"fwp"` is read in problems and jobs alike, with a
+/// note naming `"wrench_polytope"`, and answers exactly as the canonical name.
+#[test]
+fn former_analysis_names_are_read_with_a_note() {
+    let dir = std::env::temp_dir().join(format!("legfeas-alias-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(repo().join("jobs/hyq_fwp.json")).unwrap();
+    assert!(text.contains("\"kind\": \"wrench_polytope\""));
+    let old = dir.join("old.json");
+    std::fs::write(
+        &old,
+        text.replace("\"kind\": \"wrench_polytope\"", "\"kind\": \"fwp\""),
+    )
+    .unwrap();
+    let (c1, a, _) = run(&["eval", "jobs/hyq_fwp.json"]);
+    let (c2, b, _) = run(&["eval", old.to_str().unwrap()]);
+    assert_eq!((c1, c2), (0, 0));
+    let mut a: serde_json::Value = serde_json::from_str(&a).unwrap();
+    let mut b: serde_json::Value = serde_json::from_str(&b).unwrap();
+    assert_eq!(a["kind"], "wrench_polytope");
+    assert!(b["note"].as_str().unwrap().contains("\"wrench_polytope\""));
+    a.as_object_mut().unwrap().remove("timing");
+    b.as_object_mut().unwrap().remove("note");
+    assert_eq!(a, b);
+    let job = std::fs::read_to_string(repo().join("jobs/hyq_fwp_study.toml")).unwrap();
+    assert!(job.contains("kind = \"wrench_polytope\""));
+    let j = dir.join("study.toml");
+    std::fs::write(
+        &j,
+        job.replace("kind = \"wrench_polytope\"", "kind = \"fwp\""),
+    )
+    .unwrap();
+    let (code, out, err) = run(&["plan", j.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        err.contains("note:")
+            && err.contains("analysis[0].kind")
+            && err.contains("\"wrench_polytope\""),
+        "{err}"
+    );
+    assert!(out.contains("analysis   wrench_polytope"), "{out}");
+}
