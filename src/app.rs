@@ -152,24 +152,33 @@ pub mod figures {
     }
 
     /// The friction, actuation and feasible regions of a region problem (raw or on a model)
-    /// overlaid, with the global feasible region by SIP (32 directions) for a model problem,
+    /// overlaid, with the reachable region (32 rays) and the global feasible region by SIP
+    /// (32 directions) for a model problem,
     /// the projected feet, the CoM and its margin in the feasible region.
     pub fn regions(path: &Path) -> Result<RegionFigure, Error> {
         let problem = read_problem(path)?;
         let mut ws = RegionWorkspace::new();
-        let (stance, config, com, title, global) = match &problem {
-            Problem::Region(p) => (p.stance.clone(), p.config, p.com, "regions".to_string(), None),
+        let (stance, config, com, title, global, reach) = match &problem {
+            Problem::Region(p) => (p.stance.clone(), p.config, p.com, "regions".to_string(), None, None),
             Problem::ModelRegion(p) => {
                 let built = crate::robot::stance::build_stance(&p.model, &p.spec);
                 let crate::robot::stance::StanceOutcome::Ready(ms) = built else {
                     return Err(fig(format!("{}: a foothold is out of reach (IK): nothing to draw", path.display())));
                 };
                 let g = sip(&p.model, &p.spec, RegionKind::Feasible, &p.config, &SipConfig::default(), &mut ws);
-                (ms.stance, p.config, Some([ms.com[0], ms.com[1]]), format!("{} regions", p.model.name), Some(g))
+                let r = crate::analysis::reachable::reachable_region(&p.model, &p.spec, &Default::default());
+                (ms.stance, p.config, Some([ms.com[0], ms.com[1]]), format!("{} regions", p.model.name), Some(g), Some(r))
             }
             _ => return Err(fig(format!("{}: `plot regions` takes a friction, actuation or feasible problem (SPEC §4.1, §4.2)", path.display()))),
         };
         let mut layers = Vec::new();
+        // The reachable region (kinematics only) is the widest: drawn at the back.
+        if let Some(r) = reach {
+            layers.push(RegionLayer {
+                label: format!("reachable ({:.3} m², {})", r.polygon.area(), r.status),
+                polygon: r.polygon.vertices().to_vec(),
+            });
+        }
         let mut margin = None;
         for kind in [
             RegionKind::Friction,

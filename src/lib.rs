@@ -54,8 +54,10 @@
 //! * [`analysis`] — one home per analysis: the settings of each kind (the same keys in a
 //!   problem and a job), validated once into one resolved type ([`analysis::Analysis`], an
 //!   enum whose variants carry exactly their settings), the shared settings parsers
-//!   (tolerance, solver, friction model, global method, heights, work bounds), the
-//!   wrench-polytope analysis of a stance, and where model names are looked up.
+//!   (tolerance, solver, friction model, global method, heights, work bounds), what each
+//!   analysis computes on a task's stance (its rows: local regions, global regions and
+//!   volumes, the wrench polytope, the reachable region), and where model names are looked
+//!   up.
 //! * [`eval`] — the `legfeas eval` contract of SPEC §4: the JSON problem (unknown keys
 //!   rejected, bad input named by field), its validation into a resolved problem, and the
 //!   JSON result. Reads no files itself: it takes text and a [`eval::ModelSource`].

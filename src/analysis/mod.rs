@@ -16,11 +16,13 @@
 //!   with its status);
 //! * [`local`] — local regions; [`global`] — global regions and volumes: region, method and
 //!   its settings, heights, work bounds; [`wrench`] — the wrench-polytope analysis;
+//!   [`reachable`] — the reachable region (kinematics only);
 //! * [`ModelSource`] — where model names are looked up ([`ShippedModels`]: the compiled-in
 //!   models; `io::FileModels` adds paths).
 
 pub mod global;
 pub mod local;
+pub mod reachable;
 pub mod wrench;
 
 pub use global::{
@@ -235,6 +237,9 @@ pub enum Analysis {
     /// The FWP of the task's stance and the feasibility factor of its static
     /// gravito-inertial wrench ([`wrench`]).
     WrenchPolytope,
+    /// The reachable region with the task's stance as the default configuration
+    /// ([`reachable`]): one row.
+    Reachable(reachable::ReachSettings),
 }
 
 impl Analysis {
@@ -248,6 +253,7 @@ impl Analysis {
             Analysis::Volume { kind, .. } if *kind == RegionKind::Actuation => "volume_actuation",
             Analysis::Volume { .. } => "volume_feasible",
             Analysis::WrenchPolytope => "wrench_polytope",
+            Analysis::Reachable(_) => "reachable_region",
         }
     }
 
@@ -300,6 +306,10 @@ impl Analysis {
                 },
                 _,
             ) => global::volume_rows(model, spec, (*kind, config, method), heights, ws),
+            (Analysis::Reachable(s), _) => {
+                let com = ready.map(|ms| (ms.com, ms.stance.mass));
+                vec![reachable::row(model, spec, s, com)]
+            }
             (_, StanceOutcome::IkFailed { ik, .. }) => vec![ik_failure(model, spec, ik)],
             (Analysis::Local { kind, config }, StanceOutcome::Ready(ms)) => {
                 vec![local::row(ms, *kind, config, ws)]
@@ -345,6 +355,7 @@ impl Analysis {
             Analysis::WrenchPolytope => {
                 "FWP vertices; factor of the static wrench about the vertex mean".into()
             }
+            Analysis::Reachable(s) => s.describe(),
         }
     }
 }
@@ -445,8 +456,31 @@ impl AnalysisSpec {
                     }
                 }
             }
+            "reachable_region" => {
+                let given = [
+                    ("region", self.region.is_some()),
+                    ("method", self.method.is_some()),
+                    ("alpha", self.alpha.is_some()),
+                    ("resolution", self.resolution.is_some()),
+                    ("samples", self.samples.is_some()),
+                    ("seed", self.seed.is_some()),
+                    ("refine", self.refine.is_some()),
+                    ("heights", self.heights.is_some()),
+                    ("tolerance", self.tolerance.is_some()),
+                    ("solver", self.solver.is_some()),
+                ];
+                if let Some((k, _)) = given.iter().find(|(_, g)| *g) {
+                    return Err(reachable::refuse(k));
+                }
+                reachable::ReachSettings::resolve(
+                    self.directions,
+                    self.epsilon,
+                    self.max_iterations,
+                )
+                .map(Analysis::Reachable)
+            }
             "limit_cycle" => Err(InputError::new("kind", "a limit_cycle analysis belongs to a limit-cycle job ([cycle] instead of [model] and [stance])")),
-            other => Err(InputError::new("kind", format!("unknown analysis \"{}\"; use \"friction\", \"actuation\", \"feasible\", \"global_region\", \"volume\" or \"wrench_polytope\"", echo(other)))),
+            other => Err(InputError::new("kind", format!("unknown analysis \"{}\"; use \"friction\", \"actuation\", \"feasible\", \"global_region\", \"volume\", \"wrench_polytope\" or \"reachable_region\"", echo(other)))),
         }
     }
 

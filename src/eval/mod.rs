@@ -43,6 +43,15 @@ pub enum Problem {
     GlobalRegion(GlobalRegionProblem),
     Volume(GlobalRegionProblem),
     Fwp(FwpProblem),
+    Reachable(ReachableProblem),
+}
+
+/// A reachable region: the model-based problem whose trunk pose is the default
+/// configuration (its height and orientation stay fixed) and the rays' settings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReachableProblem {
+    pub base: ModelRegionProblem,
+    pub settings: crate::analysis::reachable::ReachSettings,
 }
 
 /// A wrench-polytope problem (SPEC §4.4): raw contacts (with actuation, or a normal-force
@@ -137,6 +146,7 @@ pub enum Solution {
         kind: RegionKind,
         volume: Volume,
     },
+    Reachable(crate::analysis::reachable::Reachable),
     Fwp {
         problem: FwpProblem,
         fwp: WrenchPolytope,
@@ -259,6 +269,11 @@ pub fn solve(problem: &Problem, ws: &mut Workspace) -> Solution {
                 face_forms,
             }
         }
+        Problem::Reachable(p) => Solution::Reachable(crate::analysis::reachable::reachable_region(
+            &p.base.model,
+            &p.base.spec,
+            &p.settings,
+        )),
         Problem::LimitCycle(p) => Solution::LimitCycle {
             problem: p.clone(),
             cycles: cycle::sweep(&p.parameters, &p.stance_times),
@@ -523,6 +538,17 @@ pub fn to_json(solution: &Solution) -> Value {
             }
             v
         }
+        Solution::Reachable(r) => json!({
+            "kind": "reachable_region",
+            "status": r.status,
+            "vertices": r.polygon.vertices(),
+            "area": r.polygon.area(),
+            "evaluations": r.evaluations,
+            "rays": r.rays.iter().map(|x| json!({
+                "direction": x.direction, "point": x.point,
+                "iterations": x.iterations, "status": x.status.name(),
+            })).collect::<Vec<_>>(),
+        }),
         Solution::LimitCycle { problem, cycles } => json!({
             "kind": "limit_cycle",
             "cycles": cycles.iter().map(|c| cycle_json(&problem.parameters, c, problem.fd_epsilon)).collect::<Vec<_>>(),

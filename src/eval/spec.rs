@@ -5,7 +5,7 @@
 
 use super::{
     FwpProblem, GlobalRegionProblem, InputError, KinematicsProblem, LimitCycleProblem,
-    ModelRegionProblem, ModelSource, Problem, RegionProblem, ShippedModels,
+    ModelRegionProblem, ModelSource, Problem, ReachableProblem, RegionProblem, ShippedModels,
 };
 use crate::analysis::{
     self, check, check_global_work, global_kind, heights_of, resolve_method, HeightsSpec,
@@ -135,7 +135,8 @@ struct GlobalRegionSpec {
     bounding_box: Option<[[f64; 2]; 2]>,
     solver: Option<String>,
     contacts: Vec<LimbContactSpec>,
-    method: String,
+    /// Required for global regions and volumes; a reachable region has none.
+    method: Option<String>,
     region: Option<String>,
     directions: Option<usize>,
     alpha: Option<f64>,
@@ -159,14 +160,62 @@ struct GlobalTrunkSpec {
     start: Option<[f64; 2]>,
 }
 
+/// A reachable region (kinematics only): the keys of a global region without the method,
+/// the region and anything about forces.
+fn resolve_reachable(
+    s: GlobalRegionSpec,
+    models: &dyn ModelSource,
+) -> Result<ReachableProblem, InputError> {
+    let given = [
+        ("method", s.method.is_some()),
+        ("region", s.region.is_some()),
+        ("alpha", s.alpha.is_some()),
+        ("resolution", s.resolution.is_some()),
+        ("samples", s.samples.is_some()),
+        ("seed", s.seed.is_some()),
+        ("refine", s.refine.is_some()),
+        ("heights", s.heights.is_some()),
+        ("with_samples", s.with_samples.is_some()),
+        ("tolerance", s.tolerance.is_some()),
+        ("solver", s.solver.is_some()),
+        ("bounding_box", s.bounding_box.is_some()),
+        ("friction", s.friction.is_some()),
+    ];
+    if let Some((k, _)) = given.iter().find(|(_, g)| *g) {
+        return Err(crate::analysis::reachable::refuse(k));
+    }
+    let settings = crate::analysis::reachable::ReachSettings::resolve(
+        s.directions,
+        s.epsilon,
+        s.max_iterations,
+    )?;
+    // The default configuration is resolved as a global region's (trunk height, start,
+    // contacts, payload), with SIP's defaults standing in for the method it does not use.
+    let spec = GlobalRegionSpec {
+        method: Some("sip".into()),
+        directions: None,
+        epsilon: None,
+        max_iterations: None,
+        ..s
+    };
+    let base = resolve_global(spec, false, models)?.base;
+    Ok(ReachableProblem { base, settings })
+}
+
 fn resolve_global(
     s: GlobalRegionSpec,
     volume: bool,
     models: &dyn ModelSource,
 ) -> Result<GlobalRegionProblem, InputError> {
     let kind = global_kind(s.region.as_deref())?;
+    let Some(method_name) = s.method.as_deref() else {
+        return Err(InputError::new(
+            "method",
+            "missing; give \"sip\", \"grid\" or \"voronoi\"",
+        ));
+    };
     let method = resolve_method(&MethodSettings {
-        method: &s.method,
+        method: method_name,
         directions: s.directions,
         alpha: s.alpha,
         epsilon: s.epsilon,
@@ -336,7 +385,7 @@ fn resolve_limit_cycle(s: LimitCycleSpec) -> Result<LimitCycleProblem, InputErro
 }
 
 const KINDS: &str =
-    "\"friction\", \"actuation\", \"feasible\", \"kinematics\", \"limit_cycle\", \"global_region\", \"volume\" or \"wrench_polytope\"";
+    "\"friction\", \"actuation\", \"feasible\", \"kinematics\", \"limit_cycle\", \"global_region\", \"volume\", \"wrench_polytope\" or \"reachable_region\"";
 
 /// JSON has no NaN or infinity, but Python's `json.dump` writes them as bare `NaN`,
 /// `Infinity` and `-Infinity`. Those tokens (outside strings) are turned into the strings
@@ -454,6 +503,9 @@ pub fn parse_with(text: &str, models: &dyn ModelSource) -> Result<Problem, Input
             return resolve_global(typed(value)?, false, models).map(Problem::GlobalRegion)
         }
         "volume" => return resolve_global(typed(value)?, true, models).map(Problem::Volume),
+        "reachable_region" => {
+            return resolve_reachable(typed(value)?, models).map(Problem::Reachable)
+        }
         "wrench_polytope" => {
             return resolve_fwp(typed(value)?).map(|p| Problem::Fwp(FwpProblem { note, ..p }))
         }

@@ -844,3 +844,58 @@ fn shards_started_together_share_one_fresh_output() {
         assert!(rows(&out) == rows(&one), "round {round}: rows differ");
     }
 }
+
+/// The reachable region as a job analysis: one row per task, equal to the `eval` answer for
+/// the same stance, and never smaller than the task's global feasible region; its margin is
+/// the CoM's signed distance to it (positive: the nominal pose is reachable).
+#[test]
+fn reachable_region_job_matches_eval() {
+    let dir = tmp("reach");
+    let job = write_job(
+        &dir,
+        &SMALL.replace(
+            "[[analysis]]\nkind = \"feasible\"",
+            "[[analysis]]\nkind = \"reachable_region\"\ndirections = 64\n\n[[analysis]]\nkind = \"global_region\"\nmethod = \"sip\"",
+        ),
+    );
+    let out = dir.join("out");
+    let (code, err) = run_job(job.to_str().unwrap(), "2", &out);
+    assert_eq!(code, 0, "{err}");
+    let rows = rows(&out);
+    assert_eq!(rows.len(), 2 * 4);
+    let bits = |x: f64| format!("{:x}", x.to_bits());
+    for r in rows
+        .iter()
+        .filter(|r| field(r, "analysis") == "reachable_region")
+    {
+        assert_eq!(field(r, "status"), "ok");
+        assert!(num(r, "margin_m") > 0.0);
+        let g = rows
+            .iter()
+            .find(|g| {
+                field(g, "analysis") == "global_feasible"
+                    && field(g, "task_id") == field(r, "task_id")
+            })
+            .unwrap();
+        if field(g, "area_m2") != "null" {
+            assert!(num(r, "area_m2") > num(g, "area_m2"));
+        }
+    }
+    // The payload-free, full-torque task against eval.
+    let text = std::fs::read_to_string(repo().join("jobs/hyq_reachable.json"))
+        .unwrap()
+        .replace("\"payload\": {\"mass\": 30.0},", "");
+    let p = dir.join("p.json");
+    std::fs::write(&p, text).unwrap();
+    let o = bin().args(["eval", p.to_str().unwrap()]).output().unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let row = rows
+        .iter()
+        .find(|r| {
+            field(r, "analysis") == "reachable_region"
+                && field(r, "payload_kg") == bits(0.0)
+                && field(r, "torque_scale_kfe") == bits(1.0)
+        })
+        .unwrap();
+    assert_eq!(field(row, "area_m2"), bits(v["area"].as_f64().unwrap()));
+}

@@ -401,3 +401,59 @@ fn humanoid_ladder_volume() {
         vol.volume
     );
 }
+
+/// The reachable region (kinematics only) contains the global feasible region: every vertex
+/// of G (SIP, 64 directions; the weak HyQ with 30 kg on 4 legs, the nominal HyQ on 3 and 4
+/// legs) lies inside it, and it is larger. Each of its boundary points is reachable (the
+/// trunk is placed with the CoM there) and a point 5 mm farther along its ray is not.
+#[test]
+fn reachable_region_contains_the_global_region() {
+    use legfeas::analysis::reachable::{reachable_region, RayStatus, ReachSettings};
+    let s = ReachSettings {
+        directions: 128,
+        ..ReachSettings::default()
+    };
+    let mut ws = RegionWorkspace::new();
+    let cfg = RegionConfig::default();
+    let sip64 = SipConfig {
+        directions: 64,
+        ..SipConfig::default()
+    };
+    let nominal = shipped("hyq", &Overrides::default()).unwrap().unwrap();
+    for (m, sp) in [
+        (weak_hyq(), spec(30.0, 4)),
+        (nominal.clone(), spec(0.0, 3)),
+        (nominal, spec(0.0, 4)),
+    ] {
+        let r = reachable_region(&m, &sp, &s);
+        assert_eq!(r.status, "ok", "{:?}", r.rays);
+        for ray in &r.rays {
+            assert_eq!(ray.status, RayStatus::Converged);
+            assert!(place_trunk(&m, &sp, ray.point).is_some(), "{ray:?}");
+            let beyond = add2(ray.point, scale2(ray.direction, 5e-3));
+            assert!(place_trunk(&m, &sp, beyond).is_none(), "{ray:?}");
+        }
+        let g = sip(&m, &sp, RegionKind::Feasible, &cfg, &sip64, &mut ws);
+        assert!(g.area > 0.0);
+        // Both polygons are inscribed in their sets (the chords between boundary points cut
+        // the corners): a vertex of G may sit outside the reachable polygon by at most the
+        // chord's sagitta, but it is always reachable.
+        let worst = g
+            .polygon
+            .vertices()
+            .iter()
+            .map(|v| r.polygon.signed_distance(*v).unwrap())
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            worst > -5e-4,
+            "a G vertex {worst} m outside the reachable region"
+        );
+        for v in g.polygon.vertices() {
+            assert!(
+                place_trunk(&m, &sp, *v).is_some(),
+                "G vertex {v:?} unreachable"
+            );
+        }
+        assert!(r.polygon.area() > g.area);
+    }
+}
