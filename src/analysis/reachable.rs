@@ -10,10 +10,10 @@
 //! its bracket). The region reported is the convex hull of the boundary points, which — like
 //! the global regions — may claim points of a non-convex reachable set's dents.
 
-use super::{check_global_work, InputError, Row};
+use super::{check_global_work, resolve_method, InputError, MethodSettings, Row};
 use crate::bounds::{self, echo};
 use crate::geometry::ConvexPolygon;
-use crate::global::{place_trunk, GlobalMethod, SipConfig};
+use crate::global::{place_trunk, GlobalMethod};
 use crate::math::*;
 use crate::robot::stance::{build_stance, ModelStanceSpec, StanceOutcome};
 use crate::robot::RobotModel;
@@ -28,12 +28,14 @@ pub struct ReachSettings {
     pub max_iterations: usize,
 }
 
+/// SIP's defaults: 32 rays, 1e-4 m, 100 placements.
 impl Default for ReachSettings {
     fn default() -> Self {
+        let d = crate::global::SipConfig::default();
         ReachSettings {
-            directions: 32,
-            epsilon: 1e-4,
-            max_iterations: 100,
+            directions: d.directions,
+            epsilon: d.epsilon,
+            max_iterations: d.max_iterations,
         }
     }
 }
@@ -48,51 +50,27 @@ impl ReachSettings {
         epsilon: Option<f64>,
         max_iterations: Option<usize>,
     ) -> Result<ReachSettings, InputError> {
-        let d = ReachSettings::default();
-        let s = ReachSettings {
-            directions: directions.unwrap_or(d.directions),
-            epsilon: epsilon.unwrap_or(d.epsilon),
-            max_iterations: max_iterations.unwrap_or(d.max_iterations),
+        // The rays take SIP's ray settings: one validation (and one work bound) for both.
+        let sip = resolve_method(&MethodSettings {
+            method: "sip",
+            directions,
+            alpha: None,
+            epsilon,
+            max_iterations,
+            resolution: None,
+            samples: None,
+            seed: None,
+            refine: None,
+        })?;
+        check_global_work(&sip, 1)?;
+        let GlobalMethod::Sip(c) = sip else {
+            unreachable!("method \"sip\" resolves to SIP")
         };
-        if !(3..=bounds::MAX_DIRECTIONS).contains(&s.directions) {
-            return Err(InputError::new(
-                "directions",
-                format!(
-                    "{}: give 3 to {} directions",
-                    s.directions,
-                    bounds::MAX_DIRECTIONS
-                ),
-            ));
-        }
-        if !(s.epsilon.is_finite() && (1e-9..=1.0).contains(&s.epsilon)) {
-            return Err(InputError::new(
-                "epsilon",
-                format!(
-                    "{}: the tolerance is a distance in [1e-9, 1] m",
-                    bounds::show(s.epsilon)
-                ),
-            ));
-        }
-        if !(1..=bounds::MAX_SIP_ITERATIONS).contains(&s.max_iterations) {
-            return Err(InputError::new(
-                "max_iterations",
-                format!(
-                    "{}: give 1 to {}",
-                    s.max_iterations,
-                    bounds::MAX_SIP_ITERATIONS
-                ),
-            ));
-        }
-        // The same work bound as SIP's: directions × iterations.
-        check_global_work(
-            &GlobalMethod::Sip(SipConfig {
-                directions: s.directions,
-                max_iterations: s.max_iterations,
-                ..SipConfig::default()
-            }),
-            1,
-        )?;
-        Ok(s)
+        Ok(ReachSettings {
+            directions: c.directions,
+            epsilon: c.epsilon,
+            max_iterations: c.max_iterations,
+        })
     }
 
     pub fn describe(&self) -> String {
