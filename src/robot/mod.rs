@@ -12,6 +12,7 @@ pub mod model;
 pub mod overrides;
 pub mod shipped;
 pub mod stance;
+pub mod urdf;
 
 pub use kinematics::{IkOutcome, IkStatus, LimbKinematics};
 pub use model::{JointModel, LimbModel, RobotModel, Sidecar};
@@ -67,7 +68,7 @@ impl ModelDescription {
                 format!("the URDF does not parse: {e}; check that it is a valid URDF file"),
             )
         })?;
-        model::check_numbers(&side, &robot, file)?;
+        urdf::check_numbers(&side, &robot, file)?;
         let mut h = Sha256::new();
         h.update(sidecar.as_bytes());
         h.update([0u8]);
@@ -83,7 +84,7 @@ impl ModelDescription {
 
     /// Builds the model with design overrides.
     pub fn build(&self, overrides: &Overrides) -> Result<RobotModel, ModelError> {
-        model::build(&self.urdf, &self.sidecar, overrides, &self.file)
+        urdf::build(&self.urdf, &self.sidecar, overrides, &self.file)
     }
 }
 
