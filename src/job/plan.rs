@@ -543,6 +543,228 @@ fn toml_to_json(v: &toml::Value) -> serde_json::Value {
     }
 }
 
+/// The nominal stance of `[stance]`, checked against the model; also the pyramid edges
+/// given (the axes' friction models use them).
+fn base_stance(
+    file: &str,
+    st: &super::spec::StanceSpec,
+    base_model: &RobotModel,
+) -> Result<(BaseStance, Option<usize>), JobError> {
+    let at = |k: &str| format!("stance.{k}");
+    let mut trunk = [0.0; 6];
+    check(
+        file,
+        &at("trunk_position"),
+        &st.trunk_position,
+        &bounds::POSITION,
+    )?;
+    trunk[..3].copy_from_slice(&st.trunk_position);
+    let rpy = st.trunk_rpy.unwrap_or([0.0; 3]);
+    check(file, &at("trunk_rpy"), &rpy, &bounds::ANGLE)?;
+    trunk[3..].copy_from_slice(&rpy);
+    let limb_names: Vec<String> = base_model.limbs.iter().map(|l| l.name.clone()).collect();
+    let mut feet = vec![None; base_model.limbs.len()];
+    for (l, p) in &st.feet {
+        let Some(i) = base_model.limb_index(l) else {
+            return Err(err(
+                file,
+                &format!("stance.feet.{l}"),
+                format!(
+                    "no limb \"{}\" in model \"{}\"{}",
+                    echo(l),
+                    base_model.name,
+                    did_you_mean(l, &limb_names)
+                ),
+            ));
+        };
+        check(file, &format!("stance.feet.{l}"), p, &bounds::POSITION)?;
+        feet[i] = Some(*p);
+    }
+    check(file, &at("mu"), &[st.mu], &bounds::MU)?;
+    let edges = st.friction_edges;
+    let friction = friction_of(
+        file,
+        &at("friction"),
+        &at("friction_edges"),
+        st.friction.as_deref().unwrap_or("pyramid_outer"),
+        edges,
+    )?;
+    let payload_kg = st.payload_kg.unwrap_or(0.0);
+    check(file, &at("payload_kg"), &[payload_kg], &bounds::PAYLOAD)?;
+    let payload_position = st.payload_position.unwrap_or([0.0; 3]);
+    check(
+        file,
+        &at("payload_position"),
+        &payload_position,
+        &bounds::POSITION,
+    )?;
+    let terrain = [
+        st.terrain_roll.unwrap_or(0.0),
+        st.terrain_pitch.unwrap_or(0.0),
+    ];
+    check(file, &at("terrain_roll"), &terrain[..1], &bounds::TILT)?;
+    check(file, &at("terrain_pitch"), &terrain[1..], &bounds::TILT)?;
+    let mut base = BaseStance {
+        trunk,
+        legs: Vec::new(),
+        feet,
+        mu: st.mu,
+        friction,
+        payload_kg,
+        payload_position,
+        terrain,
+    };
+    base.legs = legs_of(file, &at("legs"), &st.legs, base_model, &base.feet)?;
+    Ok((base, edges))
+}
+
+/// The seeded trunk offsets of `[samples]`, checked (they are computed when a task needs
+/// one, never stored).
+fn samples_of(
+    file: &str,
+    samples: Option<&super::spec::SamplesSpec>,
+    seed: u64,
+) -> Result<Option<Samples>, JobError> {
+    Ok(match samples {
+        None => None,
+        Some(s) => {
+            if !(1..=bounds::MAX_JOB_SAMPLES).contains(&s.n) {
+                return Err(err(
+                    file,
+                    "samples.n",
+                    format!("{}: give 1 to {} samples", s.n, bounds::MAX_JOB_SAMPLES),
+                ));
+            }
+            for (k, r) in [("x", s.x), ("y", s.y)] {
+                check(file, &format!("samples.{k}"), &r, &bounds::POSITION)?;
+                if r[0] > r[1] {
+                    return Err(err(
+                        file,
+                        &format!("samples.{k}"),
+                        "a [low, high] range of trunk offsets (m) with low ≤ high",
+                    ));
+                }
+            }
+            Some(Samples {
+                n: s.n,
+                x: s.x,
+                y: s.y,
+                seed: s.seed.unwrap_or(seed),
+            })
+        }
+    })
+}
+
+/// The analyses of a region job: at least one, each validated, no two of one name.
+fn analyses_of(file: &str, specs: &[AnalysisSpec]) -> Result<Vec<Analysis>, JobError> {
+    if specs.is_empty() {
+        return Err(err(file, "analysis", "no analysis: add at least one [[analysis]] with kind = \"feasible\" (or friction, actuation)"));
+    }
+    let analyses = specs
+        .iter()
+        .enumerate()
+        .map(|(i, a)| analysis_of(file, i, a))
+        .collect::<Result<Vec<_>, _>>()?;
+    for (i, a) in analyses.iter().enumerate() {
+        if let Some(j) = analyses[..i].iter().position(|b| b.name() == a.name()) {
+            return Err(err(
+                file,
+                &format!("analysis[{i}]"),
+                format!(
+                    "a second \"{}\" analysis (the first is analysis[{j}]): the rows would share a name; split the job",
+                    a.name()
+                ),
+            ));
+        }
+    }
+    Ok(analyses)
+}
+
+/// The job-specific parameter columns, in order: the override and foot-offset parameters of
+/// the axes, then of the points, then the job-wide overrides (which shaped every row too;
+/// one column with the axes' or points' value where they set the same parameter).
+fn extra_params_of(
+    axes: &[Axis],
+    points: &[Vec<(Param, Value)>],
+    base_overrides: &Overrides,
+) -> Vec<Param> {
+    let mut extra_params: Vec<Param> = Vec::new();
+    for a in axes {
+        if is_extra(&a.param) && !extra_params.contains(&a.param) {
+            extra_params.push(a.param.clone());
+        }
+    }
+    for p in points.iter().flatten() {
+        if is_extra(&p.0) && !extra_params.contains(&p.0) {
+            extra_params.push(p.0.clone());
+        }
+    }
+    for k in override_params(base_overrides) {
+        if !extra_params.contains(&k) {
+            extra_params.push(k);
+        }
+    }
+    extra_params
+}
+
+/// Every override value of the axes and points must build on top of the job-wide overrides.
+fn check_override_values(
+    file: &str,
+    model: &ModelDescription,
+    base_overrides: &Overrides,
+    axes: &[Axis],
+    points: &[Vec<(Param, Value)>],
+) -> Result<(), JobError> {
+    let check_override = |key: &str, p: &Param, v: &Value| -> Result<(), JobError> {
+        if let (Param::Override(k, n), Value::Num(x)) = (p, v) {
+            let mut o = base_overrides.clone();
+            set_override(&mut o, *k, n, *x);
+            model.build(&o).map_err(|e| err(file, key, e.message))?;
+        }
+        Ok(())
+    };
+    // A value can fail only by its range (checked) or by crossing the other torque limit,
+    // which is monotone in the value: the smallest and the largest value of each parameter
+    // stand for all of them (one model build each, however long the axis).
+    // Per parameter: the smallest and the largest value, each with the key it came from.
+    type Extreme = (f64, String);
+    let mut extremes: Vec<(&Param, Extreme, Extreme)> = Vec::new();
+    let sets =
+        axes.iter()
+            .flat_map(|a| {
+                a.values
+                    .iter()
+                    .enumerate()
+                    .map(move |(i, v)| (format!("axes.\"{}\"[{i}]", a.key), &a.param, v))
+            })
+            .chain(
+                points.iter().enumerate().flat_map(|(i, pt)| {
+                    pt.iter().map(move |(p, v)| (format!("points[{i}]"), p, v))
+                }),
+            );
+    for (key, p, v) in sets {
+        let (Param::Override(..), Value::Num(x)) = (p, v) else {
+            continue;
+        };
+        match extremes.iter_mut().find(|e| e.0 == p) {
+            None => extremes.push((p, (*x, key.clone()), (*x, key))),
+            Some(e) => {
+                if *x < e.1 .0 {
+                    e.1 = (*x, key);
+                } else if *x > e.2 .0 {
+                    e.2 = (*x, key);
+                }
+            }
+        }
+    }
+    for (p, lo, hi) in &extremes {
+        for (x, key) in [lo, hi] {
+            check_override(key, p, &Value::Num(*x))?;
+        }
+    }
+    Ok(())
+}
+
 /// Parses and validates a job. `file` names it in errors; `models` resolves the model.
 pub fn resolve(
     text: &str,
@@ -629,72 +851,7 @@ pub fn resolve(
     let base_model = model
         .build(&base_overrides)
         .map_err(|e| err(file, "model.overrides", e.to_string()))?;
-    // The nominal stance.
-    let at = |k: &str| format!("stance.{k}");
-    let mut trunk = [0.0; 6];
-    check(
-        file,
-        &at("trunk_position"),
-        &st.trunk_position,
-        &bounds::POSITION,
-    )?;
-    trunk[..3].copy_from_slice(&st.trunk_position);
-    let rpy = st.trunk_rpy.unwrap_or([0.0; 3]);
-    check(file, &at("trunk_rpy"), &rpy, &bounds::ANGLE)?;
-    trunk[3..].copy_from_slice(&rpy);
-    let limb_names: Vec<String> = base_model.limbs.iter().map(|l| l.name.clone()).collect();
-    let mut feet = vec![None; base_model.limbs.len()];
-    for (l, p) in &st.feet {
-        let Some(i) = base_model.limb_index(l) else {
-            return Err(err(
-                file,
-                &format!("stance.feet.{l}"),
-                format!(
-                    "no limb \"{}\" in model \"{}\"{}",
-                    echo(l),
-                    base_model.name,
-                    did_you_mean(l, &limb_names)
-                ),
-            ));
-        };
-        check(file, &format!("stance.feet.{l}"), p, &bounds::POSITION)?;
-        feet[i] = Some(*p);
-    }
-    check(file, &at("mu"), &[st.mu], &bounds::MU)?;
-    let edges = st.friction_edges;
-    let friction = friction_of(
-        file,
-        &at("friction"),
-        &at("friction_edges"),
-        st.friction.as_deref().unwrap_or("pyramid_outer"),
-        edges,
-    )?;
-    let payload_kg = st.payload_kg.unwrap_or(0.0);
-    check(file, &at("payload_kg"), &[payload_kg], &bounds::PAYLOAD)?;
-    let payload_position = st.payload_position.unwrap_or([0.0; 3]);
-    check(
-        file,
-        &at("payload_position"),
-        &payload_position,
-        &bounds::POSITION,
-    )?;
-    let terrain = [
-        st.terrain_roll.unwrap_or(0.0),
-        st.terrain_pitch.unwrap_or(0.0),
-    ];
-    check(file, &at("terrain_roll"), &terrain[..1], &bounds::TILT)?;
-    check(file, &at("terrain_pitch"), &terrain[1..], &bounds::TILT)?;
-    let mut base = BaseStance {
-        trunk,
-        legs: Vec::new(),
-        feet,
-        mu: st.mu,
-        friction,
-        payload_kg,
-        payload_position,
-        terrain,
-    };
-    base.legs = legs_of(file, &at("legs"), &st.legs, &base_model, &base.feet)?;
+    let (base, edges) = base_stance(file, st, &base_model)?;
     // Axes, points, samples.
     let (axes, points) = parse_grid(
         file,
@@ -703,121 +860,10 @@ pub fn resolve(
         &|at, p, v| value_of(file, at, p, v, &base_model, &base, edges),
     )?;
     let seed = spec.seed.unwrap_or(0);
-    let samples = match &spec.samples {
-        None => None,
-        Some(s) => {
-            if !(1..=bounds::MAX_JOB_SAMPLES).contains(&s.n) {
-                return Err(err(
-                    file,
-                    "samples.n",
-                    format!("{}: give 1 to {} samples", s.n, bounds::MAX_JOB_SAMPLES),
-                ));
-            }
-            for (k, r) in [("x", s.x), ("y", s.y)] {
-                check(file, &format!("samples.{k}"), &r, &bounds::POSITION)?;
-                if r[0] > r[1] {
-                    return Err(err(
-                        file,
-                        &format!("samples.{k}"),
-                        "a [low, high] range of trunk offsets (m) with low ≤ high",
-                    ));
-                }
-            }
-            Some(Samples {
-                n: s.n,
-                x: s.x,
-                y: s.y,
-                seed: s.seed.unwrap_or(seed),
-            })
-        }
-    };
-    if spec.analyses.is_empty() {
-        return Err(err(file, "analysis", "no analysis: add at least one [[analysis]] with kind = \"feasible\" (or friction, actuation)"));
-    }
-    let analyses = spec
-        .analyses
-        .iter()
-        .enumerate()
-        .map(|(i, a)| analysis_of(file, i, a))
-        .collect::<Result<Vec<_>, _>>()?;
-    for (i, a) in analyses.iter().enumerate() {
-        if let Some(j) = analyses[..i].iter().position(|b| b.name() == a.name()) {
-            return Err(err(
-                file,
-                &format!("analysis[{i}]"),
-                format!(
-                    "a second \"{}\" analysis (the first is analysis[{j}]): the rows would share a name; split the job",
-                    a.name()
-                ),
-            ));
-        }
-    }
-    // Every override value must build: validate each one alone on top of the base.
-    let mut extra_params: Vec<Param> = Vec::new();
-    for a in &axes {
-        if is_extra(&a.param) && !extra_params.contains(&a.param) {
-            extra_params.push(a.param.clone());
-        }
-    }
-    for p in points.iter().flatten() {
-        if is_extra(&p.0) && !extra_params.contains(&p.0) {
-            extra_params.push(p.0.clone());
-        }
-    }
-    // The job-wide overrides shaped every row too: each is a column (the axes' or points'
-    // value where they set the same parameter).
-    for k in override_params(&base_overrides) {
-        if !extra_params.contains(&k) {
-            extra_params.push(k);
-        }
-    }
-    let check_override = |key: &str, p: &Param, v: &Value| -> Result<(), JobError> {
-        if let (Param::Override(k, n), Value::Num(x)) = (p, v) {
-            let mut o = base_overrides.clone();
-            set_override(&mut o, *k, n, *x);
-            model.build(&o).map_err(|e| err(file, key, e.message))?;
-        }
-        Ok(())
-    };
-    // A value can fail only by its range (checked) or by crossing the other torque limit,
-    // which is monotone in the value: the smallest and the largest value of each parameter
-    // stand for all of them (one model build each, however long the axis).
-    // Per parameter: the smallest and the largest value, each with the key it came from.
-    type Extreme = (f64, String);
-    let mut extremes: Vec<(&Param, Extreme, Extreme)> = Vec::new();
-    let sets =
-        axes.iter()
-            .flat_map(|a| {
-                a.values
-                    .iter()
-                    .enumerate()
-                    .map(move |(i, v)| (format!("axes.\"{}\"[{i}]", a.key), &a.param, v))
-            })
-            .chain(
-                points.iter().enumerate().flat_map(|(i, pt)| {
-                    pt.iter().map(move |(p, v)| (format!("points[{i}]"), p, v))
-                }),
-            );
-    for (key, p, v) in sets {
-        let (Param::Override(..), Value::Num(x)) = (p, v) else {
-            continue;
-        };
-        match extremes.iter_mut().find(|e| e.0 == p) {
-            None => extremes.push((p, (*x, key.clone()), (*x, key))),
-            Some(e) => {
-                if *x < e.1 .0 {
-                    e.1 = (*x, key);
-                } else if *x > e.2 .0 {
-                    e.2 = (*x, key);
-                }
-            }
-        }
-    }
-    for (p, lo, hi) in &extremes {
-        for (x, key) in [lo, hi] {
-            check_override(key, p, &Value::Num(*x))?;
-        }
-    }
+    let samples = samples_of(file, spec.samples.as_ref(), seed)?;
+    let analyses = analyses_of(file, &spec.analyses)?;
+    let extra_params = extra_params_of(&axes, &points, &base_overrides);
+    check_override_values(file, &model, &base_overrides, &axes, &points)?;
     let extra_columns = extra_params
         .iter()
         .map(|p| column_of(p, &base_model))
