@@ -147,6 +147,44 @@ pub struct MethodSettings<'a> {
     pub refine: Option<f64>,
 }
 
+/// The settings of a global region (`volume` false) or a volume, as written in a problem or
+/// a job: the region, the method and its settings (`None`: no method given) and the heights.
+/// Validated into the region's kind, the method and the heights (empty for a global region),
+/// with the work they imply bounded.
+pub fn resolve_global_settings(
+    region: Option<&str>,
+    method: Option<MethodSettings>,
+    heights: Option<&HeightsSpec>,
+    volume: bool,
+) -> Result<(RegionKind, GlobalMethod, Vec<f64>), InputError> {
+    let kind = global_kind(region)?;
+    let Some(m) = method else {
+        return Err(InputError::new(
+            "method",
+            "missing; give \"sip\", \"grid\" or \"voronoi\"",
+        ));
+    };
+    let method = resolve_method(&m)?;
+    let heights = match (heights, volume) {
+        (Some(h), true) => heights_of(h)?,
+        (None, true) => {
+            return Err(InputError::new(
+                "heights",
+                "a volume needs \"heights\": a list of trunk heights (m) or {from, to, step}",
+            ))
+        }
+        (Some(_), false) => {
+            return Err(InputError::new(
+                "heights",
+                "\"heights\" belongs to kind \"volume\"; a global region is computed at one trunk height",
+            ))
+        }
+        (None, false) => Vec::new(),
+    };
+    check_global_work(&method, heights.len())?;
+    Ok((kind, method, heights))
+}
+
 /// The region of a global region: `"feasible"` (default) or `"actuation"`.
 pub fn global_kind(region: Option<&str>) -> Result<RegionKind, InputError> {
     match region {

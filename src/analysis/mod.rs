@@ -26,8 +26,8 @@ pub mod reachable;
 pub mod wrench;
 
 pub use global::{
-    check_global_work, global_kind, heights_of, resolve_method, HeightsSpec, MethodSettings,
-    DEFAULT_REFINE,
+    check_global_work, global_kind, heights_of, resolve_global_settings, resolve_method,
+    HeightsSpec, MethodSettings, DEFAULT_REFINE,
 };
 
 use crate::bounds::{self, echo, Range};
@@ -423,14 +423,7 @@ impl AnalysisSpec {
                 Ok(Analysis::WrenchPolytope)
             }
             g @ ("global_region" | "volume") => {
-                let kind = global_kind(self.region.as_deref())?;
-                let Some(method) = self.method.as_deref() else {
-                    return Err(InputError::new(
-                        "method",
-                        "give the method: \"sip\", \"grid\" or \"voronoi\"",
-                    ));
-                };
-                let method = resolve_method(&MethodSettings {
+                let method = self.method.as_deref().map(|method| MethodSettings {
                     method,
                     directions: self.directions,
                     alpha: self.alpha,
@@ -440,21 +433,29 @@ impl AnalysisSpec {
                     samples: self.samples,
                     seed: self.seed,
                     refine: self.refine,
-                })?;
+                });
+                let volume = g == "volume";
+                let (kind, method, heights) = resolve_global_settings(
+                    self.region.as_deref(),
+                    method,
+                    self.heights.as_ref(),
+                    volume,
+                )?;
                 let config = self.config()?;
-                match (&self.heights, g) {
-                    (Some(h), "volume") => {
-                        let heights = heights_of(h)?;
-                        check_global_work(&method, heights.len())?;
-                        Ok(Analysis::Volume { kind, config, method, heights })
+                Ok(if volume {
+                    Analysis::Volume {
+                        kind,
+                        config,
+                        method,
+                        heights,
                     }
-                    (None, "volume") => Err(InputError::new("heights", "a volume needs heights: a list of trunk heights (m) or { from, to, step }")),
-                    (Some(_), _) => Err(InputError::new("heights", "heights belong to kind = \"volume\"; a global region is computed at the task's trunk height")),
-                    (None, _) => {
-                        check_global_work(&method, 1)?;
-                        Ok(Analysis::Global { kind, config, method })
+                } else {
+                    Analysis::Global {
+                        kind,
+                        config,
+                        method,
                     }
-                }
+                })
             }
             "reachable_region" => {
                 let given = [
@@ -469,9 +470,7 @@ impl AnalysisSpec {
                     ("tolerance", self.tolerance.is_some()),
                     ("solver", self.solver.is_some()),
                 ];
-                if let Some((k, _)) = given.iter().find(|(_, g)| *g) {
-                    return Err(reachable::refuse(k));
-                }
+                reachable::refuse_given(&given)?;
                 reachable::ReachSettings::resolve(
                     self.directions,
                     self.epsilon,

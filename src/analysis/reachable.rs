@@ -231,13 +231,16 @@ pub fn row(
     row
 }
 
-/// An unknown key of a reachable-region analysis, named.
-pub fn refuse(key: &str) -> InputError {
-    InputError::new(
-        key,
-        format!(
-            "\"{}\" is not a setting of a reachable region: it takes directions, epsilon and max_iterations",
-            echo(key)
-        ),
-    )
+/// Refuses the first key given (`(key, given)`) that a reachable region does not take.
+pub fn refuse_given(keys: &[(&str, bool)]) -> Result<(), InputError> {
+    match keys.iter().find(|(_, given)| *given) {
+        None => Ok(()),
+        Some((key, _)) => Err(InputError::new(
+            *key,
+            format!(
+                "\"{}\" is not a setting of a reachable region: it takes directions, epsilon and max_iterations",
+                echo(key)
+            ),
+        )),
+    }
 }

@@ -8,8 +8,7 @@ use super::{
     ModelRegionProblem, ModelSource, Problem, ReachableProblem, RegionProblem, ShippedModels,
 };
 use crate::analysis::{
-    self, check, check_global_work, global_kind, heights_of, resolve_method, HeightsSpec,
-    MethodSettings, ToleranceSpec,
+    self, check, resolve_global_settings, HeightsSpec, MethodSettings, ToleranceSpec,
 };
 use crate::bounds::{self, echo};
 use crate::cycle::BoundingParams;
@@ -181,9 +180,7 @@ fn resolve_reachable(
         ("bounding_box", s.bounding_box.is_some()),
         ("friction", s.friction.is_some()),
     ];
-    if let Some((k, _)) = given.iter().find(|(_, g)| *g) {
-        return Err(crate::analysis::reachable::refuse(k));
-    }
+    analysis::reachable::refuse_given(&given)?;
     let settings = crate::analysis::reachable::ReachSettings::resolve(
         s.directions,
         s.epsilon,
@@ -207,15 +204,8 @@ fn resolve_global(
     volume: bool,
     models: &dyn ModelSource,
 ) -> Result<GlobalRegionProblem, InputError> {
-    let kind = global_kind(s.region.as_deref())?;
-    let Some(method_name) = s.method.as_deref() else {
-        return Err(InputError::new(
-            "method",
-            "missing; give \"sip\", \"grid\" or \"voronoi\"",
-        ));
-    };
-    let method = resolve_method(&MethodSettings {
-        method: method_name,
+    let method = s.method.as_deref().map(|method| MethodSettings {
+        method,
         directions: s.directions,
         alpha: s.alpha,
         epsilon: s.epsilon,
@@ -224,27 +214,12 @@ fn resolve_global(
         samples: s.samples,
         seed: s.seed,
         refine: s.refine,
-    })?;
-    let heights = match (&s.heights, volume) {
-        (Some(h), true) => heights_of(h)?,
-        (None, true) => {
-            return Err(InputError::new(
-                "heights",
-                "a volume needs \"heights\": a list of trunk heights (m) or {\"from\", \"to\", \"step\"}",
-            ))
-        }
-        (Some(_), false) => {
-            return Err(InputError::new(
-                "heights",
-                "\"heights\" belongs to kind \"volume\"; a global_region has one trunk.height",
-            ))
-        }
-        (None, false) => Vec::new(),
-    };
+    });
+    let (kind, method, heights) =
+        resolve_global_settings(s.region.as_deref(), method, s.heights.as_ref(), volume)?;
     if let Some(p) = s.trunk.start {
         check("trunk.start", &p, &bounds::POSITION)?;
     }
-    check_global_work(&method, heights.len())?;
     let height = match (s.trunk.height, volume) {
         (Some(h), _) => {
             check("trunk.height", &[h], &bounds::POSITION)?;

@@ -17,6 +17,7 @@ use arrow_array::{
 };
 use arrow_buffer::OffsetBuffer;
 use arrow_schema::{ArrowError, DataType, Field, Fields, Schema};
+use std::borrow::Cow;
 use std::sync::Arc;
 
 /// How a column reads its value from a record of type `R`.
@@ -26,8 +27,9 @@ pub enum Get<R> {
     Str(fn(&R) -> Option<&str>),
     F64(fn(&R) -> Option<f64>),
     Bool(fn(&R) -> bool),
-    /// A list of `(a, b)` pairs stored as `list<struct<a: f64, b: f64>>` with these names.
-    Pairs(fn(&R) -> Vec<[f64; 2]>, [&'static str; 2]),
+    /// A list of `(a, b)` pairs stored as `list<struct<a: f64, b: f64>>` with these names
+    /// (borrowed where the record holds them, so writing a chunk copies no vertex list).
+    Pairs(fn(&R) -> Cow<'_, [[f64; 2]]>, [&'static str; 2]),
     /// The dataset's model name (the same on every row).
     Model,
     /// The `k`-th job-specific parameter column.
@@ -164,7 +166,7 @@ pub fn regions_columns(extra: &[String]) -> Vec<Column<RegionRecord>> {
         col("n_vertices", false, "polygon size", Get::U32(|r: &R| Some(r.row.vertices.len() as u32))),
         col("solves", false, "LP/SOCP solves", Get::U32(|r: &R| Some(r.row.solves))),
         col("wrench_vertices", true, "wrench-polytope rows: the FWP's vertex count", Get::U32(|r: &R| r.row.wrench_vertices)),
-        col("vertices", false, "the region, counter-clockwise", Get::Pairs(|r: &R| r.row.vertices.clone(), ["x_m", "y_m"])),
+        col("vertices", false, "the region, counter-clockwise", Get::Pairs(|r: &R| Cow::Borrowed(&r.row.vertices), ["x_m", "y_m"])),
         col("compute_time_us", false, "computation time of the row (the stance build counts in the task's first row)", Get::F64(|r: &R| Some(r.compute_time_us))),
     ]);
     c
@@ -303,11 +305,13 @@ pub fn cycles_columns() -> Vec<Column<CycleRecord>> {
             "spectrum of the exact Poincaré Jacobian, by decreasing modulus",
             Get::Pairs(
                 |r: &R| {
-                    r.solution
-                        .eigenvalues
-                        .iter()
-                        .map(|e| [e.re, e.im])
-                        .collect()
+                    Cow::Owned(
+                        r.solution
+                            .eigenvalues
+                            .iter()
+                            .map(|e| [e.re, e.im])
+                            .collect(),
+                    )
                 },
                 ["re", "im"],
             ),
@@ -365,12 +369,12 @@ pub fn batch<R>(
             Get::Extra(k) => f64s(c.nullable, &mut records.iter().map(|r| Some(extra(r, *k)))),
             Get::Bool(g) => Arc::new(records.iter().map(|r| Some(g(r))).collect::<BooleanArray>()),
             Get::Pairs(g, names) => {
-                let lists: Vec<Vec<[f64; 2]>> = records.iter().map(g).collect();
-                let a: Float64Array = lists.iter().flatten().map(|p| p[0]).collect();
-                let b: Float64Array = lists.iter().flatten().map(|p| p[1]).collect();
+                let lists: Vec<Cow<[[f64; 2]]>> = records.iter().map(g).collect();
+                let a: Float64Array = lists.iter().flat_map(|l| l.iter()).map(|p| p[0]).collect();
+                let b: Float64Array = lists.iter().flat_map(|l| l.iter()).map(|p| p[1]).collect();
                 let pairs =
                     StructArray::try_new(pair_fields(names), vec![Arc::new(a), Arc::new(b)], None)?;
-                let offsets = OffsetBuffer::<i32>::from_lengths(lists.iter().map(Vec::len));
+                let offsets = OffsetBuffer::<i32>::from_lengths(lists.iter().map(|l| l.len()));
                 let item = Arc::new(Field::new(
                     "item",
                     DataType::Struct(pair_fields(names)),
