@@ -11,7 +11,7 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use legfeas::app::{plan_job, run_job, RunOptions};
 use legfeas::exec::{self, MemorySink, NoProgress};
-use legfeas::feasibility::{compute_region, RegionWorkspace};
+use legfeas::feasibility::{compute_region, Backend, RegionWorkspace};
 use legfeas::robot::stance::{build_stance, StanceOutcome};
 use legfeas::store::Shard;
 use std::path::Path;
@@ -48,7 +48,7 @@ fn benches(c: &mut Criterion) {
                     std::hint::black_box((
                         r.polygon.signed_distance([ms.com[0], ms.com[1]]),
                         r.polygon.centroid(),
-                        r.polygon.chebyshev(),
+                        r.polygon.chebyshev(Backend::Auto),
                     ));
                 }
             }

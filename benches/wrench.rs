@@ -6,6 +6,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use legfeas::eval::{parse, Problem};
+use legfeas::lp::Backend;
 use legfeas::wrench::*;
 use std::hint::black_box;
 use std::time::Duration;
@@ -24,12 +25,18 @@ fn benches(c: &mut Criterion) {
                     black_box(&st.contacts[..k]),
                     st.friction,
                     WrenchSet::Feasible,
+                    Backend::Auto,
                 )
             })
         });
     }
     for k in [3, 4] {
-        let poly = wrench_polytope(&st.contacts[..k], st.friction, WrenchSet::Feasible);
+        let poly = wrench_polytope(
+            &st.contacts[..k],
+            st.friction,
+            WrenchSet::Feasible,
+            Backend::Auto,
+        );
         let centre = vertex_mean(&poly.vertices);
         let w = gravito_inertial(
             st.mass,
@@ -39,10 +46,10 @@ fn benches(c: &mut Criterion) {
             st.gravity,
         );
         g.bench_function(format!("hyq_factor_direct_lp_{k}_contacts"), |b| {
-            b.iter(|| factor_direct(black_box(&poly.cones), &centre, &w))
+            b.iter(|| factor_direct(black_box(&poly.cones), &centre, &w, Backend::Auto))
         });
         g.bench_function(format!("hyq_factor_from_vertices_{k}_contacts"), |b| {
-            b.iter(|| factor_from_vertices(black_box(&poly.vertices), &centre, &w))
+            b.iter(|| factor_from_vertices(black_box(&poly.vertices), &centre, &w, Backend::Auto))
         });
     }
     g.finish();

@@ -5,7 +5,7 @@
 use super::{check, InputError, Row};
 use crate::bounds::{self, echo};
 use crate::feasibility::{RegionConfig, RegionKind, RegionWorkspace};
-use crate::geometry::ConvexPolygon;
+
 use crate::global::{global_region, volume, GlobalMethod, GlobalRegion, SipConfig, SipStatus};
 use crate::robot::stance::ModelStanceSpec;
 use crate::robot::RobotModel;
@@ -392,24 +392,6 @@ fn detail(g: &GlobalRegion) -> String {
     }
 }
 
-/// A row of a region polygon: area, centroid, Chebyshev disc and vertices.
-fn polygon_row(status: &str, detail: String, polygon: ConvexPolygon, solves: usize) -> Row {
-    let mut row = Row {
-        status: status.into(),
-        detail: Some(detail),
-        solves: solves as u32,
-        ..Row::default()
-    };
-    if !polygon.is_empty() {
-        let a = polygon.area();
-        row.area = a.is_finite().then_some(a);
-        row.centroid = polygon.centroid();
-        row.chebyshev = polygon.chebyshev().map(|c| (c.center, c.radius));
-    }
-    row.vertices = polygon.into_vertices();
-    row
-}
-
 /// The row of the global region of `kind` with `spec` as the default configuration; `com`
 /// is that configuration's CoM and mass when it could be built (its margin is reported).
 pub fn region_row(
@@ -420,14 +402,8 @@ pub fn region_row(
     ws: &mut RegionWorkspace,
 ) -> Row {
     let r = global_region(model, spec, kind, config, method, ws);
-    let margin = com.and_then(|(c, _)| r.polygon.signed_distance([c[0], c[1]]));
-    let mut row = polygon_row(r.status.name(), detail(&r), r.polygon, r.solves);
-    if let Some((c, m)) = com {
-        row.com = Some(c);
-        row.mass = Some(m);
-        row.margin = margin;
-    }
-    row
+    let d = detail(&r);
+    Row::of_polygon(r.status.name(), d, r.polygon, r.solves, com, config.backend)
 }
 
 /// The rows of the volume over `heights` (one per height, which replaces the trunk z).
@@ -446,7 +422,8 @@ pub fn volume_rows(
                 Some(r) => format!("{}; singular_ratio {r:.3e}", detail(&s.region)),
                 None => "the default pose is out of reach at this height".into(),
             };
-            let mut row = polygon_row(s.status.name(), d, s.region.polygon, s.region.solves);
+            let (p, solves) = (s.region.polygon, s.region.solves);
+            let mut row = Row::of_polygon(s.status.name(), d, p, solves, None, config.backend);
             row.height = Some(s.height);
             row.volume = Some(v.volume);
             row

@@ -26,7 +26,10 @@ pub fn row(
         row.area = r.area.is_finite().then_some(r.area);
         row.margin = r.polygon.signed_distance([ms.com[0], ms.com[1]]);
         row.centroid = r.polygon.centroid();
-        row.chebyshev = r.polygon.chebyshev().map(|c| (c.center, c.radius));
+        row.chebyshev = r
+            .polygon
+            .chebyshev(config.backend)
+            .map(|c| (c.center, c.radius));
         row.vertices = r.polygon.into_vertices();
     }
     row

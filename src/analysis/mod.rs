@@ -33,7 +33,7 @@ pub use global::{
 use crate::bounds::{self, echo, Range};
 use crate::feasibility::contact::FRICTION_MODELS;
 use crate::feasibility::{Backend, FrictionModel, RegionConfig, RegionKind, RegionWorkspace};
-use crate::geometry::ProjectionConfig;
+use crate::geometry::{ConvexPolygon, ProjectionConfig};
 use crate::global::GlobalMethod;
 use crate::robot::model::did_you_mean;
 use crate::robot::stance::{ModelStanceSpec, StanceOutcome};
@@ -163,6 +163,38 @@ pub struct Row {
 }
 
 impl Row {
+    /// The row of a region polygon (global, volume slice, reachable): area, centroid,
+    /// Chebyshev disc (an LP on `backend`) and vertices, and the CoM's margin in it when the
+    /// CoM and mass are known.
+    pub fn of_polygon(
+        status: &str,
+        detail: String,
+        polygon: ConvexPolygon,
+        solves: usize,
+        com: Option<([f64; 3], f64)>,
+        backend: Backend,
+    ) -> Row {
+        let mut row = Row {
+            status: status.into(),
+            detail: Some(detail),
+            solves: solves as u32,
+            ..Row::default()
+        };
+        if let Some((c, m)) = com {
+            row.com = Some(c);
+            row.mass = Some(m);
+            row.margin = polygon.signed_distance([c[0], c[1]]);
+        }
+        if !polygon.is_empty() {
+            let a = polygon.area();
+            row.area = a.is_finite().then_some(a);
+            row.centroid = polygon.centroid();
+            row.chebyshev = polygon.chebyshev(backend).map(|c| (c.center, c.radius));
+        }
+        row.vertices = polygon.into_vertices();
+        row
+    }
+
     /// A row that only says why there is no result.
     pub fn failed(status: &str, detail: String) -> Row {
         Row {
@@ -235,8 +267,8 @@ pub enum Analysis {
         heights: Vec<f64>,
     },
     /// The FWP of the task's stance and the feasibility factor of its static
-    /// gravito-inertial wrench ([`wrench`]).
-    WrenchPolytope,
+    /// gravito-inertial wrench ([`wrench`]), its LPs on `backend`.
+    WrenchPolytope { backend: Backend },
     /// The reachable region with the task's stance as the default configuration
     /// ([`reachable`]): one row.
     Reachable(reachable::ReachSettings),
@@ -252,7 +284,7 @@ impl Analysis {
             Analysis::Global { .. } => "global_feasible",
             Analysis::Volume { kind, .. } if *kind == RegionKind::Actuation => "volume_actuation",
             Analysis::Volume { .. } => "volume_feasible",
-            Analysis::WrenchPolytope => "wrench_polytope",
+            Analysis::WrenchPolytope { .. } => "wrench_polytope",
             Analysis::Reachable(_) => "reachable_region",
         }
     }
@@ -314,7 +346,9 @@ impl Analysis {
             (Analysis::Local { kind, config }, StanceOutcome::Ready(ms)) => {
                 vec![local::row(ms, *kind, config, ws)]
             }
-            (Analysis::WrenchPolytope, StanceOutcome::Ready(ms)) => vec![wrench::row(ms)],
+            (Analysis::WrenchPolytope { backend }, StanceOutcome::Ready(ms)) => {
+                vec![wrench::row(ms, *backend)]
+            }
         }
     }
 
@@ -328,10 +362,7 @@ impl Analysis {
                 bounds::show(p.area_rel),
                 bounds::show(p.distance),
                 p.max_solves,
-                match c.backend {
-                    Backend::Auto => "auto",
-                    Backend::Clarabel => "clarabel",
-                }
+                c.backend.name()
             )
         };
         match self {
@@ -352,9 +383,10 @@ impl Analysis {
                 heights[heights.len() - 1],
                 proj(config)
             ),
-            Analysis::WrenchPolytope => {
-                "FWP vertices; factor of the static wrench about the vertex mean".into()
-            }
+            Analysis::WrenchPolytope { backend } => format!(
+                "FWP vertices; factor of the static wrench about the vertex mean; solver {}",
+                backend.name()
+            ),
             Analysis::Reachable(s) => s.describe(),
         }
     }
@@ -417,10 +449,12 @@ impl AnalysisSpec {
             "actuation" => local(RegionKind::Actuation),
             "feasible" => local(RegionKind::Feasible),
             "wrench_polytope" => {
-                if global_keys || self.tolerance.is_some() || self.solver.is_some() {
-                    return Err(InputError::new("kind", "a wrench_polytope analysis has no settings: remove region, method, heights, tolerance and solver"));
+                if global_keys || self.tolerance.is_some() {
+                    return Err(InputError::new("kind", "a wrench_polytope analysis has one setting, solver: remove region, method, heights and tolerance"));
                 }
-                Ok(Analysis::WrenchPolytope)
+                Ok(Analysis::WrenchPolytope {
+                    backend: backend(self.solver.as_deref())?,
+                })
             }
             g @ ("global_region" | "volume") => {
                 let method = self.method.as_deref().map(|method| MethodSettings {

@@ -14,6 +14,7 @@ use super::{check_global_work, resolve_method, InputError, MethodSettings, Row};
 use crate::bounds::{self, echo};
 use crate::geometry::ConvexPolygon;
 use crate::global::{place_trunk, GlobalMethod};
+use crate::lp::Backend;
 use crate::math::*;
 use crate::robot::stance::{build_stance, ModelStanceSpec, StanceOutcome};
 use crate::robot::RobotModel;
@@ -210,25 +211,16 @@ pub fn row(
         .iter()
         .filter(|x| x.status == RayStatus::Converged)
         .count();
-    let mut row = Row {
-        status: r.status.into(),
-        detail: Some(format!("rays: {ok} of {} converged", r.rays.len())),
-        solves: r.evaluations as u32,
-        ..Row::default()
-    };
-    if let Some((c, m)) = com {
-        row.com = Some(c);
-        row.mass = Some(m);
-        row.margin = r.polygon.signed_distance([c[0], c[1]]);
-    }
-    if !r.polygon.is_empty() {
-        let a = r.polygon.area();
-        row.area = a.is_finite().then_some(a);
-        row.centroid = r.polygon.centroid();
-        row.chebyshev = r.polygon.chebyshev().map(|c| (c.center, c.radius));
-    }
-    row.vertices = r.polygon.into_vertices();
-    row
+    let detail = format!("rays: {ok} of {} converged", r.rays.len());
+    // No LP chose this region: its Chebyshev disc is on the default backend.
+    Row::of_polygon(
+        r.status,
+        detail,
+        r.polygon,
+        r.evaluations,
+        com,
+        Backend::default(),
+    )
 }
 
 /// Refuses the first key given (`(key, given)`) that a reachable region does not take.

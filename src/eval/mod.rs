@@ -12,20 +12,18 @@
 
 mod spec;
 
+use crate::analysis::wrench::{self, RateSettings, Rated};
 use crate::cycle::{self, BoundingParams, CycleSolution};
 use crate::feasibility::{
-    compute_region, Contact, FrictionModel, RegionConfig, RegionKind, RegionOutcome, RegionStatus,
-    RegionWorkspace, Stance,
+    compute_region, Backend, Contact, FrictionModel, RegionConfig, RegionKind, RegionOutcome,
+    RegionStatus, RegionWorkspace, Stance,
 };
 use crate::global::{self, GlobalMethod, GlobalRegion, Volume};
 use crate::math::Vec2;
 use crate::robot::kinematics::{limb_kinematics, whole_body_com, IkOutcome, IkStatus};
 use crate::robot::stance::{build_stance, ModelStance, ModelStanceSpec, StanceOutcome};
 use crate::robot::RobotModel;
-use crate::wrench::{
-    capped_cwc, chebyshev_centre, factor_from_vertices, polytope_face_form, vertex_mean,
-    wrench_polytope, Centre, FaceForm, Wrench, WrenchPolytope, WrenchSet, WrenchStatus,
-};
+use crate::wrench::{Centre, FaceForm, Wrench};
 use nalgebra::Vector3;
 use serde_json::{json, Value};
 use std::sync::Arc;
@@ -61,10 +59,9 @@ pub struct FwpProblem {
     pub contacts: Vec<Contact>,
     pub friction: FrictionModel,
     pub wrenches: Vec<Wrench>,
-    pub centre: Centre,
+    /// The centre, the face forms and the solver.
+    pub settings: RateSettings,
     pub with_vertices: bool,
-    /// Also compute and report the face forms (FWP and CWC, by double description).
-    pub with_face_form: bool,
     /// Said in the result when the problem used a former kind name (`"fwp"`).
     pub note: Option<String>,
 }
@@ -124,6 +121,8 @@ pub enum Solution {
         kind: RegionKind,
         outcome: RegionOutcome,
         com: Option<Vec2>,
+        /// The solver of the problem (the Chebyshev disc's LP).
+        backend: Backend,
     },
     ModelRegion {
         kind: RegionKind,
@@ -131,6 +130,7 @@ pub enum Solution {
         /// `Err` when IK failed for a stance limb (no region is computed then).
         stance: Result<(ModelStance, RegionOutcome), IkFailure>,
         spec: ModelStanceSpec,
+        backend: Backend,
     },
     Kinematics(KinematicsProblem),
     LimitCycle {
@@ -149,17 +149,7 @@ pub enum Solution {
     Reachable(crate::analysis::reachable::Reachable),
     Fwp {
         problem: FwpProblem,
-        fwp: WrenchPolytope,
-        cwc: WrenchPolytope,
-        awp: WrenchPolytope,
-        factors: Vec<Option<f64>>,
-        cwc_factors: Vec<Option<f64>>,
-        awp_factors: Vec<Option<f64>>,
-        /// The centres used (FWP, CWC); `None` when the polytope failed.
-        centres: [Option<Wrench>; 2],
-        /// With `with_face_form` (or a Chebyshev centre): FWP and CWC face forms; `None`
-        /// where the double description gave up.
-        face_forms: [Option<FaceForm>; 2],
+        rated: Rated,
     },
 }
 
@@ -179,6 +169,7 @@ pub fn solve(problem: &Problem, ws: &mut Workspace) -> Solution {
             kind: p.kind,
             outcome: compute_region(&p.stance, p.kind, &p.config, &mut ws.region),
             com: p.com,
+            backend: p.config.backend,
         },
         Problem::ModelRegion(p) => {
             let stance = match build_stance(&p.model, &p.spec) {
@@ -196,6 +187,7 @@ pub fn solve(problem: &Problem, ws: &mut Workspace) -> Solution {
                 model: p.model.clone(),
                 stance,
                 spec: p.spec.clone(),
+                backend: p.config.backend,
             }
         }
         Problem::Kinematics(p) => Solution::Kinematics(p.clone()),
@@ -223,52 +215,10 @@ pub fn solve(problem: &Problem, ws: &mut Workspace) -> Solution {
                 &mut ws.region,
             ),
         },
-        Problem::Fwp(p) => {
-            let fwp = wrench_polytope(&p.contacts, p.friction, WrenchSet::Feasible);
-            let cwc = capped_cwc(&p.contacts, p.friction, &fwp);
-            let awp = wrench_polytope(&p.contacts, p.friction, WrenchSet::Actuation);
-            let need_h = p.with_face_form || p.centre == Centre::Chebyshev;
-            let face = |poly: &WrenchPolytope| {
-                (need_h && poly.status == WrenchStatus::Ok)
-                    .then(|| polytope_face_form(&poly.vertices, crate::bounds::MAX_DD_RAYS))
-                    .flatten()
-            };
-            let face_forms = [face(&fwp), face(&cwc)];
-            let centre = |poly: &WrenchPolytope, h: &Option<FaceForm>| -> Option<Wrench> {
-                if poly.status != WrenchStatus::Ok {
-                    return None;
-                }
-                match p.centre {
-                    Centre::VertexMean => Some(vertex_mean(&poly.vertices)),
-                    Centre::Chebyshev => h.as_ref().and_then(chebyshev_centre),
-                }
-            };
-            let centres = [centre(&fwp, &face_forms[0]), centre(&cwc, &face_forms[1])];
-            let rate = |poly: &WrenchPolytope, c: &Option<Wrench>| -> Vec<Option<f64>> {
-                match c {
-                    Some(c) => p
-                        .wrenches
-                        .iter()
-                        .map(|w| factor_from_vertices(&poly.vertices, c, w))
-                        .collect(),
-                    None => vec![None; p.wrenches.len()],
-                }
-            };
-            Solution::Fwp {
-                factors: rate(&fwp, &centres[0]),
-                cwc_factors: rate(&cwc, &centres[1]),
-                awp_factors: rate(
-                    &awp,
-                    &(awp.status == WrenchStatus::Ok).then(|| vertex_mean(&awp.vertices)),
-                ),
-                problem: p.clone(),
-                fwp,
-                cwc,
-                awp,
-                centres,
-                face_forms,
-            }
-        }
+        Problem::Fwp(p) => Solution::Fwp {
+            rated: wrench::rate(&p.contacts, p.friction, &p.wrenches, &p.settings),
+            problem: p.clone(),
+        },
         Problem::Reachable(p) => Solution::Reachable(crate::analysis::reachable::reachable_region(
             &p.base.model,
             &p.base.spec,
@@ -358,7 +308,12 @@ fn finite_or_null(x: f64) -> Value {
 /// The result JSON (SPEC §4.1).
 pub fn to_json(solution: &Solution) -> Value {
     match solution {
-        Solution::Region { kind, outcome, com } => {
+        Solution::Region {
+            kind,
+            outcome,
+            com,
+            backend,
+        } => {
             let poly = &outcome.polygon;
             let empty = outcome.status == RegionStatus::Empty;
             let mut m = serde_json::Map::new();
@@ -377,7 +332,7 @@ pub fn to_json(solution: &Solution) -> Value {
             );
             m.insert(
                 "chebyshev".into(),
-                poly.chebyshev().filter(|_| !empty).map_or(
+                poly.chebyshev(*backend).filter(|_| !empty).map_or(
                     Value::Null,
                     |c| json!({"center": c.center, "radius": c.radius}),
                 ),
@@ -398,6 +353,7 @@ pub fn to_json(solution: &Solution) -> Value {
             model,
             stance,
             spec,
+            backend,
         } => match stance {
             Ok((ms, outcome)) => {
                 let com = [ms.com[0], ms.com[1]];
@@ -405,6 +361,7 @@ pub fn to_json(solution: &Solution) -> Value {
                     kind: *kind,
                     outcome: outcome.clone(),
                     com: Some(com),
+                    backend: *backend,
                 });
                 v["model"] = json!(model.name);
                 v["mass"] = json!(ms.stance.mass);
@@ -492,24 +449,24 @@ pub fn to_json(solution: &Solution) -> Value {
             }).collect::<Vec<_>>(),
             "hull": {"vertices": volume.hull.vertices, "faces": volume.hull.faces},
         }),
-        Solution::Fwp {
-            problem,
-            fwp,
-            cwc,
-            factors,
-            cwc_factors,
-            awp,
-            awp_factors,
-            centres,
-            face_forms,
-        } => {
+        Solution::Fwp { problem, rated } => {
+            let Rated {
+                fwp,
+                cwc,
+                awp,
+                factors,
+                cwc_factors,
+                awp_factors,
+                centres,
+                face_forms,
+            } = rated;
             let mut v = json!({
                 "kind": "wrench_polytope",
                 "status": fwp.status.name(),
                 "n_vertices": fwp.vertices.len(),
                 "cwc_n_vertices": cwc.vertices.len(),
                 "contact_vertices": fwp.cones.iter().map(|c| c.vertices.len()).collect::<Vec<_>>(),
-                "centre": match problem.centre { Centre::VertexMean => "vertex_mean", Centre::Chebyshev => "chebyshev" },
+                "centre": match problem.settings.centre { Centre::VertexMean => "vertex_mean", Centre::Chebyshev => "chebyshev" },
                 "centre_wrench": centres[0],
                 "cwc_centre_wrench": centres[1],
                 "factors": factors,
@@ -524,7 +481,7 @@ pub fn to_json(solution: &Solution) -> Value {
             if let Some(n) = &problem.note {
                 v["note"] = json!(n);
             }
-            if problem.with_face_form {
+            if problem.settings.with_face_form {
                 let ff = |h: &Option<FaceForm>| {
                     h.as_ref().map(|h| {
                         json!({

@@ -7,6 +7,7 @@ use super::{
     FwpProblem, GlobalRegionProblem, InputError, KinematicsProblem, LimitCycleProblem,
     ModelRegionProblem, ModelSource, Problem, ReachableProblem, RegionProblem, ShippedModels,
 };
+use crate::analysis::wrench::RateSettings;
 use crate::analysis::{
     self, check, resolve_global_settings, HeightsSpec, MethodSettings, ToleranceSpec,
 };
@@ -56,6 +57,8 @@ struct FwpSpec {
     centre: Option<String>,
     with_vertices: Option<bool>,
     with_face_form: Option<bool>,
+    /// `"auto"` (default) or `"clarabel"`.
+    solver: Option<String>,
 }
 
 #[derive(Deserialize)]
@@ -828,9 +831,12 @@ fn resolve_fwp(s: FwpSpec) -> Result<FwpProblem, InputError> {
         contacts,
         friction: common.friction,
         wrenches: s.wrenches,
-        centre,
+        settings: RateSettings {
+            centre,
+            with_face_form: s.with_face_form.unwrap_or(false),
+            backend: crate::analysis::backend(s.solver.as_deref())?,
+        },
         with_vertices: s.with_vertices.unwrap_or(false),
-        with_face_form: s.with_face_form.unwrap_or(false),
         note: None,
     })
 }

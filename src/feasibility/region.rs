@@ -18,6 +18,7 @@ use crate::geometry::projection::{
     project, ProjectionConfig, ProjectionStatus, Support, SupportOracle,
 };
 use crate::geometry::ConvexPolygon;
+pub use crate::lp::Backend;
 use crate::lp::{conic::Conic, simplex::Simplex, LpSolver, LpStatus, Program};
 use crate::math::*;
 
@@ -40,27 +41,6 @@ impl RegionStatus {
             RegionStatus::Unbounded => "unbounded",
             RegionStatus::MaxSolves => "max_solves",
             RegionStatus::SolverError => "solver_error",
-        }
-    }
-}
-
-/// Which solver answers the support queries.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum Backend {
-    /// The simplex for polyhedral programs, Clarabel for cones (default).
-    #[default]
-    Auto,
-    /// Clarabel for everything (the reference path).
-    Clarabel,
-}
-
-impl Backend {
-    /// `"auto"` or `"clarabel"`; `None` otherwise.
-    pub fn parse(name: &str) -> Option<Backend> {
-        match name {
-            "auto" => Some(Backend::Auto),
-            "clarabel" => Some(Backend::Clarabel),
-            _ => None,
         }
     }
 }
@@ -140,7 +120,7 @@ struct LpOracle<'a> {
 
 impl<'a> LpOracle<'a> {
     fn new(ws: &'a mut RegionWorkspace, ci: usize, backend: Backend, com_box: ComBox) -> Self {
-        let use_conic = backend == Backend::Clarabel || ws.program.is_conic();
+        let use_conic = backend.is_conic_for(&ws.program);
         if use_conic {
             ws.conic.load(&ws.program);
         } else {
@@ -222,7 +202,7 @@ pub fn compute_region(
     let com_box = cfg.com_box(stance);
     let ci = stance.com_index();
     build_program(stance, kind, com_box, false, &mut ws.program);
-    let conic = cfg.backend == Backend::Clarabel || ws.program.is_conic();
+    let conic = cfg.backend.is_conic_for(&ws.program);
     let mut pcfg = cfg.projection;
     pcfg.point_tol = point_tol(cfg, conic);
     let (proj, box_hit) = {
@@ -347,7 +327,7 @@ pub fn is_feasible(
         false,
         &mut ws.program,
     );
-    let conic = cfg.backend == Backend::Clarabel || ws.program.is_conic();
+    let conic = cfg.backend.is_conic_for(&ws.program);
     let st = if conic {
         ws.conic.load(&ws.program);
         ws.conic.maximize(&[])
@@ -396,7 +376,7 @@ pub fn ray_exit(
     row[ci + 1] = n[1];
     ws.program.push_eq(&row, dot2(n, origin));
     let obj = [(ci, direction[0]), (ci + 1, direction[1])];
-    let conic = cfg.backend == Backend::Clarabel || ws.program.is_conic();
+    let conic = cfg.backend.is_conic_for(&ws.program);
     let mut st = LpStatus::NumericalError;
     if !conic {
         ws.simplex.load(&ws.program);

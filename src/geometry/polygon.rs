@@ -4,7 +4,7 @@
 //! collinear vertices and without repeating the first vertex at the end (SPEC §1). It may be
 //! degenerate: empty, one point or a segment (two vertices).
 
-use crate::lp::{simplex::Simplex, LpSolver, LpStatus, Program};
+use crate::lp::{Backend, LpSolver, LpStatus, Program};
 use crate::math::*;
 
 /// Two hull points closer than this (m) are one point, unless a caller passes its own.
@@ -254,9 +254,9 @@ impl ConvexPolygon {
         self.signed_distance(p).is_some_and(|d| d >= -tol)
     }
 
-    /// Chebyshev centre and radius (largest inscribed disc), by a 3-variable LP. Degenerate
-    /// polygons have radius 0 and their centroid as centre.
-    pub fn chebyshev(&self) -> Option<Chebyshev> {
+    /// Chebyshev centre and radius (largest inscribed disc), by a 3-variable LP on the
+    /// caller's `backend`. Degenerate polygons have radius 0 and their centroid as centre.
+    pub fn chebyshev(&self, backend: Backend) -> Option<Chebyshev> {
         let c = self.centroid()?;
         if self.v.len() < 3 {
             return Some(Chebyshev {
@@ -270,8 +270,7 @@ impl ConvexPolygon {
         for (a, b) in self.halfplanes() {
             p.push_le(&[a[0], a[1], 1.0], b - dot2(a, c));
         }
-        let mut s = Simplex::new();
-        s.load(&p);
+        let mut s = backend.load(&p);
         match s.maximize(&[(2, 1.0)]) {
             LpStatus::Optimal => {
                 let x = s.solution();
@@ -396,7 +395,7 @@ mod tests {
         );
         assert_eq!(sq.area(), 1.0);
         assert_eq!(sq.centroid(), Some([0.5, 0.5]));
-        let ch = sq.chebyshev().unwrap();
+        let ch = sq.chebyshev(Backend::Auto).unwrap();
         assert!((ch.radius - 0.5).abs() < 1e-12);
         assert!(dist2(ch.center, [0.5, 0.5]) < 1e-12);
         assert!((sq.signed_distance([0.25, 0.5]).unwrap() - 0.25).abs() < 1e-15);

@@ -117,6 +117,76 @@ impl Program {
     }
 }
 
+/// Which solver answers a program: the caller's choice, carried from the problem's `solver`
+/// key to every LP of an analysis (support queries, wrench factors, Chebyshev centres).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Backend {
+    /// The simplex for polyhedral programs, Clarabel for cones (default).
+    #[default]
+    Auto,
+    /// Clarabel for everything (the reference path).
+    Clarabel,
+}
+
+impl Backend {
+    /// `"auto"` or `"clarabel"`; `None` otherwise.
+    pub fn parse(name: &str) -> Option<Backend> {
+        match name {
+            "auto" => Some(Backend::Auto),
+            "clarabel" => Some(Backend::Clarabel),
+            _ => None,
+        }
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            Backend::Auto => "auto",
+            Backend::Clarabel => "clarabel",
+        }
+    }
+    /// True when `program` goes to Clarabel under this choice.
+    pub fn is_conic_for(self, program: &Program) -> bool {
+        self == Backend::Clarabel || program.is_conic()
+    }
+    /// A solver loaded with `program`, of the kind this choice gives it.
+    pub fn load(self, program: &Program) -> Solver {
+        let mut s = if self.is_conic_for(program) {
+            Solver::Conic(conic::Conic::new())
+        } else {
+            Solver::Simplex(simplex::Simplex::new())
+        };
+        s.load(program);
+        s
+    }
+}
+
+/// Either backend, for the one-off programs of an analysis (see [`Backend::load`]).
+#[allow(clippy::large_enum_variant)] // one per program, on the stack for its life: boxing buys nothing
+pub enum Solver {
+    Simplex(simplex::Simplex),
+    Conic(conic::Conic),
+}
+
+impl LpSolver for Solver {
+    fn load(&mut self, program: &Program) {
+        match self {
+            Solver::Simplex(s) => s.load(program),
+            Solver::Conic(s) => s.load(program),
+        }
+    }
+    fn maximize(&mut self, objective: &[(usize, f64)]) -> LpStatus {
+        match self {
+            Solver::Simplex(s) => s.maximize(objective),
+            Solver::Conic(s) => s.maximize(objective),
+        }
+    }
+    fn solution(&self) -> &[f64] {
+        match self {
+            Solver::Simplex(s) => s.solution(),
+            Solver::Conic(s) => s.solution(),
+        }
+    }
+}
+
 /// What the support oracle needs of a solver: maximise a sparse objective over a loaded
 /// program, then read the solution.
 pub trait LpSolver {

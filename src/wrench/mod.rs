@@ -42,7 +42,7 @@ use crate::feasibility::contact::pyramid_rows;
 use crate::feasibility::{Contact, ContactKind, FrictionModel};
 use crate::lp::conic::Conic;
 use crate::lp::simplex::Simplex;
-use crate::lp::{LpSolver, LpStatus, Program};
+use crate::lp::{Backend, LpSolver, LpStatus, Program};
 use crate::math::*;
 
 pub type Wrench = [f64; 6];
@@ -165,7 +165,7 @@ pub fn enumerate_vertices(rows: &[(Vec3, f64)], tol: f64) -> Vec<Vec3> {
 
 /// True when `{f | r·f ≤ b}` is bounded: its recession cone `{d | r·d ≤ 0}` is `{0}` (six LPs
 /// over the unit box).
-fn is_bounded(rows: &[(Vec3, f64)], lp: &mut Simplex) -> bool {
+fn is_bounded(rows: &[(Vec3, f64)], backend: Backend) -> bool {
     let mut p = Program::new(3);
     for k in 0..3 {
         p.lower[k] = -1.0;
@@ -174,7 +174,7 @@ fn is_bounded(rows: &[(Vec3, f64)], lp: &mut Simplex) -> bool {
     for (r, _) in rows {
         p.push_le(r, 0.0);
     }
-    lp.load(&p);
+    let mut lp = backend.load(&p);
     for k in 0..3 {
         for s in [1.0, -1.0] {
             if lp.maximize(&[(k, s)]) != LpStatus::Optimal || s * lp.solution()[k] > 1e-9 {
@@ -190,10 +190,10 @@ pub fn bounded_cone(
     c: &Contact,
     friction: FrictionModel,
     set: WrenchSet,
+    backend: Backend,
 ) -> Result<BoundedCone, WrenchStatus> {
     let rows = contact_rows(c, friction, set);
-    let mut lp = Simplex::new();
-    if !is_bounded(&rows, &mut lp) {
+    if !is_bounded(&rows, backend) {
         return Err(WrenchStatus::Unbounded);
     }
     let scale = rows.iter().map(|r| r.1.abs()).fold(1.0, f64::max);
@@ -228,6 +228,7 @@ fn is_sum_vertex(
     cones: &[BoundedCone],
     act: &[Vec<Vec<usize>>],
     choice: &[usize],
+    backend: Backend,
     lp: &mut Simplex,
 ) -> Option<bool> {
     let n_mu: usize = choice
@@ -263,11 +264,18 @@ fn is_sum_vertex(
         }
         col += rows.len();
     }
-    lp.load(&p);
-    match lp.maximize(&[]) {
+    let status = match backend {
+        Backend::Auto => {
+            lp.load(&p);
+            lp.maximize(&[])
+        }
+        Backend::Clarabel => LpStatus::NumericalError,
+    };
+    match status {
         LpStatus::Optimal => Some(true),
         LpStatus::Infeasible => Some(false),
-        // The simplex gave up (a degenerate, badly scaled instance): ask Clarabel.
+        // The simplex gave up (a degenerate, badly scaled instance), or the caller chose
+        // Clarabel: ask Clarabel.
         _ => {
             let mut c = Conic::new();
             c.load(&p);
@@ -282,7 +290,10 @@ fn is_sum_vertex(
 
 /// The vertices of `Σ B̂_i` (see the module doc), in a deterministic order; `Err` when an LP
 /// fails.
-pub fn minkowski_vertices(cones: &[BoundedCone]) -> Result<Vec<Wrench>, WrenchStatus> {
+pub fn minkowski_vertices(
+    cones: &[BoundedCone],
+    backend: Backend,
+) -> Result<Vec<Wrench>, WrenchStatus> {
     if cones.is_empty() {
         return Ok(Vec::new());
     }
@@ -304,7 +315,7 @@ pub fn minkowski_vertices(cones: &[BoundedCone]) -> Result<Vec<Wrench>, WrenchSt
             for v in 0..cones[k].vertices.len() {
                 let mut c = pre.clone();
                 c.push(v);
-                match is_sum_vertex(cones, &act, &c, &mut lp) {
+                match is_sum_vertex(cones, &act, &c, backend, &mut lp) {
                     Some(true) => next.push(c),
                     Some(false) => {}
                     None => return Err(WrenchStatus::SolverError),
@@ -375,7 +386,12 @@ fn wrench_scale(v: &[Wrench]) -> f64 {
 /// The feasibility factor from the vertices (Eq. 4-38): `max s` with `V̂ λ = w − c`,
 /// `Σ λ = 1 − s`, `λ ≥ 0` (`V̂` the vertices minus the centre). `None` when `w` is outside the
 /// polytope's affine span.
-pub fn factor_from_vertices(v: &[Wrench], centre: &Wrench, w: &Wrench) -> Option<f64> {
+pub fn factor_from_vertices(
+    v: &[Wrench],
+    centre: &Wrench,
+    w: &Wrench,
+    backend: Backend,
+) -> Option<f64> {
     let sc = wrench_scale(v);
     let n = v.len() + 1; // λ, then s
     let mut p = Program::new(n);
@@ -393,8 +409,7 @@ pub fn factor_from_vertices(v: &[Wrench], centre: &Wrench, w: &Wrench) -> Option
     let mut row = vec![1.0; n];
     row[v.len()] = 1.0;
     p.push_eq(&row, 1.0);
-    let mut lp = Simplex::new();
-    lp.load(&p);
+    let mut lp = backend.load(&p);
     match lp.maximize(&[(v.len(), 1.0)]) {
         LpStatus::Optimal => Some(lp.solution()[v.len()]),
         _ => None,
@@ -403,7 +418,12 @@ pub fn factor_from_vertices(v: &[Wrench], centre: &Wrench, w: &Wrench) -> Option
 
 /// The same factor from the contacts' H forms (no vertices): `s = 1 − min t` over forces
 /// `f_i` and `t ≥ 0` with `Σ L_i f_i = w + (t − 1) c` and `r·f_i ≤ t b` for every row.
-pub fn factor_direct(cones: &[BoundedCone], centre: &Wrench, w: &Wrench) -> Option<f64> {
+pub fn factor_direct(
+    cones: &[BoundedCone],
+    centre: &Wrench,
+    w: &Wrench,
+    backend: Backend,
+) -> Option<f64> {
     let sc = cones
         .iter()
         .flat_map(|c| c.rows.iter().map(|r| r.1.abs()))
@@ -439,8 +459,7 @@ pub fn factor_direct(cones: &[BoundedCone], centre: &Wrench, w: &Wrench) -> Opti
             p.push_le(&row, 0.0);
         }
     }
-    let mut lp = Simplex::new();
-    lp.load(&p);
+    let mut lp = backend.load(&p);
     match lp.maximize(&[(ti, -1.0)]) {
         LpStatus::Optimal => Some(1.0 - lp.solution()[ti]),
         _ => None,
@@ -460,10 +479,11 @@ pub fn wrench_polytope(
     contacts: &[Contact],
     friction: FrictionModel,
     set: WrenchSet,
+    backend: Backend,
 ) -> WrenchPolytope {
     let mut cones = Vec::with_capacity(contacts.len());
     for c in contacts {
-        match bounded_cone(c, friction, set) {
+        match bounded_cone(c, friction, set, backend) {
             Ok(b) => cones.push(b),
             Err(status) => {
                 return WrenchPolytope {
@@ -474,7 +494,7 @@ pub fn wrench_polytope(
             }
         }
     }
-    match minkowski_vertices(&cones) {
+    match minkowski_vertices(&cones, backend) {
         Ok(vertices) => WrenchPolytope {
             status: WrenchStatus::Ok,
             cones,
@@ -654,7 +674,7 @@ pub fn polytope_face_form(v: &[Wrench], max_rays: usize) -> Option<FaceForm> {
 
 /// The Chebyshev centre of a polytope in face form: the centre of the largest ball (within
 /// the affine hull) inside it, by LP.
-pub fn chebyshev_centre(h: &FaceForm) -> Option<Wrench> {
+pub fn chebyshev_centre(h: &FaceForm, backend: Backend) -> Option<Wrench> {
     let sc = h
         .inequalities
         .iter()
@@ -672,8 +692,7 @@ pub fn chebyshev_centre(h: &FaceForm) -> Option<Wrench> {
         row.push(0.0);
         p.push_eq(&row, b / sc);
     }
-    let mut lp = Simplex::new();
-    lp.load(&p);
+    let mut lp = backend.load(&p);
     match lp.maximize(&[(6, 1.0)]) {
         LpStatus::Optimal => {
             let x = lp.solution();
@@ -689,6 +708,7 @@ pub fn capped_cwc(
     contacts: &[Contact],
     friction: FrictionModel,
     fwp: &WrenchPolytope,
+    backend: Backend,
 ) -> WrenchPolytope {
     if fwp.status != WrenchStatus::Ok {
         return fwp.clone();
@@ -709,5 +729,5 @@ pub fn capped_cwc(
             c
         })
         .collect();
-    wrench_polytope(&capped, friction, WrenchSet::Contact)
+    wrench_polytope(&capped, friction, WrenchSet::Contact, backend)
 }

@@ -2,6 +2,7 @@
 
 use legfeas::geometry::projection::oracles::{DiscOracle, PolygonOracle};
 use legfeas::geometry::*;
+use legfeas::lp::Backend;
 use legfeas::math::*;
 use proptest::prelude::*;
 
@@ -91,7 +92,7 @@ proptest! {
             prop_assert_eq!(c, q);
         }
         if h.len() >= 3 {
-            let ch = h.chebyshev().unwrap();
+            let ch = h.chebyshev(Backend::Auto).unwrap();
             prop_assert!((h.signed_distance(ch.center).unwrap() - ch.radius).abs() <= 1e-9);
             let at_centroid = h.signed_distance(h.centroid().unwrap()).unwrap();
             prop_assert!(ch.radius >= at_centroid - 1e-9);
@@ -135,7 +136,7 @@ fn area_and_centroid_of_a_triangle() {
     let c = t.centroid().unwrap();
     assert!(dist2(c, [1.0, 1.0]) < 1e-15);
     // Inscribed circle of a right isosceles triangle with legs 3: r = 3 / (2 + √2).
-    let ch = t.chebyshev().unwrap();
+    let ch = t.chebyshev(Backend::Auto).unwrap();
     assert!((ch.radius - 3.0 / (2.0 + 2f64.sqrt())).abs() < 1e-12);
 }
 

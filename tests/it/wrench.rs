@@ -5,7 +5,7 @@
 use legfeas::eval::{parse, Problem};
 use legfeas::feasibility::*;
 use legfeas::lp::simplex::Simplex;
-use legfeas::lp::{LpSolver, LpStatus, Program};
+use legfeas::lp::{Backend, LpSolver, LpStatus, Program};
 use legfeas::math::*;
 use legfeas::wrench::*;
 
@@ -25,6 +25,13 @@ fn rand_dir(rng: &mut SplitMix64, n: usize) -> Vec<f64> {
     v.into_iter().map(|x| x / l).collect()
 }
 
+/// The largest absolute coordinate of a set of wrenches (the scale of tolerances).
+fn largest(ws: &[Wrench]) -> f64 {
+    ws.iter()
+        .flat_map(|w| w.iter())
+        .fold(0.0f64, |a, x| a.max(x.abs()))
+}
+
 fn dot6(a: &[f64], b: &Wrench) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
@@ -39,7 +46,7 @@ fn bounded_cones_are_exact() {
     let mut rng = SplitMix64(3);
     let mut lp = Simplex::new();
     for c in &st.contacts {
-        let b = bounded_cone(c, st.friction, WrenchSet::Feasible).unwrap();
+        let b = bounded_cone(c, st.friction, WrenchSet::Feasible, Backend::Auto).unwrap();
         for v in &b.vertices {
             let act: Vec<Vec3> = b
                 .rows
@@ -98,6 +105,7 @@ fn bounded_cones_are_exact() {
         &c,
         FrictionModel::PyramidOuter { edges: 4 },
         WrenchSet::Feasible,
+        Backend::Auto,
     )
     .unwrap();
     let mut got = b.vertices.clone();
@@ -119,6 +127,7 @@ fn bounded_cones_are_exact() {
         &c,
         FrictionModel::PyramidOuter { edges: 4 },
         WrenchSet::Feasible,
+        Backend::Auto,
     );
     assert_eq!(e.unwrap_err(), WrenchStatus::Empty);
     // No force polytope and no cap: unbounded.
@@ -126,6 +135,7 @@ fn bounded_cones_are_exact() {
         &Contact::flat([0.0; 3], 0.5),
         FrictionModel::PyramidOuter { edges: 4 },
         WrenchSet::Feasible,
+        Backend::Auto,
     );
     assert_eq!(u.unwrap_err(), WrenchStatus::Unbounded);
 }
@@ -149,13 +159,15 @@ fn fwp_vertices_are_exactly_the_vertices() {
         panic!("IK")
     };
     for (st, k) in [(hyq(), 2), (hyq(), 3), (ms.stance, 3)] {
-        let p = wrench_polytope(&st.contacts[..k], st.friction, WrenchSet::Feasible);
+        let p = wrench_polytope(
+            &st.contacts[..k],
+            st.friction,
+            WrenchSet::Feasible,
+            Backend::Auto,
+        );
         assert_eq!(p.status, WrenchStatus::Ok);
         let v = &p.vertices;
-        let sc = v
-            .iter()
-            .flat_map(|w| w.iter())
-            .fold(0.0f64, |a, x| a.max(x.abs()));
+        let sc = largest(v);
         // Clarabel (independent of the simplex that enumerated the vertices).
         let mut lp = legfeas::lp::conic::Conic::new();
         for (i, vi) in v.iter().enumerate() {
@@ -208,20 +220,21 @@ fn fwp_vertices_are_exactly_the_vertices() {
 fn factor_by_vertices_equals_direct_factor() {
     let st = hyq();
     let mut rng = SplitMix64(21);
-    let p = wrench_polytope(&st.contacts[..3], st.friction, WrenchSet::Feasible);
+    let p = wrench_polytope(
+        &st.contacts[..3],
+        st.friction,
+        WrenchSet::Feasible,
+        Backend::Auto,
+    );
     let c = vertex_mean(&p.vertices);
-    let sc = p
-        .vertices
-        .iter()
-        .flat_map(|w| w.iter())
-        .fold(0.0f64, |a, x| a.max(x.abs()));
+    let sc = largest(&p.vertices);
     let (mut inside, mut outside) = (0, 0);
     for _ in 0..60 {
         let d = rand_dir(&mut rng, 6);
         let r = rng.uniform(0.0, 0.25) * sc;
         let w: Wrench = std::array::from_fn(|k| c[k] + r * d[k]);
-        let sv = factor_from_vertices(&p.vertices, &c, &w).unwrap();
-        let sd = factor_direct(&p.cones, &c, &w).unwrap();
+        let sv = factor_from_vertices(&p.vertices, &c, &w, Backend::Auto).unwrap();
+        let sd = factor_direct(&p.cones, &c, &w, Backend::Auto).unwrap();
         assert!((sv - sd).abs() < 1e-7 * (1.0 + sv.abs()), "{sv} vs {sd}");
         if sv >= 0.0 {
             inside += 1
@@ -233,12 +246,17 @@ fn factor_by_vertices_equals_direct_factor() {
         inside > 5 && outside > 5,
         "{inside} inside, {outside} outside"
     );
-    assert!((factor_from_vertices(&p.vertices, &c, &c).unwrap() - 1.0).abs() < 1e-9);
+    assert!((factor_from_vertices(&p.vertices, &c, &c, Backend::Auto).unwrap() - 1.0).abs() < 1e-9);
     // Two contacts: 5-D. The normal of the span is orthogonal to every vertex difference.
-    let p2 = wrench_polytope(&st.contacts[..2], st.friction, WrenchSet::Feasible);
+    let p2 = wrench_polytope(
+        &st.contacts[..2],
+        st.friction,
+        WrenchSet::Feasible,
+        Backend::Auto,
+    );
     let c2 = vertex_mean(&p2.vertices);
     let w = c2;
-    assert!(factor_direct(&p2.cones, &c2, &w).is_some());
+    assert!(factor_direct(&p2.cones, &c2, &w, Backend::Auto).is_some());
     // The moment about the line through both feet is zero for every pair of contact forces.
     let (a, b) = (st.contacts[0].position, st.contacts[1].position);
     let axis = sub3(b, a);
@@ -251,8 +269,8 @@ fn factor_by_vertices_equals_direct_factor() {
     for v in &p2.vertices {
         assert!(dot6(&n, v).abs() < 1e-6 * sc * norm3(axis), "not flat");
     }
-    assert!(factor_from_vertices(&p2.vertices, &c2, &off).is_none());
-    assert!(factor_direct(&p2.cones, &c2, &off).is_none());
+    assert!(factor_from_vertices(&p2.vertices, &c2, &off, Backend::Auto).is_none());
+    assert!(factor_direct(&p2.cones, &c2, &off, Backend::Auto).is_none());
 }
 
 /// Thesis §4-6-1: the static gravito-inertial wrench of the robot standing in the middle of
@@ -262,7 +280,12 @@ fn factor_by_vertices_equals_direct_factor() {
 #[test]
 fn static_factor_crosses_zero_at_the_feasible_region() {
     let st = hyq();
-    let p = wrench_polytope(&st.contacts, st.friction, WrenchSet::Feasible);
+    let p = wrench_polytope(
+        &st.contacts,
+        st.friction,
+        WrenchSet::Feasible,
+        Backend::Auto,
+    );
     let c = vertex_mean(&p.vertices);
     let region = compute_region(
         &st,
@@ -270,10 +293,10 @@ fn static_factor_crosses_zero_at_the_feasible_region() {
         &RegionConfig::default(),
         &mut RegionWorkspace::new(),
     );
-    let mid = region.polygon.chebyshev().unwrap().center;
+    let mid = region.polygon.chebyshev(Backend::Auto).unwrap().center;
     let w_at =
         |m: f64, xy: Vec2| gravito_inertial(m, [xy[0], xy[1], 0.0], [0.0; 3], [0.0; 3], st.gravity);
-    let s_mid = factor_direct(&p.cones, &c, &w_at(st.mass, mid)).unwrap();
+    let s_mid = factor_direct(&p.cones, &c, &w_at(st.mass, mid), Backend::Auto).unwrap();
     assert!(s_mid > 0.05, "{s_mid}");
     for k in 0..8 {
         let a = unit_at(std::f64::consts::TAU * k as f64 / 8.0);
@@ -291,12 +314,14 @@ fn static_factor_crosses_zero_at_the_feasible_region() {
             &p.cones,
             &c,
             &w_at(st.mass, add2(mid, scale2(a, t_exit - 2e-3))),
+            Backend::Auto,
         )
         .unwrap();
         let s_out = factor_direct(
             &p.cones,
             &c,
             &w_at(st.mass, add2(mid, scale2(a, t_exit + 2e-3))),
+            Backend::Auto,
         )
         .unwrap();
         assert!(s_in > 0.0 && s_out < 0.0, "direction {k}: {s_in} {s_out}");
@@ -305,6 +330,7 @@ fn static_factor_crosses_zero_at_the_feasible_region() {
             &p.vertices,
             &c,
             &w_at(st.mass, add2(mid, scale2(a, t_exit + 2e-3))),
+            Backend::Auto,
         )
         .unwrap();
         assert!(sv < 0.0);
@@ -313,7 +339,7 @@ fn static_factor_crosses_zero_at_the_feasible_region() {
     let mut crossed = false;
     for i in 0..12 {
         let m = st.mass * (1.0 + 0.5 * i as f64);
-        let s = factor_direct(&p.cones, &c, &w_at(m, mid)).unwrap();
+        let s = factor_direct(&p.cones, &c, &w_at(m, mid), Backend::Auto).unwrap();
         let mut heavy = st.clone();
         heavy.mass = m;
         let feasible = is_feasible(
@@ -338,7 +364,12 @@ fn fwp_factor_tends_to_the_cwc_margin() {
     for c in &mut st.contacts {
         c.max_normal_force = Some(600.0);
     }
-    let cwc = wrench_polytope(&st.contacts[..3], st.friction, WrenchSet::Contact);
+    let cwc = wrench_polytope(
+        &st.contacts[..3],
+        st.friction,
+        WrenchSet::Contact,
+        Backend::Auto,
+    );
     let cc = vertex_mean(&cwc.vertices);
     let w = gravito_inertial(
         st.mass * 0.6,
@@ -347,7 +378,7 @@ fn fwp_factor_tends_to_the_cwc_margin() {
         [0.0; 3],
         st.gravity,
     );
-    let s_cwc = factor_from_vertices(&cwc.vertices, &cc, &w).unwrap();
+    let s_cwc = factor_from_vertices(&cwc.vertices, &cc, &w, Backend::Auto).unwrap();
     let mut prev_gap = f64::INFINITY;
     for scale in [1.0, 10.0, 1000.0] {
         let mut strong = st.clone();
@@ -356,9 +387,14 @@ fn fwp_factor_tends_to_the_cwc_margin() {
             a.torque_max.iter_mut().for_each(|t| *t *= scale);
             a.torque_min.iter_mut().for_each(|t| *t *= scale);
         }
-        let f = wrench_polytope(&strong.contacts[..3], strong.friction, WrenchSet::Feasible);
+        let f = wrench_polytope(
+            &strong.contacts[..3],
+            strong.friction,
+            WrenchSet::Feasible,
+            Backend::Auto,
+        );
         let cf = vertex_mean(&f.vertices);
-        let s = factor_from_vertices(&f.vertices, &cf, &w).unwrap();
+        let s = factor_from_vertices(&f.vertices, &cf, &w, Backend::Auto).unwrap();
         let gap = (s - s_cwc).abs();
         assert!(gap <= prev_gap + 1e-12, "scale {scale}: {s} vs CWC {s_cwc}");
         prev_gap = gap;
@@ -374,7 +410,12 @@ fn fwp_factor_tends_to_the_cwc_margin() {
 #[test]
 fn awp_summands_and_cwc_generators() {
     let st = hyq();
-    let awp = wrench_polytope(&st.contacts[..3], st.friction, WrenchSet::Actuation);
+    let awp = wrench_polytope(
+        &st.contacts[..3],
+        st.friction,
+        WrenchSet::Actuation,
+        Backend::Auto,
+    );
     assert_eq!(awp.status, WrenchStatus::Ok);
     for (c, b) in st.contacts.iter().zip(&awp.cones) {
         let want = c.actuation.as_ref().unwrap().vertices().unwrap();
@@ -386,17 +427,22 @@ fn awp_summands_and_cwc_generators() {
                 .any(|v| norm3(sub3(*v, *w)) < 1e-6 * (1.0 + norm3(*w))));
         }
     }
-    let fwp = wrench_polytope(&st.contacts[..3], st.friction, WrenchSet::Feasible);
+    let fwp = wrench_polytope(
+        &st.contacts[..3],
+        st.friction,
+        WrenchSet::Feasible,
+        Backend::Auto,
+    );
     let ca = vertex_mean(&awp.vertices);
     for v in &fwp.vertices {
-        let s = factor_direct(&awp.cones, &ca, v).unwrap();
+        let s = factor_direct(&awp.cones, &ca, v, Backend::Auto).unwrap();
         assert!(s >= -1e-9, "an FWP vertex outside the AWP: s = {s}");
     }
     let gens = cwc_generators(&st.contacts[..3], st.friction);
     assert_eq!(gens.len(), 12);
     let mut capped = st.contacts[0].clone();
     capped.max_normal_force = Some(500.0);
-    let cone = bounded_cone(&capped, st.friction, WrenchSet::Contact).unwrap();
+    let cone = bounded_cone(&capped, st.friction, WrenchSet::Contact, Backend::Auto).unwrap();
     let rows = legfeas::feasibility::contact::pyramid_rows(capped.normal, capped.mu, st.friction);
     for g in &gens[..4] {
         let e = [g[0], g[1], g[2]];
@@ -425,10 +471,7 @@ fn face_forms_by_double_description() {
     let gens = cwc_generators(&st.contacts[..3], st.friction);
     let h = cwc_face_form(&gens).unwrap();
     assert!(h.equalities.is_empty() && h.inequalities.len() >= 6);
-    let sg = gens
-        .iter()
-        .flat_map(|g| g.iter())
-        .fold(0.0f64, |a, x| a.max(x.abs()));
+    let sg = largest(&gens);
     for (a, _) in &h.inequalities {
         let tight = gens.iter().filter(|g| dot6(a, g).abs() < 1e-9 * sg).count();
         assert!(tight >= 5, "a face tight on {tight} generators");
@@ -470,15 +513,16 @@ fn face_forms_by_double_description() {
     }
     assert!(ins > 10 && outs > 10, "{ins} {outs}");
     for k in [2, 3] {
-        let p = wrench_polytope(&st.contacts[..k], st.friction, WrenchSet::Feasible);
+        let p = wrench_polytope(
+            &st.contacts[..k],
+            st.friction,
+            WrenchSet::Feasible,
+            Backend::Auto,
+        );
         let f = polytope_face_form(&p.vertices, 1_000_000).unwrap();
         let dim = 6 - f.equalities.len();
         assert_eq!(dim, if k == 2 { 5 } else { 6 });
-        let sc = p
-            .vertices
-            .iter()
-            .flat_map(|w| w.iter())
-            .fold(0.0f64, |a, x| a.max(x.abs()));
+        let sc = largest(&p.vertices);
         for (a, b) in &f.inequalities {
             let tight = p
                 .vertices
@@ -505,7 +549,7 @@ fn face_forms_by_double_description() {
                     w[q] -= off * e[q];
                 }
             }
-            let s = factor_direct(&p.cones, &c, &w).unwrap();
+            let s = factor_direct(&p.cones, &c, &w, Backend::Auto).unwrap();
             if s.abs() > 1e-6 {
                 assert_eq!(
                     s > 0.0,
@@ -514,10 +558,111 @@ fn face_forms_by_double_description() {
                 );
             }
         }
-        let cc = chebyshev_centre(&f).unwrap();
+        let cc = chebyshev_centre(&f, Backend::Auto).unwrap();
         assert!(f.inequalities.iter().all(|(a, b)| dot6(a, &cc) < *b));
         assert!(f.violation(&cc) <= 1e-9 * sc);
-        assert!(factor_direct(&p.cones, &c, &cc).unwrap() > 0.0);
+        assert!(factor_direct(&p.cones, &c, &cc, Backend::Auto).unwrap() > 0.0);
         println!("{k} contacts: {} facets", f.inequalities.len());
     }
+}
+
+/// The solver choice reaches every LP of the analysis: with `Backend::Clarabel` (interior
+/// point, an independent algorithm) the FWP, AWP and capped CWC have the same vertex sets,
+/// and the factors (from the vertices and from the H forms), the Chebyshev centre of the FWP
+/// and the static factor of a job row agree with the simplex's.
+#[test]
+fn clarabel_backend_agrees_with_the_simplex() {
+    use legfeas::analysis::wrench::{rate, static_factor, RateSettings};
+    let st = hyq();
+    let mut rng = SplitMix64(5);
+    for k in [2, 3] {
+        let contacts = &st.contacts[..k];
+        let p = wrench_polytope(contacts, st.friction, WrenchSet::Feasible, Backend::Auto);
+        let c = vertex_mean(&p.vertices);
+        let sc = largest(&p.vertices);
+        let wrenches: Vec<Wrench> = (0..12)
+            .map(|_| {
+                let d = rand_dir(&mut rng, 6);
+                let r = rng.uniform(0.0, 0.3) * sc;
+                std::array::from_fn(|j| c[j] + r * d[j])
+            })
+            .collect();
+        let settings = |backend| RateSettings {
+            centre: Centre::VertexMean,
+            with_face_form: true,
+            backend,
+        };
+        let a = rate(contacts, st.friction, &wrenches, &settings(Backend::Auto));
+        let b = rate(
+            contacts,
+            st.friction,
+            &wrenches,
+            &settings(Backend::Clarabel),
+        );
+        for (pa, pb) in [(&a.fwp, &b.fwp), (&a.cwc, &b.cwc), (&a.awp, &b.awp)] {
+            assert_eq!(pa.status, WrenchStatus::Ok);
+            assert_eq!(pa.status, pb.status);
+            assert_eq!(pa.vertices.len(), pb.vertices.len(), "{k} contacts");
+            for (va, vb) in pa.vertices.iter().zip(&pb.vertices) {
+                for j in 0..6 {
+                    assert!((va[j] - vb[j]).abs() <= 1e-6 * sc, "{va:?} vs {vb:?}");
+                }
+            }
+        }
+        let close = |x: &[Option<f64>], y: &[Option<f64>], tol: f64| {
+            assert_eq!(x.len(), y.len());
+            for (u, v) in x.iter().zip(y) {
+                match (u, v) {
+                    (Some(u), Some(v)) => assert!((u - v).abs() <= tol, "{u} vs {v}"),
+                    (None, None) => {}
+                    _ => panic!("{u:?} vs {v:?}"),
+                }
+            }
+        };
+        close(&a.factors, &b.factors, 1e-5);
+        close(&a.cwc_factors, &b.cwc_factors, 1e-5);
+        close(&a.awp_factors, &b.awp_factors, 1e-5);
+        // The Chebyshev centre need not be unique: compare the inscribed radius it gives.
+        let h = a.face_forms[0].as_ref().unwrap();
+        let radius = |x: &Wrench| {
+            h.inequalities
+                .iter()
+                .map(|(n, b)| b - dot6(n, x))
+                .fold(f64::INFINITY, f64::min)
+        };
+        let (ca, cb) = (
+            chebyshev_centre(h, Backend::Auto).unwrap(),
+            chebyshev_centre(h, Backend::Clarabel).unwrap(),
+        );
+        let (ra, rb) = (radius(&ca), radius(&cb));
+        assert!(ra > 0.0 && (ra - rb).abs() <= 1e-6 * sc, "{ra} vs {rb}");
+        for w in &wrenches {
+            let sa = factor_direct(&p.cones, &c, w, Backend::Auto);
+            let sb = factor_direct(&p.cones, &c, w, Backend::Clarabel);
+            close(&[sa], &[sb], 1e-5);
+        }
+    }
+    let sub = Stance {
+        contacts: st.contacts[..3].to_vec(),
+        ..st.clone()
+    };
+    let com = [0.05, 0.02, 0.6];
+    let fa = static_factor(&sub, com, Backend::Auto);
+    let fb = static_factor(&sub, com, Backend::Clarabel);
+    assert_eq!((fa.status, fa.vertices), (fb.status, fb.vertices));
+    assert!((fa.factor.unwrap() - fb.factor.unwrap()).abs() < 1e-5);
+    assert!((fa.cwc_factor.unwrap() - fb.cwc_factor.unwrap()).abs() < 1e-5);
+    // The region's Chebyshev disc on either backend.
+    let r = compute_region(
+        &st,
+        RegionKind::Feasible,
+        &RegionConfig::default(),
+        &mut RegionWorkspace::default(),
+    );
+    let (da, db) = (
+        r.polygon.chebyshev(Backend::Auto).unwrap(),
+        r.polygon.chebyshev(Backend::Clarabel).unwrap(),
+    );
+    assert!((da.radius - db.radius).abs() < 1e-7, "{da:?} vs {db:?}");
+    assert!(da.radius > 0.05);
 }
