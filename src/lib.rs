@@ -38,8 +38,9 @@
 //! * [`cycle`] — the planar bounding model of thesis Ch. 3 (`shared/specs/limit-cycle.md`):
 //!   periodic orbits per stance time, the Poincaré map's exact and finite-difference
 //!   Jacobians, spectra, conservation checks; parallel sweeps over stance times.
-//! * [`robot`] — robot models from URDF and a sidecar (the immutable
-//!   [`robot::RobotModel`], shared by threads), design overrides, limb kinematics (forward
+//! * [`robot`] — robot models from a description (URDF, read into a format-neutral
+//!   kinematic tree) and a sidecar (the immutable [`robot::RobotModel`], shared by threads,
+//!   built in named steps), design overrides, limb kinematics (forward
 //!   kinematics, contact Jacobians, gravity torques, whole-body CoM, IK with statuses) and
 //!   model-based stances (trunk pose + footholds → a [`feasibility::Stance`]). The shipped
 //!   models are compiled in.

@@ -1,17 +1,20 @@
 //! Layer 4 (robot) — may use: math, bounds, lp, geometry, feasibility, urdf-rs, toml, serde.
 //!
-//! Robot models from URDF (SPEC §2.4): the immutable [`RobotModel`] built from a parsed URDF
-//! and its sidecar ([`model`]), design overrides ([`overrides`]), kinematics per limb —
+//! Robot models (SPEC §2.4): a description read into a format-neutral kinematic tree
+//! ([`tree`]; URDF by [`urdf`]), built with its sidecar ([`model`]) into the immutable
+//! [`RobotModel`] in named steps ([`build`]), design overrides ([`overrides`]), kinematics per limb —
 //! forward kinematics, contact Jacobians, gravity torques, whole-body CoM, inverse
 //! kinematics ([`kinematics`]) — and model-based stances: trunk pose and footholds → IK →
 //! Jacobians, gravity torques and limits → a [`crate::feasibility::Stance`] ([`stance`]).
 //! The shipped models are compiled in ([`shipped`]); this module reads no files.
 
+pub mod build;
 pub mod kinematics;
 pub mod model;
 pub mod overrides;
 pub mod shipped;
 pub mod stance;
+pub mod tree;
 pub mod urdf;
 
 pub use kinematics::{IkOutcome, IkStatus, LimbKinematics};
@@ -49,7 +52,8 @@ impl ModelError {
 #[derive(Clone, Debug)]
 pub struct ModelDescription {
     pub sidecar: Sidecar,
-    pub urdf: urdf_rs::Robot,
+    /// The description's kinematic tree.
+    pub tree: tree::Tree,
     /// The sidecar's file name, for errors.
     pub file: String,
     /// SHA-256 (hex) of the sidecar and URDF texts: identifies the model in outputs.
@@ -68,7 +72,8 @@ impl ModelDescription {
                 format!("the URDF does not parse: {e}; check that it is a valid URDF file"),
             )
         })?;
-        urdf::check_numbers(&side, &robot, file)?;
+        side.check_numbers(file)?;
+        let tree = urdf::tree(&robot, &side.urdf, file)?;
         let mut h = Sha256::new();
         h.update(sidecar.as_bytes());
         h.update([0u8]);
@@ -76,7 +81,7 @@ impl ModelDescription {
         let hash = h.finalize().iter().map(|b| format!("{b:02x}")).collect();
         Ok(ModelDescription {
             sidecar: side,
-            urdf: robot,
+            tree,
             file: file.to_string(),
             hash,
         })
@@ -84,7 +89,7 @@ impl ModelDescription {
 
     /// Builds the model with design overrides.
     pub fn build(&self, overrides: &Overrides) -> Result<RobotModel, ModelError> {
-        urdf::build(&self.urdf, &self.sidecar, overrides, &self.file)
+        build::build(&self.tree, &self.sidecar, overrides, &self.file)
     }
 }
 

@@ -1,7 +1,7 @@
-//! Layer 4 (robot) — may use: math, bounds, urdf-rs, toml, serde.
+//! Layer 4 (robot) — may use: math, bounds, toml, serde.
 //!
 //! [`RobotModel`]: an immutable description of a legged robot, shared by threads, and its
-//! sidecar file ([`Sidecar`]). Built once (by [`super::urdf::build`]) and validated at
+//! sidecar file ([`Sidecar`]). Built once (by [`super::build`], from a description's [`super::tree::Tree`]) and validated at
 //! construction: every name the sidecar uses exists, every limb is a serial chain of movable
 //! joints from the trunk to its foot, and the joints listed are exactly that chain, in order.
 //!
@@ -78,6 +78,56 @@ impl Sidecar {
                 format!("{}{hint}", inner.trim()),
             )
         })
+    }
+
+    /// Checks every number of the sidecar against its physical range, under its own key;
+    /// `file` names it in errors.
+    pub(crate) fn check_numbers(&self, file: &str) -> Result<(), ModelError> {
+        let side = self;
+        use crate::bounds::{self, Range};
+        let check = |key: &str, xs: &[f64], r: &Range| {
+            r.check_all(xs).map_err(|(i, m)| {
+                let at = if xs.len() > 1 {
+                    format!("{key}[{i}]")
+                } else {
+                    key.to_string()
+                };
+                ModelError::new(file, &at, m)
+            })
+        };
+        if side.limbs.is_empty() || side.limbs.len() > crate::bounds::MAX_LIMBS {
+            return Err(ModelError::new(
+                file,
+                "limb",
+                format!(
+                    "{} limbs: give 1 to {} [[limb]] tables",
+                    side.limbs.len(),
+                    crate::bounds::MAX_LIMBS
+                ),
+            ));
+        }
+        for l in &side.limbs {
+            let key = format!("limb.{}", bounds::echo(&l.name));
+            check(
+                &format!("{key}.default"),
+                &l.default,
+                &bounds::JOINT_POSITION,
+            )?;
+            if let Some(o) = l.foot_offset {
+                check(&format!("{key}.foot_offset"), &o, &bounds::POSITION)?;
+            }
+        }
+        for (j, q) in &side.frozen {
+            check(&format!("frozen.{j}"), &[*q], &bounds::JOINT_POSITION)?;
+        }
+        if let Some(t) = &side.torque_limits {
+            for (what, table) in [("max", &t.max), ("min", &t.min)] {
+                for (k, v) in table {
+                    check(&format!("torque_limits.{what}.{k}"), &[*v], &bounds::TORQUE)?;
+                }
+            }
+        }
+        Ok(())
     }
 }
 

@@ -11,6 +11,7 @@
 //! the stance ([`super::stance`]).
 
 use super::model::{did_you_mean, RobotModel};
+use super::tree::Tree;
 use super::ModelError;
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -47,16 +48,16 @@ impl Overrides {
         *self == Overrides::default()
     }
 
-    /// Geometry and mass overrides, on the URDF before the model is built; `classes` are the
-    /// sidecar's joint classes.
-    pub fn apply_to_urdf(
+    /// Geometry and mass overrides, on the description's tree before the model is built;
+    /// `classes` are the sidecar's joint classes.
+    pub fn apply_to_tree(
         &self,
-        robot: &mut urdf_rs::Robot,
+        tree: &mut Tree,
         classes: &BTreeMap<String, Vec<String>>,
         file: &str,
     ) -> Result<(), ModelError> {
-        let joints: Vec<String> = robot.joints.iter().map(|j| j.name.clone()).collect();
-        let links: Vec<String> = robot.links.iter().map(|l| l.name.clone()).collect();
+        let joints = tree.joint_names();
+        let links = tree.link_names();
         for (k, v) in &self.link_scale {
             let key = format!("overrides.link_scale.{k}");
             check_factor(file, &key, *v)?;
@@ -77,17 +78,15 @@ impl Overrides {
                     ));
                 }
             };
-            for j in robot.joints.iter_mut().filter(|j| names.contains(&j.name)) {
-                for x in &mut j.origin.xyz.0 {
-                    *x *= v;
-                }
+            for j in tree.joints.iter_mut().filter(|j| names.contains(&j.name)) {
+                j.origin.translation.vector *= *v;
             }
         }
         for (k, v) in &self.mass_scale {
             let key = format!("overrides.mass_scale.{k}");
             check_factor(file, &key, *v)?;
-            match robot.links.iter_mut().find(|l| &l.name == k) {
-                Some(l) => l.inertial.mass.value *= v,
+            match tree.links.iter_mut().find(|l| &l.name == k) {
+                Some(l) => l.mass *= v,
                 None => {
                     return Err(ModelError::new(
                         file,
