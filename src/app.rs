@@ -146,6 +146,8 @@ pub mod figures {
     use std::path::Path;
 
     use super::{read_problem, Error};
+    use crate::job::plan::REGIONS_TABLE;
+    use crate::store::schema::names;
 
     fn fig(message: String) -> Error {
         Error::Figure(message)
@@ -309,7 +311,7 @@ pub mod figures {
 
     /// Every record batch of a dataset's `regions` table, part by part (read by the store).
     fn batches(dataset: &Path) -> Result<Vec<RecordBatch>, Error> {
-        Ok(crate::store::read_table(dataset, "regions")?)
+        Ok(crate::store::read_table(dataset, REGIONS_TABLE)?)
     }
 
     fn col<'a>(b: &'a RecordBatch, name: &str) -> Result<Col<'a>, Error> {
@@ -369,7 +371,7 @@ pub mod figures {
     ) -> Result<LineChart, Error> {
         let mut groups: std::collections::BTreeMap<String, Vec<(f64, f64)>> = Default::default();
         let mut f = filters.to_vec();
-        f.push(("analysis".into(), analysis.into()));
+        f.push((names::ANALYSIS.into(), analysis.into()));
         for b in batches(dataset)? {
             let (cx, cy) = (col(&b, x)?, col(&b, y)?);
             let cl = lines.map(|l| col(&b, l)).transpose()?;
@@ -417,14 +419,14 @@ pub mod figures {
         let mut layers = Vec::new();
         let (mut com, mut margin) = (None, None);
         for b in batches(dataset)? {
-            let (ca, ct) = (col(&b, "analysis")?, col(&b, "task_id")?);
+            let (ca, ct) = (col(&b, names::ANALYSIS)?, col(&b, names::TASK_ID)?);
             let (cx, cy, cm) = (
-                col(&b, "com_x_m")?,
-                col(&b, "com_y_m")?,
-                col(&b, "margin_m")?,
+                col(&b, names::COM_X)?,
+                col(&b, names::COM_Y)?,
+                col(&b, names::MARGIN)?,
             );
             let verts = b
-                .column_by_name("vertices")
+                .column_by_name(names::VERTICES)
                 .and_then(|a| a.as_any().downcast_ref::<ListArray>())
                 .ok_or_else(|| fig("no vertices column".into()))?;
             for i in matching(&b, filters)? {
@@ -432,17 +434,17 @@ pub mod figures {
                 let st = v
                     .as_any()
                     .downcast_ref::<StructArray>()
-                    .ok_or_else(|| fig("vertices".into()))?;
+                    .ok_or_else(|| fig(names::VERTICES.into()))?;
                 let xs = st
                     .column(0)
                     .as_any()
                     .downcast_ref::<Float64Array>()
-                    .ok_or_else(|| fig("x_m".into()))?;
+                    .ok_or_else(|| fig(names::VERTEX_FIELDS[0].into()))?;
                 let ys = st
                     .column(1)
                     .as_any()
                     .downcast_ref::<Float64Array>()
-                    .ok_or_else(|| fig("y_m".into()))?;
+                    .ok_or_else(|| fig(names::VERTEX_FIELDS[1].into()))?;
                 let analysis = ca.text(i).unwrap_or_default();
                 if com.is_none() {
                     com = cx.num(i).zip(cy.num(i)).map(|(x, y)| [x, y]);

@@ -57,8 +57,8 @@
 //!   enum whose variants carry exactly their settings), the shared settings parsers
 //!   (tolerance, solver, friction model, global method, heights, work bounds), what each
 //!   analysis computes on a task's stance (its rows: local regions, global regions and
-//!   volumes, the wrench polytope, the reachable region), and where model names are looked
-//!   up.
+//!   volumes, the wrench polytope and its factors, the reachable region; the limit cycle's
+//!   parameter table), and where model names are looked up. One file per kind.
 //! * [`eval`] — the `legfeas eval` contract of SPEC §4: the JSON problem (unknown keys
 //!   rejected, bad input named by field), its validation into a resolved problem, and the
 //!   JSON result. Reads no files itself: it takes text and a [`eval::ModelSource`].

@@ -20,6 +20,7 @@
 //! * [`ModelSource`] — where model names are looked up ([`ShippedModels`]: the compiled-in
 //!   models; `io::FileModels` adds paths).
 
+pub mod cycle;
 pub mod global;
 pub mod local;
 pub mod reachable;
@@ -57,6 +58,15 @@ impl InputError {
             path: path.into(),
             message: message.into(),
         }
+    }
+    /// The error with its key placed under `prefix` (`prefix.key`).
+    pub fn under(self, prefix: &str) -> Self {
+        let path = if self.path.is_empty() {
+            prefix.to_string()
+        } else {
+            format!("{prefix}.{}", self.path)
+        };
+        InputError { path, ..self }
     }
 }
 

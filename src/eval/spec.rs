@@ -7,12 +7,12 @@ use super::{
     FwpProblem, GlobalRegionProblem, InputError, KinematicsProblem, LimitCycleProblem,
     ModelRegionProblem, ModelSource, Problem, ReachableProblem, RegionProblem, ShippedModels,
 };
+use crate::analysis::cycle::ParametersSpec;
 use crate::analysis::wrench::RateSettings;
 use crate::analysis::{
     self, check, resolve_global_settings, HeightsSpec, MethodSettings, ToleranceSpec,
 };
 use crate::bounds::{self, echo};
-use crate::cycle::BoundingParams;
 use crate::feasibility::{
     ComBox, Contact, ContactKind, FrictionModel, LegActuation, RegionConfig, RegionKind, Stance,
 };
@@ -311,45 +311,17 @@ struct LimitCycleSpec {
     #[serde(rename = "kind")]
     _kind: String,
     stance_times: Vec<f64>,
-    parameters: Option<CycleParamsSpec>,
+    parameters: Option<ParametersSpec>,
     /// Also compute the map's Jacobian by central differences with this step.
     fd_epsilon: Option<f64>,
 }
 
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct CycleParamsSpec {
-    mass: Option<f64>,
-    gravity: Option<f64>,
-    radius_of_gyration: Option<f64>,
-    hip_spacing: Option<f64>,
-    com_offset: Option<f64>,
-    foot_depth: Option<f64>,
-    apex_height: Option<f64>,
-    bezier: Option<[f64; 5]>,
-    dt: Option<f64>,
-}
-
 fn resolve_limit_cycle(s: LimitCycleSpec) -> Result<LimitCycleProblem, InputError> {
-    let mut p = BoundingParams::default();
-    if let Some(q) = s.parameters {
-        macro_rules! set {
-            ($($f:ident),*) => { $( if let Some(v) = q.$f { p.$f = v; } )* };
-        }
-        set!(
-            mass,
-            gravity,
-            radius_of_gyration,
-            hip_spacing,
-            com_offset,
-            foot_depth,
-            apex_height,
-            bezier,
-            dt
-        );
-    }
-    p.validate()
-        .map_err(|(k, m)| InputError::new(format!("parameters.{k}"), m))?;
+    let p = s
+        .parameters
+        .unwrap_or_default()
+        .resolve()
+        .map_err(|e| e.under("parameters"))?;
     crate::cycle::check_stance_times(&p, &s.stance_times, bounds::MAX_CYCLE_WORK)
         .map_err(|(k, m)| InputError::new(k, m))?;
     if let Some(e) = s.fd_epsilon {

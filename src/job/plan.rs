@@ -259,6 +259,10 @@ pub const TRUNK_COLUMNS: [&str; 6] = [
     "trunk_pitch_rad",
     "trunk_yaw_rad",
 ];
+/// The dataset table (folder) of a region job's rows, and of a limit-cycle job's.
+pub const REGIONS_TABLE: &str = "regions";
+pub const CYCLES_TABLE: &str = "limit_cycles";
+
 pub const TERRAIN_COLUMNS: [&str; 2] = ["terrain_roll_rad", "terrain_pitch_rad"];
 
 /// The column name of a parameter (units in the name).
@@ -1150,34 +1154,15 @@ fn resolve_cycles(
             "missing: give [cycle] stance_times = [0.05, 0.1, …] (s)",
         ));
     };
-    let mut params = BoundingParams::default();
-    for (k, v) in c.parameters.iter().flatten() {
-        let key = format!("cycle.parameters.{k}");
-        if k == "bezier" {
-            let arr = v
-                .as_array()
-                .filter(|a| a.len() == 5)
-                .ok_or_else(|| err(file, &key, "give 5 control points"))?;
-            for (i, x) in arr.iter().enumerate() {
-                params.bezier[i] = num(file, &format!("{key}[{i}]"), x)?;
-            }
-        } else if let Some(i) = SCALAR_PARAMETERS.iter().position(|n| n == k) {
-            params.set(i, num(file, &key, v)?);
-        } else {
-            return Err(err(
-                file,
-                &key,
-                format!(
-                    "unknown parameter \"{}\"; use one of {}, bezier",
-                    echo(k),
-                    SCALAR_PARAMETERS.join(", ")
-                ),
-            ));
-        }
-    }
-    params
-        .validate()
-        .map_err(|(k, m)| err(file, &format!("cycle.parameters.{k}"), m))?;
+    let params = c
+        .parameters
+        .clone()
+        .unwrap_or_default()
+        .resolve()
+        .map_err(|e| {
+            let e = e.under("cycle.parameters");
+            err(file, &e.path, e.message)
+        })?;
     let cycle_param = |at: &str, key: &str| -> Result<Param, JobError> {
         key.strip_prefix("cycle.")
             .and_then(|n| SCALAR_PARAMETERS.iter().position(|p| *p == n))
@@ -1270,11 +1255,11 @@ impl Plan {
         }
     }
 
-    /// The output table of the job.
+    /// The output table of the job ([`REGIONS_TABLE`] or [`CYCLES_TABLE`]).
     pub fn table(&self) -> &'static str {
         match self.work {
-            Work::Regions(_) => "regions",
-            Work::Cycles(_) => "limit_cycles",
+            Work::Regions(_) => REGIONS_TABLE,
+            Work::Cycles(_) => CYCLES_TABLE,
         }
     }
 

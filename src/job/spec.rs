@@ -57,7 +57,7 @@ pub struct StanceSpec {
 #[serde(deny_unknown_fields)]
 pub struct CycleJobSpec {
     pub stance_times: Vec<f64>,
-    pub parameters: Option<BTreeMap<String, toml::Value>>,
+    pub parameters: Option<crate::analysis::cycle::ParametersSpec>,
 }
 
 #[derive(Clone, Debug, Deserialize)]

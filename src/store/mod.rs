@@ -22,7 +22,7 @@ pub mod schema;
 
 use crate::exec::{ChunkSink, CycleRecord, Records, RegionRecord, SinkError};
 use crate::job::plan::Work;
-use crate::job::plan::{differences, OUTPUT_SCHEMA_VERSION};
+use crate::job::plan::{differences, CYCLES_TABLE, OUTPUT_SCHEMA_VERSION, REGIONS_TABLE};
 use crate::job::Plan;
 use parquet::arrow::ArrowWriter;
 use parquet::basic::{Compression, ZstdLevel};
@@ -196,7 +196,7 @@ impl Dataset {
                             ),
                         ));
                     }
-                    for d in ["regions", "limit_cycles", "manifest", ".staging"] {
+                    for d in [REGIONS_TABLE, CYCLES_TABLE, "manifest", ".staging"] {
                         let _ = fs::remove_dir_all(root.join(d));
                     }
                     let _ = fs::remove_file(&job_json);
@@ -452,7 +452,7 @@ fn only_scaffolding(root: &Path) -> bool {
             let n = e.file_name().to_string_lossy().to_string();
             matches!(
                 n.as_str(),
-                "regions" | "limit_cycles" | "manifest" | ".staging" | ".lock"
+                REGIONS_TABLE | CYCLES_TABLE | "manifest" | ".staging" | ".lock"
             ) || n.starts_with("job.json.") && n.ends_with(".tmp")
         })
     })

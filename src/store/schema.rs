@@ -20,6 +20,19 @@ use arrow_schema::{ArrowError, DataType, Field, Fields, Schema};
 use std::borrow::Cow;
 use std::sync::Arc;
 
+/// The names of the columns that the figures read (`legfeas plot`); the column tables below
+/// use these constants, so a rename reaches the readers.
+pub mod names {
+    pub const TASK_ID: &str = "task_id";
+    pub const ANALYSIS: &str = "analysis";
+    pub const MARGIN: &str = "margin_m";
+    pub const COM_X: &str = "com_x_m";
+    pub const COM_Y: &str = "com_y_m";
+    pub const VERTICES: &str = "vertices";
+    /// The fields of each vertex of [`VERTICES`].
+    pub const VERTEX_FIELDS: [&str; 2] = ["x_m", "y_m"];
+}
+
 /// How a column reads its value from a record of type `R`.
 pub enum Get<R> {
     U64(fn(&R) -> u64),
@@ -103,9 +116,9 @@ const STATUS_DOC: &str = "`ok`, `degenerate`, `empty`, `unbounded`, `max_solves`
 pub fn regions_columns(extra: &[String]) -> Vec<Column<RegionRecord>> {
     type R = RegionRecord;
     let mut c = vec![
-        col("task_id", false, "stable task id (row-major index of points × axes × samples)", Get::U64(|r: &R| r.task_id)),
+        col(names::TASK_ID, false, "stable task id (row-major index of points × axes × samples)", Get::U64(|r: &R| r.task_id)),
         col("chunk_id", false, "the chunk (and part file) of the task", Get::U32(|r: &R| Some(r.chunk_id))),
-        col("analysis", false, "`friction`, `actuation`, `feasible`; `global_feasible`, `global_actuation` (one row per task); `volume_feasible`, `volume_actuation` (one row per height, `trunk_z_m` the height); `wrench_polytope`", Get::Str(|r: &R| Some(r.analysis))),
+        col(names::ANALYSIS, false, "`friction`, `actuation`, `feasible`; `global_feasible`, `global_actuation` (one row per task); `volume_feasible`, `volume_actuation` (one row per height, `trunk_z_m` the height); `wrench_polytope`", Get::Str(|r: &R| Some(r.analysis))),
         col("model", false, "model name", Get::Model),
         col("stance_legs", false, "stance limbs, e.g. `lf,rf,lh`", Get::Str(|r: &R| Some(r.stance_legs.as_str()))),
         col("friction_model", false, "`pyramid_outer`, `pyramid_inner`, `cone`", Get::Str(|r: &R| Some(r.friction_model))),
@@ -150,12 +163,12 @@ pub fn regions_columns(extra: &[String]) -> Vec<Column<RegionRecord>> {
         col("status", false, STATUS_DOC, Get::Str(|r: &R| Some(r.row.status.as_str()))),
         col("detail", true, "what failed (IK: the limbs and joints); global and volume rows: directions converged or samples feasible, and the singular ratio", Get::Str(|r: &R| r.row.detail.as_deref())),
         col("area_m2", true, "region area", Get::F64(|r: &R| r.row.area)),
-        col("margin_m", true, "signed distance of the whole-body CoM to the region's boundary, positive inside (global rows: of the CoM at the task's trunk pose)", Get::F64(|r: &R| r.row.margin)),
+        col(names::MARGIN, true, "signed distance of the whole-body CoM to the region's boundary, positive inside (global rows: of the CoM at the task's trunk pose)", Get::F64(|r: &R| r.row.margin)),
         col("volume_m3", true, "volume rows: the volume of the hull of the task's slices (the same on each slice row)", Get::F64(|r: &R| r.row.volume)),
         col("feasibility_factor", true, "wrench-polytope rows: `s` of the static gravito-inertial wrench against the FWP (vertex-mean centre)", Get::F64(|r: &R| r.row.feasibility_factor)),
         col("cwc_factor", true, "wrench-polytope rows: `s` against the CWC capped like the FWP (vertex-mean centre)", Get::F64(|r: &R| r.row.cwc_factor)),
-        col("com_x_m", true, "whole-body CoM of the configuration", Get::F64(|r: &R| r.row.com.map(|c| c[0]))),
-        col("com_y_m", true, "whole-body CoM of the configuration", Get::F64(|r: &R| r.row.com.map(|c| c[1]))),
+        col(names::COM_X, true, "whole-body CoM of the configuration", Get::F64(|r: &R| r.row.com.map(|c| c[0]))),
+        col(names::COM_Y, true, "whole-body CoM of the configuration", Get::F64(|r: &R| r.row.com.map(|c| c[1]))),
         col("com_z_m", true, "whole-body CoM of the configuration", Get::F64(|r: &R| r.row.com.map(|c| c[2]))),
         col("mass_kg", true, "whole-body mass of the configuration (payload included)", Get::F64(|r: &R| r.row.mass)),
         col("centroid_x_m", true, "region centroid", Get::F64(|r: &R| r.row.centroid.map(|c| c[0]))),
@@ -166,7 +179,7 @@ pub fn regions_columns(extra: &[String]) -> Vec<Column<RegionRecord>> {
         col("n_vertices", false, "polygon size", Get::U32(|r: &R| Some(r.row.vertices.len() as u32))),
         col("solves", false, "LP/SOCP solves", Get::U32(|r: &R| Some(r.row.solves))),
         col("wrench_vertices", true, "wrench-polytope rows: the FWP's vertex count", Get::U32(|r: &R| r.row.wrench_vertices)),
-        col("vertices", false, "the region, counter-clockwise", Get::Pairs(|r: &R| Cow::Borrowed(&r.row.vertices), ["x_m", "y_m"])),
+        col(names::VERTICES, false, "the region, counter-clockwise", Get::Pairs(|r: &R| Cow::Borrowed(&r.row.vertices), names::VERTEX_FIELDS)),
         col("compute_time_us", false, "computation time of the row (the stance build counts in the task's first row)", Get::F64(|r: &R| Some(r.compute_time_us))),
     ]);
     c
