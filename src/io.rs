@@ -2,7 +2,8 @@
 //!
 //! Files in: [`read_text`] reads a job, problem or model file (bounded, UTF-8, a byte-order
 //! mark dropped); [`FileModels`] resolves a problem's `"model"` to a shipped model by name, or
-//! reads a model sidecar from a path (its URDF relative to it).
+//! reads a model sidecar from a path (a `model.toml` or the folder holding one; its URDF
+//! relative to it); [`write_new_folder`] writes an imported model, all or nothing.
 
 use crate::analysis::{model_error, InputError, ModelSource, ShippedModels};
 use crate::robot::{shipped, ModelDescription, Sidecar};
@@ -47,7 +48,8 @@ pub fn read_text(path: &Path, what: &str) -> Result<String, FileError> {
     })
 }
 
-/// Shipped models by name; anything else is a path to a `model.toml`, relative to `base`.
+/// Shipped models by name; anything else is a path to a `model.toml` or to the folder that
+/// holds one, relative to `base`.
 pub struct FileModels {
     pub base: PathBuf,
 }
@@ -57,7 +59,10 @@ impl ModelSource for FileModels {
         if shipped::names().contains(&name) {
             return ShippedModels.describe(name);
         }
-        let path = self.base.join(name);
+        let mut path = self.base.join(name);
+        if path.is_dir() && path.join("model.toml").is_file() {
+            path = path.join("model.toml");
+        }
         if !(name.ends_with(".toml") || path.is_file()) {
             return ShippedModels.describe(name);
         }
@@ -74,4 +79,53 @@ impl ModelSource for FileModels {
         })?;
         ModelDescription::parse(&side_text, &urdf, &shown).map_err(model_error)
     }
+}
+
+/// Writes a new folder `parent/name` holding `files` (name, bytes), all or nothing: the
+/// files go into a hidden sibling first, each synced, and the sibling is renamed into place
+/// only if `parent/name` does not exist yet (an existing folder is never touched).
+pub fn write_new_folder(
+    parent: &Path,
+    name: &str,
+    files: &[(&str, &[u8])],
+) -> Result<PathBuf, FileError> {
+    use std::io::Write;
+    let target = parent.join(name);
+    let fail = |p: &Path, message: String| FileError {
+        path: p.display().to_string(),
+        message,
+    };
+    if target.exists() {
+        return Err(fail(
+            &target,
+            "exists already: it is left as it is; remove it or give another --out or --name".into(),
+        ));
+    }
+    std::fs::create_dir_all(parent)
+        .map_err(|e| fail(parent, format!("cannot create the folder: {e}")))?;
+    let tmp = parent.join(format!(".{name}.partial-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&tmp);
+    std::fs::create_dir(&tmp).map_err(|e| fail(&tmp, format!("cannot create: {e}")))?;
+    let written = (|| -> std::io::Result<()> {
+        for (f, bytes) in files {
+            let mut out = std::fs::File::create(tmp.join(f))?;
+            out.write_all(bytes)?;
+            out.sync_all()?;
+        }
+        Ok(())
+    })();
+    if let Err(e) = written {
+        let _ = std::fs::remove_dir_all(&tmp);
+        return Err(fail(&tmp, format!("cannot write: {e}")));
+    }
+    // `rename` onto an existing non-empty folder fails, so a folder filled meanwhile is not
+    // replaced either (an empty one, holding nothing, may be).
+    if let Err(e) = std::fs::rename(&tmp, &target) {
+        let _ = std::fs::remove_dir_all(&tmp);
+        return Err(fail(&target, format!("cannot create: {e}")));
+    }
+    if let Ok(d) = std::fs::File::open(parent) {
+        let _ = d.sync_all();
+    }
+    Ok(target)
 }

@@ -76,6 +76,11 @@ enum Command {
         #[arg(long, global = true)]
         force: bool,
     },
+    /// Import a robot description, or summarise a model.
+    Model {
+        #[command(subcommand)]
+        command: ModelCommand,
+    },
     /// Time the standard workloads (regions, model-based region, SIP, Voronoi, FWP, limit
     /// cycles, a small job) on 1 and 2 threads; print a table and write it as JSON.
     Bench {
@@ -90,6 +95,30 @@ enum Command {
         #[arg(long)]
         json: Option<std::path::PathBuf>,
     },
+}
+
+#[derive(Subcommand)]
+enum ModelCommand {
+    /// Import a robot description into a model folder (the description copied, and a
+    /// model.toml with every decision and assumption noted), then check it with `show`.
+    Import {
+        /// The URDF file.
+        urdf: std::path::PathBuf,
+        /// Its SRDF (limbs from the end effectors, the default pose from a group state);
+        /// without it, limbs are detected from the tree.
+        #[arg(long)]
+        srdf: Option<std::path::PathBuf>,
+        /// The model name (default: the URDF's robot name).
+        #[arg(long)]
+        name: Option<String>,
+        /// The folder the model folder is written in; an existing model folder is never
+        /// replaced.
+        #[arg(long, default_value = ".")]
+        out: std::path::PathBuf,
+    },
+    /// Summarise a model (shipped name, model folder or model.toml): limbs, joints with
+    /// limits and classes, mass, CoM, the default pose's feet and the standing region.
+    Show { model: String },
 }
 
 #[derive(Subcommand)]
@@ -429,6 +458,27 @@ fn command(cmd: Command) -> Result<ExitCode, Error> {
                 serde_json::to_string_pretty(&v).expect("JSON values serialise")
             );
         }
+        Command::Model {
+            command:
+                ModelCommand::Import {
+                    urdf,
+                    srdf,
+                    name,
+                    out,
+                },
+        } => {
+            let report =
+                legfeas::app::models::import_model(&legfeas::app::models::ImportRequest {
+                    urdf,
+                    srdf,
+                    name,
+                    out,
+                })?;
+            println!("{report}");
+        }
+        Command::Model {
+            command: ModelCommand::Show { model },
+        } => println!("{}", legfeas::app::models::show_model(&model)?),
         Command::Plot { figure, out, force } => {
             let path = plot(figure, out, force)?;
             eprintln!("legfeas: wrote {}", path.display());

@@ -9,13 +9,16 @@
 //! The shipped models are compiled in ([`shipped`]); this module reads no files.
 
 pub mod build;
+pub mod import;
 pub mod kinematics;
 pub mod model;
 pub mod overrides;
 pub mod shipped;
+pub mod srdf;
 pub mod stance;
 pub mod tree;
 pub mod urdf;
+pub mod xml;
 
 pub use kinematics::{IkOutcome, IkStatus, LimbKinematics};
 pub use model::{JointModel, LimbModel, RobotModel, Sidecar};
@@ -65,15 +68,8 @@ impl ModelDescription {
     pub fn parse(sidecar: &str, urdf: &str, file: &str) -> Result<Self, ModelError> {
         use sha2::{Digest, Sha256};
         let side = Sidecar::parse(sidecar, file)?;
-        let robot = urdf_rs::read_from_string(urdf).map_err(|e| {
-            ModelError::new(
-                &side.urdf,
-                "",
-                format!("the URDF does not parse: {e}; check that it is a valid URDF file"),
-            )
-        })?;
         side.check_numbers(file)?;
-        let tree = urdf::tree(&robot, &side.urdf, file)?;
+        let tree = urdf::parse(urdf, &side.urdf, file)?.tree;
         let mut h = Sha256::new();
         h.update(sidecar.as_bytes());
         h.update([0u8]);

@@ -13,36 +13,38 @@
 use super::ModelError;
 use crate::math::Vec3;
 use nalgebra::{Isometry3, Vector3};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
 /// The sidecar file (`model.toml`), mirrored one to one (see `models/README.md`).
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct Sidecar {
     pub name: String,
     pub urdf: String,
     pub trunk: String,
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub frozen: BTreeMap<String, f64>,
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub joint_classes: BTreeMap<String, Vec<String>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub torque_limits: Option<TorqueLimitSpec>,
     #[serde(rename = "limb")]
     pub limbs: Vec<LimbSpec>,
-    #[serde(default)]
-    pub joint_classes: BTreeMap<String, Vec<String>>,
-    pub torque_limits: Option<TorqueLimitSpec>,
-    #[serde(default)]
-    pub frozen: BTreeMap<String, f64>,
 }
 
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct LimbSpec {
     pub name: String,
     pub foot: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub foot_offset: Option<[f64; 3]>,
     pub joints: Vec<String>,
     pub default: Vec<f64>,
 }
 
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct TorqueLimitSpec {
     pub source: Option<String>,

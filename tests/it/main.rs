@@ -9,7 +9,9 @@
 //!   (`tests/reference/`, see the PROVENANCE files there);
 //! * `robot` — models from URDF: kinematics against Pinocchio, IK, overrides, model-based regions;
 //! * `batch` — `legfeas plan` / `run` on job files: crash safety, determinism, bad jobs, locks;
-//! * `cli` — `legfeas eval` as a subprocess: results, timing, bad input and exit codes.
+//! * `cli` — `legfeas eval` as a subprocess: results, timing, bad input and exit codes;
+//! * `import` — `legfeas model import`: detection against the shipped sidecars, SRDF
+//!   mistakes, hostile model files.
 
 mod architecture;
 mod batch;
@@ -21,6 +23,7 @@ mod fuzz;
 mod geometry;
 mod global;
 mod hostile;
+mod import;
 mod lp;
 mod reference;
 mod regions;

@@ -134,6 +134,8 @@ pub fn run_plan(
 
 /// Figures for `legfeas plot` (SPEC-free convenience: the numbers come from `eval` and from
 /// datasets, the drawing from [`crate::plot`]).
+pub mod models;
+
 pub mod figures {
     use crate::eval::{solve, Problem, Solution, Workspace};
     use crate::feasibility::{compute_region, RegionKind, RegionWorkspace};
