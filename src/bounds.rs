@@ -195,6 +195,11 @@ pub const MAX_CYCLE_INTEGRATIONS: usize = 300;
 /// cycles (with [`MAX_CYCLE_INTEGRATIONS`], at most ~30 s on one core; about 590 stance
 /// times at the default dt — a job has no such sum, each task is one stance time).
 pub const MAX_CYCLE_WORK: f64 = 2e5;
+/// The most XML nodes of one model file (a real URDF has a few thousand).
+pub const MAX_XML_NODES: u32 = 2_000_000;
+/// The deepest element nesting of one model file (URDF and SRDF are 3–4 deep, MJCF body
+/// trees a few dozen).
+pub const MAX_XML_DEPTH: usize = 256;
 /// The most characters of the input an error message quotes back.
 pub const ECHO_CHARS: usize = 80;
 

@@ -4,7 +4,7 @@
 use super::{load_model, ModelError, Overrides, RobotModel};
 
 /// `(name, sidecar text, URDF text)` of each shipped model.
-pub const SHIPPED: [(&str, &str, &str); 4] = [
+pub const SHIPPED: [(&str, &str, &str); 9] = [
     (
         "hyq",
         include_str!("../../models/hyq/model.toml"),
@@ -24,6 +24,31 @@ pub const SHIPPED: [(&str, &str, &str); 4] = [
         "g1",
         include_str!("../../models/g1/model.toml"),
         include_str!("../../models/g1/g1_29dof_rev_1_0.urdf"),
+    ),
+    (
+        "go1",
+        include_str!("../../models/go1/model.toml"),
+        include_str!("../../models/go1/go1.urdf"),
+    ),
+    (
+        "go2",
+        include_str!("../../models/go2/model.toml"),
+        include_str!("../../models/go2/go2.urdf"),
+    ),
+    (
+        "a1",
+        include_str!("../../models/a1/model.toml"),
+        include_str!("../../models/a1/a1.urdf"),
+    ),
+    (
+        "anymal_c",
+        include_str!("../../models/anymal_c/model.toml"),
+        include_str!("../../models/anymal_c/anymal.urdf"),
+    ),
+    (
+        "talos",
+        include_str!("../../models/talos/model.toml"),
+        include_str!("../../models/talos/talos_reduced.urdf"),
     ),
 ];
 

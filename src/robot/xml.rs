@@ -1,16 +1,11 @@
-//! Layer 4 (robot) — may use: roxmltree.
+//! Layer 4 (robot) — may use: bounds, roxmltree.
 //!
 //! Model files are untrusted input: every XML file a model reads (URDF, SRDF) is parsed here
 //! first with guards ([`parse_xml`]): no DTD, so no entity expansion (an entity bomb is
 //! refused before anything is expanded); a bounded node count and nesting depth.
 
 use super::ModelError;
-
-/// The most elements of a model file (a real URDF has a few thousand).
-pub const MAX_XML_NODES: u32 = 2_000_000;
-/// The deepest element nesting of a model file (URDF and SRDF are 3–4 deep, MJCF body trees
-/// a few dozen).
-pub const MAX_XML_DEPTH: usize = 256;
+use crate::bounds::{MAX_XML_DEPTH, MAX_XML_NODES};
 
 /// Parses XML with the guards every model file gets: no DTD (an entity bomb is refused
 /// before any expansion), at most [`MAX_XML_NODES`] nodes and [`MAX_XML_DEPTH`] levels.

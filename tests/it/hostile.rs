@@ -1411,6 +1411,10 @@ fn readme_states_the_bounds_in_force() {
         ("ECHO_CHARS", ECHO_CHARS.to_string()),
         ("MAX_LIMB_JOINTS", MAX_LIMB_JOINTS.to_string()),
         ("MAX_DD_RAYS", MAX_DD_RAYS.to_string()),
+        (
+            "MAX_XML_NODES / MAX_XML_DEPTH",
+            format!("{MAX_XML_NODES} / {MAX_XML_DEPTH}"),
+        ),
     ] {
         assert!(section.contains(&v), "README lacks {name} = {v}");
     }

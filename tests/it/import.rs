@@ -154,9 +154,7 @@ fn hostile_model_files_are_refused_quickly() {
         e.contains("deep.urdf") && e.contains("nested more than"),
         "{e}"
     );
-    let e = Srdf::parse(&deep.replace("robot", "robot"), "deep.srdf")
-        .unwrap_err()
-        .to_string();
+    let e = Srdf::parse(&deep, "deep.srdf").unwrap_err().to_string();
     assert!(e.contains("nested more than"), "{e}");
     let (_, urdf_text) = shipped("hyq");
     let cycle = r#"<robot name="x"><group name="a"><group name="b"/></group><group name="b"><group name="a"/></group>
