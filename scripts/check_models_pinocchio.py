@@ -103,12 +103,13 @@ def pin_q(model, values):
     return q
 
 
-def compare(exe, name, urdf, folder, side, values, tol):
-    """The largest differences between legfeas and Pinocchio at one configuration."""
+def compare(exe, name, urdf, folder, side, values, tol, load=None):
+    """The largest differences between legfeas and Pinocchio at one configuration; `load`
+    builds Pinocchio's model (default: its URDF parser with a free-flyer root)."""
     limbs = side["limb"]
     prob = {
         "kind": "kinematics",
-        "model": os.path.join(folder, "model.toml"),
+        "model": os.path.join(folder, side.get("_file", "model.toml")),
         "joint_positions": {j: values[j] for l in limbs for j in l["joints"]},
     }
     with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as f:
@@ -120,7 +121,7 @@ def compare(exe, name, urdf, folder, side, values, tol):
     ours = json.loads(r.stdout)
     # A free-flyer root at the identity: the root link's mass counts (a fixed base would
     # leave it in the universe).
-    model = pin.buildModelFromUrdf(urdf, pin.JointModelFreeFlyer())
+    model = load() if load else pin.buildModelFromUrdf(urdf, pin.JointModelFreeFlyer())
     data = model.createData()
     allv = dict(side.get("frozen", {}))
     allv.update(values)
@@ -158,6 +159,128 @@ def compare(exe, name, urdf, folder, side, values, tol):
     return d, None
 
 
+def worst_over(args, name, urdf, folder, side, configs, failures, load=None):
+    """The largest difference of each quantity over the configurations; failures noted."""
+    worst = {}
+    for values in configs:
+        d, e = compare(args.legfeas, name, urdf, folder, side, values, args.tol, load)
+        if e:
+            failures.append(f"{name}: eval failed: {e}")
+            break
+        for k, v in d.items():
+            worst[k] = max(worst.get(k, 0.0), v)
+    bad = [k for k, v in worst.items() if v > args.tol]
+    if bad:
+        failures.append(f"{name}: {', '.join(f'{k} {worst[k]:.2e}' for k in bad)} above {args.tol:g}")
+    return worst
+
+
+MJCF = {
+    # file: foot point in the foot body (from the file, as shared/models/mjcf/NOTICE.md reads
+    # it) per limb name, and the torque limit of each joint class (N·m)
+    "go2_mjcf/go2.xml": (
+        {l: (-0.002, 0.0, -0.213) for l in ["lf", "rf", "lh", "rh"]},
+        {"hip": 23.7, "thigh": 23.7, "calf": 45.43},
+    ),
+    "anymal_c_mjcf/anymal_c.xml": (
+        {"lf": (0.01305, -0.08795, -0.31547), "rh": (0.01305, -0.08795, -0.31547),
+         "rf": (0.01305, 0.08795, -0.31547), "lh": (0.01305, 0.08795, -0.31547)},
+        {"haa": 80.0, "hfe": 80.0, "kfe": 80.0},
+    ),
+    "h1/h1.xml": (
+        # the mean of the middles of the three sole capsules (foot1, foot2, foot3)
+        {l: ((-0.035 + 0.02) / 6 + (0.02 + 0.115) / 6 + 0.14 / 3, 0.0,
+             (-0.056 - 0.045) / 6 + (-0.045 - 0.056) / 6 - 0.056 / 3)
+         for l in ["left_ankle_link_foot", "right_ankle_link_foot"]},
+        {"hip_yaw": 200, "hip_roll": 200, "hip_pitch": 200, "knee": 300, "ankle": 40,
+         "shoulder_pitch": 40, "shoulder_roll": 40, "shoulder_yaw": 18, "elbow": 18},
+    ),
+}
+
+
+def check_mjcf(args, rng, out, failures):
+    """The shipped MJCF files (MuJoCo Menagerie's Go2, ANYmal C and H1, in models/) against
+    Pinocchio's MJCF parser (kinematics at each limb's foot body), the foot points and torque
+    limits against the file, and Go2's MJCF against Go2's URDF."""
+    base = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "models")
+    rows = []
+    for rel, (feet, limits) in MJCF.items():
+        xml = os.path.join(base, rel)
+        name = "mjcf_" + os.path.splitext(os.path.basename(rel))[0]
+        if args.only and args.only not in name:
+            continue
+        r = run([args.legfeas, "model", "import", xml, "--name", name, "--out", out])
+        if r.returncode != 0:
+            failures.append(f"{name}: import failed: {r.stderr.strip()}")
+            continue
+        folder = os.path.join(out, name)
+        side = tomllib.load(open(os.path.join(folder, "model.toml"), "rb"))
+        # Pinocchio has frames at bodies: compare at each foot body (the foot link's parent).
+        check = dict(side)
+        check["limb"] = [dict(l, foot=l["foot"].removesuffix("_foot")) for l in side["limb"]]
+        check["_file"] = "check.toml"
+        text = open(os.path.join(folder, "model.toml")).read()
+        for l in side["limb"]:
+            text = text.replace(f'foot = "{l["foot"]}"', f'foot = "{l["foot"].removesuffix("_foot")}"')
+        open(os.path.join(folder, "check.toml"), "w").write(text)
+        model = pin.buildModelFromMJCF(xml)
+        limits_q = {}
+        for j in range(1, model.njoints):
+            iq, nq = model.joints[j].idx_q, model.joints[j].nq
+            if nq == 1:
+                limits_q[model.names[j]] = (max(model.lowerPositionLimit[iq], -np.pi), min(model.upperPositionLimit[iq], np.pi))
+        configs = [{j: v for l in side["limb"] for j, v in zip(l["joints"], l["default"])}]
+        for _ in range(args.configs):
+            configs.append({j: float(rng.uniform(*limits_q[j])) for l in side["limb"] for j in l["joints"]})
+        worst = worst_over(args, name, None, folder, check, configs, failures, lambda: pin.buildModelFromMJCF(xml))
+        # Foot points and torque limits, from the file.
+        prob = {"kind": "kinematics", "model": os.path.join(folder, "model.toml"), "joint_positions": {}}
+        chk = {"kind": "kinematics", "model": os.path.join(folder, "check.toml"), "joint_positions": {}}
+        res = []
+        for p in (prob, chk):
+            with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as f:
+                json.dump(p, f)
+            res.append(json.loads(run([args.legfeas, "eval", f.name]).stdout))
+            os.unlink(f.name)
+        data = model.createData()
+        q = pin_q(model, configs[0])
+        pin.forwardKinematics(model, data, q)
+        pin.updateFramePlacements(model, data)
+        foot_err, lim_err = 0.0, 0.0
+        for l in (l for l in side["limb"] if l["name"] in feet):
+            body = data.oMf[model.getFrameId(l["foot"].removesuffix("_foot"))]
+            root = data.oMf[model.getFrameId(side["trunk"])]
+            want = root.rotation.T @ (body.rotation @ np.array(feet[l["name"]]) + body.translation - root.translation)
+            foot_err = max(foot_err, np.abs(want - np.array(res[0]["limbs"][l["name"]]["foot_position"])).max())
+        for cls, js in side.get("joint_classes", {}).items():
+            for j in js:
+                for l in res[0]["limbs"].values():
+                    if j in l["joints"]:
+                        k = l["joints"].index(j)
+                        lim_err = max(lim_err, abs(l["torque_max"][k] - limits[cls]))
+        if foot_err > 1e-9 or lim_err > 1e-9:
+            failures.append(f"{name}: foot points off by {foot_err:.2e} m, torque limits by {lim_err:.2e} N·m")
+        show = run([args.legfeas, "model", "show", folder])
+        standing = next((l.strip() for l in show.stdout.splitlines() if l.strip().startswith("standing")), show.stderr.strip())
+        rows.append((name, f"{len(side['limb'])} limbs", f"{max(worst.values()) if worst else float('nan'):.1e}", f"feet {foot_err:.0e}, τ {lim_err:.0e}", standing))
+    # Go2: the MJCF against the URDF of example-robot-data, same joint angles.
+    go2x, go2u = os.path.join(out, "mjcf_go2"), os.path.join(out, "go2")
+    if os.path.isdir(go2x) and os.path.isdir(go2u):
+        angles = {f"{l}_{j}_joint": v for l in ["FL", "FR", "RL", "RR"] for j, v in [("hip", 0.0), ("thigh", 0.9), ("calf", -1.8)]}
+        feet = []
+        for folder in (go2x, go2u):
+            with tempfile.NamedTemporaryFile("w", suffix=".json", delete=False) as f:
+                json.dump({"kind": "kinematics", "model": os.path.join(folder, "model.toml"), "joint_positions": angles}, f)
+            feet.append(json.loads(run([args.legfeas, "eval", f.name]).stdout))
+            os.unlink(f.name)
+        d = max(np.abs(np.array(feet[0]["limbs"][l]["foot_position"]) - np.array(feet[1]["limbs"][l]["foot_position"])).max() for l in ["lf", "rf", "lh", "rh"])
+        dm = abs(feet[0]["mass"] - feet[1]["mass"])
+        print(f"Go2 MJCF vs URDF (example-robot-data), hip 0, thigh 0.9, calf -1.8: feet differ by {d * 1000:.2f} mm at most, mass by {dm:.3f} kg")
+        if d > 0.01:
+            failures.append(f"go2: the MJCF and URDF feet differ by {d:.4f} m")
+    return rows
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--legfeas", default="target/release/legfeas")
@@ -191,27 +314,18 @@ def main():
             configs.append(
                 {j: float(rng.uniform(*limits[j])) for l in side["limb"] for j in l["joints"]}
             )
-        worst = {}
-        for values in configs:
-            d, e = compare(args.legfeas, name, urdf, folder, side, values, args.tol)
-            if e:
-                failures.append(f"{name}: eval failed: {e}")
-                break
-            for k, v in d.items():
-                worst[k] = max(worst.get(k, 0.0), v)
-        bad = [k for k, v in worst.items() if v > args.tol]
-        if bad:
-            failures.append(f"{name}: {', '.join(f'{k} {worst[k]:.2e}' for k in bad)} above {args.tol:g}")
+        worst = worst_over(args, name, urdf, folder, side, configs, failures)
         show = run([args.legfeas, "model", "show", folder])
         standing = next((l.strip() for l in show.stdout.splitlines() if l.strip().startswith("standing")), show.stderr.strip())
         rows.append((name, f"{len(side['limb'])} limbs", f"{max(worst.values()) if worst else float('nan'):.1e}", f"{len(notes)} notes", standing))
+    rows.extend(check_mjcf(args, rng, out, failures))
     # Detection without the SRDF gives the SRDF's limbs on the quadrupeds.
     for name in ["a1", "anymal_b", "anymal_c", "b1", "go1", "go2", "hyq", "solo12"]:
         folder = os.path.join(out, name)
         if not os.path.isdir(folder):
             continue
         side = tomllib.load(open(os.path.join(folder, "model.toml"), "rb"))
-        urdf = os.path.join(folder, side["urdf"])
+        urdf = os.path.join(folder, side.get("description", side.get("urdf")))
         r = run([args.legfeas, "model", "import", urdf, "--name", name + "_detected", "--out", out])
         if r.returncode != 0:
             failures.append(f"{name}: detection failed: {r.stderr.strip()}")

@@ -6,7 +6,7 @@
 //! relative to it); [`write_new_folder`] writes an imported model, all or nothing.
 
 use crate::analysis::{model_error, InputError, ModelSource, ShippedModels};
-use crate::robot::{shipped, ModelDescription, Sidecar};
+use crate::robot::{shipped, ModelDescription, ModelError, Sidecar};
 use std::path::{Path, PathBuf};
 
 /// A file that cannot be read as the text it should be.
@@ -70,14 +70,16 @@ impl ModelSource for FileModels {
         let side_text = read_text(&path, "model sidecar")
             .map_err(|e| InputError::new("model", e.to_string()))?;
         let side = Sidecar::parse(&side_text, &shown).map_err(model_error)?;
-        let urdf_path = path.parent().unwrap_or(Path::new(".")).join(&side.urdf);
-        let urdf = read_text(&urdf_path, "URDF").map_err(|e| {
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let desc_path = dir.join(&side.urdf);
+        let desc = read_text(&desc_path, "robot description").map_err(|e| {
             InputError::new(
                 "model",
-                format!("{shown}: urdf: {e}; the path is relative to the sidecar"),
+                format!("{shown}: description: {e}; the path is relative to the sidecar"),
             )
         })?;
-        ModelDescription::parse(&side_text, &urdf, &shown).map_err(model_error)
+        let include = includes_in(desc_path.parent().unwrap_or(dir));
+        ModelDescription::parse_with(&side_text, &desc, &shown, &include).map_err(model_error)
     }
 }
 
@@ -128,4 +130,41 @@ pub fn write_new_folder(
         let _ = d.sync_all();
     }
     Ok(target)
+}
+
+/// The reader of an MJCF's `<include file>`s: relative paths inside `dir` only (no absolute
+/// path, no `..`, no link that leads out), each file bounded like every input file.
+pub fn includes_in(dir: &Path) -> impl Fn(&str) -> Result<(String, String), ModelError> + '_ {
+    move |f: &str| {
+        let p = Path::new(f);
+        let refuse = |why: &str| {
+            ModelError::new(
+                &dir.join(f).display().to_string(),
+                "include",
+                format!("{why}: an include must be a relative path inside the model's folder"),
+            )
+        };
+        if p.is_absolute()
+            || p.components().any(|c| {
+                !matches!(
+                    c,
+                    std::path::Component::Normal(_) | std::path::Component::CurDir
+                )
+            })
+        {
+            return Err(refuse("the path leaves the model's folder"));
+        }
+        let full = dir.join(p);
+        let inside = match (full.canonicalize(), dir.canonicalize()) {
+            (Ok(a), Ok(b)) => a.starts_with(b),
+            _ => return Err(refuse("the file does not exist")),
+        };
+        if !inside {
+            return Err(refuse("the path leads out of the model's folder"));
+        }
+        let shown = full.display().to_string();
+        let text = read_text(&full, "included MJCF")
+            .map_err(|e| ModelError::new(&shown, "include", e.message))?;
+        Ok((shown, text))
+    }
 }

@@ -102,8 +102,8 @@ enum ModelCommand {
     /// Import a robot description into a model folder (the description copied, and a
     /// model.toml with every decision and assumption noted), then check it with `show`.
     Import {
-        /// The URDF file.
-        urdf: std::path::PathBuf,
+        /// The URDF or MJCF file.
+        description: std::path::PathBuf,
         /// Its SRDF (limbs from the end effectors, the default pose from a group state);
         /// without it, limbs are detected from the tree.
         #[arg(long)]
@@ -461,7 +461,7 @@ fn command(cmd: Command) -> Result<ExitCode, Error> {
         Command::Model {
             command:
                 ModelCommand::Import {
-                    urdf,
+                    description,
                     srdf,
                     name,
                     out,
@@ -469,7 +469,7 @@ fn command(cmd: Command) -> Result<ExitCode, Error> {
         } => {
             let report =
                 legfeas::app::models::import_model(&legfeas::app::models::ImportRequest {
-                    urdf,
+                    description,
                     srdf,
                     name,
                     out,

@@ -14,7 +14,7 @@ use crate::robot::import::{import, ImportOptions, Imported};
 use crate::robot::kinematics::{limb_kinematics, whole_body_com};
 use crate::robot::srdf::Srdf;
 use crate::robot::stance::{build_stance, LimbContact, ModelStanceSpec, StanceOutcome, TrunkPose};
-use crate::robot::{urdf, ModelDescription, ModelError, Overrides, RobotModel};
+use crate::robot::{read_description, ModelDescription, ModelError, Overrides, RobotModel};
 use nalgebra::Vector3;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -22,7 +22,8 @@ use std::path::{Path, PathBuf};
 /// What `legfeas model import` is asked.
 #[derive(Clone, Debug)]
 pub struct ImportRequest {
-    pub urdf: PathBuf,
+    /// The URDF or MJCF file.
+    pub description: PathBuf,
     pub srdf: Option<PathBuf>,
     /// The model name (default: the URDF's robot name).
     pub name: Option<String>,
@@ -71,14 +72,24 @@ fn check_name(name: &str, what: &str) -> Result<(), Error> {
     }
 }
 
-/// Imports a robot: reads the URDF (and SRDF), decides the sidecar, checks that it builds,
-/// and writes `out/NAME/` (the URDF, the SRDF, `model.toml`) — never over an existing one.
+/// Imports a robot: reads the description (URDF or MJCF, with an MJCF's includes) and the
+/// SRDF, decides the sidecar, checks that it builds, and writes `out/NAME/` (the files read
+/// and `model.toml`) — never over an existing one.
 pub fn import_model(req: &ImportRequest) -> Result<ImportReport, Error> {
-    let urdf_shown = req.urdf.display().to_string();
-    let urdf_text = read_text(&req.urdf, "URDF")?;
-    let parsed = urdf::parse(&urdf_text, &urdf_shown, &urdf_shown).map_err(model_error)?;
-    let (robot_name, tree) = (parsed.name, parsed.tree);
-    let urdf_file = file_name(&req.urdf)?;
+    let desc_shown = req.description.display().to_string();
+    let desc_text = read_text(&req.description, "robot description")?;
+    let desc_file = file_name(&req.description)?;
+    let dir = req.description.parent().unwrap_or(Path::new("."));
+    // Every included file, by its path relative to the description, to be copied along.
+    let included = std::cell::RefCell::new(Vec::<(String, String)>::new());
+    let reader = crate::io::includes_in(dir);
+    let include = |f: &str| {
+        let r = reader(f)?;
+        included.borrow_mut().push((f.to_string(), r.1.clone()));
+        Ok(r)
+    };
+    let described =
+        read_description(&desc_text, &desc_shown, &desc_shown, &include).map_err(model_error)?;
     let (srdf, srdf_text, srdf_file) = match &req.srdf {
         Some(p) => {
             let text = read_text(p, "SRDF")?;
@@ -90,47 +101,65 @@ pub fn import_model(req: &ImportRequest) -> Result<ImportReport, Error> {
     };
     let name = match &req.name {
         Some(n) => n.clone(),
-        None => robot_name,
+        None => described.name.clone(),
     };
     check_name(
         &name,
         if req.name.is_some() {
             "--name"
         } else {
-            "the URDF's robot name (give --name)"
+            "the description's robot name (give --name)"
         },
     )?;
-    if srdf_file.as_deref() == Some(urdf_file.as_str()) || urdf_file == "model.toml" {
+    let mut names: Vec<&str> = vec![desc_file.as_str(), "model.toml"];
+    names.extend(srdf_file.as_deref());
+    let included = included.into_inner();
+    names.extend(included.iter().map(|(f, _)| f.as_str()));
+    let distinct: std::collections::BTreeSet<&str> = names.iter().copied().collect();
+    if distinct.len() != names.len() {
         return Err(Error::Usage(format!(
-            "{urdf_file}: the URDF, the SRDF and model.toml need three different file names"
+            "{desc_file}: the description, its includes, the SRDF and model.toml need different file names"
         )));
     }
     let shown_srdf = req.srdf.as_ref().map(|p| p.display().to_string());
-    let imported = import(
-        &tree,
+    let mut imported = import(
+        &described.tree,
         srdf.as_ref(),
         &ImportOptions {
             name: &name,
-            urdf: &urdf_file,
+            urdf: &desc_file,
             srdf_file: shown_srdf.as_deref(),
+            keyframe: described.keyframe.as_ref(),
         },
-        &urdf_shown,
+        &desc_shown,
     )
     .map_err(model_error)?;
+    imported.notes.splice(0..0, described.notes.iter().cloned());
     let sources = match &req.srdf {
-        Some(s) => format!("{} with {}", req.urdf.display(), s.display()),
-        None => format!("{} (no SRDF: limbs detected)", req.urdf.display()),
+        Some(s) => format!("{} with {}", req.description.display(), s.display()),
+        None => format!("{} (no SRDF: limbs detected)", req.description.display()),
     };
     let sidecar_text = sidecar_toml(&imported, &sources)?;
     // The sidecar must build as written, before anything is written.
-    let desc = ModelDescription::parse(&sidecar_text, &urdf_text, "model.toml")
+    let included_map: std::collections::BTreeMap<String, String> =
+        included.iter().cloned().collect();
+    let again = |f: &str| {
+        included_map
+            .get(f)
+            .map(|t| (f.to_string(), t.clone()))
+            .ok_or_else(|| ModelError::new(f, "include", "not read at import"))
+    };
+    let desc = ModelDescription::parse_with(&sidecar_text, &desc_text, "model.toml", &again)
         .map_err(|e| Error::Usage(format!("the imported model does not build ({e}); this is a bug of the import, or the description needs a hand-written model.toml")))?;
     let model = desc.build(&Overrides::default()).map_err(model_error)?;
     let mut files: Vec<(&str, &[u8])> = vec![
-        (urdf_file.as_str(), urdf_text.as_bytes()),
+        (desc_file.as_str(), desc_text.as_bytes()),
         ("model.toml", sidecar_text.as_bytes()),
     ];
     if let (Some(f), Some(t)) = (&srdf_file, &srdf_text) {
+        files.push((f.as_str(), t.as_bytes()));
+    }
+    for (f, t) in &included {
         files.push((f.as_str(), t.as_bytes()));
     }
     let folder = crate::io::write_new_folder(&req.out, &name, &files)?;
@@ -198,7 +227,7 @@ impl std::fmt::Display for ImportReport {
                 writeln!(f, "    {c:<10} {}", js.join(" "))?;
             }
         }
-        writeln!(f, "  torque limits: the URDF efforts")?;
+        writeln!(f, "  torque limits: {}", m.torque_source)?;
         for n in &self.imported.notes {
             writeln!(f, "  note: {n}")?;
         }

@@ -55,7 +55,7 @@ pub fn build(
         trunk_com,
         limbs,
         joint_classes: side.joint_classes.clone(),
-        torque_source: "URDF effort".into(),
+        torque_source: tree.effort_source.into(),
     };
     apply_torque_limits(&mut model, side, overrides, file)?;
     Ok(model)

@@ -60,6 +60,8 @@ pub struct ImportOptions<'a> {
     pub urdf: &'a str,
     /// The SRDF's file name, for notes.
     pub srdf_file: Option<&'a str>,
+    /// An MJCF keyframe (name, joint positions): the default pose when no SRDF gives one.
+    pub keyframe: Option<&'a super::mjcf::Keyframe>,
 }
 
 const FOOT_WORDS: [&str; 5] = ["foot", "toe", "sole", "ankle", "feet"];
@@ -194,12 +196,27 @@ pub fn import(
         l.name = n;
     }
     // The default pose and the frozen joints.
-    let state = srdf.and_then(|s| s.default_state());
+    let srdf_state = srdf.and_then(|s| s.default_state());
+    let state: Option<(&str, BTreeMap<String, f64>)> = match (srdf_state, opt.keyframe) {
+        (Some(s), _) => Some((
+            s.name.as_str(),
+            s.joints
+                .iter()
+                .filter(|(_, v)| v.len() == 1)
+                .map(|(k, v)| (k.clone(), v[0]))
+                .collect(),
+        )),
+        (None, Some((name, q))) => Some((name.as_str(), q.clone())),
+        (None, None) => None,
+    };
+    let what = if srdf_state.is_some() {
+        "the SRDF group state"
+    } else {
+        "the MJCF keyframe"
+    };
     let value = |j: usize| -> (f64, bool) {
         let joint = &tree.joints[j];
-        let v = state
-            .and_then(|s| s.joints.get(&joint.name))
-            .and_then(|v| (v.len() == 1).then_some(v[0]));
+        let v = state.as_ref().and_then(|s| s.1.get(&joint.name)).copied();
         match v {
             Some(v) => (v, true),
             None => (
@@ -237,17 +254,17 @@ pub fn import(
             }
         })
         .collect();
-    match state {
+    match &state {
         Some(s) if !missing.is_empty() => notes.push(format!(
-            "the group state \"{}\" gives no value to {}: took 0 (within the limits)",
-            s.name,
+            "{what} \"{}\" gives no value to {}: took 0 (within the limits)",
+            s.0,
             list(&missing)
         )),
         Some(_) => {}
-        None => notes.push("no SRDF group state: the default pose is q = 0 (within the limits); edit limb.*.default to a standing pose (it is the IK start)".into()),
+        None => notes.push("no SRDF group state or MJCF keyframe: the default pose is q = 0 (within the limits); edit limb.*.default to a standing pose (it is the IK start)".into()),
     }
-    if let Some(s) = state {
-        notes.push(format!("default pose: the SRDF group state \"{}\"", s.name));
+    if let Some(s) = &state {
+        notes.push(format!("default pose: {what} \"{}\"", s.0));
     }
     let frozen: BTreeMap<String, f64> = tree
         .joints
@@ -430,6 +447,24 @@ fn limbs_from_srdf(
             ));
         }
         let chain_set: BTreeSet<usize> = chain.iter().copied().collect();
+        // Joints the URDF lacks are a shared SRDF's (Solo-8's), harmless when the rest of the
+        // group is the chain; otherwise the SRDF is for another robot, or wrong.
+        let unknown_joints: Vec<String> = unknown
+            .iter()
+            .filter(|u| !u.contains(' '))
+            .cloned()
+            .collect();
+        if !unknown_joints.is_empty() && group != chain_set {
+            return Err(ModelError::new(
+                file,
+                &format!("group.{}", crate::bounds::echo(&ee.group)),
+                format!(
+                    "lists {} that the URDF does not have, and its other joints are not the chain to \"{}\": is the SRDF for this URDF? Fix the group's joint names",
+                    list(&unknown_joints),
+                    tree.links[foot].name
+                ),
+            ));
+        }
         let names = |js: &mut dyn Iterator<Item = usize>| -> Vec<String> {
             js.map(|j| tree.joints[j].name.clone()).collect()
         };
@@ -668,11 +703,16 @@ fn joint_classes(limbs: &[LimbDecision]) -> BTreeMap<String, Vec<String>> {
             .skip(1)
             .fold(per[0].clone(), |a, b| a.intersection(b).cloned().collect());
         for (k, toks) in per.iter().enumerate() {
-            let own: Vec<&String> = toks.difference(&everywhere).collect();
+            // In the order the first limb's joint name has them (`shoulder_pitch`).
+            let mut own: Vec<String> = tokens(&group[0].joints[k])
+                .into_iter()
+                .filter(|t| toks.contains(t) && !everywhere.contains(t))
+                .collect();
+            own.dedup();
             if own.is_empty() {
                 continue;
             }
-            let mut name = own.iter().map(|s| s.as_str()).collect::<Vec<_>>().join("_");
+            let mut name = own.join("_");
             if name.chars().all(|c| c.is_ascii_digit() || c == '_') {
                 let prefix: Vec<&str> = everywhere
                     .iter()

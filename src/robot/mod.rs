@@ -11,6 +11,7 @@
 pub mod build;
 pub mod import;
 pub mod kinematics;
+pub mod mjcf;
 pub mod model;
 pub mod overrides;
 pub mod shipped;
@@ -63,17 +64,97 @@ pub struct ModelDescription {
     pub hash: String,
 }
 
+/// Resolves an MJCF `<include file>`: its shown name and text. The file-reading edge keeps
+/// the path inside the model's folder.
+pub type Include<'a> = &'a dyn Fn(&str) -> Result<(String, String), ModelError>;
+
+/// For descriptions that cannot include files (the compiled-in models).
+pub fn no_includes(path: &str) -> Result<(String, String), ModelError> {
+    Err(ModelError::new(
+        path,
+        "include",
+        "includes are read only from a model folder on disk",
+    ))
+}
+
+/// A description read into its tree, with what the format adds.
+#[derive(Clone, Debug)]
+pub struct Described {
+    /// The robot's name in the description.
+    pub name: String,
+    pub tree: tree::Tree,
+    /// MJCF: the joint positions of its keyframe (`home`, else the first), by joint name.
+    pub keyframe: Option<mjcf::Keyframe>,
+    /// What the parser assumed (MJCF bodies without an inertial, …).
+    pub notes: Vec<String>,
+}
+
+/// Reads a robot description, URDF or MJCF (told apart by the root element, `<robot>` or
+/// `<mujoco>`). `desc_file` names it in errors about its text, `file` the sidecar in errors
+/// about the structure a model needs.
+pub fn read_description(
+    text: &str,
+    desc_file: &str,
+    file: &str,
+    include: Include,
+) -> Result<Described, ModelError> {
+    let root = xml::parse_xml(text, desc_file)?
+        .root_element()
+        .tag_name()
+        .name()
+        .to_string();
+    if root == "mujoco" {
+        let m = mjcf::parse(text, desc_file, include)?;
+        Ok(Described {
+            keyframe: m.keyframe(desc_file)?,
+            name: m.name,
+            tree: m.tree,
+            notes: m.notes,
+        })
+    } else {
+        let u = urdf::parse(text, desc_file, file)?;
+        Ok(Described {
+            name: u.name,
+            tree: u.tree,
+            keyframe: None,
+            notes: Vec::new(),
+        })
+    }
+}
+
 impl ModelDescription {
-    /// Parses the sidecar text and the URDF text. `file` names the sidecar in errors.
-    pub fn parse(sidecar: &str, urdf: &str, file: &str) -> Result<Self, ModelError> {
+    /// Parses the sidecar text and its description's text (URDF or MJCF, without includes).
+    /// `file` names the sidecar in errors.
+    pub fn parse(sidecar: &str, description: &str, file: &str) -> Result<Self, ModelError> {
+        Self::parse_with(sidecar, description, file, &no_includes)
+    }
+
+    /// [`ModelDescription::parse`] with an MJCF's includes read by `include`; the hash
+    /// covers every file read.
+    pub fn parse_with(
+        sidecar: &str,
+        description: &str,
+        file: &str,
+        include: Include,
+    ) -> Result<Self, ModelError> {
         use sha2::{Digest, Sha256};
         let side = Sidecar::parse(sidecar, file)?;
         side.check_numbers(file)?;
-        let tree = urdf::parse(urdf, &side.urdf, file)?.tree;
+        let read = std::cell::RefCell::new(Vec::new());
+        let recording = |p: &str| {
+            let r = include(p)?;
+            read.borrow_mut().push(r.1.clone());
+            Ok(r)
+        };
+        let tree = read_description(description, &side.urdf, file, &recording)?.tree;
         let mut h = Sha256::new();
         h.update(sidecar.as_bytes());
         h.update([0u8]);
-        h.update(urdf.as_bytes());
+        h.update(description.as_bytes());
+        for t in read.borrow().iter() {
+            h.update([0u8]);
+            h.update(t.as_bytes());
+        }
         let hash = h.finalize().iter().map(|b| format!("{b:02x}")).collect();
         Ok(ModelDescription {
             sidecar: side,

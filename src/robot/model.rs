@@ -21,6 +21,9 @@ use std::collections::BTreeMap;
 #[serde(deny_unknown_fields)]
 pub struct Sidecar {
     pub name: String,
+    /// The description file (URDF or MJCF), relative to the sidecar: key `description`,
+    /// or `urdf` as before.
+    #[serde(rename = "description", alias = "urdf")]
     pub urdf: String,
     pub trunk: String,
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]

@@ -3,8 +3,9 @@
 
 use super::{load_model, ModelError, Overrides, RobotModel};
 
-/// `(name, sidecar text, URDF text)` of each shipped model.
-pub const SHIPPED: [(&str, &str, &str); 9] = [
+/// `(name, sidecar text, description text)` of each shipped model (URDF, or MJCF for
+/// `go2_mjcf`, `anymal_c_mjcf` and `h1`).
+pub const SHIPPED: [(&str, &str, &str); 12] = [
     (
         "hyq",
         include_str!("../../models/hyq/model.toml"),
@@ -49,6 +50,21 @@ pub const SHIPPED: [(&str, &str, &str); 9] = [
         "talos",
         include_str!("../../models/talos/model.toml"),
         include_str!("../../models/talos/talos_reduced.urdf"),
+    ),
+    (
+        "go2_mjcf",
+        include_str!("../../models/go2_mjcf/model.toml"),
+        include_str!("../../models/go2_mjcf/go2.xml"),
+    ),
+    (
+        "anymal_c_mjcf",
+        include_str!("../../models/anymal_c_mjcf/model.toml"),
+        include_str!("../../models/anymal_c_mjcf/anymal_c.xml"),
+    ),
+    (
+        "h1",
+        include_str!("../../models/h1/model.toml"),
+        include_str!("../../models/h1/h1.xml"),
     ),
 ];
 

@@ -70,6 +70,8 @@ impl TreeJoint {
 pub struct Tree {
     pub links: Vec<TreeLink>,
     pub joints: Vec<TreeJoint>,
+    /// Where the joints' efforts come from (`URDF effort`, `MJCF actuators`).
+    pub effort_source: &'static str,
 }
 
 /// The shape of a [`Tree`]: its root, each link's parent joint, and the links parents first.

@@ -202,6 +202,10 @@ pub fn parse(text: &str, urdf_file: &str, file: &str) -> Result<Urdf, ModelError
     }
     Ok(Urdf {
         name: root.attribute("name").unwrap_or("").to_string(),
-        tree: Tree { links, joints },
+        tree: Tree {
+            links,
+            joints,
+            effort_source: "URDF effort",
+        },
     })
 }

@@ -29,6 +29,7 @@ fn run_import(urdf_text: &str, srdf: Option<&str>) -> Result<Imported, String> {
         name: "x",
         urdf: "x.urdf",
         srdf_file: Some("x.srdf"),
+        keyframe: None,
     };
     import(&u.tree, s.as_ref(), &opt, "x.urdf").map_err(|e| e.to_string())
 }
@@ -179,7 +180,7 @@ fn import_writes_a_new_folder_only() {
     let out = std::env::temp_dir().join(format!("legfeas-import-test-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
     let req = ImportRequest {
-        urdf: repo().join("models/anymal_b/anymal.urdf"),
+        description: repo().join("models/anymal_b/anymal.urdf"),
         srdf: None,
         name: Some("my_anymal".into()),
         out: out.clone(),
@@ -211,4 +212,273 @@ fn import_writes_a_new_folder_only() {
     .to_string();
     assert!(e.contains("--name"), "{e}");
     std::fs::remove_dir_all(&out).unwrap();
+}
+
+mod mjcf {
+    use super::*;
+    use legfeas::robot::mjcf::parse;
+    use legfeas::robot::{no_includes, read_description};
+
+    fn tree_of(xml: &str) -> legfeas::robot::mjcf::Mjcf {
+        parse(xml, "t.xml", &no_includes).unwrap()
+    }
+
+    /// A child body turned 90° about z, written in each orientation form MJCF has (degrees
+    /// and radians), puts its hinge frame's x axis along the parent's y.
+    #[test]
+    fn every_orientation_form_gives_the_same_rotation() {
+        let forms = [
+            ("radian", "quat=\"2 0 0 2\""),
+            ("degree", "axisangle=\"0 0 1 90\""),
+            ("radian", "axisangle=\"0 0 3 1.5707963267948966\""),
+            ("degree", "euler=\"0 0 90\""),
+            ("radian", "xyaxes=\"0 1 0 -1 0 0\""),
+            // zaxis: the minimal rotation taking z to the given axis; x → y needs this one.
+        ];
+        for (angle, o) in forms {
+            let xml = format!(
+                r#"<mujoco><compiler angle="{angle}"/><worldbody><body name="a"><freejoint/>
+                <body name="b" pos="1 0 0" {o}><joint name="j" axis="1 0 0"/>
+                <inertial pos="0 0 0" mass="1"/></body></body></worldbody></mujoco>"#
+            );
+            let m = tree_of(&xml);
+            let j = &m.tree.joints[m.tree.joint("j").unwrap()];
+            let x = j.origin.rotation * nalgebra::Vector3::x();
+            assert!((x - nalgebra::Vector3::y()).norm() < 1e-12, "{o}: {x:?}");
+            assert!((j.origin.translation.vector - nalgebra::Vector3::x()).norm() < 1e-15);
+        }
+        // zaxis: z to x is a quarter turn about y.
+        let m = tree_of(
+            r#"<mujoco><worldbody><body name="a"><freejoint/><body name="b" zaxis="1 0 0"><joint name="j"/><inertial pos="0 0 0" mass="1"/></body></body></worldbody></mujoco>"#,
+        );
+        let j = &m.tree.joints[m.tree.joint("j").unwrap()];
+        assert!(
+            (j.origin.rotation * nalgebra::Vector3::z() - nalgebra::Vector3::x()).norm() < 1e-12
+        );
+        // Degrees are MuJoCo's default: a range of 90 is a quarter turn.
+        let m = tree_of(
+            r#"<mujoco><worldbody><body name="a"><freejoint/><body name="b"><joint name="j" range="-90 90"/><inertial pos="0 0 0" mass="1"/></body></body></worldbody></mujoco>"#,
+        );
+        let j = &m.tree.joints[m.tree.joint("j").unwrap()];
+        assert!((j.upper - std::f64::consts::FRAC_PI_2).abs() < 1e-15);
+    }
+
+    /// Classes: an element's own class, else the nearest body's childclass, else main; an
+    /// attribute from the first class up the nesting that sets it; an explicit attribute
+    /// replaces the default whole. Actuators: a motor's ctrlrange × gear, a servo's
+    /// forcerange, the tighter of both. A foot geom's class default `pos` places the foot.
+    #[test]
+    fn defaults_actuators_and_feet() {
+        let xml = r#"<mujoco><compiler angle="radian"/>
+          <default><joint axis="0 0 1"/>
+            <default class="leg"><joint axis="0 1 0" range="-1 1"/>
+              <default class="knee"><joint range="-2 0"/></default>
+              <default class="foot"><geom pos="0 0 -0.3"/></default>
+            </default>
+          </default>
+          <worldbody><body name="trunk" childclass="leg"><freejoint/><inertial pos="0 0 0" mass="10"/>
+            <body name="hip" pos="0.2 0.1 0"><joint name="hip_j" axis="1 0 0"/><inertial pos="0 0 0" mass="1"/>
+              <body name="shin" pos="0 0 -0.3"><joint name="knee_j" class="knee"/><inertial pos="0 0 -0.1" mass="0.5"/>
+                <geom class="foot" size="0.02"/>
+              </body></body></body></worldbody>
+          <actuator><motor joint="hip_j" ctrlrange="-2 2" gear="10"/>
+            <position joint="knee_j" kp="50" forcerange="-30 30" ctrlrange="-3 3"/></actuator>
+          <keyframe><key name="home" qpos="0 0 0.5 1 0 0 0 0.1 -1.2"/></keyframe></mujoco>"#;
+        let m = tree_of(xml);
+        let j = |n: &str| &m.tree.joints[m.tree.joint(n).unwrap()];
+        // hip: explicit axis, range from `leg`; knee: axis from `leg` (two levels up), range from `knee`.
+        assert_eq!(j("hip_j").axis, nalgebra::Vector3::new(1.0, 0.0, 0.0));
+        assert_eq!((j("hip_j").lower, j("hip_j").upper), (-1.0, 1.0));
+        assert_eq!(j("knee_j").axis, nalgebra::Vector3::new(0.0, 1.0, 0.0));
+        assert_eq!((j("knee_j").lower, j("knee_j").upper), (-2.0, 0.0));
+        assert_eq!(j("hip_j").effort, 20.0);
+        assert_eq!(j("knee_j").effort, 30.0);
+        let foot = m.tree.link("shin_foot").unwrap();
+        let fj = m.tree.joints.iter().find(|x| x.child == foot).unwrap();
+        assert_eq!(
+            fj.origin.translation.vector,
+            nalgebra::Vector3::new(0.0, 0.0, -0.3)
+        );
+        let (name, q) = m.keyframe("t.xml").unwrap().unwrap();
+        assert_eq!((name.as_str(), q["knee_j"]), ("home", -1.2));
+        // A keyframe of the wrong length names the key and the layout.
+        let bad = tree_of(&xml.replace("0 0 0.5 1 0 0 0 0.1 -1.2", "0 0 0.5 1 0 0 0 0.1"));
+        let e = bad.keyframe("t.xml").unwrap_err().to_string();
+        assert!(
+            e.contains("keyframe.key.home") && e.contains("has 8 values") && e.contains("9"),
+            "{e}"
+        );
+        // An unknown class is named.
+        let e = parse(
+            &xml.replace("class=\"knee\"/>", "class=\"kne\"/>"),
+            "t.xml",
+            &no_includes,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("\"kne\", which no <default> defines"), "{e}");
+    }
+
+    /// Includes are spliced in place; a cycle is refused; the file reader keeps includes
+    /// inside the model's folder.
+    #[test]
+    fn includes_are_spliced_and_guarded() {
+        let main = r#"<mujoco><include file="body.xml"/><include file="act.xml"/></mujoco>"#;
+        let files = |f: &str| -> Result<(String, String), legfeas::robot::ModelError> {
+            let t = match f {
+                "body.xml" => {
+                    r#"<mujoco><worldbody><body name="a"><freejoint/><inertial pos="0 0 0" mass="2"/><body name="b"><joint name="j"/><inertial pos="0 0 0" mass="1"/></body></body></worldbody></mujoco>"#
+                }
+                "act.xml" => {
+                    r#"<mujoco><actuator><motor joint="j" ctrlrange="-5 5"/></actuator></mujoco>"#
+                }
+                "loop.xml" => r#"<mujoco><include file="loop2.xml"/></mujoco>"#,
+                "loop2.xml" => r#"<mujoco><include file="loop.xml"/></mujoco>"#,
+                _ => {
+                    return Err(legfeas::robot::ModelError::new(
+                        f,
+                        "include",
+                        "no such file",
+                    ))
+                }
+            };
+            Ok((f.to_string(), t.to_string()))
+        };
+        let m = parse(main, "main.xml", &files).unwrap();
+        assert_eq!(m.tree.joints[m.tree.joint("j").unwrap()].effort, 5.0);
+        let e = parse(
+            r#"<mujoco><include file="loop.xml"/></mujoco>"#,
+            "main.xml",
+            &files,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("includes itself"), "{e}");
+        let dir = std::env::temp_dir().join(format!("legfeas-inc-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("ok.xml"), "<mujoco/>").unwrap();
+        let reader = legfeas::io::includes_in(&dir);
+        assert!(reader("ok.xml").is_ok());
+        for bad in ["../ok.xml", "/etc/passwd", "sub/../../x.xml"] {
+            let e = reader(bad).unwrap_err().to_string();
+            assert!(e.contains("inside the model's folder"), "{bad}: {e}");
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
+        // And through read_description, MJCF is told from URDF by its root element.
+        let d = read_description(main, "main.xml", "main.xml", &files).unwrap();
+        assert_eq!(d.tree.effort_source, "MJCF actuators");
+    }
+
+    /// The shipped MJCF models (MuJoCo Menagerie) have the totals that
+    /// shared/models/mjcf/NOTICE.md states, and their torque limits from the actuators.
+    #[test]
+    fn shipped_mjcf_models_match_their_notice() {
+        use legfeas::robot::kinematics::whole_body_com;
+        for (name, mass, limits) in [
+            (
+                "go2_mjcf",
+                15.206408,
+                vec![("FL_hip_joint", 23.7), ("FL_calf_joint", 45.43)],
+            ),
+            (
+                "anymal_c_mjcf",
+                44.96518,
+                vec![("LF_HAA", 80.0), ("RH_KFE", 80.0)],
+            ),
+            (
+                "h1",
+                51.437,
+                vec![
+                    ("left_knee", 300.0),
+                    ("left_ankle", 40.0),
+                    ("left_elbow", 18.0),
+                ],
+            ),
+        ] {
+            let m = legfeas::robot::shipped::shipped(name, &Overrides::default())
+                .unwrap()
+                .unwrap();
+            let q: Vec<Vec<f64>> = m.limbs.iter().map(|l| l.default.clone()).collect();
+            let (total, _) = whole_body_com(&m, &q, &[]);
+            assert!((total - mass).abs() < 1e-9, "{name}: {total}");
+            for (j, t) in limits {
+                let joint = m
+                    .limbs
+                    .iter()
+                    .flat_map(|l| &l.joints)
+                    .find(|x| x.name == j)
+                    .unwrap();
+                assert_eq!((joint.torque_min, joint.torque_max), (-t, t), "{name} {j}");
+            }
+            assert_eq!(m.torque_source, "MJCF actuators");
+        }
+    }
+}
+
+/// Bad model files, through `legfeas model import`: exit 2, and one line that names the
+/// file, the element and the fix; nothing is written.
+#[test]
+fn bad_model_files_exit_2_with_file_element_and_fix() {
+    let dir = std::env::temp_dir().join(format!("legfeas-badmodels-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let hyq = shipped("hyq").1;
+    let cases: Vec<(&str, String, Option<&str>, &[&str])> = vec![
+        (
+            "missing.urdf",
+            hyq.replace("<parent link=\"trunk\"/>", "<parent link=\"trunc\"/>"),
+            None,
+            &["missing.urdf", "joint \"lf_haa_joint\"", "\"trunc\" that does not exist"],
+        ),
+        (
+            "loop.urdf",
+            hyq.replacen(
+                "<link name=\"base_link\">",
+                "<joint name=\"loop\" type=\"fixed\"><parent link=\"lf_foot\"/><child link=\"base_link\"/></joint><link name=\"base_link\">",
+                1,
+            ),
+            None,
+            &["loop.urdf", "one tree", "0 root links"],
+        ),
+        (
+            "nan.urdf",
+            hyq.replacen("<origin rpy=\"0 0 0\" xyz=\"0 0 0\"/>", "<origin rpy=\"0 0 0\" xyz=\"0 nan 0\"/>", 1),
+            None,
+            &["nan.urdf:", "origin xyz", "fix the URDF"],
+        ),
+        (
+            "hyq.urdf",
+            hyq.clone(),
+            Some("<robot name='r'><group name='g'><joint name='lf_knee'/></group><end_effector name='e' parent_link='lf_foot' group='g'/></robot>"),
+            &["bad.srdf", "group.g", "\"lf_knee\"", "Fix the group's joint names"],
+        ),
+        (
+            "kf.xml",
+            "<mujoco><worldbody><body name='a'><freejoint/><inertial pos='0 0 0' mass='1'/><body name='b'><joint name='j'/><inertial pos='0 0 0' mass='1'/><body name='c'><joint name='k'/><inertial pos='0 0 0' mass='1'/></body></body></body></worldbody><keyframe><key name='home' qpos='0 0 0'/></keyframe></mujoco>".into(),
+            None,
+            &["kf.xml", "keyframe.key.home", "fix the keyframe"],
+        ),
+    ];
+    for (file, text, srdf, want) in cases {
+        let path = dir.join(file);
+        std::fs::write(&path, &text).unwrap();
+        let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_legfeas"));
+        cmd.args(["model", "import"])
+            .arg(&path)
+            .arg("--out")
+            .arg(dir.join("out"));
+        if let Some(s) = srdf {
+            std::fs::write(dir.join("bad.srdf"), s).unwrap();
+            cmd.arg("--srdf").arg(dir.join("bad.srdf"));
+        }
+        let o = cmd.output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{file}: {err}");
+        for w in want {
+            assert!(err.contains(w), "{file}: {err} lacks {w}");
+        }
+        assert_eq!(err.lines().count(), 1, "{err}");
+    }
+    assert!(!dir.join("out").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
 }
