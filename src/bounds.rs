@@ -41,6 +41,8 @@ const fn positive(hi: f64, unit: &'static str) -> Range {
 
 /// A coordinate of a position (m): footholds, trunk positions, payload positions, heights.
 pub const POSITION: Range = closed(-1e3, 1e3, "m");
+/// A sole's length or width (m).
+pub const SOLE: Range = positive(2.0, "m");
 /// An orientation angle (rad): trunk roll, pitch, yaw.
 pub const ANGLE: Range = closed(-10.0, 10.0, "rad");
 /// A terrain tilt (rad): the ground's roll or pitch, less than a right angle.

@@ -136,6 +136,13 @@ pub fn static_factor(stance: &Stance, com: Vec3, backend: Backend) -> StaticFact
 
 /// The row of the wrench-polytope analysis of the stance `ms`.
 pub fn row(ms: &crate::robot::stance::ModelStance, backend: Backend) -> super::Row {
+    if !ms.stance.shared.is_empty() {
+        // A sole's corners share one limb's torques: no per-contact force polytope.
+        return super::Row::failed(
+            "unsupported",
+            "wrench polytopes of limbs with soles are not built (a sole's corners share the limb's torques); remove the sole from the model for this analysis".into(),
+        );
+    }
     let f = static_factor(&ms.stance, ms.com, backend);
     super::Row {
         status: f.status.name().into(),

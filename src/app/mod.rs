@@ -189,7 +189,8 @@ pub mod figures {
             RegionKind::Actuation,
             RegionKind::Feasible,
         ] {
-            if kind != RegionKind::Friction && stance.contacts.iter().any(|c| c.actuation.is_none())
+            if kind != RegionKind::Friction
+                && !(0..stance.contacts.len()).all(|i| stance.actuated(i))
             {
                 continue;
             }

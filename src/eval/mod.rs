@@ -368,12 +368,8 @@ pub fn to_json(solution: &Solution) -> Value {
                 v["com"] = json!(ms.com);
                 v["joint_positions"] = joints_json(model, &ms.joint_positions);
                 let mut lim = serde_json::Map::new();
-                for (c, sc) in spec.contacts.iter().zip(&ms.stance.contacts) {
+                for (c, a) in spec.contacts.iter().zip(&ms.limbs) {
                     let l = &model.limbs[c.limb];
-                    let a = sc
-                        .actuation
-                        .as_ref()
-                        .expect("model contacts carry actuation");
                     lim.insert(l.name.clone(), json!({"joints": l.joint_names(), "torque_max": a.torque_max, "torque_min": a.torque_min, "gravity_torque": a.gravity_torque}));
                 }
                 v["torque_limits"] = Value::Object(lim);

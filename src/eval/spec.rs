@@ -748,6 +748,7 @@ fn resolve(kind: RegionKind, s: RegionSpec) -> Result<RegionProblem, InputError>
             com_height,
             friction: common.friction,
             contacts,
+            shared: Vec::new(),
         },
         config: common.config,
         com: s.com,

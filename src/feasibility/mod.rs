@@ -10,7 +10,7 @@ pub mod region;
 pub mod stance;
 
 pub use contact::{Contact, ContactKind, FrictionModel};
-pub use polytope::LegActuation;
+pub use polytope::{LegActuation, SharedActuation};
 pub use region::{
     compute_region, is_feasible, ray_exit, Backend, RayExit, RegionConfig, RegionOutcome,
     RegionStatus, RegionWorkspace,

@@ -15,6 +15,42 @@
 use crate::math::*;
 use nalgebra::{Matrix3, Vector3};
 
+/// A limb that touches at several points (a sole's corners): its torques are
+/// `τ = g(q) − Σ_k J_kᵀ f_k` over the contacts `contacts[k]` of the stance, `J_k` the
+/// translational Jacobian of point `k` (`columns[k][j]`, world axes).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SharedActuation {
+    /// Indices into the stance's contacts (which carry no actuation of their own).
+    pub contacts: Vec<usize>,
+    pub columns: Vec<Vec<Vec3>>,
+    pub gravity_torque: Vec<f64>,
+    pub torque_max: Vec<f64>,
+    pub torque_min: Vec<f64>,
+}
+
+impl SharedActuation {
+    /// The rows `Σ_k r_k · f_k ≤ h` of the torque limits: per joint, `(r_k per contact, h)`
+    /// (rows for infinite limits are left out).
+    pub fn h_form(&self) -> Vec<(Vec<Vec3>, f64)> {
+        let n = self.gravity_torque.len();
+        let mut out = Vec::with_capacity(2 * n);
+        for j in 0..n {
+            let cols: Vec<Vec3> = self.columns.iter().map(|c| c[j]).collect();
+            let g = self.gravity_torque[j];
+            if self.torque_min[j].is_finite() {
+                out.push((cols.clone(), g - self.torque_min[j]));
+            }
+            if self.torque_max[j].is_finite() {
+                out.push((
+                    cols.iter().map(|c| scale3(*c, -1.0)).collect(),
+                    self.torque_max[j] - g,
+                ));
+            }
+        }
+        out
+    }
+}
+
 /// A limb's actuation data at one configuration.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LegActuation {

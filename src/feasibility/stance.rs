@@ -19,6 +19,7 @@
 //! unbounded in that direction.
 
 use super::contact::{pyramid_rows, tangent_basis, Contact, ContactKind, FrictionModel};
+use super::polytope::SharedActuation;
 use crate::lp::{Program, SocBlock};
 use crate::math::*;
 
@@ -62,6 +63,8 @@ pub struct Stance {
     pub com_height: f64,
     pub friction: FrictionModel,
     pub contacts: Vec<Contact>,
+    /// Limbs that touch at several of `contacts` (soles); empty for point feet.
+    pub shared: Vec<SharedActuation>,
 }
 
 impl Stance {
@@ -75,7 +78,14 @@ impl Stance {
             com_height: 0.0,
             friction: FrictionModel::default(),
             contacts,
+            shared: Vec::new(),
         }
+    }
+
+    /// Whether contact `i`'s forces are bound by torque limits: its own actuation, or a
+    /// sole's.
+    pub fn actuated(&self, i: usize) -> bool {
+        self.contacts[i].actuation.is_some() || self.shared.iter().any(|s| s.contacts.contains(&i))
     }
 
     /// The force unit `W` (N): the weight `m‖g‖`, or the external force without gravity.
@@ -211,6 +221,18 @@ pub fn build_program(
                 for (r, b) in act.h_form() {
                     push(r, b / w, p);
                 }
+            }
+        }
+    }
+    // Soles: one torque row per joint over all of the limb's contact points.
+    if kind.actuation() {
+        for s in &stance.shared {
+            for (rs, b) in s.h_form() {
+                row.fill(0.0);
+                for (&i, r) in s.contacts.iter().zip(&rs) {
+                    row[3 * i..3 * i + 3].copy_from_slice(r);
+                }
+                p.push_le(&row, b / w * h);
             }
         }
     }

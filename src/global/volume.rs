@@ -110,10 +110,8 @@ pub fn volume(
         s.trunk.position[2] = h;
         let singular = match build_stance(model, &s) {
             StanceOutcome::Ready(ms) => Some(
-                ms.stance
-                    .contacts
+                ms.limbs
                     .iter()
-                    .filter_map(|c| c.actuation.as_ref())
                     .map(|a| singular_ratio(&a.columns))
                     .fold(f64::INFINITY, f64::min),
             ),

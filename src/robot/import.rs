@@ -294,6 +294,7 @@ pub fn import(
                 name: d.name.clone(),
                 foot: d.foot.clone(),
                 foot_offset: None,
+                sole: None,
                 joints: d.joints.clone(),
                 default: d.default.clone(),
             })

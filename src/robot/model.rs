@@ -43,6 +43,9 @@ pub struct LimbSpec {
     pub foot: String,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub foot_offset: Option<[f64; 3]>,
+    /// A flat sole `{ length, width }` (m): the limb touches at its four corners.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sole: Option<Sole>,
     pub joints: Vec<String>,
     pub default: Vec<f64>,
 }
@@ -121,6 +124,10 @@ impl Sidecar {
             if let Some(o) = l.foot_offset {
                 check(&format!("{key}.foot_offset"), &o, &bounds::POSITION)?;
             }
+            if let Some(s) = l.sole {
+                check(&format!("{key}.sole.length"), &[s.length], &bounds::SOLE)?;
+                check(&format!("{key}.sole.width"), &[s.width], &bounds::SOLE)?;
+            }
         }
         for (j, q) in &side.frozen {
             check(&format!("frozen.{j}"), &[*q], &bounds::JOINT_POSITION)?;
@@ -173,6 +180,18 @@ pub struct LimbModel {
     /// The contact point in the last joint's frame.
     pub foot: Vector3<f64>,
     pub default: Vec<f64>,
+    /// A flat sole: the limb touches at its corners instead of the foot point.
+    pub sole: Option<Sole>,
+}
+
+/// A rectangular sole (m), centred on the foot point, in the contact plane, its length along
+/// the trunk's heading: the limb touches at its four corners, each with its own friction
+/// cone (the sole is taken flat on the ground; IK places the foot point).
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sole {
+    pub length: f64,
+    pub width: f64,
 }
 
 impl LimbModel {

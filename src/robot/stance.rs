@@ -11,7 +11,9 @@
 
 use super::kinematics::{limb_forward, limb_ik, whole_body_com, IkOutcome, IkStatus, LimbState};
 use super::model::RobotModel;
-use crate::feasibility::{Contact, ContactKind, FrictionModel, LegActuation, Stance};
+use crate::feasibility::{
+    Contact, ContactKind, FrictionModel, LegActuation, SharedActuation, Stance,
+};
 use crate::math::Vec3;
 use nalgebra::{Rotation3, Vector3};
 
@@ -70,6 +72,9 @@ pub struct ModelStance {
     pub com: Vec3,
     /// IK of each stance limb, in contact order.
     pub ik: Vec<IkOutcome>,
+    /// Each stance limb's actuation at its foot point, in contact order (a sole's corners
+    /// are the stance's contacts; this is the limb's own view).
+    pub limbs: Vec<LegActuation>,
 }
 
 /// The outcome of building a stance: IK failures are data.
@@ -112,30 +117,73 @@ pub fn build_stance(model: &RobotModel, spec: &ModelStanceSpec) -> StanceOutcome
     let com_w = t + r * com_t;
     let mut st = LimbState::default();
     let mut contacts = Vec::with_capacity(spec.contacts.len());
+    let mut shared = Vec::new();
+    let mut limbs = Vec::with_capacity(spec.contacts.len());
     for c in &spec.contacts {
         let limb = &model.limbs[c.limb];
         limb_forward(limb, &qs[c.limb], &mut st);
         let mut gt = vec![0.0; limb.dof()];
         st.gravity_torques(limb, &g_trunk, &mut gt);
-        let columns = (0..limb.dof())
+        let columns: Vec<Vec3> = (0..limb.dof())
             .map(|k| {
                 let v = r * st.column(k);
                 [v.x, v.y, v.z]
             })
             .collect();
-        contacts.push(Contact {
-            position: c.position,
+        let actuation = LegActuation {
+            columns,
+            gravity_torque: gt,
+            torque_max: limb.joints.iter().map(|j| j.torque_max).collect(),
+            torque_min: limb.joints.iter().map(|j| j.torque_min).collect(),
+        };
+        let point = |position: Vec3, actuation: Option<LegActuation>| Contact {
+            position,
             normal: c.normal,
             mu: c.mu,
             kind: c.kind,
             max_normal_force: c.max_normal_force,
-            actuation: Some(LegActuation {
-                columns,
-                gravity_torque: gt,
-                torque_max: limb.joints.iter().map(|j| j.torque_max).collect(),
-                torque_min: limb.joints.iter().map(|j| j.torque_min).collect(),
-            }),
-        });
+            actuation,
+        };
+        match limb.sole {
+            None => contacts.push(point(c.position, Some(actuation.clone()))),
+            Some(sole) => {
+                // The corners, in the contact plane, the length along the trunk's heading;
+                // a corner's Jacobian is the foot point's plus ω_j × r (revolute joints).
+                let n = Vector3::from(c.normal).normalize();
+                let heading = r * Vector3::x();
+                let t1 = (heading - n * n.dot(&heading))
+                    .try_normalize(1e-9)
+                    .unwrap_or_else(|| n.cross(&Vector3::y()).normalize());
+                let t2 = n.cross(&t1);
+                let mut idx = Vec::with_capacity(4);
+                let mut cols = Vec::with_capacity(4);
+                for (a, b) in [(1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0)] {
+                    let off = t1 * (a * sole.length / 2.0) + t2 * (b * sole.width / 2.0);
+                    cols.push(
+                        (0..limb.dof())
+                            .map(|k| {
+                                let mut v = r * st.column(k);
+                                if !st.prismatic[k] {
+                                    v += (r * st.axis[k]).cross(&off);
+                                }
+                                [v.x, v.y, v.z]
+                            })
+                            .collect(),
+                    );
+                    idx.push(contacts.len());
+                    let p = Vector3::from(c.position) + off;
+                    contacts.push(point([p.x, p.y, p.z], None));
+                }
+                shared.push(SharedActuation {
+                    contacts: idx,
+                    columns: cols,
+                    gravity_torque: actuation.gravity_torque.clone(),
+                    torque_max: actuation.torque_max.clone(),
+                    torque_min: actuation.torque_min.clone(),
+                });
+            }
+        }
+        limbs.push(actuation);
     }
     StanceOutcome::Ready(ModelStance {
         stance: Stance {
@@ -146,9 +194,11 @@ pub fn build_stance(model: &RobotModel, spec: &ModelStanceSpec) -> StanceOutcome
             com_height: com_w.z,
             friction: spec.friction,
             contacts,
+            shared,
         },
         joint_positions: qs,
         com: [com_w.x, com_w.y, com_w.z],
         ik: iks,
+        limbs,
     })
 }

@@ -109,7 +109,7 @@ fn pair_fields(names: &[&'static str; 2]) -> Fields {
     ])
 }
 
-const STATUS_DOC: &str = "`ok`, `degenerate`, `empty`, `unbounded`, `max_solves`, `solver_error`, `ik_unreachable`, `ik_joint_limit`, `model_error`; global rows `ok`, `not_converged`, `ik_failure`, `empty`, `too_many_samples`; volume rows also `singular`; wrench-polytope rows `ok`, `empty`, `unbounded`, `solver_error`, `too_many_vertices`";
+const STATUS_DOC: &str = "`ok`, `degenerate`, `empty`, `unbounded`, `max_solves`, `solver_error`, `ik_unreachable`, `ik_joint_limit`, `model_error`; global rows `ok`, `not_converged`, `ik_failure`, `empty`, `too_many_samples`; volume rows also `singular`; wrench-polytope rows `ok`, `empty`, `unbounded`, `solver_error`, `too_many_vertices`, `unsupported` (limbs with soles)";
 
 /// The columns of the `regions` table, in order, for a job whose job-specific parameter
 /// columns are `extra`.

@@ -1374,6 +1374,7 @@ fn readme_states_the_bounds_in_force() {
         WRENCH,
         STANCE_TIME,
         FD_EPSILON,
+        SOLE,
     ];
     ranges.extend(legfeas::cycle::PARAMETER_RANGES);
     ranges.push(legfeas::cycle::BEZIER_RANGE);

@@ -29,4 +29,5 @@ mod reference;
 mod regions;
 mod robot;
 mod schema;
+mod soles;
 mod wrench;
