@@ -180,6 +180,8 @@ pub const MAX_WRENCH_CANDIDATES: usize = 1_000_000;
 pub const MAX_FWP_CONTACTS: usize = 6;
 /// The double description of a face form gives up beyond this many rays (`null` face form).
 pub const MAX_DD_RAYS: usize = 2_000_000;
+/// The most points of one raw contact's sole.
+pub const MAX_SOLE_POINTS: usize = 16;
 /// The most limbs of one model.
 pub const MAX_LIMBS: usize = 16;
 /// The most joints of one model limb (humanoid arms have 7).

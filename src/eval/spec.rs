@@ -14,7 +14,8 @@ use crate::analysis::{
 };
 use crate::bounds::{self, echo};
 use crate::feasibility::{
-    ComBox, Contact, ContactKind, FrictionModel, LegActuation, RegionConfig, RegionKind, Stance,
+    ComBox, Contact, ContactKind, FrictionModel, LegActuation, RegionConfig, RegionKind,
+    SharedActuation, Stance,
 };
 use crate::math::*;
 use crate::robot::model::did_you_mean;
@@ -77,12 +78,18 @@ struct ContactSpec {
     kind: Option<String>,
     max_normal_force: Option<f64>,
     actuation: Option<ActuationSpec>,
+    /// A sole: the world points where the limb touches (each its own friction cone);
+    /// `position` is then the point its `jacobian` is of.
+    sole: Option<Vec<[f64; 3]>>,
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct ActuationSpec {
     jacobian: Vec<Vec<f64>>,
+    /// 3 × n_l: each joint's angular velocity (world axes) per unit rate; a sole's points
+    /// move as `jacobian + angular × (point − position)`.
+    angular_jacobian: Option<Vec<Vec<f64>>>,
     gravity_torque: Option<Vec<f64>>,
     torque_max: Vec<f64>,
     torque_min: Option<Vec<f64>>,
@@ -730,7 +737,7 @@ fn resolve(kind: RegionKind, s: RegionSpec) -> Result<RegionProblem, InputError>
             ),
         ));
     }
-    let contacts = raw_contacts(s.contacts, &|c| {
+    let (contacts, shared) = raw_contacts(s.contacts, &|c| {
         (c.actuation.is_none() && kind != RegionKind::Friction).then(|| {
             format!(
                 "missing: a \"{}\" region needs the limb's jacobian and torque limits",
@@ -748,7 +755,7 @@ fn resolve(kind: RegionKind, s: RegionSpec) -> Result<RegionProblem, InputError>
             com_height,
             friction: common.friction,
             contacts,
-            shared: Vec::new(),
+            shared,
         },
         config: common.config,
         com: s.com,
@@ -769,7 +776,13 @@ fn resolve_fwp(s: FwpSpec) -> Result<FwpProblem, InputError> {
             format!("give 1 to {} contacts", bounds::MAX_FWP_CONTACTS),
         ));
     }
-    let contacts = raw_contacts(s.contacts, &|c| {
+    if let Some(i) = s.contacts.iter().position(|c| c.sole.is_some()) {
+        return Err(InputError::new(
+            format!("contacts[{i}].sole"),
+            "a wrench polytope is built from point contacts: give each sole point as its own contact",
+        ));
+    }
+    let (contacts, _) = raw_contacts(s.contacts, &|c| {
         (c.actuation.is_none() && c.max_normal_force.is_none()).then(|| {
             "missing: a contact needs the limb's actuation (jacobian, torque limits) or a max_normal_force to bound its forces".to_string()
         })
@@ -815,12 +828,14 @@ fn resolve_fwp(s: FwpSpec) -> Result<FwpProblem, InputError> {
 }
 
 /// Raw contacts (SPEC §4.1) checked and resolved; `missing_actuation` says why a contact
-/// without `actuation` is not enough (`None`: it is).
+/// without `actuation` is not enough (`None`: it is). A contact with a `sole` becomes one
+/// contact per sole point, their torques shared.
 fn raw_contacts(
     specs: Vec<ContactSpec>,
     missing_actuation: &dyn Fn(&ContactSpec) -> Option<String>,
-) -> Result<Vec<Contact>, InputError> {
+) -> Result<(Vec<Contact>, Vec<SharedActuation>), InputError> {
     let mut contacts = Vec::with_capacity(specs.len());
+    let mut shared = Vec::new();
     for (i, c) in specs.into_iter().enumerate() {
         let at = |k: &str| format!("contacts[{i}].{k}");
         let (normal, ckind) = resolve_contact_common(
@@ -834,20 +849,91 @@ fn raw_contacts(
         if let Some(why) = missing_actuation(&c) {
             return Err(InputError::new(at("actuation"), why));
         }
+        let angular = c
+            .actuation
+            .as_ref()
+            .and_then(|a| a.angular_jacobian.clone());
         let actuation = match c.actuation {
             None => None,
             Some(a) => Some(resolve_actuation(&at("actuation"), a)?),
         };
-        contacts.push(Contact {
-            position: c.position,
+        let point = |position: [f64; 3], actuation: Option<LegActuation>| Contact {
+            position,
             normal,
             mu: c.mu,
             kind: ckind,
             max_normal_force: c.max_normal_force,
             actuation,
+        };
+        let Some(sole) = c.sole else {
+            contacts.push(point(c.position, actuation));
+            continue;
+        };
+        if sole.is_empty() || sole.len() > bounds::MAX_SOLE_POINTS {
+            return Err(InputError::new(
+                at("sole"),
+                format!(
+                    "{} points: give 1 to {}",
+                    sole.len(),
+                    bounds::MAX_SOLE_POINTS
+                ),
+            ));
+        }
+        for (k, p) in sole.iter().enumerate() {
+            check(&format!("{}[{k}]", at("sole")), p, &bounds::POSITION)?;
+        }
+        if contacts.len() + sole.len() > bounds::MAX_CONTACTS {
+            return Err(InputError::new(
+                at("sole"),
+                format!(
+                    "the sole points make more than {} contacts",
+                    bounds::MAX_CONTACTS
+                ),
+            ));
+        }
+        let first = contacts.len();
+        contacts.extend(sole.iter().map(|p| point(*p, None)));
+        let Some(a) = actuation else {
+            continue;
+        };
+        let Some(w) = angular else {
+            return Err(InputError::new(
+                at("actuation.angular_jacobian"),
+                "missing: a sole's points move with the foot's rotation; give the 3 × n_l angular Jacobian",
+            ));
+        };
+        let n = a.columns.len();
+        if w.len() != 3 || w.iter().any(|r| r.len() != n) {
+            return Err(InputError::new(
+                at("actuation.angular_jacobian"),
+                format!("give 3 rows of {n} columns, like the jacobian"),
+            ));
+        }
+        for (r, row) in w.iter().enumerate() {
+            check(
+                &format!("{}[{r}]", at("actuation.angular_jacobian")),
+                row,
+                &bounds::JACOBIAN,
+            )?;
+        }
+        let columns = sole
+            .iter()
+            .map(|p| {
+                let r = sub3(*p, c.position);
+                (0..n)
+                    .map(|j| add3(a.columns[j], cross3([w[0][j], w[1][j], w[2][j]], r)))
+                    .collect()
+            })
+            .collect();
+        shared.push(SharedActuation {
+            contacts: (first..contacts.len()).collect(),
+            columns,
+            gravity_torque: a.gravity_torque,
+            torque_max: a.torque_max,
+            torque_min: a.torque_min,
         });
     }
-    Ok(contacts)
+    Ok((contacts, shared))
 }
 
 fn resolve_actuation(at: &str, a: ActuationSpec) -> Result<LegActuation, InputError> {

@@ -316,7 +316,7 @@ pub fn limb(
         joints,
         foot: (bodies.pose_in_body[foot] * offset).coords,
         default: l.default.clone(),
-        sole: l.sole,
+        sole: l.sole.clone(),
     })
 }
 

@@ -43,7 +43,7 @@ pub struct LimbSpec {
     pub foot: String,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub foot_offset: Option<[f64; 3]>,
-    /// A flat sole `{ length, width }` (m): the limb touches at its four corners.
+    /// A flat sole `{ length, width }` or `{ points }` (m): the limb touches at its corners.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub sole: Option<Sole>,
     pub joints: Vec<String>,
@@ -124,9 +124,37 @@ impl Sidecar {
             if let Some(o) = l.foot_offset {
                 check(&format!("{key}.foot_offset"), &o, &bounds::POSITION)?;
             }
-            if let Some(s) = l.sole {
-                check(&format!("{key}.sole.length"), &[s.length], &bounds::SOLE)?;
-                check(&format!("{key}.sole.width"), &[s.width], &bounds::SOLE)?;
+            if let Some(s) = &l.sole {
+                let at = format!("{key}.sole");
+                match (&s.points, s.length, s.width) {
+                    (Some(p), None, None) => {
+                        if p.is_empty() || p.len() > bounds::MAX_SOLE_POINTS {
+                            return Err(ModelError::new(
+                                file,
+                                &format!("{at}.points"),
+                                format!(
+                                    "{} points: give 1 to {}",
+                                    p.len(),
+                                    bounds::MAX_SOLE_POINTS
+                                ),
+                            ));
+                        }
+                        for (k, x) in p.iter().enumerate() {
+                            check(&format!("{at}.points[{k}]"), x, &bounds::POSITION)?;
+                        }
+                    }
+                    (None, Some(len), Some(wid)) => {
+                        check(&format!("{at}.length"), &[len], &bounds::SOLE)?;
+                        check(&format!("{at}.width"), &[wid], &bounds::SOLE)?;
+                    }
+                    _ => {
+                        return Err(ModelError::new(
+                            file,
+                            &at,
+                            "give either length and width (a rectangle) or points = [[x, y], …]",
+                        ))
+                    }
+                }
             }
         }
         for (j, q) in &side.frozen {
@@ -184,14 +212,33 @@ pub struct LimbModel {
     pub sole: Option<Sole>,
 }
 
-/// A rectangular sole (m), centred on the foot point, in the contact plane, its length along
-/// the trunk's heading: the limb touches at its four corners, each with its own friction
-/// cone (the sole is taken flat on the ground; IK places the foot point).
-#[derive(Clone, Copy, Debug, PartialEq, Deserialize, Serialize)]
+/// A flat sole, in the contact plane around the foot point (x along the trunk's heading, y
+/// to its left, m): a rectangle `{ length, width }` centred on the foot point, or explicit
+/// `points = [[x, y], …]`. The limb touches at its corners (or points), each with its own
+/// friction cone (the sole is taken flat on the ground; IK places the foot point).
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct Sole {
-    pub length: f64,
-    pub width: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub length: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub width: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub points: Option<Vec<[f64; 2]>>,
+}
+
+impl Sole {
+    /// The contact points (x along the heading, y to the left) relative to the foot point.
+    pub fn points(&self) -> Vec<[f64; 2]> {
+        match (&self.points, self.length, self.width) {
+            (Some(p), _, _) => p.clone(),
+            (None, Some(l), Some(w)) => [(1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0)]
+                .iter()
+                .map(|(a, b)| [a * l / 2.0, b * w / 2.0])
+                .collect(),
+            _ => Vec::new(),
+        }
+    }
 }
 
 impl LimbModel {

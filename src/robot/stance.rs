@@ -144,7 +144,7 @@ pub fn build_stance(model: &RobotModel, spec: &ModelStanceSpec) -> StanceOutcome
             max_normal_force: c.max_normal_force,
             actuation,
         };
-        match limb.sole {
+        match &limb.sole {
             None => contacts.push(point(c.position, Some(actuation.clone()))),
             Some(sole) => {
                 // The corners, in the contact plane, the length along the trunk's heading;
@@ -155,10 +155,11 @@ pub fn build_stance(model: &RobotModel, spec: &ModelStanceSpec) -> StanceOutcome
                     .try_normalize(1e-9)
                     .unwrap_or_else(|| n.cross(&Vector3::y()).normalize());
                 let t2 = n.cross(&t1);
-                let mut idx = Vec::with_capacity(4);
-                let mut cols = Vec::with_capacity(4);
-                for (a, b) in [(1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0)] {
-                    let off = t1 * (a * sole.length / 2.0) + t2 * (b * sole.width / 2.0);
+                let points = sole.points();
+                let mut idx = Vec::with_capacity(points.len());
+                let mut cols = Vec::with_capacity(points.len());
+                for [a, b] in points {
+                    let off = t1 * a + t2 * b;
                     cols.push(
                         (0..limb.dof())
                             .map(|k| {

@@ -1409,6 +1409,7 @@ fn readme_states_the_bounds_in_force() {
         ("MAX_WRENCH_CANDIDATES", MAX_WRENCH_CANDIDATES.to_string()),
         ("MAX_FWP_CONTACTS", MAX_FWP_CONTACTS.to_string()),
         ("MAX_LIMBS", MAX_LIMBS.to_string()),
+        ("MAX_SOLE_POINTS", format!("| {MAX_SOLE_POINTS} |")),
         ("ECHO_CHARS", ECHO_CHARS.to_string()),
         ("MAX_LIMB_JOINTS", MAX_LIMB_JOINTS.to_string()),
         ("MAX_DD_RAYS", MAX_DD_RAYS.to_string()),

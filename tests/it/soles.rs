@@ -246,3 +246,131 @@ fn h1_stands_on_its_soles() {
         assert!(rs.polygon.signed_distance(*v).unwrap() > -1e-6, "{v:?}");
     }
 }
+
+/// Raw soles in `eval`: a contact's `sole` points with the limb's foot-point `jacobian` and
+/// `angular_jacobian`. Friction only: the region of one flat sole is the hull of its points.
+/// With actuation: the raw problem made of a model stance's numbers gives the model-based
+/// region.
+#[test]
+fn raw_soles_in_eval() {
+    use legfeas::eval::{parse, solve, Problem, Solution, Workspace};
+    let tri = r#"{"kind": "friction", "mass": 30, "contacts": [{"position": [0.1, 0.0, 0.0], "mu": 0.6,
+        "sole": [[0.0, -0.05, 0.0], [0.25, 0.0, 0.0], [0.0, 0.07, 0.0], [0.1, 0.0, 0.0]]}]}"#;
+    let Problem::Region(p) = parse(tri).unwrap() else {
+        unreachable!()
+    };
+    let r = compute_region(
+        &p.stance,
+        RegionKind::Friction,
+        &RegionConfig::default(),
+        &mut RegionWorkspace::new(),
+    );
+    // The triangle (0, -0.05), (0.25, 0), (0, 0.07): area 0.25 × 0.12 / 2.
+    assert!((r.area - 0.015).abs() < 1e-12, "{}", r.area);
+    // The G1 double support with soles, as raw limb data.
+    let m = g1(true, None);
+    let s = spec(&m, &[0, 1], 0.2);
+    let ms = ready(&m, &s);
+    let rot = s.trunk.rotation();
+    let mut contacts = Vec::new();
+    for (c, sh) in s.contacts.iter().zip(&ms.stance.shared) {
+        let limb = &m.limbs[c.limb];
+        let mut st = LimbState::default();
+        limb_forward(limb, &ms.joint_positions[c.limb], &mut st);
+        let lin = &ms.limbs[contacts.len()];
+        let w: Vec<Vector3<f64>> = (0..limb.dof())
+            .map(|k| {
+                if st.prismatic[k] {
+                    Vector3::zeros()
+                } else {
+                    rot * st.axis[k]
+                }
+            })
+            .collect();
+        let rows = |f: &dyn Fn(usize, usize) -> f64| -> Vec<Vec<f64>> {
+            (0..3)
+                .map(|i| (0..limb.dof()).map(|j| f(i, j)).collect())
+                .collect()
+        };
+        contacts.push(serde_json::json!({
+            "position": c.position, "mu": c.mu,
+            "sole": sh.contacts.iter().map(|&i| ms.stance.contacts[i].position).collect::<Vec<_>>(),
+            "actuation": {
+                "jacobian": rows(&|i, j| lin.columns[j][i]),
+                "angular_jacobian": rows(&|i, j| w[j][i]),
+                "gravity_torque": lin.gravity_torque, "torque_max": lin.torque_max, "torque_min": lin.torque_min,
+            },
+        }));
+    }
+    let problem = serde_json::json!({
+        "kind": "feasible", "mass": ms.stance.mass, "com_height": ms.stance.com_height, "contacts": contacts,
+    });
+    let raw = parse(&problem.to_string()).unwrap();
+    let Solution::Region { outcome, .. } = solve(&raw, &mut Workspace::default()) else {
+        unreachable!()
+    };
+    let model = compute_region(
+        &ms.stance,
+        RegionKind::Feasible,
+        &RegionConfig::default(),
+        &mut RegionWorkspace::new(),
+    );
+    assert_eq!(outcome.status, RegionStatus::Ok);
+    assert!(
+        (outcome.area - model.area).abs() < 1e-9,
+        "{} vs {}",
+        outcome.area,
+        model.area
+    );
+    for v in outcome.polygon.vertices() {
+        assert!(
+            model.polygon.signed_distance(*v).unwrap().abs() < 1e-9,
+            "{v:?}"
+        );
+    }
+    // A sole with actuation but no angular Jacobian says what is missing.
+    let mut bad = problem.clone();
+    bad["contacts"][0]["actuation"]
+        .as_object_mut()
+        .unwrap()
+        .remove("angular_jacobian");
+    let e = parse(&bad.to_string()).unwrap_err().to_string();
+    assert!(
+        e.contains("contacts[0].actuation.angular_jacobian") && e.contains("missing"),
+        "{e}"
+    );
+}
+
+/// A sole given by explicit points equals the rectangle with those corners; a half-given
+/// sole is refused under its key.
+#[test]
+fn sole_points_equal_the_rectangle() {
+    let dir = repo().join("models/h1");
+    let side = std::fs::read_to_string(dir.join("model.toml")).unwrap();
+    let xml = std::fs::read_to_string(dir.join("h1.xml")).unwrap();
+    let rect = "sole = { length = 0.175, width = 0.06 }";
+    let pts =
+        "sole = { points = [[0.0875, 0.03], [-0.0875, 0.03], [-0.0875, -0.03], [0.0875, -0.03]] }";
+    let a = load_model(&side, &xml, &Overrides::default(), "model.toml").unwrap();
+    let b = load_model(
+        &side.replace(rect, pts),
+        &xml,
+        &Overrides::default(),
+        "model.toml",
+    )
+    .unwrap();
+    let (ra, rb) = (standing(&a), standing(&b));
+    assert!((ra.area - rb.area).abs() < 1e-12 && ra.area > 0.03);
+    let e = load_model(
+        &side.replace(rect, "sole = { length = 0.175 }"),
+        &xml,
+        &Overrides::default(),
+        "model.toml",
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("limb.left_foot.sole") && e.contains("length and width"),
+        "{e}"
+    );
+}
