@@ -25,25 +25,28 @@
 //! * [`math`] — the point types, vector helpers, tolerances and constants; SI units.
 //! * [`lp`] — the solvers behind one trait: a warm-started dense bounded simplex for
 //!   polyhedral programs (the fast path) and Clarabel for second-order cones and as the
-//!   reference.
+//!   reference; the caller's choice ([`lp::Backend`]) reaches every LP of an analysis.
 //! * [`geometry`] — pure convex 2-D geometry ([`geometry::ConvexPolygon`]: hull, area,
 //!   centroid, containment, signed distance, Chebyshev centre, scaling, clipping, closest
 //!   point, Hausdorff distance), the iterative projection over any
 //!   [`geometry::SupportOracle`], testable against analytic shapes, and a 3-D convex hull
 //!   with its volume.
-//! * [`feasibility`] — contacts and friction models, leg force polytopes, the 6-D static
+//! * [`feasibility`] — contacts and friction models, leg force polytopes (and the shared
+//!   torques of a limb that touches at several points: a sole), the 6-D static
 //!   equilibrium program, and the region computation (`friction`, `actuation`, `feasible`)
 //!   with its statuses, recession directions, the point-feasibility check and the ray exit
 //!   (the farthest feasible CoM on a line, one LP).
 //! * [`cycle`] — the planar bounding model of thesis Ch. 3 (`shared/specs/limit-cycle.md`):
 //!   periodic orbits per stance time, the Poincaré map's exact and finite-difference
 //!   Jacobians, spectra, conservation checks; parallel sweeps over stance times.
-//! * [`robot`] — robot models from a description (URDF, read into a format-neutral
-//!   kinematic tree) and a sidecar (the immutable [`robot::RobotModel`], shared by threads,
-//!   built in named steps), design overrides, limb kinematics (forward
+//! * [`robot`] — robot models: a description (URDF or MJCF, parsed behind the XML guards of
+//!   [`robot::xml`]) read into a format-neutral kinematic tree ([`robot::tree`]), built with
+//!   a sidecar into the immutable [`robot::RobotModel`] (shared by threads) in named steps
+//!   ([`robot::build`]); the import that writes a sidecar from a description and its SRDF
+//!   ([`robot::import`], [`robot::srdf`]); design overrides; limb kinematics (forward
 //!   kinematics, contact Jacobians, gravity torques, whole-body CoM, IK with statuses) and
-//!   model-based stances (trunk pose + footholds → a [`feasibility::Stance`]). The shipped
-//!   models are compiled in.
+//!   model-based stances (trunk pose + footholds, soles → a [`feasibility::Stance`]). The
+//!   shipped models are compiled in.
 //! * [`wrench`] — wrench polytopes (Ch. 4): bounded friction cones by exact 3-D vertex
 //!   enumeration, the FWP / AWP / capped CWC in V form with only true vertices (normal-cone
 //!   LPs), the gravito-inertial wrench, the feasibility factor from the vertices and directly
@@ -68,7 +71,8 @@
 //!   workspace, model variants) per thread, each analysis' rows from `analysis`, records
 //!   pushed into a [`exec::ChunkSink`]; never names Parquet or the terminal.
 //! * [`io`] — the edge that reads files: bounded UTF-8 text (a byte-order mark dropped),
-//!   models given by the path of their sidecar.
+//!   models given by the path of their folder or sidecar, an MJCF's includes kept inside the
+//!   model's folder; and writes an imported model's folder, all or nothing.
 //! * [`store`] — the edge that writes files: the Parquet dataset (one fixed schema,
 //!   [`store::schema`]), staging and atomic renames, the manifest, locks (written whole by a
 //!   hard link, broken when stale), resume from any state a kill leaves.
@@ -77,7 +81,8 @@
 //! * [`plot`] — the edge that draws: SVG (and PNG) figures from records — regions with feet,
 //!   CoM and margin; volume slices; line charts (`max |λ|` against stance time, design
 //!   studies). Never called from the numerics.
-//! * [`app`] — use cases (plan a job, run a job, read a problem, figures) over the layers,
+//! * [`app`] — use cases (plan a job, run a job, read a problem, figures, import and show a
+//!   model) over the layers,
 //!   for the binary and tests, and the crate's one [`Error`]: each layer's error wrapped
 //!   (bad input, an unusable output, a failed write, a figure that cannot be drawn).
 //! * `main.rs` (binary only) — argument parsing, file reading, timing, printing, exit codes

@@ -1,11 +1,13 @@
-//! Layer 4 (robot) — may use: math, bounds, lp, geometry, feasibility, urdf-rs, toml, serde.
+//! Layer 4 (robot) — may use: math, bounds, lp, geometry, feasibility, roxmltree, toml, serde.
 //!
-//! Robot models (SPEC §2.4): a description read into a format-neutral kinematic tree
-//! ([`tree`]; URDF by [`urdf`]), built with its sidecar ([`model`]) into the immutable
-//! [`RobotModel`] in named steps ([`build`]), design overrides ([`overrides`]), kinematics per limb —
-//! forward kinematics, contact Jacobians, gravity torques, whole-body CoM, inverse
-//! kinematics ([`kinematics`]) — and model-based stances: trunk pose and footholds → IK →
-//! Jacobians, gravity torques and limits → a [`crate::feasibility::Stance`] ([`stance`]).
+//! Robot models: a description read into a format-neutral kinematic tree ([`tree`]; URDF by
+//! [`urdf`], MJCF by [`mjcf`], both behind the guards of [`xml`]; [`read_description`] tells
+//! them apart), built with its sidecar ([`model`]) into the immutable [`RobotModel`] in named
+//! steps ([`build`]); the import that writes a sidecar ([`import`], with [`srdf`]); design
+//! overrides ([`overrides`]); kinematics per limb — forward kinematics, contact Jacobians,
+//! gravity torques, whole-body CoM, inverse kinematics ([`kinematics`]) — and model-based
+//! stances: trunk pose and footholds → IK → Jacobians, gravity torques and limits (a sole's
+//! corners sharing their limb's torques) → a [`crate::feasibility::Stance`] ([`stance`]).
 //! The shipped models are compiled in ([`shipped`]); this module reads no files.
 
 pub mod build;

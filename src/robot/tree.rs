@@ -1,9 +1,9 @@
 //! Layer 4 (robot) — may use: math, bounds, nalgebra.
 //!
-//! A robot's kinematic tree as its description gives it, independent of the format (URDF
-//! now; MJCF next): links with their mass and centre of mass, joints with their parent and
-//! child link, origin, axis and limits. A [`Tree`] is made by a format's reader
-//! ([`super::urdf::tree`]) with every name resolved to an index and every number checked
+//! A robot's kinematic tree as its description gives it, independent of the format (URDF or
+//! MJCF): links with their mass and centre of mass, joints with their parent and child link,
+//! origin, axis and limits. A [`Tree`] is made by a format's reader ([`super::urdf::parse`],
+//! [`super::mjcf::parse`]) with every name resolved to an index and every number checked
 //! finite; [`Tree::topology`] checks that it is one tree; [`super::build`] turns it and a
 //! sidecar into the [`super::RobotModel`] the analyses use.
 
