@@ -532,7 +532,13 @@ fn command(cmd: Command) -> Result<ExitCode, Error> {
                 eprintln!();
             }
             let s = result?;
-            if !quiet {
+            if !quiet && s.counts.tasks == 0 && s.skipped == s.chunks {
+                eprintln!(
+                    "legfeas: already complete: all {} chunks of this shard were finished before, nothing to run -> {}",
+                    s.chunks,
+                    s.output.display()
+                );
+            } else if !quiet {
                 let st: Vec<String> = s
                     .counts
                     .by_status
@@ -549,6 +555,9 @@ fn command(cmd: Command) -> Result<ExitCode, Error> {
                     st.join(", "),
                     s.output.display()
                 );
+            }
+            if let (false, Some(hint)) = (quiet, legfeas::app::uniform_failure(&s.counts)) {
+                eprintln!("legfeas: {hint}");
             }
             if s.too_many_failures {
                 eprintln!("legfeas: too many solver failures (above run.max_failed_fraction)");

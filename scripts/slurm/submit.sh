@@ -16,7 +16,19 @@ if [ $# -lt 3 ]; then
   exit 2
 fi
 JOB=$1; SHARDS=$2; OUT=$3; shift 3
-LEGFEAS=${LEGFEAS:-legfeas}
+# The binary: $LEGFEAS, else `legfeas` on the PATH (cargo install --path .), else this
+# checkout's target/release/legfeas (cargo build --release), as an absolute path.
+if [ -z "${LEGFEAS:-}" ]; then
+  if command -v legfeas >/dev/null 2>&1; then
+    LEGFEAS=$(command -v legfeas)
+  else
+    LEGFEAS="$(cd "$(dirname "$0")/../.." && pwd)/target/release/legfeas"
+  fi
+fi
+if [ ! -x "$LEGFEAS" ]; then
+  echo "$0: no legfeas binary at $LEGFEAS: run cargo install --path . (or cargo build --release), or set LEGFEAS" >&2
+  exit 2
+fi
 ARRAY=${ARRAY:-0-$((SHARDS - 1))}
 # Logs beside the dataset (legfeas accepts only its own files inside OUT).
 LOGS="${OUT%/}-slurm-logs"

@@ -82,6 +82,24 @@ pub struct RunSummary {
     pub too_many_failures: bool,
 }
 
+/// When every row of a run ended in the same failure, what that says and the key to look
+/// at (a trunk height typed 5.8 for 0.58 m makes every task `ik_unreachable`).
+pub fn uniform_failure(counts: &Counts) -> Option<String> {
+    let (status, n) = counts.by_status.iter().next()?;
+    if counts.by_status.len() != 1 || *n < 2 {
+        return None;
+    }
+    let hint = match status.as_str() {
+        "ik_unreachable" => "no foothold is within reach of its leg from the trunk pose: check [stance] trunk_position (metres) and [stance.feet] (world frame, m), and the axes that move them",
+        "ik_joint_limit" => "every foothold is reachable only beyond a joint limit: check [stance.feet], trunk_rpy (rad) and the model's default pose",
+        "empty" => "every region is empty: check mu, payload_kg, the torque overrides (torque_scale, torque_max) and the stance's legs",
+        "model_error" => "the model could not be built for any task: check [model] overrides and the axes that set them",
+        "solver_error" => "every solve failed: try [[analysis]] solver = \"clarabel\" and report the job",
+        _ => return None,
+    };
+    Some(format!("all {n} rows are {status}: {hint}"))
+}
+
 /// Runs (or resumes) one shard of a job file.
 pub fn run_job(
     path: &Path,
@@ -173,7 +191,7 @@ pub mod figures {
                 let r = crate::analysis::reachable::reachable_region(&p.model, &p.spec, &Default::default());
                 (ms.stance, p.config, Some([ms.com[0], ms.com[1]]), format!("{} regions", p.model.name), Some(g), Some(r))
             }
-            _ => return Err(fig(format!("{}: `plot regions` takes a friction, actuation or feasible problem (SPEC §4.1, §4.2)", path.display()))),
+            _ => return Err(fig(format!("{}: `plot regions` takes a friction, actuation or feasible problem (README: `legfeas eval`, region problems)", path.display()))),
         };
         let mut layers = Vec::new();
         // The reachable region (kinematics only) is the widest: drawn at the back.
@@ -231,7 +249,7 @@ pub mod figures {
         let problem = read_problem(path)?;
         let Problem::Volume(_) = &problem else {
             return Err(fig(format!(
-                "{}: `plot volume` takes a volume problem (SPEC §4.6)",
+                "{}: `plot volume` takes a volume problem (README: global regions and volumes)",
                 path.display()
             )));
         };
@@ -263,7 +281,7 @@ pub mod figures {
         let problem = read_problem(path)?;
         let Problem::LimitCycle(_) = &problem else {
             return Err(fig(format!(
-                "{}: `plot cycles` takes a limit_cycle problem (SPEC §4.5)",
+                "{}: `plot cycles` takes a limit_cycle problem (README: limit cycles)",
                 path.display()
             )));
         };

@@ -71,6 +71,9 @@ const fn range(lo: f64, hi: f64, unit: &'static str) -> Range {
     }
 }
 
+/// The unit of each of [`SCALAR_PARAMETERS`], as `plan` prints it after the value.
+pub const PARAMETER_UNITS: [&str; 8] = [" kg", " m/s²", " m", " m", " m", " m", " m", " s"];
+
 /// The physical range of each of [`SCALAR_PARAMETERS`], in order: wide enough for any
 /// legged robot, narrow enough that a cycle is a bounded computation (with `dt` and the swing
 /// time from `apex_height` and `gravity` they set the steps per cycle, bounded again by

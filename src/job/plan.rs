@@ -13,7 +13,7 @@ use super::JobError;
 pub use crate::analysis::Analysis;
 use crate::analysis::{InputError, ModelSource};
 use crate::bounds::{self, echo};
-use crate::cycle::{self, BoundingParams, SCALAR_PARAMETERS};
+use crate::cycle::{self, BoundingParams, PARAMETER_UNITS, SCALAR_PARAMETERS};
 use crate::feasibility::{ContactKind, FrictionModel};
 use crate::math::*;
 use crate::robot::model::did_you_mean;
@@ -1447,17 +1447,28 @@ impl Plan {
                     r.model.file,
                     &self.model_hash[..16]
                 ));
+                let t = r.base.trunk;
                 s.push_str(&format!(
-                    "stance     legs {}, μ {}, friction {}, trunk {:?}\n",
+                    "stance     legs {}, μ {}, friction {}, trunk at ({}, {}, {}) m, roll/pitch/yaw ({}, {}, {}) rad\n",
                     self.legs_text(&r.base.legs),
                     r.base.mu,
                     r.base.friction.name(),
-                    r.base.trunk
+                    t[0], t[1], t[2], t[3], t[4], t[5]
                 ));
             }
             Work::Cycles(c) => {
-                s.push_str(&format!("model      bounding ({:?})\n", c.params));
-                s.push_str(&format!("stance     times {:?} s\n", c.stance_times));
+                let p = &c.params;
+                let units = PARAMETER_UNITS;
+                let scalars: Vec<String> = (0..SCALAR_PARAMETERS.len())
+                    .map(|i| format!("{} {}{}", SCALAR_PARAMETERS[i], p.get(i), units[i]))
+                    .collect();
+                s.push_str(&format!(
+                    "model      bounding: {}, bezier {:?}\n",
+                    scalars.join(", "),
+                    p.bezier
+                ));
+                let times: Vec<String> = c.stance_times.iter().map(|t| t.to_string()).collect();
+                s.push_str(&format!("stance     times {} s\n", times.join(", ")));
             }
         }
         s.push_str(&format!("points     {}\n", self.points.len()));
@@ -1490,16 +1501,20 @@ impl Plan {
             }
         };
         s.push_str(&format!(
-            "tasks      {} ({rows} rows per task)\n",
-            self.n_tasks
+            "tasks      {} ({rows} row{} per task)\n",
+            self.n_tasks,
+            if rows == 1 { "" } else { "s" }
         ));
         s.push_str(&format!(
-            "chunks     {} of {} tasks\n",
+            "chunks     {} (up to {} tasks each; one Parquet part and one unit of resume each)\n",
             self.n_chunks(),
             self.chunk_size
         ));
         s.push_str(&format!("output     {}/{}/\n", self.output, self.table()));
-        s.push_str(&format!("fingerprint {}\n", &self.fingerprint[..16]));
+        s.push_str(&format!(
+            "job id     {} (fingerprint)\n",
+            &self.fingerprint[..16]
+        ));
         s
     }
 }

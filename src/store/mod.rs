@@ -326,10 +326,14 @@ impl Dataset {
             .collect()
     }
 
-    /// Releases the shard's lock.
+    /// Releases the shard's lock; the last shard out also removes the then empty `.lock` and
+    /// `.staging` folders (`remove_dir` removes only an empty folder, so a running shard's
+    /// lock or parts are never touched), leaving a finished dataset clean.
     pub fn close(self) {
         let _ = fs::remove_file(&self.lock);
         let _ = fs::remove_dir(&self.staging);
+        let _ = fs::remove_dir(self.root.join(".staging"));
+        let _ = fs::remove_dir(self.root.join(".lock"));
     }
 }
 
@@ -355,7 +359,19 @@ fn take_lock(lock: &Path, shard: &Shard) -> Result<(), StoreError> {
         f.write_all(me.as_bytes())?;
         f.sync_all()
     };
-    write_tmp().map_err(|e| serr(&tmp, format!("cannot write the lock: {e}")))?;
+    // The `.lock` folder may have just been removed by a shard that finished the dataset
+    // (see [`Dataset::close`]): make it again once.
+    write_tmp()
+        .or_else(|e| {
+            if e.kind() != std::io::ErrorKind::NotFound {
+                return Err(e);
+            }
+            if let Some(dir) = lock.parent() {
+                fs::create_dir_all(dir)?;
+            }
+            write_tmp()
+        })
+        .map_err(|e| serr(&tmp, format!("cannot write the lock: {e}")))?;
     let result = (|| {
         for _ in 0..3 {
             match fs::hard_link(&tmp, lock) {

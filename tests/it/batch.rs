@@ -483,6 +483,7 @@ fn a_lock_stops_two_runs() {
     assert_eq!(code, 0);
     // Pretend this test process is a live run holding shard 0 of 1.
     let host = std::fs::read_to_string("/proc/sys/kernel/hostname").unwrap_or_default();
+    std::fs::create_dir_all(out.join(".lock")).unwrap();
     std::fs::write(
         out.join(".lock/shard-0-of-1"),
         format!("{} {}", std::process::id(), host.trim()),
@@ -527,7 +528,9 @@ fn plan_prints_what_would_run() {
         "torque_scale.kfe × 5",
         "legs × 2",
         "analysis   feasible",
-        "chunks     8 of 8 tasks",
+        "chunks     8 (up to 8 tasks each",
+        "trunk at (0, 0, 0.58) m",
+        "(2 rows per task)",
     ] {
         assert!(text.contains(needle), "'{needle}' not in:\n{text}");
     }
@@ -898,4 +901,52 @@ fn reachable_region_job_matches_eval() {
         })
         .unwrap();
     assert_eq!(field(row, "area_m2"), bits(v["area"].as_f64().unwrap()));
+}
+
+/// A finished run leaves no empty `.lock` or `.staging` folder; running it again says it is
+/// already complete; a run whose every row fails the same way says so with the key to check.
+#[test]
+fn rerun_says_complete_and_uniform_failures_are_named() {
+    let dir = tmp("rerun");
+    let out = dir.join("out");
+    let job = repo().join("jobs/hyq_payload_knee.toml");
+    let args = |o: &Path| -> Vec<String> {
+        vec![
+            "run".into(),
+            job.to_str().unwrap().into(),
+            "--output".into(),
+            o.to_str().unwrap().into(),
+        ]
+    };
+    let a = bin().args(args(&out)).output().unwrap();
+    assert!(a.status.success(), "{}", String::from_utf8_lossy(&a.stderr));
+    assert!(!out.join(".lock").exists() && !out.join(".staging").exists());
+    let b = bin().args(args(&out)).output().unwrap();
+    let err = String::from_utf8_lossy(&b.stderr);
+    assert!(
+        b.status.success() && err.contains("already complete"),
+        "{err}"
+    );
+    // The trunk 5.8 m high instead of 0.58 m: every task is out of reach.
+    let text = std::fs::read_to_string(&job).unwrap().replace(
+        "trunk_position = [0.0, 0.0, 0.58]",
+        "trunk_position = [0.0, 0.0, 5.8]",
+    );
+    let high = dir.join("high.toml");
+    std::fs::write(&high, text).unwrap();
+    let c = bin()
+        .args([
+            "run",
+            high.to_str().unwrap(),
+            "--output",
+            dir.join("out2").to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&c.stderr);
+    assert!(
+        err.contains("all 120 rows are ik_unreachable") && err.contains("trunk_position (metres)"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
 }

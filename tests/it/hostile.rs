@@ -1326,8 +1326,16 @@ fn every_kill_state_is_recovered() {
     for (what, inject) in &states {
         let out = dir.join(what.replace(' ', "-"));
         copy_dir(&reference, &out);
+        // A finished dataset has no `.lock` or `.staging` folder; a killed run leaves them.
+        for d in [".lock", ".staging"] {
+            std::fs::create_dir_all(out.join(d)).unwrap();
+        }
         inject(&out);
         check(what, &out);
+        assert!(
+            !out.join(".lock").exists() && !out.join(".staging").exists(),
+            "{what}"
+        );
     }
     for (what, inject) in &fresh {
         let out = dir.join(what.replace(' ', "-"));
@@ -1337,6 +1345,7 @@ fn every_kill_state_is_recovered() {
     // A lock held by a live run is respected.
     let out = dir.join("live");
     copy_dir(&reference, &out);
+    std::fs::create_dir_all(out.join(".lock")).unwrap();
     std::fs::write(
         out.join(".lock/shard-0-of-1"),
         format!("{} {host}", std::process::id()),
