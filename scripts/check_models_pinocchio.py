@@ -290,7 +290,8 @@ def main():
     args = ap.parse_args()
     root = robots_dir()
     rng = np.random.default_rng(7)
-    out = tempfile.mkdtemp(prefix="legfeas-import-")
+    tmp = tempfile.TemporaryDirectory(prefix="legfeas-import-")  # removed at exit
+    out = tmp.name
     failures, rows = [], []
     for name, urdf, srdf in robots(root):
         if args.only and args.only not in name:
