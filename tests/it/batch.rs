@@ -16,11 +16,8 @@ fn bin() -> Command {
     c
 }
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("legfeas-batch-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+fn tmp(name: &str) -> crate::common::TempDir {
+    crate::common::TempDir::new(&format!("batch-{name}"))
 }
 
 fn run(args: &[&str]) -> (i32, String) {

@@ -17,12 +17,11 @@ fn run(args: &[&str]) -> (i32, String, String) {
 }
 
 fn run_text(text: &str) -> (i32, String, String) {
-    let dir = std::env::temp_dir().join(format!("legfeas-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join(format!(
-        "p{:x}.json",
-        text.len() * 31 + text.bytes().map(|b| b as usize).sum::<usize>()
-    ));
+    // One scratch folder per call (tests run in parallel), removed afterwards.
+    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let dir = crate::common::TempDir::new(&format!("cli-{n}"));
+    let path = dir.join("problem.json");
     std::fs::write(&path, text).unwrap();
     run(&["eval", path.to_str().unwrap()])
 }
@@ -197,7 +196,7 @@ fn model_problem_bad_input_is_named() {
 /// A model given by the path of its sidecar, relative to the problem file.
 #[test]
 fn model_by_path() {
-    let dir = std::env::temp_dir().join(format!("legfeas-model-{}", std::process::id()));
+    let dir = crate::common::TempDir::new("model");
     std::fs::create_dir_all(dir.join("robot")).unwrap();
     for f in ["model.toml", "hyq_no_sensors.urdf"] {
         std::fs::copy(repo().join("models/hyq").join(f), dir.join("robot").join(f)).unwrap();
@@ -416,8 +415,7 @@ fn fwp_problems() {
 /// overwritten; a filter that matches nothing is an error.
 #[test]
 fn bench_command() {
-    let dir = std::env::temp_dir().join(format!("legfeas-bench-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = crate::common::TempDir::new("bench");
     std::fs::create_dir_all(&dir).unwrap();
     let json = dir.join("b.json");
     let j = json.to_str().unwrap();
@@ -471,8 +469,7 @@ fn bench_command() {
 /// --force; a wrong extension is named.
 #[test]
 fn plot_figures() {
-    let dir = std::env::temp_dir().join(format!("legfeas-plot-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = crate::common::TempDir::new("plot");
     std::fs::create_dir_all(&dir).unwrap();
     let p = |n: &str| dir.join(n).to_str().unwrap().to_string();
     let data = p("data");
@@ -589,8 +586,7 @@ fn plot_figures() {
 /// note naming `"wrench_polytope"`, and answers exactly as the canonical name.
 #[test]
 fn former_analysis_names_are_read_with_a_note() {
-    let dir = std::env::temp_dir().join(format!("legfeas-alias-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = crate::common::TempDir::new("alias");
     std::fs::create_dir_all(&dir).unwrap();
     let text = std::fs::read_to_string(repo().join("jobs/hyq_fwp.json")).unwrap();
     assert!(text.contains("\"kind\": \"wrench_polytope\""));

@@ -14,11 +14,8 @@ use std::time::{Duration, Instant};
 
 const LIMIT: Duration = Duration::from_secs(30);
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("legfeas-hostile-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+fn tmp(name: &str) -> crate::common::TempDir {
+    crate::common::TempDir::new(&format!("hostile-{name}"))
 }
 
 /// One run of the binary: exit code (None: killed by a signal), stderr, stdout, time.
