@@ -364,6 +364,54 @@ pub mod figures {
         }
     }
 
+    /// For a filter that matched nothing: each filter's column and the values it has (at
+    /// most 12 shown), e.g. `; the dataset has payload_kg = 0, 10, 20`.
+    fn present(dataset: &Path, filters: &[(String, String)]) -> Result<String, Error> {
+        let mut out = String::new();
+        for (k, v) in filters {
+            let mut seen = std::collections::BTreeSet::new();
+            for b in batches(dataset)? {
+                let c = col(&b, k)?;
+                for i in 0..b.num_rows() {
+                    if let Some(t) = c.text(i) {
+                        seen.insert(t);
+                    }
+                }
+            }
+            // Numbers in numeric order, text quoted.
+            let mut vals: Vec<String> = seen.into_iter().collect();
+            let numeric = vals.iter().all(|t| t.parse::<f64>().is_ok());
+            if numeric {
+                vals.sort_by(|a, b| {
+                    let (x, y) = (a.parse::<f64>().unwrap(), b.parse::<f64>().unwrap());
+                    x.total_cmp(&y)
+                });
+            }
+            let shown: Vec<String> = vals
+                .iter()
+                .take(12)
+                .map(|t| {
+                    if numeric {
+                        t.clone()
+                    } else {
+                        format!("\"{}\"", crate::bounds::echo(t))
+                    }
+                })
+                .collect();
+            let more = if vals.len() > 12 {
+                format!(" and {} more", vals.len() - 12)
+            } else {
+                String::new()
+            };
+            out.push_str(&format!(
+                "; --where {k}={}: the dataset has {k} = {}{more}",
+                crate::bounds::echo(v),
+                shown.join(", ")
+            ));
+        }
+        Ok(out)
+    }
+
     /// The rows of `b` that match every `COLUMN=VALUE` (numbers compared as numbers).
     fn matching(b: &RecordBatch, filters: &[(String, String)]) -> Result<Vec<usize>, Error> {
         let cf: Vec<(Col, &String)> = filters
@@ -410,8 +458,9 @@ pub mod figures {
         }
         if groups.is_empty() {
             return Err(fig(format!(
-                "{}: no row of analysis \"{analysis}\" matches",
-                dataset.display()
+                "{}: no row of analysis \"{analysis}\" matches{}",
+                dataset.display(),
+                present(dataset, &f)?
             )));
         }
         let series = groups
@@ -480,7 +529,11 @@ pub mod figures {
             }
         }
         if layers.is_empty() {
-            return Err(fig(format!("{}: no row matches", dataset.display())));
+            return Err(fig(format!(
+                "{}: no row matches{}",
+                dataset.display(),
+                present(dataset, filters)?
+            )));
         }
         // The largest region at the back.
         let area = |p: &[[f64; 2]]| {

@@ -776,6 +776,13 @@ pub fn resolve(
     default_name: &str,
     models: &dyn ModelSource,
 ) -> Result<Plan, JobError> {
+    if text.trim_start().starts_with('{') {
+        return Err(err(
+            file,
+            "",
+            "this is a JSON problem, not a TOML job: solve it with `legfeas eval FILE` (a job is a .toml file with [model], [stance] and [[analysis]])",
+        ));
+    }
     let raw: toml::Table = toml::from_str(text).map_err(|e| {
         let line = e
             .span()

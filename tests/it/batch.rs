@@ -924,6 +924,30 @@ fn rerun_says_complete_and_uniform_failures_are_named() {
         b.status.success() && err.contains("already complete"),
         "{err}"
     );
+    // A filter that matches nothing shows the values the dataset has.
+    let p = bin()
+        .args([
+            "plot",
+            "rows",
+            out.to_str().unwrap(),
+            "--where",
+            "payload_kg=7",
+            "--out",
+        ])
+        .arg(dir.join("x.svg"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&p.stderr);
+    assert!(
+        p.status.code() == Some(2)
+            && err.contains(
+                "--where payload_kg=7: the dataset has payload_kg = 0, 10, 20, 30, 40, 50"
+            ),
+        "{err}"
+    );
+    // A JSON problem given to `run` points to `eval`.
+    let (code, err) = run(&["run", "jobs/hyq_feasible.json"]);
+    assert!(code == 2 && err.contains("legfeas eval FILE"), "{err}");
     // The trunk 5.8 m high instead of 0.58 m: every task is out of reach.
     let text = std::fs::read_to_string(&job).unwrap().replace(
         "trunk_position = [0.0, 0.0, 0.58]",
