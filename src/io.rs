@@ -110,6 +110,10 @@ pub fn write_new_folder(
     std::fs::create_dir(&tmp).map_err(|e| fail(&tmp, format!("cannot create: {e}")))?;
     let written = (|| -> std::io::Result<()> {
         for (f, bytes) in files {
+            // An MJCF's includes keep their relative paths (checked by `includes_in`).
+            if let Some(dir) = Path::new(f).parent() {
+                std::fs::create_dir_all(tmp.join(dir))?;
+            }
             let mut out = std::fs::File::create(tmp.join(f))?;
             out.write_all(bytes)?;
             out.sync_all()?;

@@ -22,6 +22,9 @@ pub enum Error {
     },
     #[error(transparent)]
     Job(#[from] crate::job::JobError),
+    /// A model file (URDF, SRDF, MJCF, sidecar) that cannot be used.
+    #[error(transparent)]
+    Model(#[from] crate::robot::ModelError),
     #[error(transparent)]
     Store(#[from] crate::store::StoreError),
     #[error(transparent)]

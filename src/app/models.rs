@@ -40,13 +40,6 @@ pub struct ImportReport {
     pub sources: String,
 }
 
-fn model_error(e: ModelError) -> Error {
-    Error::Problem {
-        file: e.file.clone(),
-        error: crate::analysis::InputError::new(e.key.clone(), e.message.clone()),
-    }
-}
-
 fn file_name(p: &Path) -> Result<String, Error> {
     p.file_name()
         .and_then(|s| s.to_str())
@@ -88,13 +81,12 @@ pub fn import_model(req: &ImportRequest) -> Result<ImportReport, Error> {
         included.borrow_mut().push((f.to_string(), r.1.clone()));
         Ok(r)
     };
-    let described =
-        read_description(&desc_text, &desc_shown, &desc_shown, &include).map_err(model_error)?;
+    let described = read_description(&desc_text, &desc_shown, &desc_shown, &include)?;
     let (srdf, srdf_text, srdf_file) = match &req.srdf {
         Some(p) => {
             let text = read_text(p, "SRDF")?;
             let shown = p.display().to_string();
-            let s = Srdf::parse(&text, &shown).map_err(model_error)?;
+            let s = Srdf::parse(&text, &shown)?;
             (Some(s), Some(text), Some(file_name(p)?))
         }
         None => (None, None, None),
@@ -132,8 +124,7 @@ pub fn import_model(req: &ImportRequest) -> Result<ImportReport, Error> {
             keyframe: described.keyframe.as_ref(),
         },
         &desc_shown,
-    )
-    .map_err(model_error)?;
+    )?;
     imported.notes.splice(0..0, described.notes.iter().cloned());
     let sources = match &req.srdf {
         Some(s) => format!("{} with {}", req.description.display(), s.display()),
@@ -151,7 +142,7 @@ pub fn import_model(req: &ImportRequest) -> Result<ImportReport, Error> {
     };
     let desc = ModelDescription::parse_with(&sidecar_text, &desc_text, "model.toml", &again)
         .map_err(|e| Error::Usage(format!("the imported model does not build ({e}); this is a bug of the import, or the description needs a hand-written model.toml")))?;
-    let model = desc.build(&Overrides::default()).map_err(model_error)?;
+    let model = desc.build(&Overrides::default())?;
     let mut files: Vec<(&str, &[u8])> = vec![
         (desc_file.as_str(), desc_text.as_bytes()),
         ("model.toml", sidecar_text.as_bytes()),

@@ -916,22 +916,14 @@ fn raw_contacts(
                 &bounds::JACOBIAN,
             )?;
         }
-        let columns = sole
-            .iter()
-            .map(|p| {
-                let r = sub3(*p, c.position);
-                (0..n)
-                    .map(|j| add3(a.columns[j], cross3([w[0][j], w[1][j], w[2][j]], r)))
-                    .collect()
-            })
-            .collect();
-        shared.push(SharedActuation {
-            contacts: (first..contacts.len()).collect(),
-            columns,
-            gravity_torque: a.gravity_torque,
-            torque_max: a.torque_max,
-            torque_min: a.torque_min,
-        });
+        let angular: Vec<Vec3> = (0..n).map(|j| [w[0][j], w[1][j], w[2][j]]).collect();
+        shared.push(SharedActuation::at_points(
+            &a,
+            &angular,
+            c.position,
+            &sole,
+            (first..contacts.len()).collect(),
+        ));
     }
     Ok((contacts, shared))
 }

@@ -29,6 +29,37 @@ pub struct SharedActuation {
 }
 
 impl SharedActuation {
+    /// The limb of actuation `a` (of the point `reference`) touching at `points` (world), the
+    /// stance's contacts `contacts`: point k moves with `a.columns[j] + angular[j] × (p_k −
+    /// reference)` per unit rate of joint j (`angular[j]`: the joint's angular velocity, zero
+    /// for a prismatic joint).
+    pub fn at_points(
+        a: &LegActuation,
+        angular: &[Vec3],
+        reference: Vec3,
+        points: &[Vec3],
+        contacts: Vec<usize>,
+    ) -> Self {
+        let columns = points
+            .iter()
+            .map(|p| {
+                let r = sub3(*p, reference);
+                a.columns
+                    .iter()
+                    .zip(angular)
+                    .map(|(c, w)| add3(*c, cross3(*w, r)))
+                    .collect()
+            })
+            .collect();
+        SharedActuation {
+            contacts,
+            columns,
+            gravity_torque: a.gravity_torque.clone(),
+            torque_max: a.torque_max.clone(),
+            torque_min: a.torque_min.clone(),
+        }
+    }
+
     /// The rows `Σ_k r_k · f_k ≤ h` of the torque limits: per joint, `(r_k per contact, h)`
     /// (rows for infinite limits are left out).
     pub fn h_form(&self) -> Vec<(Vec<Vec3>, f64)> {

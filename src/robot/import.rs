@@ -344,54 +344,58 @@ struct Limb {
     source: String,
 }
 
-/// The joints of an SRDF group, resolved against the tree: `(movable joints, names that
-/// are not in the URDF)`. Subgroups are followed at most 16 deep (a cycle stops there).
+/// The joints of an SRDF group, resolved against the tree into `joints`; names that are not
+/// in the URDF go to `unknown`. Subgroups are followed by a work list, each group at most once
+/// (a cycle, or a group named many times, costs nothing more).
 fn resolve_group(
     shape: &Shape,
     srdf: &Srdf,
     group: &str,
-    depth: usize,
     joints: &mut BTreeSet<usize>,
     unknown: &mut Vec<String>,
 ) {
     let tree = shape.tree;
-    let Some(items) = srdf.groups.get(group) else {
-        unknown.push(format!("group {group}"));
-        return;
-    };
-    for it in items {
-        match it {
-            GroupItem::Joint(n) => match tree.joint(n) {
-                Some(j) if tree.joints[j].is_movable() => {
-                    joints.insert(j);
-                }
-                Some(_) => {}
-                None if srdf.virtual_joints.contains(n) => {}
-                None => unknown.push(n.clone()),
-            },
-            GroupItem::Link(n) => match tree.link(n) {
-                Some(l) => {
-                    if let Some(j) = shape.topo.parent_joint[l] {
-                        if tree.joints[j].is_movable() {
-                            joints.insert(j);
+    let mut seen: BTreeSet<&str> = BTreeSet::new();
+    let mut todo: Vec<&str> = vec![group];
+    while let Some(group) = todo.pop() {
+        if !seen.insert(group) {
+            continue;
+        }
+        let Some(items) = srdf.groups.get(group) else {
+            unknown.push(format!("group {group}"));
+            continue;
+        };
+        for it in items {
+            match it {
+                GroupItem::Joint(n) => match tree.joint(n) {
+                    Some(j) if tree.joints[j].is_movable() => {
+                        joints.insert(j);
+                    }
+                    Some(_) => {}
+                    None if srdf.virtual_joints.contains(n) => {}
+                    None => unknown.push(n.clone()),
+                },
+                GroupItem::Link(n) => match tree.link(n) {
+                    Some(l) => {
+                        if let Some(j) = shape.topo.parent_joint[l] {
+                            if tree.joints[j].is_movable() {
+                                joints.insert(j);
+                            }
                         }
                     }
-                }
-                None => unknown.push(format!("link {n}")),
-            },
-            GroupItem::Chain { base, tip } => match (tree.link(base), tree.link(tip)) {
-                (Some(b), Some(t)) => match shape.path(b, t) {
-                    Some(p) => {
-                        joints.extend(p.into_iter().filter(|&j| tree.joints[j].is_movable()))
-                    }
-                    None => unknown.push(format!("chain {base} → {tip}")),
+                    None => unknown.push(format!("link {n}")),
                 },
-                _ => unknown.push(format!("chain {base} → {tip}")),
-            },
-            GroupItem::Group(g) if depth < 16 => {
-                resolve_group(shape, srdf, g, depth + 1, joints, unknown)
+                GroupItem::Chain { base, tip } => match (tree.link(base), tree.link(tip)) {
+                    (Some(b), Some(t)) => match shape.path(b, t) {
+                        Some(p) => {
+                            joints.extend(p.into_iter().filter(|&j| tree.joints[j].is_movable()))
+                        }
+                        None => unknown.push(format!("chain {base} → {tip}")),
+                    },
+                    _ => unknown.push(format!("chain {base} → {tip}")),
+                },
+                GroupItem::Group(g) => todo.push(g),
             }
-            GroupItem::Group(_) => {}
         }
     }
 }
@@ -439,7 +443,7 @@ fn limbs_from_srdf(
         };
         let chain = shape.chain(foot);
         let (mut group, mut unknown) = (BTreeSet::new(), Vec::new());
-        resolve_group(shape, srdf, &ee.group, 0, &mut group, &mut unknown);
+        resolve_group(shape, srdf, &ee.group, &mut group, &mut unknown);
         if !unknown.is_empty() {
             notes.push(format!(
                 "group \"{}\" lists {} not in the URDF: ignored",
@@ -613,7 +617,7 @@ fn closest_foot(shape: &Shape, name: &str) -> Option<usize> {
         .collect();
     scored.sort_by_key(|s| std::cmp::Reverse(s.0));
     match scored.as_slice() {
-        [(s, l)] => Some(*l).filter(|_| *s >= 1),
+        [(_, l)] => Some(*l),
         [(s0, l), (s1, _), ..] if s0 > s1 => Some(*l),
         _ => None,
     }

@@ -22,7 +22,7 @@
 //!   link `<body>_foot`. Meshes are never read: a missing mesh file is not an error.
 
 use super::tree::{Tree, TreeJoint, TreeJointKind, TreeLink};
-use super::xml::parse_xml;
+use super::xml::{parse_numbers, parse_xml};
 use super::{Include, ModelError};
 use crate::bounds;
 use nalgebra::{Isometry3, Rotation3, Translation3, Unit, UnitQuaternion, Vector3};
@@ -43,8 +43,6 @@ pub struct Mjcf {
     pub floating: bool,
     /// `(name, qpos)` of each `<key>`.
     pub keyframes: Vec<(String, Vec<f64>)>,
-    /// Joint name → torque limit (N·m or N) from the actuators.
-    pub torque_limits: BTreeMap<String, f64>,
     pub notes: Vec<String>,
 }
 
@@ -107,8 +105,9 @@ impl El {
     }
 }
 
-/// The most levels of `<include>`.
+/// The most levels of `<include>`, and the most included files read for one model.
 const MAX_INCLUDE_DEPTH: usize = 16;
+const MAX_INCLUDES: usize = 256;
 
 /// Reads one document into [`El`]s, splicing includes (`stack`: the files being read).
 fn read_doc(
@@ -145,7 +144,7 @@ fn read_doc(
                     format!("<include> without a file attribute ({at}); add it"),
                 )
             })?;
-            if stack.len() >= MAX_INCLUDE_DEPTH || stack.iter().any(|s| s == f) {
+            if stack.iter().any(|s| s == f) {
                 return Err(ModelError::new(
                     file,
                     "include",
@@ -156,6 +155,20 @@ fn read_doc(
                     ),
                 ));
             }
+            // Each file read costs a share of the node budget: at most MAX_INCLUDES reads in
+            // all, however the includes fan out.
+            let cost = bounds::MAX_XML_NODES as usize / MAX_INCLUDES;
+            if stack.len() >= MAX_INCLUDE_DEPTH || *budget < cost {
+                return Err(ModelError::new(
+                    file,
+                    "include",
+                    format!(
+                        "\"{}\": more than {MAX_INCLUDE_DEPTH} levels or {MAX_INCLUDES} files of includes; flatten them",
+                        bounds::echo(f)
+                    ),
+                ));
+            }
+            *budget -= cost;
             let (shown, text) = resolve(f)?;
             stack.push(f.to_string());
             let inner = read_doc(&text, &shown, resolve, stack, budget)?;
@@ -467,7 +480,6 @@ pub fn parse(text: &str, file: &str, resolve: Include) -> Result<Mjcf, ModelErro
         qpos_joints: b.qpos_joints,
         floating: b.floating,
         keyframes,
-        torque_limits,
         notes: b.notes,
     })
 }
@@ -485,32 +497,14 @@ fn numbers(
     len: usize,
     max: usize,
 ) -> Result<Vec<f64>, ModelError> {
-    let xs: Vec<f64> = v
-        .split_whitespace()
-        .map(|s| s.parse::<f64>().unwrap_or(f64::NAN))
-        .collect();
-    if xs.len() < len || xs.len() > max {
-        let n = if len == max {
-            format!("{len}")
-        } else {
-            format!("{len} to {max}")
-        };
-        return Err(err_at(
+    parse_numbers(v, len, max).map_err(|m| {
+        err_at(
             file,
             e,
             &format!("{}.{key}", e.tag),
-            format!("is \"{}\": give {n} numbers", bounds::echo(v)),
-        ));
-    }
-    if !xs.iter().all(|x| x.is_finite() && x.abs() <= 1e7) {
-        return Err(err_at(
-            file,
-            e,
-            &format!("{}.{key}", e.tag),
-            format!("is {xs:?}: not finite (or beyond 1e7); fix the MJCF"),
-        ));
-    }
-    Ok(xs)
+            format!("{m}; fix the MJCF"),
+        )
+    })
 }
 
 struct Builder<'a> {

@@ -157,6 +157,22 @@ impl Sidecar {
                 }
             }
         }
+        // Each sole point is a contact of the stance: the limbs' points together are bounded.
+        let points: usize = side
+            .limbs
+            .iter()
+            .map(|l| l.sole.as_ref().map_or(1, |s| s.points().len().max(1)))
+            .sum();
+        if points > bounds::MAX_CONTACTS {
+            return Err(ModelError::new(
+                file,
+                "limb",
+                format!(
+                    "the limbs touch at {points} points with their soles; at most {} contacts in all",
+                    bounds::MAX_CONTACTS
+                ),
+            ));
+        }
         for (j, q) in &side.frozen {
             check(&format!("frozen.{j}"), &[*q], &bounds::JOINT_POSITION)?;
         }

@@ -147,41 +147,37 @@ pub fn build_stance(model: &RobotModel, spec: &ModelStanceSpec) -> StanceOutcome
         match &limb.sole {
             None => contacts.push(point(c.position, Some(actuation.clone()))),
             Some(sole) => {
-                // The corners, in the contact plane, the length along the trunk's heading;
-                // a corner's Jacobian is the foot point's plus ω_j × r (revolute joints).
+                // The sole's points in the contact plane, x along the trunk's heading.
                 let n = Vector3::from(c.normal).normalize();
                 let heading = r * Vector3::x();
                 let t1 = (heading - n * n.dot(&heading))
                     .try_normalize(1e-9)
                     .unwrap_or_else(|| n.cross(&Vector3::y()).normalize());
                 let t2 = n.cross(&t1);
-                let points = sole.points();
-                let mut idx = Vec::with_capacity(points.len());
-                let mut cols = Vec::with_capacity(points.len());
-                for [a, b] in points {
-                    let off = t1 * a + t2 * b;
-                    cols.push(
-                        (0..limb.dof())
-                            .map(|k| {
-                                let mut v = r * st.column(k);
-                                if !st.prismatic[k] {
-                                    v += (r * st.axis[k]).cross(&off);
-                                }
-                                [v.x, v.y, v.z]
-                            })
-                            .collect(),
-                    );
-                    idx.push(contacts.len());
-                    let p = Vector3::from(c.position) + off;
+                let angular: Vec<Vec3> = (0..limb.dof())
+                    .map(|k| {
+                        let w = if st.prismatic[k] {
+                            Vector3::zeros()
+                        } else {
+                            r * st.axis[k]
+                        };
+                        [w.x, w.y, w.z]
+                    })
+                    .collect();
+                let first = contacts.len();
+                let mut points = Vec::new();
+                for [a, b] in sole.points() {
+                    let p = Vector3::from(c.position) + t1 * a + t2 * b;
+                    points.push([p.x, p.y, p.z]);
                     contacts.push(point([p.x, p.y, p.z], None));
                 }
-                shared.push(SharedActuation {
-                    contacts: idx,
-                    columns: cols,
-                    gravity_torque: actuation.gravity_torque.clone(),
-                    torque_max: actuation.torque_max.clone(),
-                    torque_min: actuation.torque_min.clone(),
-                });
+                shared.push(SharedActuation::at_points(
+                    &actuation,
+                    &angular,
+                    c.position,
+                    &points,
+                    (first..contacts.len()).collect(),
+                ));
             }
         }
         limbs.push(actuation);

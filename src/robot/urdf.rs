@@ -10,7 +10,7 @@
 //! missing limit (or bound) 0. [`super::build`] makes the model from the tree.
 
 use super::tree::{Tree, TreeJoint, TreeJointKind, TreeLink};
-use super::xml::parse_xml;
+use super::xml::{parse_numbers, parse_xml};
 use super::ModelError;
 use crate::bounds;
 use nalgebra::{Isometry3, Rotation3, Translation3, UnitQuaternion, Vector3};
@@ -55,32 +55,13 @@ pub fn parse(text: &str, urdf_file: &str, file: &str) -> Result<Urdf, ModelError
         })
     };
     // Numbers: "x y z" lists of finite values within 1e7.
-    let numbers = |n: Node, what: &str, attr: &str, len: usize, default: &[f64]| {
-        let Some(v) = n.attribute(attr) else {
-            return Ok(default.to_vec());
+    let numbers =
+        |n: Node, what: &str, attr: &str, len: usize, default: &[f64]| match n.attribute(attr) {
+            None => Ok(default.to_vec()),
+            Some(v) => {
+                parse_numbers(v, len, len).map_err(|m| at(n, format!("{what} {m}; fix the URDF")))
+            }
         };
-        let xs: Vec<f64> = v
-            .split_whitespace()
-            .map(|s| s.parse::<f64>().unwrap_or(f64::NAN))
-            .collect();
-        if xs.len() != len {
-            return Err(at(
-                n,
-                format!(
-                    "{what} is \"{}\": give {len} numbers; fix the URDF",
-                    bounds::echo(v)
-                ),
-            ));
-        }
-        if xs.iter().all(|x| x.is_finite() && x.abs() <= 1e7) {
-            Ok(xs)
-        } else {
-            Err(at(
-                n,
-                format!("{what} is {xs:?}: not finite (or beyond 1e7); fix the URDF"),
-            ))
-        }
-    };
     let origin = |n: Node, what: &str| -> Result<(Vec<f64>, Vec<f64>), ModelError> {
         match child(n, "origin") {
             Some(o) => Ok((

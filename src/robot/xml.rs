@@ -43,3 +43,28 @@ pub fn parse_xml<'a>(text: &'a str, file: &str) -> Result<roxmltree::Document<'a
     }
     Ok(doc)
 }
+
+/// A whitespace-separated list of `len` to `max` numbers, each finite and within 1e7 (the
+/// coordinates, limits and masses of a model file); `Err` says what is wrong with `v`, for
+/// the caller to name the element.
+pub fn parse_numbers(v: &str, len: usize, max: usize) -> Result<Vec<f64>, String> {
+    let xs: Vec<f64> = v
+        .split_whitespace()
+        .map(|s| s.parse::<f64>().unwrap_or(f64::NAN))
+        .collect();
+    if xs.len() < len || xs.len() > max {
+        let n = if len == max {
+            format!("{len}")
+        } else {
+            format!("{len} to {max}")
+        };
+        return Err(format!(
+            "is \"{}\": give {n} numbers",
+            crate::bounds::echo(v)
+        ));
+    }
+    if !xs.iter().all(|x| x.is_finite() && x.abs() <= 1e7) {
+        return Err(format!("is {xs:?}: not finite (or beyond 1e7)"));
+    }
+    Ok(xs)
+}

@@ -162,6 +162,18 @@ fn hostile_model_files_are_refused_quickly() {
         <end_effector name="lf" parent_link="lf_foot" group="a"/></robot>"#;
     let imp = run_import(&urdf_text, Some(cycle)).unwrap();
     assert_eq!(imp.sidecar.limbs.len(), 1);
+    // Groups that name their subgroup 50 times, 30 deep: each group is resolved once.
+    let mut fan = String::from("<robot name='x'>");
+    for k in 0..30 {
+        fan.push_str(&format!(
+            "<group name='g{k}'>{}</group>",
+            format!("<group name='g{}'/>", k + 1).repeat(50)
+        ));
+    }
+    fan.push_str("<group name='g30'><chain base_link='trunk' tip_link='lf_foot'/></group>");
+    fan.push_str("<end_effector name='lf' parent_link='lf_foot' group='g0'/></robot>");
+    let imp = run_import(&urdf_text, Some(&fan)).unwrap();
+    assert_eq!(imp.sidecar.limbs[0].joints.len(), 3);
     let nan = shipped("hyq")
         .1
         .replacen("<origin xyz=\"", "<origin xyz=\"nan ", 1)
