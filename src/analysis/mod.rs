@@ -217,7 +217,7 @@ impl Row {
 
 /// The row of a stance whose IK failed: `ik_unreachable` when a foothold is out of reach,
 /// else `ik_joint_limit`, with the failing limbs (and joints) in the detail.
-fn ik_failure(model: &RobotModel, spec: &ModelStanceSpec, ik: &[IkOutcome]) -> Row {
+pub fn ik_failure(model: &RobotModel, spec: &ModelStanceSpec, ik: &[IkOutcome]) -> Row {
     let unreachable = ik
         .iter()
         .any(|k| matches!(k.status, IkStatus::Unreachable { .. }));

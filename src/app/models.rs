@@ -65,10 +65,41 @@ fn check_name(name: &str, what: &str) -> Result<(), Error> {
     }
 }
 
+/// An import decided in memory: the model description it builds, the files a model folder
+/// holds (the files read and `model.toml`), and what the import decided.
+#[derive(Debug)]
+pub struct Decided {
+    pub name: String,
+    pub description: ModelDescription,
+    /// `(file name, text)`: the description, `model.toml`, the SRDF, the includes.
+    pub files: Vec<(String, String)>,
+    pub imported: Imported,
+    pub model: RobotModel,
+    pub sources: String,
+}
+
 /// Imports a robot: reads the description (URDF or MJCF, with an MJCF's includes) and the
 /// SRDF, decides the sidecar, checks that it builds, and writes `out/NAME/` (the files read
 /// and `model.toml`) — never over an existing one.
 pub fn import_model(req: &ImportRequest) -> Result<ImportReport, Error> {
+    let d = decide_import(req)?;
+    let files: Vec<(&str, &[u8])> = d
+        .files
+        .iter()
+        .map(|(f, t)| (f.as_str(), t.as_bytes()))
+        .collect();
+    let folder = crate::io::write_new_folder(&req.out, &d.name, &files)?;
+    Ok(ImportReport {
+        folder,
+        imported: d.imported,
+        model: d.model,
+        sources: d.sources,
+    })
+}
+
+/// The reading and deciding half of [`import_model`] (`req.out` is not used): nothing is
+/// written. The Python package loads a bare URDF or MJCF this way.
+pub fn decide_import(req: &ImportRequest) -> Result<Decided, Error> {
     let desc_shown = req.description.display().to_string();
     let desc_text = read_text(&req.description, "robot description")?;
     let desc_file = file_name(&req.description)?;
@@ -143,19 +174,18 @@ pub fn import_model(req: &ImportRequest) -> Result<ImportReport, Error> {
     let desc = ModelDescription::parse_with(&sidecar_text, &desc_text, "model.toml", &again)
         .map_err(|e| Error::Usage(format!("the imported model does not build ({e}); this is a bug of the import, or the description needs a hand-written model.toml")))?;
     let model = desc.build(&Overrides::default())?;
-    let mut files: Vec<(&str, &[u8])> = vec![
-        (desc_file.as_str(), desc_text.as_bytes()),
-        ("model.toml", sidecar_text.as_bytes()),
+    let mut files = vec![
+        (desc_file, desc_text),
+        ("model.toml".to_string(), sidecar_text),
     ];
-    if let (Some(f), Some(t)) = (&srdf_file, &srdf_text) {
-        files.push((f.as_str(), t.as_bytes()));
+    if let (Some(f), Some(t)) = (srdf_file, srdf_text) {
+        files.push((f, t));
     }
-    for (f, t) in &included {
-        files.push((f.as_str(), t.as_bytes()));
-    }
-    let folder = crate::io::write_new_folder(&req.out, &name, &files)?;
-    Ok(ImportReport {
-        folder,
+    files.extend(included);
+    Ok(Decided {
+        name,
+        description: desc,
+        files,
         imported,
         model,
         sources,

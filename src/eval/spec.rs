@@ -382,7 +382,8 @@ fn quote_non_finite(text: &str) -> Option<String> {
     changed.then_some(out)
 }
 
-const NON_FINITE: &str = "legfeas:non-finite:";
+/// The prefix that marks a non-finite number turned into a string (see [`parse_value_with`]).
+pub const NON_FINITE: &str = "legfeas:non-finite:";
 
 /// Parses and validates a problem (SPEC §4) with the shipped models only.
 pub fn parse(text: &str) -> Result<Problem, InputError> {
@@ -427,6 +428,16 @@ pub fn parse_with(text: &str, models: &dyn ModelSource) -> Result<Problem, Input
             }
         },
     };
+    parse_value_with(value, models)
+}
+
+/// Validates a problem already parsed into a JSON value (the Python package's dicts); a
+/// non-finite number is the string [`NON_FINITE`]`<token>` (`NaN`, `Infinity`, `-Infinity`),
+/// so that the error names its field.
+pub fn parse_value_with(
+    value: serde_json::Value,
+    models: &dyn ModelSource,
+) -> Result<Problem, InputError> {
     let Some(obj) = value.as_object() else {
         return Err(InputError::new(
             "(file)",

@@ -83,11 +83,19 @@ pub enum ExecError {
     Threads { threads: usize, message: String },
     #[error(transparent)]
     Sink(SinkError),
+    /// [`Progress::cancelled`] said stop: the chunks written stay, a later run resumes.
+    #[error("the run was interrupted; the finished chunks are kept: run again to resume")]
+    Cancelled,
 }
 
 /// Progress of a run, called from the worker threads.
 pub trait Progress: Sync {
     fn chunk_done(&self, _chunk: u64, _counts: &Counts) {}
+    /// Asked before each chunk starts: `true` stops the run (chunks in flight finish and
+    /// are written).
+    fn cancelled(&self) -> bool {
+        false
+    }
 }
 
 /// A progress that shows nothing.
@@ -298,6 +306,9 @@ pub fn run(
         chunks
             .par_iter()
             .try_for_each_init(Worker::default, |w, &c| {
+                if progress.cancelled() {
+                    return Err(ExecError::Cancelled);
+                }
                 let recs = run_chunk(plan, c, w, &cache);
                 sink.write_chunk(c, &recs).map_err(ExecError::Sink)?;
                 let n = plan.chunk_range(c).count() as u64;
