@@ -266,7 +266,7 @@ class Robot:
     def kinematics(self, q: Optional[Mapping[str, float]] = None) -> Dict[str, Any]:
         """Forward kinematics with the trunk at the identity: ``legfeas eval``'s kinematics
         answer, with arrays. ``q``: joint name → position (rad or m); the others stay at the
-        default pose. Per limb: ``foot`` (3,), ``jacobian`` (3 × n), ``gravity_torque``;
+        default pose. Per limb: ``foot_position`` (3,), ``jacobian`` (3 × n), ``gravity_torque``, limits;
         and the whole-body ``com`` and ``mass``."""
         ans = self._r._kinematics(None if q is None else dict(q))
         return _arrays(ans)
@@ -567,7 +567,8 @@ def open_dataset(path: Union[str, "os.PathLike[str]"], table: Optional[str] = No
     if not files:
         raise InputError(f"{folder}: no Parquet files yet; run the job first")
     parts = [pq.read_table(os.path.join(folder, f)) for f in files]
-    meta = parts[0].schema.metadata
+    meta = {k: v for k, v in (pq.read_metadata(os.path.join(folder, files[0])).metadata or {}).items()
+            if k != b"ARROW:schema"}
     t = pa.concat_tables(parts).replace_schema_metadata(meta)
     if as_polars:
         import polars as pl

@@ -679,6 +679,8 @@ enum Inner {
         stance: CoreStance,
         config: RegionConfig,
         com: Option<[f64; 2]>,
+        /// Some contact has no actuation: only the friction region is defined.
+        friction_only: bool,
     },
 }
 
@@ -706,6 +708,17 @@ impl Stance {
                 config,
                 built,
             }),
+        }
+    }
+
+    /// A raw stance without actuation has only a friction region.
+    fn check_kind(&self, py: Python<'_>, kind: RegionKind) -> PyResult<()> {
+        match &*self.inner {
+            Inner::Raw { friction_only: true, .. } if kind != RegionKind::Friction => Err(input_error(
+                py,
+                format!("kind: \"{}\" needs every contact's actuation (jacobian, torque limits); this raw stance has a contact without one: ask for \"friction\"", kind.name()),
+            )),
+            _ => Ok(()),
         }
     }
 
@@ -743,6 +756,7 @@ impl Stance {
                 stance,
                 config,
                 com,
+                ..
             } => {
                 let o = compute_region(stance, kind, config, ws);
                 let s = o.status.name().to_string();
@@ -998,6 +1012,7 @@ impl Region {
 #[pyfunction]
 fn region(py: Python<'_>, stance: &Stance, kind: &str) -> PyResult<Region> {
     let kind = region_kind(py, kind)?;
+    stance.check_kind(py, kind)?;
     let s = stance.clone();
     Ok(py.detach(|| s.region(kind, &mut RegionWorkspace::new())))
 }
@@ -1048,6 +1063,9 @@ fn regions(
     threads: usize,
 ) -> PyResult<Vec<Region>> {
     let kind = region_kind(py, kind)?;
+    for s in &stances {
+        s.check_kind(py, kind)?;
+    }
     in_pool(py, threads, || {
         stances
             .par_iter()
@@ -1084,13 +1102,21 @@ fn raw_stance(py: Python<'_>, problem: &Bound<'_, PyDict>) -> PyResult<Stance> {
     let Value::Object(mut v) = to_value(problem, 0)? else {
         unreachable!("a dict")
     };
-    v.insert("kind".into(), Value::String("feasible".into()));
+    // Validated for the feasible region when every contact has its actuation, else for the
+    // friction region only (as an eval problem of that kind would be).
+    let actuated = match v.get("contacts") {
+        Some(Value::Array(cs)) => cs.iter().all(|c| c.get("actuation").is_some()),
+        _ => true,
+    };
+    let kind = if actuated { "feasible" } else { "friction" };
+    v.insert("kind".into(), Value::String(kind.into()));
     match eval::parse_value_with(Value::Object(v), &cwd_models()) {
         Ok(Problem::Region(p)) => Ok(Stance {
             inner: Arc::new(Inner::Raw {
                 stance: p.stance,
                 config: p.config,
                 com: p.com,
+                friction_only: !actuated,
             }),
         }),
         Ok(_) => Err(input_error(
