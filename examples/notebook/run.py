@@ -34,6 +34,7 @@ for kg, scale, m4, m3 in rows:
         want[str(kg)] = min(want.get(str(kg), 9.9), scale)
 if got != want:
     sys.exit(f"notebook answer {got} differs from the direct query {want}")
-if not os.path.getsize(os.path.join(root, "out", "notebook", "margin_vs_knee.png")) > 10000:
-    sys.exit("the chart was not drawn")
+for png in ("margin_vs_knee.png", "region_30kg.png"):
+    if not os.path.getsize(os.path.join(root, "out", "notebook", png)) > 10000:
+        sys.exit(f"the chart {png} was not drawn")
 print(f"notebook: ran, answer {got} matches the direct query")

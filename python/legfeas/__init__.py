@@ -107,6 +107,8 @@ class Region:
 
     @property
     def status(self) -> str:
+        """'ok', 'degenerate', 'empty', 'unbounded', 'max_solves', 'solver_error', or the
+        stance's IK failure ('ik_unreachable', 'ik_joint_limit')."""
         return self._r.status
 
     @property
@@ -136,6 +138,7 @@ class Region:
 
     @property
     def outer_area(self) -> float:
+        """Area (m²) of the outer polygon (0 when it is not bounded)."""
         return self._r.outer_area
 
     @property
@@ -225,6 +228,7 @@ class Robot:
 
     @property
     def name(self) -> str:
+        """The model's name (the sidecar's, or the description's robot name)."""
         return self._r.name
 
     @property
@@ -462,6 +466,7 @@ class WrenchPolytopes:
         return self._w._vertices(which)
 
     def status(self, which: str = "fwp") -> str:
+        """'ok' or why the polytope ``which`` ('fwp', 'cwc', 'awp') was not built."""
         return self._w._status(which)
 
     def factor(self, wrenches: ArrayLike, which: str = "fwp") -> Union[float, np.ndarray]:

@@ -1014,7 +1014,14 @@ fn region(py: Python<'_>, stance: &Stance, kind: &str) -> PyResult<Region> {
     let kind = region_kind(py, kind)?;
     stance.check_kind(py, kind)?;
     let s = stance.clone();
-    Ok(py.detach(|| s.region(kind, &mut RegionWorkspace::new())))
+    Ok(py.detach(|| WORKSPACE.with(|ws| s.region(kind, &mut ws.borrow_mut()))))
+}
+
+thread_local! {
+    /// The solver workspace of single `region` calls on this thread, reused (as a batch
+    /// worker reuses its own): no allocation per call. Results do not depend on what the
+    /// workspace solved before (tested: a batch equals single calls).
+    static WORKSPACE: std::cell::RefCell<RegionWorkspace> = std::cell::RefCell::new(RegionWorkspace::new());
 }
 
 /// A region from a polygon's vertices (a global or reachable region of an `eval` answer):
@@ -1424,6 +1431,32 @@ fn run<'py>(
     Ok(d)
 }
 
+/// Benchmark hook: the time (µs) of each of `repeats` region computations of `stance` in
+/// Rust, one workspace, no Python in between — the reference that `benches/python.py`
+/// compares a call from Python with.
+#[pyfunction]
+fn _time_region(py: Python<'_>, stance: &Stance, kind: &str, repeats: usize) -> PyResult<Vec<f64>> {
+    let kind = region_kind(py, kind)?;
+    stance.check_kind(py, kind)?;
+    if repeats == 0 || repeats > 1_000_000 {
+        return Err(input_error(
+            py,
+            format!("repeats: {repeats}; give 1 to 1000000"),
+        ));
+    }
+    let s = stance.clone();
+    Ok(py.detach(|| {
+        let mut ws = RegionWorkspace::new();
+        (0..repeats)
+            .map(|_| {
+                let t = std::time::Instant::now();
+                std::hint::black_box(s.region(kind, &mut ws));
+                t.elapsed().as_secs_f64() * 1e6
+            })
+            .collect()
+    }))
+}
+
 /// The shipped model names.
 #[pyfunction]
 fn shipped_models() -> Vec<&'static str> {
@@ -1446,6 +1479,7 @@ fn _legfeas(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(plan, m)?)?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(shipped_models, m)?)?;
+    m.add_function(wrap_pyfunction!(_time_region, m)?)?;
     m.add("ENGINE_VERSION", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

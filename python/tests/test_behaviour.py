@@ -232,3 +232,17 @@ def test_open_dataset(tmp):
         legfeas.open_dataset(out, table="limit_cycles")
     with pytest.raises(legfeas.InputError, match="not a legfeas dataset"):
         legfeas.open_dataset(tmp)
+
+
+def test_every_public_name_is_documented():
+    import inspect
+    for name in legfeas.__all__:
+        obj = getattr(legfeas, name)
+        assert inspect.getdoc(obj), name
+        if inspect.isclass(obj) and obj.__module__ == "legfeas":
+            for m, member in vars(obj).items():
+                if not m.startswith("_") and (callable(member) or isinstance(member, property)):
+                    assert inspect.getdoc(member), f"{name}.{m}"
+    stubs = os.path.join(os.path.dirname(legfeas.__file__), "_legfeas.pyi")
+    assert os.path.exists(stubs) and os.path.exists(os.path.join(os.path.dirname(stubs), "py.typed"))
+    assert "kind" in legfeas.region.__doc__ and "feasible" in legfeas.region.__doc__

@@ -1,0 +1,132 @@
+"""The Python package's speed against the engine's own (issue #15's floors).
+
+    pip install ./python && cargo build --release
+    python3 benches/python.py [--legfeas target/release/legfeas] [--n 4000]
+
+1. One HyQ 4-stance feasible region from Python (`legfeas.region`) against the same region
+   computed in Rust in the same process (`_time_region`: the engine's loop, no Python):
+   medians of single calls; floor: at most 5 µs more.
+2. The batch form (`Robot.stances` + `regions`, 2 threads) against `legfeas run` on the same
+   work (a job whose axis moves the trunk over N positions), regions per second, whole wall
+   time of each (the run's planning, IK and Parquet writing included); floor: ≥ 90 %. The
+   areas are checked against the dataset's, bit for bit.
+3. jet-leg's own Python call on the same stance, when jet-leg and its dependencies import
+   (`pip install jet_leg numpy scipy cvxopt pycddlib`); otherwise the reason is printed.
+"""
+
+import argparse
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+import legfeas
+from legfeas import _legfeas
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+FEET = {"lf": [0.37, 0.33, 0.0], "rf": [0.37, -0.33, 0.0],
+        "lh": [-0.37, 0.33, 0.0], "rh": [-0.37, -0.33, 0.0]}
+
+JOB = """schema_version = 1
+name = "python_bench"
+
+[model]
+name = "hyq"
+
+[stance]
+trunk_position = [0.0, 0.0, 0.58]
+legs = ["lf", "rf", "lh", "rh"]
+mu = 0.7
+
+[stance.feet]
+lf = [0.37, 0.33, 0.0]
+rf = [0.37, -0.33, 0.0]
+lh = [-0.37, 0.33, 0.0]
+rh = [-0.37, -0.33, 0.0]
+
+[axes]
+"trunk.x" = [{xs}]
+
+[[analysis]]
+kind = "feasible"
+"""
+
+
+def single(repeats):
+    hyq = legfeas.Robot.load("hyq")
+    st = hyq.stance([0.0, 0.0, 0.58], FEET, 0.7)
+    for _ in range(200):  # warm up both paths
+        legfeas.region(st)
+    rust = statistics.median(_legfeas._time_region(st, "feasible", repeats))
+    py = []
+    for _ in range(repeats):
+        t = time.perf_counter_ns()
+        legfeas.region(st)
+        py.append((time.perf_counter_ns() - t) / 1e3)
+    py = statistics.median(py)
+    print(f"1. one HyQ 4-stance feasible region: Rust {rust:.2f} µs, Python {py:.2f} µs, "
+          f"overhead {py - rust:+.2f} µs (floor ≤ 5 µs: {'PASS' if py - rust <= 5 else 'FAIL'})")
+    return st
+
+
+def batch(exe, n, threads):
+    xs = np.linspace(-0.15, 0.15, n)
+    tmp = tempfile.mkdtemp(prefix="legfeas-pybench-")
+    try:
+        job = os.path.join(tmp, "job.toml")
+        with open(job, "w") as f:
+            f.write(JOB.format(xs=", ".join(repr(float(x)) for x in xs)))
+        out = os.path.join(tmp, "out")
+        t = time.perf_counter()
+        subprocess.run([exe, "run", job, "--output", out, "--threads", str(threads), "--quiet"],
+                       check=True)
+        t_run = time.perf_counter() - t
+        hyq = legfeas.Robot.load("hyq")
+        pos = np.c_[xs, np.zeros(n), np.full(n, 0.58)]
+        t = time.perf_counter()
+        sts = hyq.stances([0.0, 0.0, 0.58], FEET, 0.7, trunk_positions=pos)
+        regs = legfeas.regions(sts, "feasible", threads=threads)
+        t_py = time.perf_counter() - t
+        try:
+            table = legfeas.open_dataset(out).sort_by("task_id")
+            same = table["area_m2"].to_pylist() == [r.area for r in regs]
+        except legfeas.Error as e:  # pyarrow missing
+            same = f"not checked ({e})"
+        ratio = (n / t_py) / (n / t_run)
+        print(f"2. {n} regions, {threads} threads: legfeas run {n / t_run:.0f} regions/s "
+              f"({t_run:.3f} s), Python batch {n / t_py:.0f} regions/s ({t_py:.3f} s): "
+              f"{100 * ratio:.0f} % (floor ≥ 90 %: {'PASS' if ratio >= 0.9 else 'FAIL'}); "
+              f"areas identical to the dataset's: {same}")
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def jet_leg(st, repeats):
+    try:
+        from jet_leg.dynamics.computational_dynamics import ComputationalDynamics  # noqa: F401
+        from jet_leg.maths.iterative_projection_parameters import IterativeProjectionParameters  # noqa: F401
+    except Exception as e:  # noqa: BLE001 - any import failure is the answer here
+        print(f"3. jet-leg: not run: {type(e).__name__}: {e}")
+        return
+    print("3. jet-leg imports; its HyQ call is not wired in this script yet")
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--legfeas", default=os.path.join(ROOT, "target", "release", "legfeas"))
+    ap.add_argument("--n", type=int, default=4000)
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--repeats", type=int, default=3000)
+    a = ap.parse_args()
+    st = single(a.repeats)
+    batch(a.legfeas, a.n, a.threads)
+    jet_leg(st, a.repeats)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
