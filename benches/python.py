@@ -62,13 +62,16 @@ def single(repeats):
     st = hyq.stance([0.0, 0.0, 0.58], FEET, 0.7)
     for _ in range(200):  # warm up both paths
         legfeas.region(st)
-    rust = statistics.median(_legfeas._time_region(st, "feasible", repeats))
-    py = []
-    for _ in range(repeats):
-        t = time.perf_counter_ns()
-        legfeas.region(st)
-        py.append((time.perf_counter_ns() - t) / 1e3)
-    py = statistics.median(py)
+    # Interleaved rounds (the VM's speed drifts): each round times both paths.
+    rust, py = [], []
+    rounds = 20
+    for _ in range(rounds):
+        rust += _legfeas._time_region(st, "feasible", max(1, repeats // rounds))
+        for _ in range(max(1, repeats // rounds)):
+            t = time.perf_counter_ns()
+            legfeas.region(st)
+            py.append((time.perf_counter_ns() - t) / 1e3)
+    rust, py = statistics.median(rust), statistics.median(py)
     print(f"1. one HyQ 4-stance feasible region: Rust {rust:.2f} µs, Python {py:.2f} µs, "
           f"overhead {py - rust:+.2f} µs (floor ≤ 5 µs: {'PASS' if py - rust <= 5 else 'FAIL'})")
     return st
@@ -107,13 +110,46 @@ def batch(exe, n, threads):
 
 
 def jet_leg(st, repeats):
+    """jet-leg's iterative projection (pypoman's Bretl) on HyQ with the same footholds, CoM,
+    mass, friction and the same torque limits; jet-leg uses its own HyQ kinematics, so the
+    polygons agree only roughly (both areas are printed)."""
     try:
-        from jet_leg.dynamics.computational_dynamics import ComputationalDynamics  # noqa: F401
-        from jet_leg.maths.iterative_projection_parameters import IterativeProjectionParameters  # noqa: F401
+        from jet_leg.dynamics.computational_dynamics import ComputationalDynamics
+        from jet_leg.maths.iterative_projection_parameters import IterativeProjectionParameters
     except Exception as e:  # noqa: BLE001 - any import failure is the answer here
         print(f"3. jet-leg: not run: {type(e).__name__}: {e}")
         return
-    print("3. jet-leg imports; its HyQ call is not wired in this script yet")
+    hyq = legfeas.Robot.load("hyq")
+    lim = hyq.limits
+    tau = np.array([[lim[j]["torque_max"] for j in hyq.limb_info[l]["joints"]] for l in hyq.limbs])
+    dyn = ComputationalDynamics("hyq")
+    p = IterativeProjectionParameters()
+    p.setContactsPosWF(np.array([FEET[l] for l in hyq.limbs]))
+    p.setCoMPosWF(np.array(st.com))
+    p.setTorqueLims(tau)
+    p.setActiveContacts([1, 1, 1, 1])
+    p.setContactNormals(np.tile([0.0, 0.0, 1.0], (4, 1)))
+    p.setConstraintModes(["FRICTION_AND_ACTUATION"] * 4)
+    p.setFrictionCoefficient(0.7)
+    p.setNumberOfFrictionConesEdges(4)
+    p.setTotalMass(hyq.mass)
+    times, hull = [], None
+    for _ in range(max(5, repeats // 100)):
+        t = time.perf_counter()
+        hull, _, _ = dyn.iterative_projection_bretl(p)
+        times.append((time.perf_counter() - t) * 1e6)
+    ours = []
+    for _ in range(max(5, repeats // 100)):
+        t = time.perf_counter()
+        r = legfeas.region(st)
+        ours.append((time.perf_counter() - t) * 1e6)
+    jl, lf = statistics.median(times), statistics.median(ours)
+    area = 0.0
+    if hull is not False and hull is not None:
+        x, y = np.asarray(hull)[:, 0], np.asarray(hull)[:, 1]
+        area = 0.5 * abs(np.dot(x, np.roll(y, 1)) - np.dot(y, np.roll(x, 1)))
+    print(f"3. jet-leg iterative_projection_bretl {jl:.0f} µs, legfeas.region {lf:.1f} µs: "
+          f"{jl / lf:.0f}× faster (areas: jet-leg {area:.4f} m², legfeas {r.area:.4f} m²)")
 
 
 def main():

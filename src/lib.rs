@@ -88,6 +88,11 @@
 //! * `main.rs` (binary only) — argument parsing, file reading, timing, printing, exit codes
 //!   (0 answer, 2 bad input).
 //!
+//! Outside this crate, `python/` (a workspace member, PyO3) is the `legfeas` Python
+//! package: thin bindings over [`eval::parse_value_with`] (the same validation as `eval`),
+//! the region, wrench and global analyses, and [`app`]'s plan and run (with
+//! [`exec::Progress::cancelled`] for Ctrl-C); the core crate has no PyO3 dependency.
+//!
 //! Conventions are in [`math`]'s doc: SI units, world z up, contact forces applied by the
 //! environment on the robot, polygons counter-clockwise without a repeated vertex.
 //!

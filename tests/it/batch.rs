@@ -971,3 +971,55 @@ fn rerun_says_complete_and_uniform_failures_are_named() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A run told to stop by its progress (the Python package's Ctrl-C) stops between chunks
+/// with `ExecError::Cancelled`, keeps what it wrote, releases its lock, and the next run
+/// resumes to the uninterrupted dataset.
+#[test]
+fn a_cancelled_run_resumes_to_the_uninterrupted_dataset() {
+    use legfeas::exec::{Counts, Progress};
+    use std::sync::atomic::{AtomicU64, Ordering};
+    struct StopAfter(u64, AtomicU64);
+    impl Progress for StopAfter {
+        fn chunk_done(&self, _chunk: u64, _counts: &Counts) {
+            self.1.fetch_add(1, Ordering::SeqCst);
+        }
+        fn cancelled(&self) -> bool {
+            self.1.load(Ordering::SeqCst) >= self.0
+        }
+    }
+    let dir = tmp("cancel");
+    let job = write_job(&dir, JOB);
+    let reference = dir.join("reference");
+    let (code, err) = run_job(job.to_str().unwrap(), "1", &reference);
+    assert_eq!(code, 0, "{err}");
+    let plan = legfeas::app::plan_job(&job).unwrap();
+    let out = dir.join("cancelled");
+    let opts = legfeas::app::RunOptions {
+        threads: 1,
+        shard: legfeas::store::Shard { index: 0, count: 1 },
+        output: Some(out.clone()),
+        restart: false,
+    };
+    let stop = StopAfter(3, AtomicU64::new(0));
+    let r = legfeas::app::run_plan(&plan, &opts, &stop);
+    assert!(
+        matches!(
+            r,
+            Err(legfeas::Error::Exec(legfeas::exec::ExecError::Cancelled))
+        ),
+        "{r:?}"
+    );
+    assert_eq!(
+        stop.1.load(Ordering::SeqCst),
+        3,
+        "one thread: stops after 3 chunks"
+    );
+    assert!(!out.join(".lock").exists(), "the lock is released");
+    let again = legfeas::app::run_plan(&plan, &opts, &legfeas::exec::NoProgress).unwrap();
+    assert_eq!(again.skipped, 3);
+    assert!(
+        rows(&out) == rows(&reference),
+        "rows differ from the uninterrupted run"
+    );
+}
