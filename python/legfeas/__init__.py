@@ -232,6 +232,16 @@ class Robot:
         return self._r.name
 
     @property
+    def source(self) -> str:
+        """What :meth:`load` was given (a name or a path)."""
+        return self._r.source_path
+
+    @property
+    def trunk_link(self) -> str:
+        """The description's link taken as the trunk (floating base)."""
+        return self._r.trunk_link
+
+    @property
     def mass(self) -> float:
         """Total mass (kg): trunk and limbs."""
         return self._r.mass

@@ -1445,15 +1445,18 @@ fn _time_region(py: Python<'_>, stance: &Stance, kind: &str, repeats: usize) -> 
         ));
     }
     let s = stance.clone();
+    // The workspace of single calls, so that both paths see the same solver state.
     Ok(py.detach(|| {
-        let mut ws = RegionWorkspace::new();
-        (0..repeats)
-            .map(|_| {
-                let t = std::time::Instant::now();
-                std::hint::black_box(s.region(kind, &mut ws));
-                t.elapsed().as_secs_f64() * 1e6
-            })
-            .collect()
+        WORKSPACE.with(|ws| {
+            let mut ws = ws.borrow_mut();
+            (0..repeats)
+                .map(|_| {
+                    let t = std::time::Instant::now();
+                    std::hint::black_box(s.region(kind, &mut ws));
+                    t.elapsed().as_secs_f64() * 1e6
+                })
+                .collect()
+        })
     }))
 }
 

@@ -23,6 +23,7 @@ def hyq():
 
 def test_robot_properties(hyq):
     assert hyq.name == "hyq" and hyq.limbs == ["lf", "rf", "lh", "rh"]
+    assert hyq.source == "hyq" and hyq.trunk_link
     assert len(hyq.joints) == 12
     lim = hyq.limits["lf_kfe_joint"]
     assert lim["limb"] == "lf" and lim["lower"] < lim["upper"] and lim["torque_min"] < 0 < lim["torque_max"]
