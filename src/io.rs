@@ -60,8 +60,34 @@ impl ModelSource for FileModels {
             return ShippedModels.describe(name);
         }
         let mut path = self.base.join(name);
-        if path.is_dir() && path.join("model.toml").is_file() {
+        if path.is_dir() {
+            if !path.join("model.toml").is_file() {
+                return Err(InputError::new(
+                    "model",
+                    format!(
+                        "{}: the folder has no model.toml; import a description into it with `legfeas model import` or give the model folder itself",
+                        path.display()
+                    ),
+                ));
+            }
             path = path.join("model.toml");
+        }
+        let looks_like_path = name.contains('/') || name.contains('\\') || name.starts_with('.');
+        if !path.exists() && (looks_like_path || name.ends_with(".toml")) {
+            return Err(InputError::new(
+                "model",
+                format!(
+                    "no model at {} (\"{}\" is resolved relative to {}); give the path of a model folder or its model.toml, or a shipped name: {:?}",
+                    path.display(),
+                    crate::bounds::echo(name),
+                    if self.base.as_os_str().is_empty() {
+                        "the working directory".to_string()
+                    } else {
+                        format!("{}, the folder of the file that names it", self.base.display())
+                    },
+                    shipped::names()
+                ),
+            ));
         }
         if !(name.ends_with(".toml") || path.is_file()) {
             return ShippedModels.describe(name);

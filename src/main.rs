@@ -125,11 +125,22 @@ enum ModelCommand {
 enum Figure {
     /// The friction, actuation and feasible regions of a region problem overlaid (with the
     /// global feasible region by SIP on a model), the projected feet, the CoM and its margin.
-    Regions { problem: std::path::PathBuf },
+    Regions {
+        /// A region problem file (JSON, as `legfeas eval` takes): kind "friction",
+        /// "actuation" or "feasible", raw contacts or a model, e.g. jobs/hyq_model_feasible.json.
+        problem: std::path::PathBuf,
+    },
     /// A volume problem: its slices per trunk height and their areas.
-    Volume { problem: std::path::PathBuf },
+    Volume {
+        /// A volume problem file (JSON, kind "volume"), e.g. jobs/hyq_volume.json.
+        problem: std::path::PathBuf,
+    },
     /// A limit_cycle problem: max |λ| against stance time.
-    Cycles { problem: std::path::PathBuf },
+    Cycles {
+        /// A limit_cycle problem file (JSON, kind "limit_cycle"), e.g.
+        /// jobs/limit_cycle_sweep.json.
+        problem: std::path::PathBuf,
+    },
     /// The regions of the dataset rows that match every --where (e.g. task_id=5), overlaid
     /// with the CoM and its margin.
     Rows {
@@ -158,6 +169,10 @@ enum Figure {
         /// Keep only rows with COLUMN=VALUE (repeatable), e.g. stance_legs=lf,rf,lh,rh.
         #[arg(long = "where", value_name = "COLUMN=VALUE")]
         filters: Vec<String>,
+        /// Draw even when several rows fall on one X of one line (they differ in a column
+        /// that is neither X nor LINES); without it such a chart is refused.
+        #[arg(long)]
+        allow_mixed: bool,
     },
 }
 
@@ -215,14 +230,22 @@ fn plot(
             y,
             lines,
             filters,
-        } => plot::line_svg(&figures::study(
-            &dataset,
-            &analysis,
-            &x,
-            &y,
-            lines.as_deref(),
-            &pairs(&filters)?,
-        )?)?,
+            allow_mixed,
+        } => {
+            let (chart, warnings) = figures::study(
+                &dataset,
+                &analysis,
+                &x,
+                &y,
+                lines.as_deref(),
+                &pairs(&filters)?,
+                allow_mixed,
+            )?;
+            for w in warnings {
+                eprintln!("legfeas: warning: {w}");
+            }
+            plot::line_svg(&chart)?
+        }
     };
     let bytes = if png {
         plot::png(&svg)?

@@ -47,6 +47,26 @@ def test_bare_mjcf_loads_as_the_imported_model():
         assert np.array_equal(kb["limbs"][limb]["jacobian"], kf["limbs"][limb]["jacobian"])
 
 
+@pytest.mark.parametrize("name,urdf,srdf", [("go2", "go2.urdf", "go2.srdf"),
+                                             ("talos", "talos_reduced.urdf", "talos.srdf")])
+def test_bare_urdf_with_srdf_loads_as_the_shipped_import(name, urdf, srdf):
+    """A URDF with its SRDF, imported in memory, is the shipped model that `legfeas model
+    import` made of the same files: same limbs, joints, limits, default pose, kinematics."""
+    d = os.path.join(ROOT, "models", name)
+    bare = legfeas.Robot.load(os.path.join(d, urdf), srdf=os.path.join(d, srdf), name=name)
+    shipped = legfeas.Robot.load(name)
+    assert bare.limbs == shipped.limbs and bare.joints == shipped.joints
+    assert bare.limits == shipped.limits and bare.mass == shipped.mass
+    for limb in bare.limbs:
+        assert np.array_equal(bare.limb_info[limb]["default"], shipped.limb_info[limb]["default"])
+    kb, ks = bare.kinematics(), shipped.kinematics()
+    assert np.array_equal(kb["com"], ks["com"])
+    for limb in bare.limbs:
+        assert np.array_equal(kb["limbs"][limb]["jacobian"], ks["limbs"][limb]["jacobian"])
+    with pytest.raises(legfeas.InputError, match="srdf"):
+        legfeas.Robot.load(name, srdf=os.path.join(d, srdf))
+
+
 def test_statuses_not_exceptions(hyq):
     far = hyq.stance([0, 0, 5.8], FEET, 0.7)
     assert far.status == "ik_unreachable" and "lf" in far.detail

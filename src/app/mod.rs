@@ -161,7 +161,9 @@ pub mod figures {
     use crate::eval::{solve, Problem, Solution, Workspace};
     use crate::feasibility::{compute_region, RegionKind, RegionWorkspace};
     use crate::global::{sip, SipConfig};
-    use crate::plot::{LineChart, RegionFigure, RegionLayer, Series, Slice, SlicesFigure};
+    use crate::plot::{
+        LayerKind, LineChart, RegionFigure, RegionLayer, Series, Slice, SlicesFigure,
+    };
     use arrow_array::{
         Array, Float64Array, ListArray, RecordBatch, StringArray, StructArray, UInt32Array,
         UInt64Array,
@@ -200,8 +202,14 @@ pub mod figures {
         // The reachable region (kinematics only) is the widest: drawn at the back.
         if let Some(r) = reach {
             layers.push(RegionLayer {
-                label: format!("reachable ({:.3} m², {})", r.polygon.area(), r.status),
+                label: format!(
+                    "reachable, kinematics only ({:.3} m², {})",
+                    r.polygon.area(),
+                    r.status
+                ),
                 polygon: r.polygon.vertices().to_vec(),
+                kind: LayerKind::Reachable,
+                dashed: false,
             });
         }
         let mut margin = None;
@@ -217,21 +225,30 @@ pub mod figures {
             }
             let r = compute_region(&stance, kind, &config, &mut ws);
             if kind == RegionKind::Feasible {
-                margin = com.and_then(|c| r.polygon.signed_distance(c));
+                margin = com
+                    .and_then(|c| r.polygon.signed_distance(c))
+                    .map(|m| (m, "feasible".to_string()));
             }
             layers.push(RegionLayer {
                 label: format!("{} ({:.3} m², {})", kind.name(), r.area, r.status.name()),
                 polygon: r.polygon.vertices().to_vec(),
+                kind: LayerKind::of_analysis(kind.name()),
+                dashed: false,
             });
         }
         if let Some(g) = global {
+            // Dashed when SIP did not converge: its polygon is not the final answer.
+            let converged = g.status.name() == "ok";
             layers.push(RegionLayer {
                 label: format!(
-                    "global feasible, SIP ({:.3} m², {})",
+                    "global feasible, SIP ({:.3} m², {}{})",
                     g.area,
-                    g.status.name()
+                    g.status.name(),
+                    if converged { "" } else { ": dashed, not final" }
                 ),
                 polygon: g.polygon.vertices().to_vec(),
+                kind: LayerKind::Global,
+                dashed: !converged,
             });
         }
         Ok(RegionFigure {
@@ -296,6 +313,11 @@ pub mod figures {
             .filter(|c| c.status == crate::cycle::CycleStatus::Converged)
             .map(|c| (1e3 * c.stance_time, c.max_abs_eigenvalue))
             .collect();
+        let missing = cycles
+            .iter()
+            .filter(|c| c.status != crate::cycle::CycleStatus::Converged)
+            .map(|c| (1e3 * c.stance_time, c.status.name().to_string()))
+            .collect();
         Ok(LineChart {
             title: "bounding limit cycles: stability against stance time".into(),
             x_label: "stance time (ms)".into(),
@@ -303,6 +325,7 @@ pub mod figures {
             series: vec![Series {
                 label: "max |λ|".into(),
                 points: pts,
+                missing,
             }],
             reference: Some((1.0, "|λ| = 1 (stability limit)".into())),
         })
@@ -334,7 +357,22 @@ pub mod figures {
     }
 
     /// Every record batch of a dataset's `regions` table, part by part (read by the store).
+    /// A limit-cycle dataset, or no dataset, is named as such with what reads it.
     fn batches(dataset: &Path) -> Result<Vec<RecordBatch>, Error> {
+        use crate::job::plan::CYCLES_TABLE;
+        if !dataset.join(REGIONS_TABLE).is_dir() {
+            return Err(fig(if dataset.join(CYCLES_TABLE).is_dir() {
+                format!(
+                    "{}: the dataset holds the {CYCLES_TABLE} table (a [cycle] job), not {REGIONS_TABLE}: `plot study` and `plot rows` draw {REGIONS_TABLE} rows; read {CYCLES_TABLE}/*.parquet with DuckDB, polars or pyarrow (README: Output dataset), or draw a limit_cycle problem with `legfeas plot cycles`",
+                    dataset.display()
+                )
+            } else {
+                format!(
+                    "{}: not a legfeas dataset (no {REGIONS_TABLE}/ or {CYCLES_TABLE}/ folder); give the output directory of a job (`legfeas run` prints it)",
+                    dataset.display()
+                )
+            }));
+        }
         Ok(crate::store::read_table(dataset, REGIONS_TABLE)?)
     }
 
@@ -431,8 +469,60 @@ pub mod figures {
             .collect())
     }
 
+    /// The task inputs of row `i`: the columns before `status` but the ids and the analysis
+    /// (design axes, stance, trunk pose, overrides), as text.
+    fn inputs(b: &RecordBatch, i: usize) -> Vec<(String, String)> {
+        let schema = b.schema();
+        let mut out = Vec::new();
+        for field in schema.fields().iter() {
+            let name = field.name();
+            if name == "status" {
+                break;
+            }
+            if [names::TASK_ID, "chunk_id", names::ANALYSIS].contains(&name.as_str()) {
+                continue;
+            }
+            if let Ok(c) = col(b, name) {
+                out.push((name.clone(), c.text(i).unwrap_or_else(|| "null".into())));
+            }
+        }
+        out
+    }
+
+    /// An axis label from a column name: its unit suffix as a unit (`payload_kg` →
+    /// `payload (kg)`, `area_m2` → `area (m²)`).
+    pub fn axis_label(column: &str) -> String {
+        const UNITS: [(&str, &str); 8] = [
+            ("_m2", "m²"),
+            ("_m3", "m³"),
+            ("_kg", "kg"),
+            ("_us", "µs"),
+            ("_rad", "rad"),
+            ("_ms", "ms"),
+            ("_m", "m"),
+            ("_s", "s"),
+        ];
+        for (suffix, unit) in UNITS {
+            if let Some(stem) = column.strip_suffix(suffix) {
+                return format!("{} ({unit})", stem.replace('_', " "));
+            }
+        }
+        column.replace('_', " ")
+    }
+
+    fn filters_text(filters: &[(String, String)]) -> String {
+        filters
+            .iter()
+            .map(|(k, v)| format!("{k}={v}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
     /// A design-study chart from a dataset: `y` against `x`, one line per value of `lines`,
-    /// over the rows of `analysis` that match every `key=value` of `filters`.
+    /// over the rows of `analysis` that match every `key=value` of `filters`. Rows without a
+    /// `y` (an empty region has no margin) are gap markers. Several rows on one `x` of one
+    /// line (two stances mixed into a sawtooth) are refused, naming the columns that tell
+    /// them apart, unless `allow_mixed`; then they are drawn and the warning is returned.
     pub fn study(
         dataset: &Path,
         analysis: &str,
@@ -440,22 +530,44 @@ pub mod figures {
         y: &str,
         lines: Option<&str>,
         filters: &[(String, String)],
-    ) -> Result<LineChart, Error> {
-        let mut groups: std::collections::BTreeMap<String, Vec<(f64, f64)>> = Default::default();
+        allow_mixed: bool,
+    ) -> Result<(LineChart, Vec<String>), Error> {
+        type Line = (Vec<(f64, f64)>, Vec<(f64, String)>);
+        let mut groups: std::collections::BTreeMap<String, Line> = Default::default();
+        // Per line and x: the first row's inputs, and the columns in which later rows differ.
+        type Seen = (
+            Vec<(String, String)>,
+            std::collections::BTreeSet<String>,
+            usize,
+        );
+        let mut at: std::collections::BTreeMap<(String, u64), Seen> = Default::default();
         let mut f = filters.to_vec();
         f.push((names::ANALYSIS.into(), analysis.into()));
         for b in batches(dataset)? {
-            let (cx, cy) = (col(&b, x)?, col(&b, y)?);
+            let (cx, cy, cs) = (col(&b, x)?, col(&b, y)?, col(&b, "status")?);
             let cl = lines.map(|l| col(&b, l)).transpose()?;
             for i in matching(&b, &f)? {
-                if let (Some(px), Some(py)) = (cx.num(i), cy.num(i)) {
-                    let key = match (&cl, lines) {
-                        (Some(c), Some(name)) => {
-                            format!("{name} = {}", c.text(i).unwrap_or("null".into()))
-                        }
-                        _ => y.to_string(),
-                    };
-                    groups.entry(key).or_default().push((px, py));
+                let Some(px) = cx.num(i) else { continue };
+                let key = match (&cl, lines) {
+                    (Some(c), Some(name)) => {
+                        format!("{name} = {}", c.text(i).unwrap_or("null".into()))
+                    }
+                    _ => y.to_string(),
+                };
+                let line = groups.entry(key.clone()).or_default();
+                match cy.num(i) {
+                    Some(py) => line.0.push((px, py)),
+                    None => line.1.push((px, cs.text(i).unwrap_or_default())),
+                }
+                let here = inputs(&b, i);
+                let e = at
+                    .entry((key, px.to_bits()))
+                    .or_insert_with(|| (here.clone(), Default::default(), 0));
+                e.2 += 1;
+                for ((k, v), (_, w)) in here.iter().zip(&e.0) {
+                    if v != w && k != x {
+                        e.1.insert(k.clone());
+                    }
                 }
             }
         }
@@ -466,30 +578,63 @@ pub mod figures {
                 present(dataset, &f)?
             )));
         }
+        let mut warnings = Vec::new();
+        if let Some(((line, xb), (_, differ, n))) = at.iter().find(|(_, v)| v.2 > 1) {
+            let cols: Vec<&str> = differ.iter().map(String::as_str).collect();
+            let msg = format!(
+                "{n} rows fall on {x} = {} of the line \"{line}\"{}: keep one with --where COLUMN=VALUE, give each its line with --lines COLUMN, or draw them anyway with --allow-mixed",
+                f64::from_bits(*xb),
+                if cols.is_empty() {
+                    String::new()
+                } else {
+                    format!(" (they differ in {})", cols.join(", "))
+                }
+            );
+            if !allow_mixed {
+                return Err(fig(format!("{}: {msg}", dataset.display())));
+            }
+            warnings.push(msg);
+        }
         let series = groups
             .into_iter()
-            .map(|(label, mut points)| {
+            .map(|(label, (mut points, mut missing))| {
                 points.sort_by(|a, b| a.0.total_cmp(&b.0));
-                Series { label, points }
+                missing.sort_by(|a, b| a.0.total_cmp(&b.0));
+                Series {
+                    label,
+                    points,
+                    missing,
+                }
             })
             .collect();
-        Ok(LineChart {
-            title: format!(
-                "{} — {analysis}: {y} against {x}",
-                dataset.file_name().and_then(|s| s.to_str()).unwrap_or("")
-            ),
-            x_label: x.to_string(),
-            y_label: y.to_string(),
-            series,
-            reference: None,
-        })
+        let mut title = format!(
+            "{} — {analysis}: {y} against {x}",
+            dataset.file_name().and_then(|s| s.to_str()).unwrap_or("")
+        );
+        if !filters.is_empty() {
+            title.push_str(&format!(" ({})", filters_text(filters)));
+        }
+        Ok((
+            LineChart {
+                title,
+                x_label: axis_label(x),
+                y_label: axis_label(y),
+                series,
+                reference: None,
+            },
+            warnings,
+        ))
     }
 
     /// The regions of the dataset rows that match every `COLUMN=VALUE` (e.g. one task's
-    /// analyses) overlaid, with the CoM and its margin in the first feasible row. The
-    /// dataset does not store footholds, so no feet are drawn.
+    /// analyses) overlaid, with the CoM and its margin in the first feasible row. Each row is
+    /// labelled by its analysis and the task inputs in which the rows shown differ (a
+    /// volume row's height among them); the colours are the analyses' (as `plot regions`).
+    /// The dataset does not store footholds, so no feet are drawn.
     pub fn rows(dataset: &Path, filters: &[(String, String)]) -> Result<RegionFigure, Error> {
-        let mut layers = Vec::new();
+        /// A row found: analysis, task id, inputs, polygon.
+        type Found = (String, String, Vec<(String, String)>, Vec<[f64; 2]>);
+        let mut found: Vec<Found> = Vec::new();
         let (mut com, mut margin) = (None, None);
         for b in batches(dataset)? {
             let (ca, ct) = (col(&b, names::ANALYSIS)?, col(&b, names::TASK_ID)?);
@@ -523,14 +668,48 @@ pub mod figures {
                     com = cx.num(i).zip(cy.num(i)).map(|(x, y)| [x, y]);
                 }
                 if analysis == "feasible" && margin.is_none() {
-                    margin = cm.num(i);
+                    margin = cm.num(i).map(|m| {
+                        (
+                            m,
+                            format!("feasible (task {})", ct.text(i).unwrap_or_default()),
+                        )
+                    });
                 }
-                layers.push(RegionLayer {
-                    label: format!("{analysis} (task {})", ct.text(i).unwrap_or_default()),
-                    polygon: (0..xs.len()).map(|k| [xs.value(k), ys.value(k)]).collect(),
-                });
+                found.push((
+                    analysis,
+                    ct.text(i).unwrap_or_default(),
+                    inputs(&b, i),
+                    (0..xs.len()).map(|k| [xs.value(k), ys.value(k)]).collect(),
+                ));
             }
         }
+        // The inputs in which the rows shown differ name them.
+        let differ: Vec<usize> = match found.first() {
+            Some(first) => (0..first.2.len())
+                .filter(|&k| found.iter().any(|r| r.2.get(k) != first.2.get(k)))
+                .collect(),
+            None => Vec::new(),
+        };
+        let mut layers: Vec<RegionLayer> = found
+            .into_iter()
+            .map(|(analysis, task, inputs, polygon)| {
+                let what: Vec<String> = differ
+                    .iter()
+                    .filter_map(|&k| inputs.get(k))
+                    .map(|(c, v)| format!("{c}={v}"))
+                    .collect();
+                RegionLayer {
+                    label: if what.is_empty() {
+                        format!("{analysis} (task {task})")
+                    } else {
+                        format!("{analysis}: {} (task {task})", what.join(", "))
+                    },
+                    kind: LayerKind::of_analysis(&analysis),
+                    dashed: false,
+                    polygon,
+                }
+            })
+            .collect();
         if layers.is_empty() {
             return Err(fig(format!(
                 "{}: no row matches{}",
@@ -551,8 +730,9 @@ pub mod figures {
         layers.sort_by(|a, b| area(&b.polygon).total_cmp(&area(&a.polygon)));
         Ok(RegionFigure {
             title: format!(
-                "{} rows",
-                dataset.file_name().and_then(|s| s.to_str()).unwrap_or("")
+                "{} rows: {}",
+                dataset.file_name().and_then(|s| s.to_str()).unwrap_or(""),
+                filters_text(filters)
             ),
             layers,
             feet: Vec::new(),

@@ -491,8 +491,9 @@ fn plot_figures() {
                 "actuation (",
                 "feasible (",
                 "global feasible, SIP",
-                "feet (projected)",
-                "CoM (margin",
+                "feet (projected",
+                "margin",
+                "circle",
             ],
         ),
         (
@@ -501,7 +502,7 @@ fn plot_figures() {
                 "trunk height (m)",
                 "area (m²)",
                 "volume 0.0",
-                "0.450 m",
+                "0.45 m",
                 "ik_failure",
             ],
         ),
@@ -556,7 +557,7 @@ fn plot_figures() {
         u32::from_be_bytes(b[16..20].try_into().unwrap()),
         u32::from_be_bytes(b[20..24].try_into().unwrap()),
     );
-    assert_eq!((w, h), (760, 720));
+    assert_eq!((w, h), (1080, 720)); // the plot, and the legend panel to its right
     assert!(b.len() > 20_000);
     let (code, _, err) = run(&[
         "plot",
@@ -580,6 +581,165 @@ fn plot_figures() {
     ]);
     assert_eq!(code, 2);
     assert!(err.contains("no column \"payload\""), "{err}");
+}
+
+/// Figures that read at a glance (#16 items 9, 11–13): one colour per analysis in every
+/// figure, rows named by the inputs that tell them apart, axis units, the filter in the
+/// title, mixed lines refused unless `--allow-mixed`, empty results as gap markers, the view
+/// kept on the feasible region, no "-0" tick; and the messages of the figure commands.
+#[test]
+fn figures_read_at_a_glance() {
+    let dir = crate::common::TempDir::new("figures");
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = |n: &str| dir.join(n).to_str().unwrap().to_string();
+    let data = p("data");
+    let (code, _, err) = run(&[
+        "run",
+        "jobs/hyq_payload_knee.toml",
+        "--quiet",
+        "--output",
+        &data,
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let svg_of = |args: &[&str], name: &str| -> (i32, String, String) {
+        let out = p(name);
+        let mut a = vec!["plot"];
+        a.extend_from_slice(args);
+        a.extend(["--out", &out]);
+        let (code, _, err) = run(&a);
+        (code, std::fs::read_to_string(&out).unwrap_or_default(), err)
+    };
+    // One colour per analysis (feasible: #FF7F0E, friction: #1F77B4) in regions and rows.
+    let (code, regions, err) = svg_of(&["regions", "jobs/hyq_model_feasible.json"], "r.svg");
+    assert_eq!(code, 0, "{err}");
+    let (code, rows, err) = svg_of(
+        &[
+            "rows",
+            &data,
+            "--where",
+            "payload_kg=30",
+            "--where",
+            "torque_scale_kfe=0.6",
+        ],
+        "rows.svg",
+    );
+    assert_eq!(code, 0, "{err}");
+    for svg in [&regions, &rows] {
+        assert!(
+            svg.contains("#FF7F0E") && svg.contains("#1F77B4"),
+            "fixed colours"
+        );
+        assert!(!svg.contains(">-0<"), "a -0 tick");
+    }
+    // Rows named by the input that differs (the stance), the filter in the title.
+    assert!(
+        rows.contains("feasible: stance_legs=lf,rf,lh"),
+        "row labels"
+    );
+    assert!(
+        rows.contains("payload_kg=30, torque_scale_kfe=0.6"),
+        "title"
+    );
+    assert!(
+        rows.contains("distance from the CoM to the")
+            && rows.contains("the feasible (task 17) region"),
+        "the margin names its region"
+    );
+    // The Go1's actuation region is far larger than its feasible region: kept out of the view.
+    let (code, go1, err) = svg_of(&["regions", "docs/figures/go1_feasible.json"], "go1.svg");
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        go1.contains("actuation (") && go1.contains("beyond the view"),
+        "zoom"
+    );
+    // Two stances on one line: refused, naming the column; drawn with --allow-mixed.
+    let study = [
+        "study",
+        &data,
+        "--x",
+        "payload_kg",
+        "--y",
+        "margin_m",
+        "--lines",
+        "torque_scale_kfe",
+    ];
+    let (code, _, err) = svg_of(&study, "mixed.svg");
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("differ in stance_legs") && err.contains("--allow-mixed"),
+        "{err}"
+    );
+    let mut allowed = study.to_vec();
+    allowed.push("--allow-mixed");
+    let (code, _, err) = svg_of(&allowed, "allowed.svg");
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        err.contains("warning") && err.contains("stance_legs"),
+        "{err}"
+    );
+    // Units on the axes, the filter in the title, empty regions as gap markers.
+    let mut one = study.to_vec();
+    one.extend(["--where", "stance_legs=lf,rf,lh"]);
+    let (code, chart, err) = svg_of(&one, "one.svg");
+    assert_eq!(code, 0, "{err}");
+    for needle in [
+        "payload (kg)",
+        "margin (m)",
+        "(stance_legs=lf,rf,lh)",
+        "no value: empty",
+    ] {
+        assert!(chart.contains(needle), "no '{needle}' in the study chart");
+    }
+    // A limit-cycle dataset, and a folder that is no dataset, are named as such.
+    let cycles = p("cycles");
+    let (code, _, err) = run(&[
+        "run",
+        "jobs/bounding_sweep.toml",
+        "--quiet",
+        "--output",
+        &cycles,
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let (code, _, err) = svg_of(&["study", &cycles, "--x", "a", "--y", "b"], "c.svg");
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("limit_cycles table") && err.contains("plot cycles"),
+        "{err}"
+    );
+    let (code, _, err) = svg_of(&["rows", &p(""), "--where", "task_id=0"], "n.svg");
+    assert_eq!(code, 2);
+    assert!(err.contains("not a legfeas dataset"), "{err}");
+    // `plot <kind> --help` describes the argument.
+    let (code, help, _) = run(&["plot", "regions", "--help"]);
+    assert_eq!(code, 0);
+    assert!(help.contains("A region problem file"), "{help}");
+}
+
+/// A model path that does not exist is shown as resolved, with what it is relative to.
+#[test]
+fn a_missing_model_path_is_shown_resolved() {
+    let dir = crate::common::TempDir::new("nomodel");
+    std::fs::create_dir_all(dir.join("empty")).unwrap();
+    for (model, needles) in [
+        (
+            "models/nope",
+            vec!["no model at", "models/nope", "relative to"],
+        ),
+        ("x/model.toml", vec!["no model at", "x/model.toml"]),
+        ("empty", vec!["has no model.toml"]),
+    ] {
+        let problem = dir.join("p.json");
+        std::fs::write(
+            &problem,
+            format!("{{\"kind\": \"kinematics\", \"model\": \"{model}\"}}"),
+        )
+        .unwrap();
+        let (code, _, err) = run(&["eval", problem.to_str().unwrap()]);
+        assert_eq!(code, 2, "{model}");
+        for n in needles {
+            assert!(err.contains(n), "{model}: no '{n}' in: {err}");
+        }
+    }
 }
 
 /// One name per analysis kind: the former `"fwp"` is read in problems and jobs alike, with a
