@@ -508,20 +508,14 @@ fn draw_regions(root: &DrawingArea<SVGBackend, Shift>, f: &RegionFigure) -> Resu
 
 fn draw_lines(root: &DrawingArea<SVGBackend, Shift>, f: &LineChart) -> Result<(), PlotError> {
     root.fill(&WHITE).map_err(e)?;
-    let x_any = f
+    // A data point: where the reference line and the gap markers sit in the other axis.
+    let (x_any, y_any) = f
         .series
         .iter()
         .flat_map(|s| s.points.first())
-        .map(|p| p.0)
         .next()
-        .unwrap_or(0.0);
-    let y_any = f
-        .series
-        .iter()
-        .flat_map(|s| s.points.first())
-        .map(|p| p.1)
-        .next()
-        .unwrap_or(0.0);
+        .copied()
+        .unwrap_or((0.0, 0.0));
     let pts = f
         .series
         .iter()

@@ -464,15 +464,10 @@ fn bench_command() {
     assert!(err.contains("no workload matches"), "{err}");
 }
 
-/// `legfeas plot`: each figure kind is drawn (SVG text checked for its axes, units and
-/// legend; one PNG checked for its header and size); an existing figure is kept without
-/// --force; a wrong extension is named.
-#[test]
-fn plot_figures() {
-    let dir = crate::common::TempDir::new("plot");
-    std::fs::create_dir_all(&dir).unwrap();
-    let p = |n: &str| dir.join(n).to_str().unwrap().to_string();
-    let data = p("data");
+/// The example job's dataset in `dir/data` (the directory made): its path.
+fn example_dataset(dir: &std::path::Path) -> String {
+    std::fs::create_dir_all(dir).unwrap();
+    let data = dir.join("data").to_str().unwrap().to_string();
     let (code, _, err) = run(&[
         "run",
         "jobs/hyq_payload_knee.toml",
@@ -481,6 +476,17 @@ fn plot_figures() {
         &data,
     ]);
     assert_eq!(code, 0, "{err}");
+    data
+}
+
+/// `legfeas plot`: each figure kind is drawn (SVG text checked for its axes, units and
+/// legend; one PNG checked for its header and size); an existing figure is kept without
+/// --force; a wrong extension is named.
+#[test]
+fn plot_figures() {
+    let dir = crate::common::TempDir::new("plot");
+    let p = |n: &str| dir.join(n).to_str().unwrap().to_string();
+    let data = example_dataset(&dir);
     let cases: Vec<(Vec<String>, Vec<&str>)> = vec![
         (
             vec!["regions".into(), "jobs/hyq_model_feasible.json".into()],
@@ -590,17 +596,8 @@ fn plot_figures() {
 #[test]
 fn figures_read_at_a_glance() {
     let dir = crate::common::TempDir::new("figures");
-    std::fs::create_dir_all(&dir).unwrap();
     let p = |n: &str| dir.join(n).to_str().unwrap().to_string();
-    let data = p("data");
-    let (code, _, err) = run(&[
-        "run",
-        "jobs/hyq_payload_knee.toml",
-        "--quiet",
-        "--output",
-        &data,
-    ]);
-    assert_eq!(code, 0, "{err}");
+    let data = example_dataset(&dir);
     let svg_of = |args: &[&str], name: &str| -> (i32, String, String) {
         let out = p(name);
         let mut a = vec!["plot"];
