@@ -62,18 +62,25 @@ def single(repeats):
     st = hyq.stance([0.0, 0.0, 0.58], FEET, 0.7)
     for _ in range(200):  # warm up both paths
         legfeas.region(st)
-    # Interleaved rounds (the VM's speed drifts): each round times both paths.
-    rust, py = [], []
+    # Interleaved rounds (the VM's speed drifts): each round times both paths, and the
+    # overhead is the median of the rounds' differences of medians (paired).
+    rust, py, diffs = [], [], []
     rounds = 20
     for _ in range(rounds):
-        rust += _legfeas._time_region(st, "feasible", max(1, repeats // rounds))
+        r = _legfeas._time_region(st, "feasible", max(1, repeats // rounds))
+        p = []
         for _ in range(max(1, repeats // rounds)):
             t = time.perf_counter_ns()
             legfeas.region(st)
-            py.append((time.perf_counter_ns() - t) / 1e3)
+            p.append((time.perf_counter_ns() - t) / 1e3)
+        rust += r
+        py += p
+        diffs.append(statistics.median(p) - statistics.median(r))
     rust, py = statistics.median(rust), statistics.median(py)
+    over = statistics.median(diffs)
     print(f"1. one HyQ 4-stance feasible region: Rust {rust:.2f} µs, Python {py:.2f} µs, "
-          f"overhead {py - rust:+.2f} µs (floor ≤ 5 µs: {'PASS' if py - rust <= 5 else 'FAIL'})")
+          f"overhead {over:+.2f} µs (median of {rounds} paired rounds; floor ≤ 5 µs: "
+          f"{'PASS' if over <= 5 else 'FAIL'})")
     return st
 
 
