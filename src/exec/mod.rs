@@ -1,12 +1,14 @@
 //! Layer 8 (exec) — may use: everything below, rayon.
 //!
-//! Runs a [`Plan`]: it only schedules. Chunks run in parallel with rayon (one [`Worker`]
-//! per thread: its solver workspace and a cache of the last model variant), every task of a
-//! chunk in order: the task's model variant and stance are built once, each analysis
-//! computes its rows ([`crate::analysis::Analysis::run`]), or the limit cycle is solved; the
-//! rows get the task's inputs and timings and the chunk's [`Records`] go into a
-//! [`ChunkSink`], counted for [`Progress`]. The engine never names Parquet or the terminal:
-//! the sink and the progress are the edges' traits.
+//! Runs a [`Plan`]: it only schedules. One [`Worker`] per thread of a rayon pool (its solver
+//! workspace and a cache of the last model variant) takes the next group of pending chunks
+//! ([`Groups`]: sized by measured work, so that the fixed cost of a durable write cannot
+//! cost throughput) and runs every task of each chunk in order: the task's model variant and
+//! stance are built once, each analysis computes its rows
+//! ([`crate::analysis::Analysis::run`]), or the limit cycle is solved; the rows get the
+//! task's inputs and timings, and the group's [`Records`] go into a [`ChunkSink`] as one
+//! write, counted for [`Progress`]. The engine never names Parquet or the terminal: the sink
+//! and the progress are the edges' traits.
 //!
 //! Determinism: a chunk's records depend only on the plan and the chunk, never on the thread
 //! that ran it or on what ran before (the workspace holds scratch, not state that changes
@@ -19,7 +21,6 @@ use crate::job::plan::Work;
 use crate::job::Plan;
 use crate::robot::stance::build_stance;
 use crate::robot::{Overrides, RobotModel};
-use rayon::prelude::*;
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
@@ -71,9 +72,11 @@ impl Counts {
 /// Why a sink could not take a chunk (the sink's own error, e.g. the store's).
 pub type SinkError = Box<dyn std::error::Error + Send + Sync>;
 
-/// Where the records of a finished chunk go (the Parquet dataset, or memory in tests).
+/// Where the records of finished chunks go (the Parquet dataset, or memory in tests).
 pub trait ChunkSink: Sync {
-    fn write_chunk(&self, chunk: u64, records: &Records) -> Result<(), SinkError>;
+    /// Writes a group of finished chunks (in the order run) as one durable unit: after it
+    /// returns, every chunk of the group is finished, or, on a crash before, none is.
+    fn write_chunks(&self, group: &[(u64, Records)]) -> Result<(), SinkError>;
 }
 
 /// Why a run stopped early (chunks already written stay valid).
@@ -106,8 +109,8 @@ impl Progress for NoProgress {}
 #[derive(Default)]
 pub struct MemorySink(pub Mutex<Vec<(u64, Records)>>);
 impl ChunkSink for MemorySink {
-    fn write_chunk(&self, chunk: u64, records: &Records) -> Result<(), SinkError> {
-        self.0.lock().unwrap().push((chunk, records.clone()));
+    fn write_chunks(&self, group: &[(u64, Records)]) -> Result<(), SinkError> {
+        self.0.lock().unwrap().extend(group.iter().cloned());
         Ok(())
     }
 }
@@ -284,8 +287,74 @@ fn count(records: &Records, tasks: u64) -> Counts {
     c
 }
 
-/// Runs `chunks` of `plan` on `threads` threads (0: rayon's default), pushing each finished
-/// chunk into `sink`. Stops at the first sink error; chunks already written stay valid.
+/// How finished chunks are grouped into durable writes: by measured work, so that the
+/// fixed cost of a write (a Parquet part, its fsync, a manifest line) cannot cost throughput
+/// however small the job's chunks. A group is ~[`GROUP_SECONDS`] of work (the first is one
+/// chunk, to measure), at most [`GROUP_MAX_ROWS`] rows, and with several threads at most a
+/// share of what is left, so that they finish together. The chunk stays the unit of the plan
+/// (task ids, fingerprints, resume); grouping changes neither a row nor a task id.
+pub struct Groups {
+    next: usize,
+    len: usize,
+    threads: usize,
+    /// Seconds per chunk, averaged over the groups done (compute and write).
+    per_chunk: Option<f64>,
+    rows_per_chunk: usize,
+}
+
+/// Target work of one group (s).
+pub const GROUP_SECONDS: f64 = 0.5;
+/// Most rows held for one group.
+pub const GROUP_MAX_ROWS: usize = 200_000;
+
+impl Groups {
+    pub fn new(len: usize, threads: usize, rows_per_chunk: usize) -> Self {
+        Groups {
+            next: 0,
+            len,
+            threads: threads.max(1),
+            per_chunk: None,
+            rows_per_chunk: rows_per_chunk.max(1),
+        }
+    }
+
+    /// The next group, as a range of indices into the pending chunks.
+    pub fn take(&mut self) -> Option<std::ops::Range<usize>> {
+        if self.next >= self.len {
+            return None;
+        }
+        let left = self.len - self.next;
+        let by_time = match self.per_chunk {
+            None => 1,
+            Some(t) if t > 0.0 && t.is_finite() => (GROUP_SECONDS / t).floor().max(1.0) as usize,
+            Some(_) => GROUP_MAX_ROWS,
+        };
+        let by_rows = (GROUP_MAX_ROWS / self.rows_per_chunk).max(1);
+        // Near the end, threads share what is left (one thread needs no sharing).
+        let by_tail = if self.threads == 1 {
+            left
+        } else {
+            left.div_ceil(2 * self.threads).max(1)
+        };
+        let n = by_time.min(by_rows).min(by_tail).min(left);
+        let r = self.next..self.next + n;
+        self.next += n;
+        Some(r)
+    }
+
+    /// A group of `chunks` took `seconds`.
+    pub fn done(&mut self, chunks: usize, seconds: f64) {
+        let t = seconds / chunks.max(1) as f64;
+        self.per_chunk = Some(match self.per_chunk {
+            None => t,
+            Some(p) => 0.5 * (p + t),
+        });
+    }
+}
+
+/// Runs `chunks` of `plan` on `threads` threads (0: rayon's default), each thread taking the
+/// next group of chunks ([`Groups`]) and pushing it into `sink` when done. Stops at the first
+/// sink error, or before the next group when `progress` says so; groups written stay valid.
 pub fn run(
     plan: &Plan,
     chunks: &[u64],
@@ -300,23 +369,58 @@ pub fn run(
             threads,
             message: e.to_string(),
         })?;
+    let n = pool.current_num_threads();
+    let rows_per_chunk = plan.chunk_size
+        * match &plan.work {
+            Work::Regions(r) => r.analyses.iter().map(|a| a.rows()).sum::<usize>().max(1),
+            Work::Cycles(_) => 1,
+        };
+    let groups = Mutex::new(Groups::new(chunks.len(), n, rows_per_chunk));
     let total = Mutex::new(Counts::default());
+    let failed: Mutex<Option<ExecError>> = Mutex::new(None);
+    let stop = std::sync::atomic::AtomicBool::new(false);
     let cache = ModelCache::default();
-    pool.install(|| {
-        chunks
-            .par_iter()
-            .try_for_each_init(Worker::default, |w, &c| {
-                if progress.cancelled() {
-                    return Err(ExecError::Cancelled);
+    pool.scope(|s| {
+        for _ in 0..n {
+            s.spawn(|_| {
+                let mut w = Worker::default();
+                loop {
+                    if stop.load(std::sync::atomic::Ordering::Relaxed) {
+                        break;
+                    }
+                    if progress.cancelled() {
+                        failed.lock().unwrap().get_or_insert(ExecError::Cancelled);
+                        stop.store(true, std::sync::atomic::Ordering::Relaxed);
+                        break;
+                    }
+                    let Some(range) = groups.lock().unwrap().take() else {
+                        break;
+                    };
+                    let t0 = Instant::now();
+                    let group: Vec<(u64, Records)> = chunks[range.clone()]
+                        .iter()
+                        .map(|&c| (c, run_chunk(plan, c, &mut w, &cache)))
+                        .collect();
+                    if let Err(e) = sink.write_chunks(&group) {
+                        failed.lock().unwrap().get_or_insert(ExecError::Sink(e));
+                        stop.store(true, std::sync::atomic::Ordering::Relaxed);
+                        break;
+                    }
+                    groups
+                        .lock()
+                        .unwrap()
+                        .done(range.len(), t0.elapsed().as_secs_f64());
+                    for (c, recs) in &group {
+                        let cnt = count(recs, plan.chunk_range(*c).count() as u64);
+                        progress.chunk_done(*c, &cnt);
+                        total.lock().unwrap().add(&cnt);
+                    }
                 }
-                let recs = run_chunk(plan, c, w, &cache);
-                sink.write_chunk(c, &recs).map_err(ExecError::Sink)?;
-                let n = plan.chunk_range(c).count() as u64;
-                let cnt = count(&recs, n);
-                progress.chunk_done(c, &cnt);
-                total.lock().unwrap().add(&cnt);
-                Ok::<(), ExecError>(())
-            })
-    })?;
+            });
+        }
+    });
+    if let Some(e) = failed.into_inner().unwrap() {
+        return Err(e);
+    }
     Ok(total.into_inner().unwrap())
 }

@@ -1513,7 +1513,7 @@ impl Plan {
             if rows == 1 { "" } else { "s" }
         ));
         s.push_str(&format!(
-            "chunks     {} (up to {} tasks each; one Parquet part and one unit of resume each)\n",
+            "chunks     {} (up to {} tasks each; the unit of resume; written in groups of about 0.5 s of measured work, one Parquet part and one fsync per group)\n",
             self.n_chunks(),
             self.chunk_size
         ));

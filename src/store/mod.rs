@@ -101,9 +101,34 @@ fn hostname() -> String {
         .unwrap_or_else(|| "localhost".into())
 }
 
-/// Reads the finished chunks of every shard's manifest: chunk → fingerprint. A torn last
-/// line (a kill during the append) is ignored.
-pub fn finished_chunks(root: &Path) -> BTreeMap<u64, String> {
+/// A finished chunk as a manifest records it: its fingerprint and the part file holding it.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Finished {
+    pub fingerprint: String,
+    pub part: String,
+}
+
+/// The part file of one chunk, or of a group of chunks written together (named by the
+/// first and last chunk of the group).
+pub fn part_name(first: u64, last: u64) -> String {
+    if first == last {
+        format!("part-{first:07}.parquet")
+    } else {
+        format!("part-{first:07}-{last:07}.parquet")
+    }
+}
+
+/// The first chunk of a part file's name.
+fn part_first_chunk(name: &str) -> Option<u64> {
+    let stem = name.strip_prefix("part-")?.strip_suffix(".parquet")?;
+    stem.split('-').next()?.parse().ok()
+}
+
+/// Reads the finished chunks of every shard's manifest: chunk → fingerprint and part. A
+/// line is one chunk (`{"chunk", "fingerprint", "rows"}`, its part `part-<chunk>.parquet`)
+/// or a group (`{"chunks": [..], "fingerprints": [..], "part", "rows"}`). A torn last line (a
+/// kill during the append) is ignored.
+pub fn finished_chunks(root: &Path) -> BTreeMap<u64, Finished> {
     let mut done = BTreeMap::new();
     let Ok(entries) = fs::read_dir(root.join("manifest")) else {
         return done;
@@ -115,9 +140,33 @@ pub fn finished_chunks(root: &Path) -> BTreeMap<u64, String> {
             continue;
         };
         for line in text.lines() {
-            if let Ok(v) = serde_json::from_str::<serde_json::Value>(line) {
-                if let (Some(c), Some(fp)) = (v["chunk"].as_u64(), v["fingerprint"].as_str()) {
-                    done.insert(c, fp.to_string());
+            let Ok(v) = serde_json::from_str::<serde_json::Value>(line) else {
+                continue;
+            };
+            if let (Some(c), Some(fp)) = (v["chunk"].as_u64(), v["fingerprint"].as_str()) {
+                done.insert(
+                    c,
+                    Finished {
+                        fingerprint: fp.to_string(),
+                        part: part_name(c, c),
+                    },
+                );
+            } else if let (Some(cs), Some(fps), Some(part)) = (
+                v["chunks"].as_array(),
+                v["fingerprints"].as_array(),
+                v["part"].as_str(),
+            ) {
+                for (c, fp) in cs.iter().zip(fps) {
+                    if let (Some(c), Some(fp)) = (c.as_u64(), fp.as_str()) {
+                        let part = part.to_string();
+                        done.insert(
+                            c,
+                            Finished {
+                                fingerprint: fp.to_string(),
+                                part,
+                            },
+                        );
+                    }
                 }
             }
         }
@@ -150,7 +199,60 @@ pub fn read_table(root: &Path, table: &str) -> Result<Vec<arrow_array::RecordBat
 }
 
 pub fn part_path(root: &Path, table: &str, chunk: u64) -> PathBuf {
-    root.join(table).join(format!("part-{chunk:07}.parquet"))
+    root.join(table).join(part_name(chunk, chunk))
+}
+
+/// Refuses to write beside a live run of another shard layout (another `--shard-count`): its
+/// chunks and ours overlap, and its groups would duplicate ours. Runs of one layout own
+/// disjoint chunk ranges.
+fn check_layouts(root: &Path, shard: &Shard) -> Result<(), StoreError> {
+    let Ok(entries) = fs::read_dir(root.join(".lock")) else {
+        return Ok(());
+    };
+    for e in entries.filter_map(|e| e.ok()) {
+        let name = e.file_name().to_string_lossy().to_string();
+        let Some(count) = name
+            .strip_prefix("shard-")
+            .and_then(|r| r.split_once("-of-"))
+            .and_then(|(_, c)| c.parse::<u64>().ok())
+        else {
+            continue;
+        };
+        if count == shard.count {
+            continue;
+        }
+        let text = fs::read_to_string(e.path()).unwrap_or_default();
+        if let Some((pid, host)) = lock_owner(&text) {
+            if host != hostname() || process_alive(&pid.to_string()) {
+                return Err(serr(
+                    root,
+                    format!("{name}: a run with --shard-count {count} is writing this output (pid {pid} on {}); runs of different shard counts would compute the same chunks: wait for it, or run with --shard-count {count}", crate::bounds::echo(&host)),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Removes the part files of this shard's chunk range that no manifest line names: what a
+/// kill between a part's rename and its manifest line leaves (its chunks are run again, and
+/// their new group must not duplicate its rows). Only this shard writes into its range.
+fn remove_orphan_parts(root: &Path, table: &str, range: std::ops::Range<u64>) {
+    let named: std::collections::BTreeSet<String> = finished_chunks(root)
+        .into_values()
+        .map(|f| f.part)
+        .collect();
+    let Ok(entries) = fs::read_dir(root.join(table)) else {
+        return;
+    };
+    for e in entries.filter_map(|e| e.ok()) {
+        let name = e.file_name().to_string_lossy().to_string();
+        if let Some(first) = part_first_chunk(&name) {
+            if range.contains(&first) && !named.contains(&name) {
+                let _ = fs::remove_file(e.path());
+            }
+        }
+    }
 }
 
 impl Dataset {
@@ -215,6 +317,15 @@ impl Dataset {
         // The lock of this shard.
         let lock = root.join(".lock").join(shard.tag());
         take_lock(&lock, &shard)?;
+        if let Err(e) = check_layouts(root, &shard) {
+            let _ = fs::remove_file(&lock);
+            return Err(e);
+        }
+        remove_orphan_parts(
+            root,
+            plan.table(),
+            plan.shard_chunks(shard.index, shard.count),
+        );
         if !job_json.exists() {
             let v = serde_json::json!({
                 "name": plan.name,
@@ -320,8 +431,10 @@ impl Dataset {
         let done = finished_chunks(&self.root);
         plan.shard_chunks(self.shard.index, self.shard.count)
             .filter(|c| {
-                !(done.get(c) == Some(&self.chunk_fingerprint(*c))
-                    && part_path(&self.root, self.table, *c).exists())
+                !done.get(c).is_some_and(|f| {
+                    f.fingerprint == self.chunk_fingerprint(*c)
+                        && self.root.join(self.table).join(&f.part).exists()
+                })
             })
             .collect()
     }
@@ -491,38 +604,55 @@ fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), StoreError> {
 }
 
 impl ChunkSink for Dataset {
-    fn write_chunk(&self, chunk: u64, records: &Records) -> Result<(), SinkError> {
+    /// One part file for the group (staged, synced, renamed into place, the folder synced),
+    /// then one manifest line naming every chunk of it (appended, synced): a kill before the
+    /// line leaves a part that no line names, removed when the shard next opens.
+    fn write_chunks(&self, group: &[(u64, Records)]) -> Result<(), SinkError> {
+        let (Some(first), Some(last)) = (group.first(), group.last()) else {
+            return Ok(());
+        };
         let model = &self.model_name;
-        let batch = match (records, &self.columns) {
-            (Records::Regions(r), Columns::Regions(c)) => {
-                schema::batch(&self.schema, c, model, &|x: &RegionRecord, k| x.extra[k], r)
+        let mut batches = Vec::with_capacity(group.len());
+        for (chunk, records) in group {
+            let batch = match (records, &self.columns) {
+                (Records::Regions(r), Columns::Regions(c)) => {
+                    schema::batch(&self.schema, c, model, &|x: &RegionRecord, k| x.extra[k], r)
+                }
+                (Records::Cycles(r), Columns::Cycles(c)) => {
+                    schema::batch(&self.schema, c, model, &|_: &CycleRecord, _| f64::NAN, r)
+                }
+                _ => Err(arrow_schema::ArrowError::InvalidArgumentError(
+                    "records of another table".into(),
+                )),
             }
-            (Records::Cycles(r), Columns::Cycles(c)) => {
-                schema::batch(&self.schema, c, model, &|_: &CycleRecord, _| f64::NAN, r)
-            }
-            _ => Err(arrow_schema::ArrowError::InvalidArgumentError(
-                "records of another table".into(),
-            )),
+            .map_err(|e| serr(&self.root, format!("building the chunk {chunk} batch: {e}")))?;
+            batches.push(batch);
         }
-        .map_err(|e| serr(&self.root, format!("building the chunk {chunk} batch: {e}")))?;
-        let tmp = self.staging.join(format!("part-{chunk:07}.parquet.tmp"));
+        let name = part_name(first.0, last.0);
+        let tmp = self.staging.join(format!("{name}.tmp"));
         let file = File::create(&tmp).map_err(|e| serr(&tmp, format!("cannot write: {e}")))?;
         let mut w = ArrowWriter::try_new(file, self.schema.clone(), Some(self.props.clone()))
             .map_err(|e| serr(&tmp, e.to_string()))?;
-        w.write(&batch).map_err(|e| serr(&tmp, e.to_string()))?;
+        for b in &batches {
+            w.write(b).map_err(|e| serr(&tmp, e.to_string()))?;
+        }
         let file = w.into_inner().map_err(|e| serr(&tmp, e.to_string()))?;
         file.sync_all()
             .map_err(|e| serr(&tmp, format!("cannot sync: {e}")))?;
-        let dest = part_path(&self.root, self.table, chunk);
+        let dest = self.root.join(self.table).join(&name);
         fs::rename(&tmp, &dest)
             .map_err(|e| serr(&dest, format!("cannot rename into place: {e}")))?;
         fsync_dir(&self.root.join(self.table));
-        let line = format!(
-            "{}\n",
-            serde_json::json!({"chunk": chunk, "fingerprint": self.chunk_fingerprint(chunk), "rows": records.len()})
-        );
+        let rows: usize = group.iter().map(|(_, r)| r.len()).sum();
+        let line = if group.len() == 1 {
+            serde_json::json!({"chunk": first.0, "fingerprint": self.chunk_fingerprint(first.0), "rows": rows})
+        } else {
+            let chunks: Vec<u64> = group.iter().map(|(c, _)| *c).collect();
+            let fps: Vec<String> = chunks.iter().map(|c| self.chunk_fingerprint(*c)).collect();
+            serde_json::json!({"chunks": chunks, "fingerprints": fps, "part": name, "rows": rows})
+        };
         let mut m = self.manifest.lock().unwrap();
-        m.write_all(line.as_bytes())
+        m.write_all(format!("{line}\n").as_bytes())
             .and_then(|_| m.sync_data())
             .map_err(|e| serr(&self.root.join("manifest"), e.to_string()))?;
         Ok(())

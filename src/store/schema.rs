@@ -117,7 +117,7 @@ pub fn regions_columns(extra: &[String]) -> Vec<Column<RegionRecord>> {
     type R = RegionRecord;
     let mut c = vec![
         col(names::TASK_ID, false, "stable task id (row-major index of points × axes × samples)", Get::U64(|r: &R| r.task_id)),
-        col("chunk_id", false, "the chunk (and part file) of the task", Get::U32(|r: &R| Some(r.chunk_id))),
+        col("chunk_id", false, "the chunk of the task (the unit of resume; a part holds one or more)", Get::U32(|r: &R| Some(r.chunk_id))),
         col(names::ANALYSIS, false, "`friction`, `actuation`, `feasible`; `global_feasible`, `global_actuation` (one row per task); `volume_feasible`, `volume_actuation` (one row per height, `trunk_z_m` the height); `wrench_polytope`", Get::Str(|r: &R| Some(r.analysis))),
         col("model", false, "model name", Get::Model),
         col("stance_legs", false, "stance limbs, e.g. `lf,rf,lh`", Get::Str(|r: &R| Some(r.stance_legs.as_str()))),
@@ -198,7 +198,7 @@ pub fn cycles_columns() -> Vec<Column<CycleRecord>> {
         col(
             "chunk_id",
             false,
-            "the chunk (and part file) of the task",
+            "the chunk of the task (the unit of resume; a part holds one or more)",
             Get::U32(|r: &R| Some(r.chunk_id)),
         ),
         col("model", false, "`hyq_bounding`", Get::Model),

@@ -1010,16 +1010,109 @@ fn a_cancelled_run_resumes_to_the_uninterrupted_dataset() {
         ),
         "{r:?}"
     );
-    assert_eq!(
-        stop.1.load(Ordering::SeqCst),
-        3,
-        "one thread: stops after 3 chunks"
+    // The flag is read before each group of chunks: the run stops after the group that
+    // reached 3 chunks, before the last.
+    let done = stop.1.load(Ordering::SeqCst);
+    let chunks = plan.n_tasks.div_ceil(plan.chunk_size as u64);
+    assert!(
+        (3..chunks).contains(&done),
+        "stopped after {done} of {chunks} chunks"
     );
     assert!(!out.join(".lock").exists(), "the lock is released");
     let again = legfeas::app::run_plan(&plan, &opts, &legfeas::exec::NoProgress).unwrap();
-    assert_eq!(again.skipped, 3);
+    assert_eq!(again.skipped, done);
     assert!(
         rows(&out) == rows(&reference),
         "rows differ from the uninterrupted run"
     );
+}
+
+/// Small chunks are written in groups sized by measured work: far fewer part files than
+/// chunks, every chunk named once in the manifest, the rows those of one part per chunk
+/// (the in-memory sink of the engine, which keeps chunks apart).
+#[test]
+fn small_chunks_are_written_in_groups() {
+    let dir = tmp("groups");
+    let job = write_job(&dir, &JOB.replace("chunk_size = 16", "chunk_size = 1"));
+    let out = dir.join("out");
+    let (code, err) = run_job(job.to_str().unwrap(), "2", &out);
+    assert_eq!(code, 0, "{err}");
+    let plan = legfeas::app::plan_job(&job).unwrap();
+    let chunks = plan.n_tasks.div_ceil(plan.chunk_size as u64);
+    let parts = std::fs::read_dir(out.join("regions")).unwrap().count() as u64;
+    assert!(parts * 4 < chunks, "{parts} parts for {chunks} chunks");
+    let done = legfeas::store::finished_chunks(&out);
+    assert_eq!(
+        done.len() as u64,
+        chunks,
+        "every chunk in the manifest once"
+    );
+    // The same rows as the engine's records chunk by chunk.
+    let sink = legfeas::exec::MemorySink::default();
+    let all: Vec<u64> = (0..chunks).collect();
+    legfeas::exec::run(&plan, &all, 1, &sink, &legfeas::exec::NoProgress).unwrap();
+    let mut mem = sink.0.into_inner().unwrap();
+    mem.sort_by_key(|(c, _)| *c);
+    assert_eq!(mem.len() as u64, chunks);
+    let rows_in_memory: usize = mem.iter().map(|(_, r)| r.len()).sum();
+    assert_eq!(rows(&out).len(), rows_in_memory);
+}
+
+/// A live run of another shard layout writing the same output is refused before any work:
+/// its chunks overlap ours.
+#[test]
+fn another_shard_layout_is_refused() {
+    let dir = tmp("layout");
+    let job = write_job(&dir, JOB);
+    let out = dir.join("out");
+    std::fs::create_dir_all(out.join(".lock")).unwrap();
+    let host = std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .unwrap()
+        .trim()
+        .to_string();
+    // This test's own process is alive: it stands for the other run.
+    std::fs::write(
+        out.join(".lock/shard-1-of-3"),
+        format!("{} {host}", std::process::id()),
+    )
+    .unwrap();
+    let (code, err) = run_job(job.to_str().unwrap(), "1", &out);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--shard-count 3"), "{err}");
+    assert!(
+        !out.join(".lock/shard-0-of-1").exists(),
+        "our lock is given back"
+    );
+    std::fs::remove_file(out.join(".lock/shard-1-of-3")).unwrap();
+    let (code, err) = run_job(job.to_str().unwrap(), "1", &out);
+    assert_eq!(code, 0, "{err}");
+}
+
+/// The group schedule: one chunk first (to measure), then about GROUP_SECONDS of work,
+/// never more than a share of what is left per thread, never beyond the rows bound.
+#[test]
+fn group_schedule() {
+    use legfeas::exec::{Groups, GROUP_MAX_ROWS};
+    let mut g = Groups::new(1000, 2, 8);
+    assert_eq!(g.take(), Some(0..1));
+    g.done(1, 0.001); // 1 ms a chunk: 500 chunks of work, but 999 left over 2 threads
+    assert_eq!(g.take(), Some(1..251));
+    g.done(250, 0.25);
+    let r = g.take().unwrap();
+    assert_eq!(r, 251..439); // ceil(749 / 4)
+    let mut total = r.end;
+    while let Some(r) = g.take() {
+        assert!(!r.is_empty());
+        total = r.end;
+    }
+    assert_eq!(total, 1000);
+    // Slow chunks: one at a time; huge chunks: bounded by rows.
+    let mut slow = Groups::new(10, 1, 8);
+    slow.take();
+    slow.done(1, 5.0);
+    assert_eq!(slow.take(), Some(1..2));
+    let mut wide = Groups::new(1_000_000, 1, GROUP_MAX_ROWS / 10);
+    wide.take();
+    wide.done(1, 1e-9);
+    assert_eq!(wide.take().unwrap().len(), 10);
 }

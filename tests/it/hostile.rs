@@ -1243,7 +1243,15 @@ fn every_kill_state_is_recovered() {
         ),
         (
             "manifest line without its part",
-            Box::new(|o| std::fs::remove_file(o.join("regions/part-0000003.parquet")).unwrap()),
+            Box::new(|o| {
+                // Part names follow the groups the run chose: remove the last one written.
+                let mut parts: Vec<_> = std::fs::read_dir(o.join("regions"))
+                    .unwrap()
+                    .map(|e| e.unwrap().path())
+                    .collect();
+                parts.sort();
+                std::fs::remove_file(parts.last().unwrap()).unwrap()
+            }),
         ),
         (
             "stray staging file",
