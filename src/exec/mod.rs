@@ -304,6 +304,8 @@ pub struct Groups {
 
 /// Target work of one group (s).
 pub const GROUP_SECONDS: f64 = 0.5;
+/// Least work of a group near the end of a run (s).
+pub const GROUP_MIN_SECONDS: f64 = 0.05;
 /// Most rows held for one group.
 pub const GROUP_MAX_ROWS: usize = 200_000;
 
@@ -336,7 +338,17 @@ impl Groups {
         } else {
             left.div_ceil(2 * self.threads).max(1)
         };
-        let n = by_time.min(by_rows).min(by_tail).min(left);
+        // A group is never shorter than GROUP_MIN_SECONDS of work while that much is left:
+        // the tail's shares shrink, their writes do not.
+        let floor = match self.per_chunk {
+            Some(t) if t > 0.0 && t.is_finite() => (GROUP_MIN_SECONDS / t).ceil() as usize,
+            _ => 1,
+        };
+        let n = by_time
+            .min(by_rows)
+            .min(by_tail.max(floor))
+            .min(left)
+            .max(1);
         let r = self.next..self.next + n;
         self.next += n;
         Some(r)
