@@ -695,14 +695,23 @@ fn torn_manifest_lines_are_ignored() {
     ]);
     assert_eq!(code, 0);
     let want = rows(&out);
-    // Keep chunk 0's line, tear chunk 1's, drop the rest and chunks 2, 3's parts.
+    // Keep the first line (the first group is one chunk), tear the second, drop the rest,
+    // and remove every part but the first line's.
     let m = out.join("manifest/shard-0-of-1.jsonl");
     let text = std::fs::read_to_string(&m).unwrap();
-    let mut lines: Vec<&str> = text.lines().collect();
-    lines.sort();
+    let lines: Vec<&str> = text.lines().collect();
+    assert!(lines.len() >= 2, "{text}");
     std::fs::write(&m, format!("{}\n{}", lines[0], &lines[1][..10])).unwrap();
-    for c in [2, 3] {
-        std::fs::remove_file(out.join(format!("regions/part-{c:07}.parquet"))).unwrap();
+    let first: serde_json::Value = serde_json::from_str(lines[0]).unwrap();
+    let keep = legfeas::store::part_name(
+        first["chunk"].as_u64().unwrap(),
+        first["chunk"].as_u64().unwrap(),
+    );
+    for e in std::fs::read_dir(out.join("regions")).unwrap() {
+        let p = e.unwrap().path();
+        if p.file_name().unwrap().to_str().unwrap() != keep {
+            std::fs::remove_file(p).unwrap();
+        }
     }
     let (code, err) = run(&[
         "run",
@@ -713,12 +722,13 @@ fn torn_manifest_lines_are_ignored() {
     ]);
     assert_eq!(code, 0, "{err}");
     assert!(rows(&out) == want);
+    // Every chunk is finished once more; the torn line is ignored, the lines after it read.
     let after = std::fs::read_to_string(&m).unwrap();
-    let parsed = after
-        .lines()
-        .filter(|l| serde_json::from_str::<serde_json::Value>(l).is_ok())
-        .count();
-    assert_eq!(parsed, 4, "{after}");
+    assert!(
+        after.lines().nth(1).is_some_and(|l| l.len() == 10),
+        "{after}"
+    );
+    assert_eq!(legfeas::store::finished_chunks(&out).len(), 4, "{after}");
 }
 
 /// The global-region study job: 12 global rows and 12 × 7 volume rows; a global row equals
