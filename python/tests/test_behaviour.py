@@ -186,6 +186,19 @@ def copy_job(tmp, name, chunk_size=None):
     return dst
 
 
+def big_job(tmp):
+    """A job of 5000 HyQ regions (about a second on one thread): long enough that a run
+    has several groups of writes (~0.5 s of work each) to stop between."""
+    text = open(os.path.join(ROOT, "benches", "jobs", "sweep_2000.toml")).read()
+    xs = ", ".join(f"{-0.15 + 0.3 * i / 499:.6f}" for i in range(500))
+    lines = [f'"trunk.x" = [{xs}]' if l.startswith('"trunk.x"') else l for l in text.splitlines()]
+    text = "\n".join(l for l in lines if not l.startswith("output ="))
+    path = os.path.join(tmp, "big.toml")
+    with open(path, "w") as f:
+        f.write(text + "\n")
+    return path
+
+
 def read_rows(out):
     pq = pytest.importorskip("pyarrow.parquet")
     t = legfeas.open_dataset(out)
@@ -197,9 +210,10 @@ def test_run_interrupted_by_ctrl_c_then_resumed(tmp, cli):
     """A SIGINT during run raises KeyboardInterrupt after a clean stop; the next run resumes
     and the dataset equals the CLI's run of the same job."""
     pytest.importorskip("pyarrow")
-    job = copy_job(tmp, "hyq_payload_knee.toml", chunk_size=1)
+    job = big_job(tmp)
     out = os.path.join(tmp, "py")
-    total = legfeas.plan(job)["tasks"]
+    plan = legfeas.plan(job)
+    total = plan["tasks"]
     seen = []
 
     def progress(n):
@@ -214,19 +228,23 @@ def test_run_interrupted_by_ctrl_c_then_resumed(tmp, cli):
     assert not os.path.exists(os.path.join(out, ".lock"))
     again = []
     s = legfeas.run(job, threads=2, output=out, progress=again.append)
-    # chunk_size 1: one chunk per task; every chunk reported before the stop is kept
-    assert s["skipped_chunks"] >= done_before and s["skipped_chunks"] + s["tasks"] == total
+    # every chunk reported before the stop is kept (and the group in flight then); the
+    # chunks are full (5000 tasks of 8), so the two runs' tasks add up exactly
+    size = plan["chunk_size"]
+    assert total % size == 0
+    assert s["skipped_chunks"] * size >= done_before
+    assert s["skipped_chunks"] * size + s["tasks"] == total
     assert sum(again) == s["tasks"]
     ref = os.path.join(tmp, "cli")
     cli("run", job, "--output", ref)
     a, b = read_rows(out), read_rows(ref)
-    assert a.num_rows == b.num_rows == 2 * total
+    assert a.num_rows == b.num_rows == total
     assert a.equals(b)
     assert legfeas.open_dataset(out).schema.metadata == legfeas.open_dataset(ref).schema.metadata
 
 
 def test_progress_exception_stops_the_run(tmp):
-    job = copy_job(tmp, "hyq_payload_knee.toml", chunk_size=1)
+    job = big_job(tmp)
     out = os.path.join(tmp, "o")
 
     def boom(n):
