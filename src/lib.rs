@@ -67,15 +67,18 @@
 //!   JSON result. Reads no files itself: it takes text and a [`eval::ModelSource`].
 //! * [`job`] — job files (TOML): the spec mirror, validation into a [`job::Plan`] (the task
 //!   grid of design axes × stance variations × samples, chunks, shards, fingerprints). Pure.
-//! * [`exec`] — runs a plan, scheduling only: rayon over chunks, one worker (solver
-//!   workspace, model variants) per thread, each analysis' rows from `analysis`, records
-//!   pushed into a [`exec::ChunkSink`]; never names Parquet or the terminal.
+//! * [`exec`] — runs a plan, scheduling only: one worker (solver workspace, model variants)
+//!   per thread of a rayon pool, taking groups of chunks sized by measured work
+//!   ([`exec::Groups`]), each analysis' rows from `analysis`, each group pushed into a
+//!   [`exec::ChunkSink`] as one write; never names Parquet or the terminal.
 //! * [`io`] — the edge that reads files: bounded UTF-8 text (a byte-order mark dropped),
 //!   models given by the path of their folder or sidecar, an MJCF's includes kept inside the
 //!   model's folder; and writes an imported model's folder, all or nothing.
 //! * [`store`] — the edge that writes files: the Parquet dataset (one fixed schema,
-//!   [`store::schema`]), staging and atomic renames, the manifest, locks (written whole by a
-//!   hard link, broken when stale), resume from any state a kill leaves.
+//!   [`store::schema`]; one part per group of chunks), staging and atomic renames, the
+//!   manifest, locks (written whole by a hard link, broken when stale; a live run of another
+//!   shard layout refused), resume from any state a kill leaves (parts no manifest line
+//!   names removed).
 //! * [`bench`] — `legfeas bench`: the criterion workloads from the installed binary on 1 and
 //!   2 threads (median, min, max, items per second, scaling), as a table and JSON.
 //! * [`plot`] — the edge that draws: SVG (and PNG) figures from records — regions with feet,

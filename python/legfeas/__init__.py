@@ -550,7 +550,8 @@ def run(job: Union[str, "os.PathLike[str]"], threads: int = 0, output: Optional[
 
     ``progress``: called on this thread with the number of tasks finished since its last
     call (tqdm-compatible: ``progress=bar.update`` with ``total=plan(job)["tasks"]``).
-    Ctrl-C (KeyboardInterrupt), or an exception from ``progress``, stops the run cleanly:
+    Ctrl-C (KeyboardInterrupt), or an exception from ``progress``, stops the run cleanly
+    within about half a second (the group of chunks in flight is finished and written):
     finished chunks are kept and the next ``run`` resumes. ``shard=(index, count)`` runs one
     shard. Returns the summary: output, chunks, skipped_chunks, tasks, rows, by_status,
     too_many_failures, hint."""
