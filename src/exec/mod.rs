@@ -94,8 +94,8 @@ pub enum ExecError {
 /// Progress of a run, called from the worker threads.
 pub trait Progress: Sync {
     fn chunk_done(&self, _chunk: u64, _counts: &Counts) {}
-    /// Asked before each chunk starts: `true` stops the run (chunks in flight finish and
-    /// are written).
+    /// Asked before each group of chunks starts: `true` stops the run (groups in flight
+    /// finish and are written).
     fn cancelled(&self) -> bool {
         false
     }
