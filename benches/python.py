@@ -7,7 +7,7 @@
    computed in Rust in the same process (`_time_region`: the engine's loop, no Python):
    medians of single calls; floor: at most 5 µs more.
 2. The batch form (`Robot.stances` + `regions`, 2 threads) against `legfeas run` on the same
-   work (a job whose axis moves the trunk over N positions), regions per second, whole wall
+   work (benches/jobs/sweep_2000.toml with its trunk over N positions and one payload), regions per second, whole wall
    time of each (the run's planning, IK and Parquet writing included); floor: ≥ 90 %. The
    areas are checked against the dataset's, bit for bit.
 3. jet-leg's own Python call on the same stance, when jet-leg and its dependencies import
@@ -32,29 +32,24 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 FEET = {"lf": [0.37, 0.33, 0.0], "rf": [0.37, -0.33, 0.0],
         "lh": [-0.37, 0.33, 0.0], "rh": [-0.37, -0.33, 0.0]}
 
-JOB = """schema_version = 1
-name = "python_bench"
+# The sweep of benches/jobs/sweep_2000.toml (hfe at 60 %, 20 kg at the trunk's (0.1, 0, 0.1)),
+# its trunk.x axis over N positions and one payload.
+SWEEP = os.path.join(ROOT, "benches", "jobs", "sweep_2000.toml")
+PAYLOAD = {"mass": 20.0, "position": [0.1, 0.0, 0.1]}
+OVERRIDES = {"torque_scale": {"hfe": 0.6}}
 
-[model]
-name = "hyq"
 
-[stance]
-trunk_position = [0.0, 0.0, 0.58]
-legs = ["lf", "rf", "lh", "rh"]
-mu = 0.7
-
-[stance.feet]
-lf = [0.37, 0.33, 0.0]
-rf = [0.37, -0.33, 0.0]
-lh = [-0.37, 0.33, 0.0]
-rh = [-0.37, -0.33, 0.0]
-
-[axes]
-"trunk.x" = [{xs}]
-
-[[analysis]]
-kind = "feasible"
-"""
+def sweep_job(xs):
+    lines = []
+    for line in open(SWEEP).read().splitlines():
+        if line.startswith('"trunk.x"'):
+            line = '"trunk.x" = [' + ", ".join(repr(float(x)) for x in xs) + "]"
+        elif line.startswith("payload_kg"):
+            line = f"payload_kg = [{PAYLOAD['mass']}]"
+        elif line.startswith("output ="):
+            continue
+        lines.append(line)
+    return "\n".join(lines) + "\n"
 
 
 def single(repeats):
@@ -90,16 +85,16 @@ def batch(exe, n, threads):
     try:
         job = os.path.join(tmp, "job.toml")
         with open(job, "w") as f:
-            f.write(JOB.format(xs=", ".join(repr(float(x)) for x in xs)))
+            f.write(sweep_job(xs))
         out = os.path.join(tmp, "out")
         t = time.perf_counter()
         subprocess.run([exe, "run", job, "--output", out, "--threads", str(threads), "--quiet"],
                        check=True)
         t_run = time.perf_counter() - t
-        hyq = legfeas.Robot.load("hyq")
+        hyq = legfeas.Robot.load("hyq").with_overrides(OVERRIDES)
         pos = np.c_[xs, np.zeros(n), np.full(n, 0.58)]
         t = time.perf_counter()
-        sts = hyq.stances([0.0, 0.0, 0.58], FEET, 0.7, trunk_positions=pos)
+        sts = hyq.stances([0.0, 0.0, 0.58], FEET, 0.7, trunk_positions=pos, payload=PAYLOAD)
         regs = legfeas.regions(sts, "feasible", threads=threads)
         t_py = time.perf_counter() - t
         try:

@@ -7,6 +7,7 @@
 //! charts: a result against a sweep axis, one line per value of another axis). An edge
 //! module: it consumes values and is never called from the numerics.
 
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
@@ -209,6 +210,40 @@ fn shade(base: RGBColor, k: usize) -> RGBColor {
     RGBColor(mix(base.0), mix(base.1), mix(base.2))
 }
 
+/// A chart in metres on both axes.
+type Chart<'a, 'b> = ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// A path in data coordinates, solid or dashed (`(dash, gap)` in pixels).
+fn stroke(
+    c: &mut Chart,
+    pts: Vec<(f64, f64)>,
+    style: ShapeStyle,
+    dash: Option<(u32, u32)>,
+) -> Result<(), PlotError> {
+    match dash {
+        Some((d, g)) => c.draw_series(std::iter::once(DashedPathElement::new(pts, d, g, style))),
+        None => c.draw_series(std::iter::once(PathElement::new(pts, style))),
+    }
+    .map(|_| ())
+    .map_err(e)
+}
+
+/// A legend swatch's path in pixels, solid or dashed.
+fn stroke_px(
+    area: &DrawingArea<SVGBackend, Shift>,
+    pts: Vec<(i32, i32)>,
+    colour: RGBColor,
+    dashed: bool,
+) -> Result<(), PlotError> {
+    let style = colour.stroke_width(2);
+    if dashed {
+        area.draw(&DashedPathElement::new(pts, 4, 3, style))
+    } else {
+        area.draw(&PathElement::new(pts, style))
+    }
+    .map_err(e)
+}
+
 /// What a legend entry shows beside its text.
 enum Marker {
     Area { colour: RGBColor, dashed: bool },
@@ -255,24 +290,11 @@ fn legend(
                     colour.mix(0.25).filled(),
                 ))
                 .map_err(e)?;
-                let edge = [(x, y), (x + 16, y), (x + 16, y + 14), (x, y + 14), (x, y)];
-                if *dashed {
-                    area.draw(&DashedPathElement::new(edge, 4, 3, colour.stroke_width(2)))
-                        .map_err(e)?;
-                } else {
-                    area.draw(&PathElement::new(edge.to_vec(), colour.stroke_width(2)))
-                        .map_err(e)?;
-                }
+                let edge = vec![(x, y), (x + 16, y), (x + 16, y + 14), (x, y + 14), (x, y)];
+                stroke_px(area, edge, *colour, *dashed)?;
             }
             Marker::Line { colour, dashed } => {
-                let seg = [(x, cy), (x + 18, cy)];
-                if *dashed {
-                    area.draw(&DashedPathElement::new(seg, 4, 3, colour.stroke_width(2)))
-                        .map_err(e)?;
-                } else {
-                    area.draw(&PathElement::new(seg.to_vec(), colour.stroke_width(2)))
-                        .map_err(e)?;
-                }
+                stroke_px(area, vec![(x, cy), (x + 18, cy)], *colour, *dashed)?;
             }
             Marker::Dot => area
                 .draw(&Circle::new((cx, cy), 5, BLACK.filled()))
@@ -428,22 +450,13 @@ fn draw_regions(root: &DrawingArea<SVGBackend, Shift>, f: &RegionFigure) -> Resu
             if poly.len() > 2 && on_side(&a, &b) {
                 continue;
             }
-            let seg = [(a[0], a[1]), (b[0], b[1])];
-            if dashed {
-                c.draw_series(std::iter::once(DashedPathElement::new(
-                    seg,
-                    8,
-                    5,
-                    col.stroke_width(2),
-                )))
-                .map_err(e)?;
-            } else {
-                c.draw_series(std::iter::once(PathElement::new(
-                    seg.to_vec(),
-                    col.stroke_width(2),
-                )))
-                .map_err(e)?;
-            }
+            let dash = dashed.then_some((8, 5));
+            stroke(
+                &mut c,
+                vec![(a[0], a[1]), (b[0], b[1])],
+                col.stroke_width(2),
+                dash,
+            )?;
         }
         let label = if *far {
             format!("{} — extends beyond the view", l.label)
@@ -658,21 +671,8 @@ fn draw_slices(root: &DrawingArea<SVGBackend, Shift>, f: &SlicesFigure) -> Resul
         let col = colour(i);
         let dashed = i % 2 == 1;
         if s.polygon.len() >= 2 {
-            if dashed {
-                c.draw_series(std::iter::once(DashedPathElement::new(
-                    closed(&s.polygon),
-                    7,
-                    4,
-                    col.stroke_width(2),
-                )))
-                .map_err(e)?;
-            } else {
-                c.draw_series(std::iter::once(PathElement::new(
-                    closed(&s.polygon),
-                    col.stroke_width(2),
-                )))
-                .map_err(e)?;
-            }
+            let dash = dashed.then_some((7, 4));
+            stroke(&mut c, closed(&s.polygon), col.stroke_width(2), dash)?;
         }
         let rgb = {
             let (r, g, b) = col.rgb();

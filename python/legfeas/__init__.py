@@ -190,10 +190,6 @@ class Region:
         )
 
 
-def _stance_extra(**keys: Any) -> Dict[str, Any]:
-    return {k: v for k, v in keys.items() if v is not None}
-
-
 class Robot:
     """A robot model: limbs (serial chains from the trunk to a foot), joint and torque
     limits, inertias.
@@ -224,6 +220,8 @@ class Robot:
         """The same robot with design overrides (a job's ``[model.overrides]`` keys, e.g.
         ``{"torque_scale": {"kfe": 0.35}}``, ``{"torque_max": {"lf_kfe": 80}}``); they
         replace any this robot had."""
+        if not isinstance(overrides, Mapping):
+            raise InputError("overrides: give a dict, e.g. {\"torque_scale\": {\"kfe\": 0.35}}")
         return Robot(self._r.with_overrides(dict(overrides)))
 
     @property
@@ -304,10 +302,11 @@ class Robot:
 
         IK failure is not an error: the stance's ``status`` says it, and its regions carry it.
         """
-        extra = _stance_extra(payload=payload, gravity=gravity, external_force=external_force,
-                              external_torque=external_torque, friction=friction,
-                              tolerance=tolerance, solver=solver, bounding_box=bounding_box)
-        return self._r._stance(trunk, dict(feet), mu, extra)
+        p, limbs = _model_problem("feasible", trunk, feet, mu, dict(
+            payload=payload, gravity=gravity, external_force=external_force,
+            external_torque=external_torque, friction=friction, tolerance=tolerance,
+            solver=solver, bounding_box=bounding_box))
+        return self._r._stance(p, limbs)
 
     def stances(self, trunk: Union[ArrayLike, Mapping[str, Any]],
                 feet: Mapping[str, Union[ArrayLike, Mapping[str, Any]]],
@@ -319,9 +318,8 @@ class Robot:
         (N × 3) and ``payloads`` (N masses, kg; give ``payload={"mass": 0, "position": ...}``
         for where they sit). Row ``i`` of each is checked under its own key
         (``trunk_positions[i]``)."""
-        extra = _stance_extra(**keys)
-        unknown = set(extra) - {"payload", "gravity", "external_force", "external_torque",
-                                "friction", "tolerance", "solver", "bounding_box"}
+        unknown = set(keys) - {"payload", "gravity", "external_force", "external_torque",
+                               "friction", "tolerance", "solver", "bounding_box"}
         if unknown:
             raise InputError(f"{sorted(unknown)[0]}: not a stance key; see help(Robot.stance)")
         pos = None if trunk_positions is None else np.ascontiguousarray(trunk_positions, np.float64)
@@ -330,7 +328,8 @@ class Robot:
         for k, a, nd in (("trunk_positions", pos, 2), ("trunk_rpys", rpy, 2), ("payloads", pay, 1)):
             if a is not None and a.ndim != nd:
                 raise InputError(f"{k}: give a {'N × 3' if nd == 2 else 'length-N'} array; got shape {a.shape}")
-        return self._r._stances(trunk, dict(feet), mu, extra, pos, rpy, pay)
+        p, limbs = _model_problem("feasible", trunk, feet, mu, keys)
+        return self._r._stances(p, limbs, pos, rpy, pay)
 
     def __repr__(self) -> str:
         return repr(self._r)
@@ -382,22 +381,30 @@ def _arrays(x: Any) -> Any:
     return x
 
 
-def _model_problem(robot: Robot, kind: str, trunk: Mapping[str, Any],
-                   feet: Mapping[str, Any], mu: Optional[float], keys: Dict[str, Any]) -> dict:
+def _model_problem(kind: str, trunk: Any, feet: Mapping[str, Any], mu: Optional[float],
+                   keys: Dict[str, Any]) -> "tuple[dict, List[str]]":
+    """The ``legfeas eval`` problem of a stance on a robot (the robot is its model) from the
+    friendly arguments — ``feet`` as contacts, a bare trunk position or payload mass as their
+    dicts, ``None`` keys left out — and each contact's limb, which the error paths name."""
+    if not isinstance(feet, Mapping):
+        raise InputError("feet: give a dict of limb name → foothold [x, y, z]")
     contacts = []
     for limb, f in feet.items():
         c = dict(f) if isinstance(f, Mapping) else {"position": f}
         c["limb"] = limb
         if "mu" not in c:
             if mu is None:
-                raise InputError(f"feet.{limb}.mu: missing; give mu= or a \"mu\" per foot")
+                raise InputError(f"feet.{limb}.mu: missing; give mu= (the friction "
+                                 f"coefficient) or a \"mu\" per foot")
             c["mu"] = mu
         contacts.append(c)
-    p = {"kind": kind, "trunk": dict(trunk), "contacts": contacts}
+    p = {"kind": kind, "trunk": dict(trunk) if isinstance(trunk, Mapping) else {"position": trunk},
+         "contacts": contacts}
+    keys = {k: v for k, v in keys.items() if v is not None}
     if isinstance(keys.get("payload"), (int, float)):
         keys["payload"] = {"mass": keys["payload"]}
-    p.update({k: v for k, v in keys.items() if v is not None})
-    return p
+    p.update(keys)
+    return p, [str(limb) for limb in feet]
 
 
 def global_region(robot: Robot, feet: Mapping[str, Any], mu: Optional[float] = None, *,
@@ -414,9 +421,9 @@ def global_region(robot: Robot, feet: Mapping[str, Any], mu: Optional[float] = N
         trunk["rpy"] = rpy
     if "start" in keys:
         trunk["start"] = keys.pop("start")
-    p = _model_problem(robot, "global_region", trunk, feet, mu,
-                       dict(keys, method=method, region=region))
-    ans = robot._r._eval(p)
+    p, limbs = _model_problem("global_region", trunk, feet, mu,
+                              dict(keys, method=method, region=region))
+    ans = robot._r._eval(p, limbs)
     return _polygon(ans, "global_" + ans.get("region", region), keys.get("solver"))
 
 
@@ -435,9 +442,9 @@ def volume(robot: Robot, feet: Mapping[str, Any], mu: Optional[float] = None, *,
     if rpy is not None:
         trunk["rpy"] = rpy
     hs = heights if isinstance(heights, Mapping) else list(np.asarray(heights, dtype=float))
-    p = _model_problem(robot, "volume", trunk, feet, mu,
-                       dict(keys, method=method, region=region, heights=hs))
-    ans = robot._r._eval(p)
+    p, limbs = _model_problem("volume", trunk, feet, mu,
+                              dict(keys, method=method, region=region, heights=hs))
+    ans = robot._r._eval(p, limbs)
     out = _arrays(ans)
     for s, raw in zip(out.get("slices", []), ans.get("slices", [])):
         s["region"] = _polygon(raw, "global_" + ans.get("region", region), keys.get("solver"))
@@ -454,10 +461,9 @@ def reachable_region(robot: Robot, feet: Mapping[str, Any], *, height: float,
         trunk["rpy"] = rpy
     if "start" in keys:
         trunk["start"] = keys.pop("start")
-    p = _model_problem(robot, "reachable_region", trunk,
-                       {k: dict(f) if isinstance(f, Mapping) else {"position": f, "mu": 1.0}
-                        for k, f in feet.items()}, 1.0, keys)
-    ans = robot._r._eval(p)
+    # Kinematics only: the problem's contacts still carry a mu, which it does not use.
+    p, limbs = _model_problem("reachable_region", trunk, feet, 1.0, keys)
+    ans = robot._r._eval(p, limbs)
     return _polygon(ans, "reachable", None)
 
 

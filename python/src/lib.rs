@@ -225,7 +225,6 @@ fn rows_of<const K: usize>(a: &PyReadonlyArray2<'_, f64>, name: &str) -> PyResul
 #[pyclass(frozen, module = "legfeas")]
 pub struct Robot {
     description: Arc<ModelDescription>,
-    overrides: Overrides,
     model: Arc<RobotModel>,
     /// What `load` was given.
     source: String,
@@ -284,92 +283,50 @@ impl Robot {
             .map_err(|e| problem_error(py, e, feet))
     }
 
-    /// A model-region problem from `stance()`'s arguments: the `feet` dict as contacts.
-    #[allow(clippy::too_many_arguments)]
-    fn region_problem(
+    /// A problem dict (built by `legfeas._model_problem`) with this robot as its model;
+    /// `feet` names its contacts, in order, for the error paths.
+    fn problem_of(
         &self,
         py: Python<'_>,
-        trunk: &Bound<'_, PyAny>,
-        feet: &Bound<'_, PyDict>,
-        mu: Option<f64>,
-        extra: Option<&Bound<'_, PyDict>>,
-    ) -> PyResult<(legfeas::eval::ModelRegionProblem, Vec<String>)> {
-        let mut v = Map::new();
-        v.insert("kind".into(), Value::String("feasible".into()));
-        let trunk = to_value(trunk, 0)?;
-        let trunk = match trunk {
-            Value::Array(_) => Value::Object(Map::from_iter([("position".into(), trunk)])),
-            t => t,
+        problem: &Bound<'_, PyDict>,
+        feet: &[String],
+    ) -> PyResult<Problem> {
+        let Value::Object(v) = to_value(problem, 0)? else {
+            unreachable!("a dict")
         };
-        v.insert("trunk".into(), trunk);
-        let mut names = Vec::new();
-        let mut contacts = Vec::new();
-        for (limb, foot) in feet.iter() {
-            let limb: String = limb
-                .extract()
-                .map_err(|_| input_error(py, "feet: the keys are limb names (strings)".into()))?;
-            let mut c = match to_value(&foot, 0)? {
-                Value::Object(m) => m,
-                p @ Value::Array(_) => Map::from_iter([("position".into(), p)]),
-                _ => {
-                    return Err(input_error(
-                        py,
-                        format!("feet.{limb}: give the foothold [x, y, z] (m, world) or a dict with \"position\""),
-                    ))
-                }
-            };
-            c.insert("limb".into(), Value::String(limb.clone()));
-            if !c.contains_key("mu") {
-                match mu {
-                    Some(m) => {
-                        c.insert("mu".into(), float_value(m));
-                    }
-                    None => {
-                        return Err(input_error(
-                            py,
-                            format!("feet.{limb}.mu: missing; give mu= (the friction coefficient) or a \"mu\" per foot"),
-                        ))
-                    }
-                }
-            }
-            names.push(limb);
-            contacts.push(Value::Object(c));
-        }
-        v.insert("contacts".into(), Value::Array(contacts));
-        if let Some(extra) = extra {
-            for (k, x) in extra.iter() {
-                let k: String = k.extract()?;
-                if x.is_none() {
-                    continue;
-                }
-                let mut x = to_value(&x, 0)?;
-                if k == "payload" {
-                    if let Value::Number(_) = x {
-                        x = Value::Object(Map::from_iter([("mass".into(), x)]));
-                    }
-                }
-                v.insert(k, x);
-            }
-        }
-        match self.problem(py, v, &names)? {
-            Problem::ModelRegion(p) => Ok((p, names)),
-            _ => unreachable!("a feasible problem with a model"),
+        self.problem(py, v, feet)
+    }
+
+    /// A model-region problem dict, validated.
+    fn model_region(
+        &self,
+        py: Python<'_>,
+        problem: &Bound<'_, PyDict>,
+        feet: &[String],
+    ) -> PyResult<legfeas::eval::ModelRegionProblem> {
+        match self.problem_of(py, problem, feet)? {
+            Problem::ModelRegion(p) => Ok(p),
+            _ => Err(input_error(
+                py,
+                "kind: a stance is a friction, actuation or feasible problem".into(),
+            )),
         }
     }
 }
 
+/// The robot of `description` with `overrides` (`given`: the same as the user wrote them).
 fn robot_of(
     description: ModelDescription,
-    overrides: Overrides,
+    overrides: &Overrides,
+    given: Value,
     source: String,
 ) -> Result<Robot, app::Error> {
-    let model = description.build(&overrides)?;
+    let model = description.build(overrides)?;
     Ok(Robot {
         description: Arc::new(description),
-        overrides,
         model: Arc::new(model),
         source,
-        overrides_given: Value::Object(Map::new()),
+        overrides_given: given,
     })
 }
 
@@ -410,7 +367,12 @@ impl Robot {
                     name,
                     out: PathBuf::from("."),
                 })?;
-                robot_of(d.description, Overrides::default(), source.to_string())
+                robot_of(
+                    d.description,
+                    &Overrides::default(),
+                    Value::Object(Map::new()),
+                    source.to_string(),
+                )
             } else {
                 let desc = cwd_models()
                     .describe(source)
@@ -418,7 +380,12 @@ impl Robot {
                         file: "Robot.load".into(),
                         error,
                     })?;
-                robot_of(desc, Overrides::default(), source.to_string())
+                robot_of(
+                    desc,
+                    &Overrides::default(),
+                    Value::Object(Map::new()),
+                    source.to_string(),
+                )
             }
         });
         robot.map_err(|e| app_error(py, e))
@@ -428,11 +395,17 @@ impl Robot {
     /// any it had.
     fn with_overrides(&self, py: Python<'_>, overrides: &Bound<'_, PyAny>) -> PyResult<Robot> {
         let v = to_value(overrides, 0)?;
-        let o: Overrides = serde_path_to_error(v.clone()).map_err(|m| input_error(py, m))?;
-        let mut r = robot_of((*self.description).clone(), o, self.source.clone())
-            .map_err(|e| app_error(py, e))?;
-        r.overrides_given = v;
-        Ok(r)
+        let o: Overrides = eval::typed(v.clone()).map_err(|e| {
+            let e = if e.path == "(file)" {
+                InputError::new("", e.message)
+            } else {
+                e
+            };
+            let e = e.under("overrides");
+            input_error(py, format!("{}: {}", e.path, e.message))
+        })?;
+        robot_of((*self.description).clone(), &o, v, self.source.clone())
+            .map_err(|e| app_error(py, e))
     }
 
     #[getter]
@@ -517,36 +490,30 @@ impl Robot {
         solve_to_py(py, &p)
     }
 
-    /// A stance; see `legfeas.Robot.stance`.
-    #[pyo3(signature = (trunk, feet, mu=None, extra=None))]
+    /// A stance from a model-region problem dict; see `legfeas.Robot.stance`.
     fn _stance(
         &self,
         py: Python<'_>,
-        trunk: &Bound<'_, PyAny>,
-        feet: &Bound<'_, PyDict>,
-        mu: Option<f64>,
-        extra: Option<&Bound<'_, PyDict>>,
+        problem: &Bound<'_, PyDict>,
+        feet: Vec<String>,
     ) -> PyResult<Stance> {
-        let (p, _) = self.region_problem(py, trunk, feet, mu, extra)?;
+        let p = self.model_region(py, problem, &feet)?;
         Ok(py.detach(|| Stance::of_model(p.model, p.spec, p.config)))
     }
 
     /// N stances that differ in trunk position, orientation and/or payload mass; see
     /// `legfeas.Robot.stances`.
-    #[pyo3(signature = (trunk, feet, mu, extra, positions, rpys, payloads))]
-    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (problem, feet, positions, rpys, payloads))]
     fn _stances(
         &self,
         py: Python<'_>,
-        trunk: &Bound<'_, PyAny>,
-        feet: &Bound<'_, PyDict>,
-        mu: Option<f64>,
-        extra: Option<&Bound<'_, PyDict>>,
+        problem: &Bound<'_, PyDict>,
+        feet: Vec<String>,
         positions: Option<PyReadonlyArray2<'_, f64>>,
         rpys: Option<PyReadonlyArray2<'_, f64>>,
         payloads: Option<PyReadonlyArray1<'_, f64>>,
     ) -> PyResult<Vec<Stance>> {
-        let (p, _) = self.region_problem(py, trunk, feet, mu, extra)?;
+        let p = self.model_region(py, problem, &feet)?;
         let positions = positions
             .map(|a| rows_of::<3>(&a, "trunk_positions"))
             .transpose()?;
@@ -624,11 +591,9 @@ impl Robot {
         &self,
         py: Python<'py>,
         problem: &Bound<'py, PyDict>,
+        feet: Vec<String>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let Value::Object(v) = to_value(problem, 0)? else {
-            unreachable!("a dict")
-        };
-        let p = self.problem(py, v, &[])?;
+        let p = self.problem_of(py, problem, &feet)?;
         solve_to_py(py, &p)
     }
 
@@ -639,20 +604,17 @@ impl Robot {
             self.model.limbs.len(),
             self.model.joint_names().len(),
             self.model.mass(),
-            if self.overrides.is_empty() {
+            if self
+                .overrides_given
+                .as_object()
+                .is_none_or(|o| o.is_empty())
+            {
                 ""
             } else {
                 ", with overrides"
             }
         )
     }
-}
-
-fn serde_path_to_error<T: serde::de::DeserializeOwned>(v: Value) -> Result<T, String> {
-    serde_path_to_error::deserialize(v).map_err(|e| {
-        let path = e.path().to_string();
-        format!("overrides.{path}: {}", e.into_inner())
-    })
 }
 
 fn solve_to_py<'py>(py: Python<'py>, p: &Problem) -> PyResult<Bound<'py, PyAny>> {
@@ -1193,6 +1155,16 @@ impl WrenchPolytopes {
         wrenches: PyReadonlyArray2<'py, f64>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let ws = rows_of::<6>(&wrenches, "wrenches")?;
+        if ws.len() > bounds::MAX_WRENCHES {
+            return Err(input_error(
+                py,
+                format!(
+                    "wrenches: {} rows; rate at most {} per call (one LP each)",
+                    ws.len(),
+                    bounds::MAX_WRENCHES
+                ),
+            ));
+        }
         for (i, w) in ws.iter().enumerate() {
             legfeas::analysis::check(&format!("wrenches[{i}]"), w, &bounds::WRENCH)
                 .map_err(|e| input_error(py, e.to_string()))?;

@@ -29,7 +29,7 @@ use serde_json::{json, Value};
 use std::sync::Arc;
 
 pub use crate::analysis::{model_error, InputError, ModelSource, ShippedModels};
-pub use spec::{parse, parse_value_with, parse_with, NON_FINITE};
+pub use spec::{parse, parse_value_with, parse_with, typed, NON_FINITE};
 
 /// A resolved, validated problem.
 #[derive(Clone, Debug, PartialEq)]

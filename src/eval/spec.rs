@@ -390,7 +390,9 @@ pub fn parse(text: &str) -> Result<Problem, InputError> {
     parse_with(text, &ShippedModels)
 }
 
-fn typed<T: serde::de::DeserializeOwned>(value: serde_json::Value) -> Result<T, InputError> {
+/// A JSON value as one of the typed specs, errors named by their path (`(file)` for the
+/// whole value) with the fixes for unknown keys and non-finite numbers.
+pub fn typed<T: serde::de::DeserializeOwned>(value: serde_json::Value) -> Result<T, InputError> {
     serde_path_to_error::deserialize(value).map_err(|e| {
         let path = e.path().to_string();
         let mut inner = e.into_inner().to_string();
