@@ -46,29 +46,12 @@ fn benches(c: &mut Criterion) {
     });
 
     let feet = [[0.37, 0.33], [0.37, -0.33], [-0.37, 0.33], [-0.37, -0.33]];
-    let spec = ModelStanceSpec {
-        trunk: TrunkPose {
-            position: [0.02, 0.01, 0.58],
-            rpy: [0.0, 0.05, 0.0],
-        },
-        contacts: feet
-            .iter()
-            .enumerate()
-            .map(|(i, p)| LimbContact {
-                limb: i,
-                position: [p[0], p[1], 0.0],
-                normal: [0.0, 0.0, 1.0],
-                mu: 0.8,
-                kind: ContactKind::Unilateral,
-                max_normal_force: None,
-            })
-            .collect(),
-        payload: None,
-        gravity: [0.0, 0.0, -9.81],
-        external_force: [0.0; 3],
-        external_torque: [0.0; 3],
-        friction: FrictionModel::default(),
-    };
+    let mut spec = ModelStanceSpec::flat(
+        [0.02, 0.01, 0.58],
+        feet.iter().enumerate().map(|(i, p)| (i, [p[0], p[1], 0.0])),
+        0.8,
+    );
+    spec.trunk.rpy = [0.0, 0.05, 0.0];
     let cfg = RegionConfig::default();
     let mut ws = RegionWorkspace::new();
     let StanceOutcome::Ready(raw) = build_stance(&model, &spec) else {

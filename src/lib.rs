@@ -3,7 +3,9 @@
 //! Where can a legged robot put its centre of mass without slipping or exceeding a joint
 //! torque limit? This crate computes the friction region `Y_f`, the actuation region `Y_a`
 //! and the local feasible region `Y_fa` of R. Orsolino's thesis (Alg. 1 and 2, §5-2, §5-3) by
-//! iterative projection of the static-equilibrium set onto the CoM plane.
+//! projecting the static-equilibrium set onto the CoM plane: exactly, by the simplex's
+//! parametric sweep, where the program is linear; by the thesis's iterative projection for
+//! friction cones.
 //!
 //! ## Architecture map
 //!
@@ -24,8 +26,9 @@
 //!   front ends under each value's own key before any work.
 //! * [`math`] — the point types, vector helpers, tolerances and constants; SI units.
 //! * [`lp`] — the solvers behind one trait: a warm-started dense bounded simplex for
-//!   polyhedral programs (the fast path) and Clarabel for second-order cones and as the
-//!   reference; the caller's choice ([`lp::Backend`]) reaches every LP of an analysis.
+//!   polyhedral programs (the fast path), with the parametric objective sweep that walks a
+//!   projection's vertices one pivot at a time, and Clarabel for second-order cones and as
+//!   the reference; the caller's choice ([`lp::Backend`]) reaches every LP of an analysis.
 //! * [`geometry`] — pure convex 2-D geometry ([`geometry::ConvexPolygon`]: hull, area,
 //!   centroid, containment, signed distance, Chebyshev centre, scaling, clipping, closest
 //!   point, Hausdorff distance), the iterative projection over any

@@ -1011,6 +1011,7 @@ fn _polygon_region(
         outer_area: 0.0,
         solves: 0,
         rays: Vec::new(),
+        method: Default::default(),
     };
     Ok(Region {
         kind,

@@ -34,7 +34,7 @@ pub use global::{
 use crate::bounds::{self, echo, Range};
 use crate::feasibility::contact::FRICTION_MODELS;
 use crate::feasibility::{Backend, FrictionModel, RegionConfig, RegionKind, RegionWorkspace};
-use crate::geometry::{ConvexPolygon, ProjectionConfig};
+use crate::geometry::{ConvexPolygon, ProjectionConfig, ProjectionMethod};
 use crate::global::GlobalMethod;
 use crate::robot::model::did_you_mean;
 use crate::robot::stance::{ModelStanceSpec, StanceOutcome};
@@ -90,15 +90,30 @@ pub struct ToleranceSpec {
     pub area_rel: Option<f64>,
     pub distance: Option<f64>,
     pub max_solves: Option<usize>,
+    /// `"parametric"` (default) or `"iterative"`: [`ProjectionMethod`].
+    pub method: Option<String>,
 }
 
 /// The projection config of `tolerance` (the defaults where it is absent).
 pub fn projection(t: Option<&ToleranceSpec>) -> Result<ProjectionConfig, InputError> {
-    match t {
-        None => Ok(ProjectionConfig::default()),
-        Some(t) => ProjectionConfig::with_tolerances(t.area, t.area_rel, t.distance, t.max_solves)
-            .map_err(|(k, m)| InputError::new(format!("tolerance.{k}"), m)),
+    let Some(t) = t else {
+        return Ok(ProjectionConfig::default());
+    };
+    let mut cfg = ProjectionConfig::with_tolerances(t.area, t.area_rel, t.distance, t.max_solves)
+        .map_err(|(k, m)| InputError::new(format!("tolerance.{k}"), m))?;
+    if let Some(m) = &t.method {
+        cfg.method = ProjectionMethod::parse(m).ok_or_else(|| {
+            InputError::new(
+                "tolerance.method",
+                format!(
+                    "unknown projection method \"{}\"; use {}",
+                    echo(m),
+                    ProjectionMethod::NAMES
+                ),
+            )
+        })?;
     }
+    Ok(cfg)
 }
 
 /// The solver of `solver`: `"auto"` (default) or `"clarabel"`.

@@ -5,15 +5,12 @@
 
 use super::Error;
 use crate::analysis::ModelSource;
-use crate::feasibility::{
-    compute_region, ContactKind, FrictionModel, RegionConfig, RegionKind, RegionStatus,
-    RegionWorkspace,
-};
+use crate::feasibility::{compute_region, RegionConfig, RegionKind, RegionStatus, RegionWorkspace};
 use crate::io::{read_text, FileModels};
 use crate::robot::import::{import, ImportOptions, Imported};
 use crate::robot::kinematics::{limb_kinematics, whole_body_com};
 use crate::robot::srdf::Srdf;
-use crate::robot::stance::{build_stance, LimbContact, ModelStanceSpec, StanceOutcome, TrunkPose};
+use crate::robot::stance::{build_stance, ModelStanceSpec, StanceOutcome};
 use crate::robot::{read_description, ModelDescription, ModelError, Overrides, RobotModel};
 use nalgebra::Vector3;
 use std::fmt::Write as _;
@@ -348,28 +345,11 @@ pub fn show_model(name: &str) -> Result<ModelSummary, Error> {
     let stance: Vec<usize> = (0..feet.len())
         .filter(|&i| feet[i][2] <= lowest + 0.03)
         .collect();
-    let spec = ModelStanceSpec {
-        trunk: TrunkPose {
-            position: [0.0, 0.0, height],
-            rpy: [0.0; 3],
-        },
-        contacts: stance
-            .iter()
-            .map(|&i| LimbContact {
-                limb: i,
-                position: [feet[i][0], feet[i][1], 0.0],
-                normal: [0.0, 0.0, 1.0],
-                mu: 0.7,
-                kind: ContactKind::Unilateral,
-                max_normal_force: None,
-            })
-            .collect(),
-        payload: None,
-        gravity: [0.0, 0.0, -crate::math::STANDARD_GRAVITY],
-        external_force: [0.0; 3],
-        external_torque: [0.0; 3],
-        friction: FrictionModel::default(),
-    };
+    let spec = ModelStanceSpec::flat(
+        [0.0, 0.0, height],
+        stance.iter().map(|&i| (i, [feet[i][0], feet[i][1], 0.0])),
+        0.7,
+    );
     let legs = stance
         .iter()
         .map(|&i| model.limbs[i].name.clone())

@@ -2,10 +2,14 @@
 //!
 //! One stance → the friction, actuation or feasible region, with its status.
 //!
-//! [`compute_region`] builds the equilibrium program once ([`super::stance::build_program`]),
-//! wraps the solver in a [`SupportOracle`] (one LP or SOCP per direction) and runs the
-//! iterative projection. Polyhedral programs go to the warm-started simplex, with Clarabel as
-//! the fallback for a direction the simplex cannot solve; cone programs go to Clarabel.
+//! [`compute_region`] builds the equilibrium program once ([`super::stance::build_program`])
+//! and projects it onto the CoM plane. Polyhedral programs go to the simplex's parametric
+//! sweep ([`Simplex::parametric`]: the exact polygon, about one pivot per vertex) unless the
+//! configuration asks for the iterative projection. Otherwise — cone programs, Clarabel
+//! asked for, or a sweep that did not complete — the solver is wrapped in a [`SupportOracle`]
+//! (one LP or SOCP per direction) and the iterative projection runs: polyhedral programs on
+//! the warm-started simplex, with Clarabel as the fallback for a direction the simplex cannot
+//! solve, cone programs on Clarabel.
 //!
 //! Statuses (SPEC §2.3): `ok`; `degenerate` (a segment or a point, returned as such); `empty`;
 //! `unbounded` — the region reaches the clip box: the clipped polygon is returned with the
@@ -15,7 +19,8 @@
 
 use super::stance::{build_program, ComBox, RegionKind, Stance};
 use crate::geometry::projection::{
-    project, ProjectionConfig, ProjectionStatus, Support, SupportOracle,
+    project, Projection, ProjectionConfig, ProjectionMethod, ProjectionStatus, Support,
+    SupportOracle,
 };
 use crate::geometry::ConvexPolygon;
 pub use crate::lp::Backend;
@@ -92,6 +97,9 @@ pub struct RegionOutcome {
     pub solves: usize,
     /// Recession directions (unit vectors, CCW), non-empty only when unbounded.
     pub rays: Vec<Vec2>,
+    /// The method that produced the polygon: [`ProjectionMethod::Iterative`] where it was
+    /// asked for, on cone programs, and after a parametric sweep that did not complete.
+    pub method: ProjectionMethod,
 }
 
 /// Per-thread scratch: the solvers and the program buffer, reused across stances.
@@ -100,6 +108,8 @@ pub struct RegionWorkspace {
     program: Program,
     simplex: Simplex,
     conic: Conic,
+    /// The support points of the parametric sweep.
+    points: Vec<Vec2>,
 }
 
 impl RegionWorkspace {
@@ -137,18 +147,57 @@ impl<'a> LpOracle<'a> {
     }
 
     fn point(&mut self, p: Vec2) -> Vec2 {
-        let b = &self.com_box;
-        let eps = 1e-9 * (1.0 + b.hi[0].abs().max(b.lo[0].abs()));
-        if p[0] <= b.lo[0] + eps
-            || p[0] >= b.hi[0] - eps
-            || p[1] <= b.lo[1] + eps
-            || p[1] >= b.hi[1] - eps
-        {
-            self.box_hit = true;
-        }
+        self.box_hit |= on_box(&self.com_box, p);
         p
     }
 }
+
+/// Whether `p` lies on the clip box (the region reaches it).
+fn on_box(b: &ComBox, p: Vec2) -> bool {
+    let eps = 1e-9 * (1.0 + b.hi[0].abs().max(b.lo[0].abs()));
+    p[0] <= b.lo[0] + eps || p[0] >= b.hi[0] - eps || p[1] <= b.lo[1] + eps || p[1] >= b.hi[1] - eps
+}
+
+/// The exact polygon of a linear program by the simplex's parametric sweep
+/// ([`Simplex::parametric`]), with whether it reaches the clip box; `None` when the sweep did not
+/// complete (an empty region among the cases), for the iterative projection to take over.
+fn parametric(
+    ws: &mut RegionWorkspace,
+    ci: usize,
+    com_box: &ComBox,
+    pcfg: &ProjectionConfig,
+) -> Option<(Projection, bool)> {
+    ws.simplex.load(&ws.program);
+    ws.points.clear();
+    let (st, bases) = ws.simplex.parametric(
+        ci,
+        ci + 1,
+        PARAMETRIC_START,
+        pcfg.max_solves,
+        &mut ws.points,
+    );
+    if st != LpStatus::Optimal {
+        return None;
+    }
+    let box_hit = ws.points.iter().any(|&p| on_box(com_box, p));
+    let inner = ConvexPolygon::hull_with_tol(&ws.points, pcfg.point_tol);
+    let area = inner.area();
+    Some((
+        Projection {
+            status: ProjectionStatus::Converged,
+            outer: inner.clone(),
+            inner,
+            inner_area: area,
+            outer_area: area,
+            solves: bases,
+        },
+        box_hit,
+    ))
+}
+
+/// The parametric sweep's first direction (0.5 rad): off the axes, like the iterative
+/// projection's.
+const PARAMETRIC_START: Vec2 = [0.877_582_561_890_372_8, 0.479_425_538_604_203];
 
 impl SupportOracle for LpOracle<'_> {
     fn support(&mut self, a: Vec2) -> Support {
@@ -205,11 +254,7 @@ pub fn compute_region(
     let conic = cfg.backend.is_conic_for(&ws.program);
     let mut pcfg = cfg.projection;
     pcfg.point_tol = point_tol(cfg, conic);
-    let (proj, box_hit) = {
-        let mut oracle = LpOracle::new(ws, ci, cfg.backend, com_box);
-        let proj = project(&mut oracle, &pcfg);
-        (proj, oracle.box_hit)
-    };
+    let (proj, box_hit, method) = project_program(ws, ci, com_box, cfg.backend, &pcfg);
     let mut solves = proj.solves;
     let mut status = match proj.status {
         ProjectionStatus::Converged => RegionStatus::Ok,
@@ -236,7 +281,30 @@ pub fn compute_region(
         outer_area: proj.outer_area,
         solves,
         rays,
+        method,
     }
+}
+
+/// Projects the loaded program onto the CoM variables `(ci, ci + 1)`: by the parametric
+/// sweep where `pcfg` asks for it and the simplex solves the program, else (or when the sweep
+/// does not complete) by the iterative projection. Returns the projection, whether it
+/// reached the clip box, and the method that produced it.
+fn project_program(
+    ws: &mut RegionWorkspace,
+    ci: usize,
+    com_box: ComBox,
+    backend: Backend,
+    pcfg: &ProjectionConfig,
+) -> (Projection, bool, ProjectionMethod) {
+    let conic = backend.is_conic_for(&ws.program);
+    if !conic && pcfg.method == ProjectionMethod::Parametric {
+        if let Some((proj, box_hit)) = parametric(ws, ci, &com_box, pcfg) {
+            return (proj, box_hit, ProjectionMethod::Parametric);
+        }
+    }
+    let mut oracle = LpOracle::new(ws, ci, backend, com_box);
+    let proj = project(&mut oracle, pcfg);
+    (proj, oracle.box_hit, ProjectionMethod::Iterative)
 }
 
 /// A segment or a point: fewer than three vertices, or no width beyond the point tolerance.
@@ -258,12 +326,11 @@ fn recession_directions(
         hi: [1.0, 1.0],
     };
     build_program(stance, kind, unit, true, &mut ws.program);
-    let mut oracle = LpOracle::new(ws, stance.com_index(), cfg.backend, unit);
     let mut rc = pcfg;
     rc.area_abs = rc.area_abs.min(1e-9);
     rc.area_rel = 0.0;
     rc.distance = rc.distance.min(1e-7);
-    let proj = project(&mut oracle, &rc);
+    let (proj, _, _) = project_program(ws, stance.com_index(), unit, cfg.backend, &rc);
     (cone_generators(&proj.inner, 1e-6), proj.solves)
 }
 

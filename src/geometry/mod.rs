@@ -10,5 +10,6 @@ pub mod projection;
 pub use hull3::{convex_hull_3d, Hull3};
 pub use polygon::{Chebyshev, ConvexPolygon};
 pub use projection::{
-    project, Projection, ProjectionConfig, ProjectionStatus, RefineOrder, Support, SupportOracle,
+    project, Projection, ProjectionConfig, ProjectionMethod, ProjectionStatus, RefineOrder,
+    Support, SupportOracle,
 };

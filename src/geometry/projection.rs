@@ -60,6 +60,37 @@ pub enum RefineOrder {
     LargestCap,
 }
 
+/// How a region's program is projected.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum ProjectionMethod {
+    /// The simplex's parametric objective sweep where the program is linear and the simplex
+    /// solves it (the exact polygon, about one pivot per vertex), else the iterative
+    /// projection (default).
+    #[default]
+    Parametric,
+    /// Always the iterative projection (thesis Alg. 1–2), to its tolerances.
+    Iterative,
+}
+
+impl ProjectionMethod {
+    pub const NAMES: &'static str = "\"parametric\" or \"iterative\"";
+
+    pub fn parse(name: &str) -> Option<Self> {
+        match name {
+            "parametric" => Some(ProjectionMethod::Parametric),
+            "iterative" => Some(ProjectionMethod::Iterative),
+            _ => None,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            ProjectionMethod::Parametric => "parametric",
+            ProjectionMethod::Iterative => "iterative",
+        }
+    }
+}
+
 /// Stopping rule and tolerances of the projection.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ProjectionConfig {
@@ -78,6 +109,8 @@ pub struct ProjectionConfig {
     /// confirms the edge. Default 1e-9 (the simplex is accurate to ~1e-12).
     pub point_tol: f64,
     pub order: RefineOrder,
+    /// Read by the region callers that own a solver; [`project`] is always iterative.
+    pub method: ProjectionMethod,
 }
 
 impl Default for ProjectionConfig {
@@ -89,6 +122,7 @@ impl Default for ProjectionConfig {
             max_solves: 500,
             point_tol: 1e-9,
             order: RefineOrder::Sweep,
+            method: ProjectionMethod::Parametric,
         }
     }
 }
@@ -518,6 +552,7 @@ mod tests {
             max_solves: 10_000,
             point_tol: 1e-12,
             order: RefineOrder::LargestCap,
+            method: ProjectionMethod::Iterative,
         };
         let r = project(
             &mut DiscOracle {

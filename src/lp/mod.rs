@@ -14,7 +14,9 @@
 //! Backends:
 //! * [`simplex::Simplex`] — a dense bounded-variable primal simplex that keeps its tableau
 //!   between calls. The projection loop changes only the objective from one call to the next,
-//!   so the previous optimal basis stays primal feasible and a re-solve takes a few pivots.
+//!   so the previous optimal basis stays primal feasible and a re-solve takes a few pivots;
+//!   [`simplex::Simplex::parametric`] turns the objective through the full circle in one
+//!   call, one pivot per vertex of the projection.
 //! * [`conic::Conic`] — Clarabel's interior point, for second-order cones and as the
 //!   independent reference every other backend is tested against.
 //!

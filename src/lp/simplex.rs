@@ -1,7 +1,8 @@
 //! Layer 1 (lp) — may use: math, lp.
 //!
 //! A dense bounded-variable primal simplex on the full tableau, warm-started across
-//! objectives.
+//! objectives, with a parametric objective sweep ([`Simplex::parametric`]) for projections
+//! onto two variables.
 //!
 //! The program `max cᵀz, E z = e, A z ≤ b, l ≤ z ≤ u` is put in computational form with one
 //! slack per inequality row (`A z + s = b, s ≥ 0`) and, where the starting point violates a
@@ -25,6 +26,7 @@
 //! feasibility assembly scales forces to body-weight units for this reason.
 
 use super::{LpSolver, LpStatus, Program};
+use crate::math::{dot2 as dot, Vec2};
 
 /// Pivot elements smaller than this are never used.
 const PIVOT_TOL: f64 = 1e-9;
@@ -46,6 +48,16 @@ enum State {
     Upper,
     /// A free nonbasic variable, at zero.
     Zero,
+}
+
+/// The outcome of one primal step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Step {
+    /// A pivot, by this step length.
+    Moved(f64),
+    /// The entering variable went to its other bound.
+    Flipped,
+    Unbounded,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -94,7 +106,11 @@ pub struct Simplex {
     /// The program's rows in compressed sparse form (equalities, then inequalities), for
     /// verifying solutions: most rows touch three of the variables.
     csr_start: Vec<usize>,
-    csr: Vec<(usize, f64)>,
+    /// Pass 1 of the ratio test: the rows that block the entering variable, with their
+    /// ratios.
+    blocking: Vec<(usize, f64)>,
+    csr_col: Vec<u32>,
+    csr_val: Vec<f64>,
     /// Pivots (and bound flips) done since the program was loaded, for statistics.
     pub pivots: usize,
     /// Iteration cap per solve.
@@ -129,7 +145,9 @@ impl Simplex {
             phase: Phase::Cold,
             n_real: 0,
             csr_start: Vec::new(),
-            csr: Vec::new(),
+            blocking: Vec::new(),
+            csr_col: Vec::new(),
+            csr_val: Vec::new(),
             pivots: 0,
             max_iterations: 5000,
         }
@@ -338,111 +356,99 @@ impl Simplex {
             if q == usize::MAX {
                 return LpStatus::Optimal;
             }
-            let ev = self.nonbasic[q];
             let sigma = if self.d[q] > 0.0 { 1.0 } else { -1.0 };
-            let s = self.stride;
-            // Ratio test, pass 1 (Harris): the largest step keeping every basic variable
-            // within its bounds relaxed by FEAS_TOL.
-            let mut relaxed = f64::INFINITY;
-            for i in 0..self.rows {
-                let a = self.tab[i * s + q];
-                if a.abs() <= PIVOT_TOL {
-                    continue;
-                }
-                let delta = -sigma * a;
-                let b = self.basis[i];
-                let r = if delta < 0.0 {
-                    if !self.lo[b].is_finite() {
-                        continue;
-                    }
-                    (self.beta[i] - self.lo[b] + FEAS_TOL) / -delta
-                } else {
-                    if !self.hi[b].is_finite() {
-                        continue;
-                    }
-                    (self.hi[b] - self.beta[i] + FEAS_TOL) / delta
-                };
-                relaxed = relaxed.min(r);
-            }
-            let flip = if self.state[ev] == State::Zero {
-                f64::INFINITY
-            } else {
-                self.hi[ev] - self.lo[ev]
-            };
-            if relaxed == f64::INFINITY && flip == f64::INFINITY {
-                return LpStatus::Unbounded;
-            }
-            // Pass 2: among the rows blocking within `relaxed`, the largest pivot (Bland:
-            // the smallest ratio, then the smallest variable index).
-            let mut p = usize::MAX;
-            let mut theta = f64::INFINITY;
-            let mut best_piv = 0.0;
-            for i in 0..self.rows {
-                let a = self.tab[i * s + q];
-                if a.abs() <= PIVOT_TOL {
-                    continue;
-                }
-                let delta = -sigma * a;
-                let b = self.basis[i];
-                let r = if delta < 0.0 {
-                    if !self.lo[b].is_finite() {
-                        continue;
-                    }
-                    (self.beta[i] - self.lo[b]) / -delta
-                } else {
-                    if !self.hi[b].is_finite() {
-                        continue;
-                    }
-                    (self.hi[b] - self.beta[i]) / delta
-                };
-                if r <= relaxed {
-                    let better = if bland {
-                        p == usize::MAX || r < theta || (r == theta && b < self.basis[p])
-                    } else {
-                        a.abs() > best_piv
-                    };
-                    if better {
-                        p = i;
-                        theta = r.max(0.0);
-                        best_piv = a.abs();
-                    }
-                }
-            }
-            if flip <= theta || p == usize::MAX {
-                // Bound flip: the entering variable crosses to its other bound.
-                for i in 0..self.rows {
-                    self.beta[i] -= sigma * self.tab[i * s + q] * flip;
-                }
-                self.state[ev] = if self.state[ev] == State::Lower {
-                    State::Upper
-                } else {
-                    State::Lower
-                };
-                self.pivots += 1;
-                degenerate = 0;
-                continue;
-            }
-            let entering = self.value_nonbasic(ev) + sigma * theta;
-            for i in 0..self.rows {
-                self.beta[i] -= sigma * self.tab[i * s + q] * theta;
-            }
-            let leaving = self.basis[p];
-            let delta_p = -sigma * self.tab[p * s + q];
-            self.state[leaving] = if delta_p < 0.0 || self.hi[leaving] == self.lo[leaving] {
-                State::Lower
-            } else {
-                State::Upper
-            };
-            self.beta[p] = entering;
-            self.state[ev] = State::Basic;
-            self.pivot(p, q);
-            if theta <= 1e-12 {
-                degenerate += 1;
-            } else {
-                degenerate = 0;
+            match self.step(q, sigma, bland) {
+                Step::Unbounded => return LpStatus::Unbounded,
+                Step::Moved(theta) if theta <= 1e-12 => degenerate += 1,
+                Step::Moved(_) | Step::Flipped => degenerate = 0,
             }
         }
         LpStatus::IterationLimit
+    }
+
+    /// Moves the nonbasic variable of column `q` in direction `sigma` (±1) until a basic
+    /// variable or its own other bound blocks it: a pivot or a bound flip.
+    fn step(&mut self, q: usize, sigma: f64, bland: bool) -> Step {
+        let ev = self.nonbasic[q];
+        let s = self.stride;
+        // Ratio test, pass 1 (Harris): the largest step keeping every basic variable
+        // within its bounds relaxed by FEAS_TOL; the rows that block are kept for pass 2.
+        let mut relaxed = f64::INFINITY;
+        self.blocking.clear();
+        self.blocking.reserve(self.rows);
+        let rows = self.tab.chunks_exact(s).zip(&self.beta).zip(&self.basis);
+        for (i, ((row, &beta), &b)) in rows.enumerate() {
+            let a = row[q];
+            if a.abs() <= PIVOT_TOL {
+                continue;
+            }
+            let delta = -sigma * a;
+            let (room, rate) = if delta < 0.0 {
+                (beta - self.lo[b], -delta)
+            } else {
+                (self.hi[b] - beta, delta)
+            };
+            if room.is_finite() {
+                relaxed = relaxed.min((room + FEAS_TOL) / rate);
+                self.blocking.push((i, room / rate));
+            }
+        }
+        let flip = if self.state[ev] == State::Zero {
+            f64::INFINITY
+        } else {
+            self.hi[ev] - self.lo[ev]
+        };
+        if relaxed == f64::INFINITY && flip == f64::INFINITY {
+            return Step::Unbounded;
+        }
+        // Pass 2: among the rows blocking within `relaxed`, the largest pivot (Bland:
+        // the smallest ratio, then the smallest variable index).
+        let mut p = usize::MAX;
+        let mut theta = f64::INFINITY;
+        let mut best_piv = 0.0;
+        for &(i, r) in &self.blocking {
+            if r <= relaxed {
+                let a = self.tab[i * s + q].abs();
+                let better = if bland {
+                    p == usize::MAX || r < theta || (r == theta && self.basis[i] < self.basis[p])
+                } else {
+                    a > best_piv
+                };
+                if better {
+                    p = i;
+                    theta = r.max(0.0);
+                    best_piv = a;
+                }
+            }
+        }
+        if flip <= theta || p == usize::MAX {
+            // Bound flip: the entering variable crosses to its other bound.
+            for (beta, row) in self.beta.iter_mut().zip(self.tab.chunks_exact(s)) {
+                *beta -= sigma * row[q] * flip;
+            }
+            self.state[ev] = if self.state[ev] == State::Lower {
+                State::Upper
+            } else {
+                State::Lower
+            };
+            self.pivots += 1;
+            return Step::Flipped;
+        }
+        let entering = self.value_nonbasic(ev) + sigma * theta;
+        for (beta, row) in self.beta.iter_mut().zip(self.tab.chunks_exact(s)) {
+            *beta -= sigma * row[q] * theta;
+        }
+        let leaving = self.basis[p];
+        let delta_p = -sigma * self.tab[p * s + q];
+        self.state[leaving] = if delta_p < 0.0 || self.hi[leaving] == self.lo[leaving] {
+            State::Lower
+        } else {
+            State::Upper
+        };
+        self.beta[p] = entering;
+        self.state[ev] = State::Basic;
+        self.pivot(p, q);
+        Step::Moved(theta)
     }
 
     /// Phase 1, then the removal of the artificial variables.
@@ -599,22 +605,177 @@ impl Simplex {
         LpStatus::Optimal
     }
 
+    /// The parametric objective sweep: the support points of the projection of the feasible
+    /// set onto the variables `(ci, cj)`, for every direction `a(φ)` counter-clockwise from
+    /// `a0` round the full turn, appended to `points` in that order (consecutive duplicates
+    /// dropped). Returns the status and the number of optimal bases visited.
+    ///
+    /// The program is solved once for `a0`; then the objective rotates. For the objective
+    /// `a(φ)·(z_ci, z_cj)` every nonbasic column's reduced cost is `w_k·a(φ)` with `w_k` the
+    /// column's entries in the rows of `z_ci` and `z_cj` (a unit when the variable itself is
+    /// nonbasic), so the angle at which each column turns attractive is read off `w_k`. The
+    /// first column to turn enters at that angle by a primal step (a pivot or a bound flip);
+    /// the new basis is optimal from there on, and its solution is the next support point.
+    /// Each basis thus answers the support query for a whole range of directions, and the
+    /// sweep visits every vertex of the projection, one step per vertex on a nondegenerate
+    /// program: the exact polygon, where the iterative projection needs about two solves of a
+    /// few pivots each per vertex.
+    ///
+    /// A point that the sweep passes along an edge (a step at an unchanged direction) is
+    /// dropped; every other point is verified against the original rows, like every solve
+    /// (the iterative projection verifies every one of its solves). Anything but
+    /// [`LpStatus::Optimal`] (a failed verification, more than `max_steps` steps, a long run
+    /// of steps at one angle) leaves the caller to fall back to separate solves.
+    pub fn parametric(
+        &mut self,
+        ci: usize,
+        cj: usize,
+        a0: Vec2,
+        max_steps: usize,
+        points: &mut Vec<Vec2>,
+    ) -> (LpStatus, usize) {
+        let st = self.maximize(&[(ci, a0[0]), (cj, a0[1])]);
+        if st != LpStatus::Optimal {
+            return (st, 1);
+        }
+        points.push([self.x[ci], self.x[cj]]);
+        let first = points.len() - 1;
+        let mut a = a0;
+        let mut swept = 0.0;
+        let mut stalled = 0usize;
+        // Whether the last point is still to be verified (the first one was, by maximize).
+        let mut pending = false;
+        let s = self.stride;
+        for steps in 1..=max_steps {
+            let row_of = |v: usize| (self.state[v] == State::Basic).then(|| self.pos[v] * s);
+            let (ri, rj) = (row_of(ci), row_of(cj));
+            // The entering column: the smallest angle ahead at which a column turns
+            // attractive, as the key 1 − cos(angle) (0 for a column attractive now).
+            let mut q = usize::MAX;
+            let mut key = f64::INFINITY;
+            let mut next = a;
+            let mut sigma = 0.0;
+            for k in 0..self.cols {
+                let v = self.nonbasic[k];
+                let unit = |j: usize, r: Option<usize>| {
+                    let own = if v == j { 1.0 } else { 0.0 };
+                    r.map_or(own, |r| own - self.tab[r + k])
+                };
+                let d = [unit(ci, ri), unit(cj, rj)];
+                let sign = match self.state[v] {
+                    State::Lower if self.hi[v] > self.lo[v] => 1.0,
+                    State::Upper if self.hi[v] > self.lo[v] => -1.0,
+                    State::Zero => 0.0,
+                    _ => continue,
+                };
+                let (kk, dir, sg) = if sign == 0.0 {
+                    // A free nonbasic column must have a zero reduced cost: it enters now,
+                    // in the direction its cost takes as the objective turns on.
+                    if d[0].abs().max(d[1].abs()) <= OPT_TOL {
+                        continue;
+                    }
+                    let g = dot(d, a);
+                    let g = if g.abs() > OPT_TOL {
+                        g
+                    } else {
+                        dot(d, [-a[1], a[0]])
+                    };
+                    (0.0, a, if g > 0.0 { 1.0 } else { -1.0 })
+                } else {
+                    let w = [sign * d[0], sign * d[1]];
+                    let len = (w[0] * w[0] + w[1] * w[1]).sqrt();
+                    if len <= OPT_TOL {
+                        continue;
+                    }
+                    // The column turns attractive when a(φ) passes e = w rotated by −90°.
+                    let e = [w[1] / len, -w[0] / len];
+                    let (c, sn) = (dot(a, e), a[0] * e[1] - a[1] * e[0]);
+                    if sn >= 0.0 {
+                        (1.0 - c, e, sign)
+                    } else if c < 0.0 && dot(w, a) <= OPT_TOL {
+                        // Just short of the half turn: attractive only within tolerance.
+                        (2.0, e, sign)
+                    } else {
+                        (0.0, a, sign)
+                    }
+                };
+                if kk < key || (kk == key && v < self.nonbasic[q]) {
+                    q = k;
+                    key = kk;
+                    next = dir;
+                    sigma = sg;
+                }
+            }
+            let turn = if q == usize::MAX {
+                // No column ever turns attractive: one basis for every direction.
+                std::f64::consts::TAU
+            } else {
+                let t = (a[0] * next[1] - a[1] * next[0]).atan2(dot(a, next));
+                if t < 0.0 {
+                    t + std::f64::consts::TAU
+                } else {
+                    t
+                }
+            };
+            if turn > 0.0 && pending {
+                // The last point is where this direction leaves it: a vertex, verified.
+                if self.violation() > VERIFY_TOL {
+                    return (LpStatus::NumericalError, steps);
+                }
+                pending = false;
+            }
+            if swept + turn >= std::f64::consts::TAU {
+                // This basis stays optimal up to a0: the turn is complete.
+                if points.len() - first > 1 && points[points.len() - 1] == points[first] {
+                    points.pop();
+                }
+                return (LpStatus::Optimal, steps);
+            }
+            swept += turn;
+            a = next;
+            stalled = if turn == 0.0 { stalled + 1 } else { 0 };
+            if stalled > 2 * DEGENERATE_RUN {
+                return (LpStatus::IterationLimit, steps);
+            }
+            if self.step(q, sigma, stalled >= DEGENERATE_RUN) == Step::Unbounded {
+                return (LpStatus::Unbounded, steps);
+            }
+            self.extract();
+            let p = [self.x[ci], self.x[cj]];
+            if points.last() != Some(&p) {
+                if pending {
+                    // A step along the edge of normal `a`: the last point lies inside it.
+                    points.pop();
+                }
+                points.push(p);
+                pending = true;
+            }
+        }
+        (LpStatus::IterationLimit, max_steps)
+    }
+
     /// [`Program::max_violation`] of the current solution, on the sparse rows.
     fn violation(&self) -> f64 {
         let p = &self.program;
         let ne = p.n_eq();
+        let x = &self.x[..p.n];
         let mut v: f64 = 0.0;
-        for i in 0..self.csr_start.len() - 1 {
-            let row = &self.csr[self.csr_start[i]..self.csr_start[i + 1]];
-            let ax: f64 = row.iter().map(|&(j, a)| a * self.x[j]).sum();
+        for (i, w) in self.csr_start.windows(2).enumerate() {
+            let mut ax = 0.0;
+            for (a, &j) in self.csr_val[w[0]..w[1]]
+                .iter()
+                .zip(&self.csr_col[w[0]..w[1]])
+            {
+                ax += a * x[j as usize];
+            }
             v = if i < ne {
                 v.max((ax - p.eq_rhs[i]).abs())
             } else {
                 v.max(ax - p.le_rhs[i - ne])
             };
         }
-        for j in 0..p.n {
-            v = v.max(p.lower[j] - self.x[j]).max(self.x[j] - p.upper[j]);
+        for ((l, u), xj) in p.lower.iter().zip(&p.upper).zip(x) {
+            v = v.max(l - xj).max(xj - u);
         }
         v
     }
@@ -628,19 +789,22 @@ impl LpSolver for Simplex {
         );
         self.program.clone_from(program);
         self.csr_start.clear();
-        self.csr.clear();
+        self.csr_col.clear();
+        self.csr_val.clear();
         self.csr_start.push(0);
         let rows = (0..program.n_eq())
             .map(|i| program.eq_row(i))
             .chain((0..program.n_le()).map(|i| program.le_row(i)));
         for row in rows {
-            self.csr.extend(
-                row.iter()
-                    .enumerate()
-                    .filter(|(_, a)| **a != 0.0)
-                    .map(|(j, a)| (j, *a)),
-            );
-            self.csr_start.push(self.csr.len());
+            for (j, &a) in row.iter().enumerate() {
+                if a != 0.0 {
+                    // Programs have far fewer than u32::MAX variables: their contacts and
+                    // wrenches are bounded (bounds::MAX_CONTACTS, bounds::MAX_WRENCHES).
+                    self.csr_col.push(j as u32);
+                    self.csr_val.push(a);
+                }
+            }
+            self.csr_start.push(self.csr_val.len());
         }
         self.phase = Phase::Cold;
         self.pivots = 0;
@@ -701,6 +865,80 @@ mod tests {
         assert_eq!(s.maximize(&[(0, 1.0)]), LpStatus::Unbounded);
         assert_eq!(s.maximize(&[(0, -1.0)]), LpStatus::Optimal);
         assert!(s.solution()[0].abs() < 1e-12);
+    }
+
+    /// Runs the sweep from the default start and returns its points.
+    fn swept(p: &Program) -> Vec<Vec2> {
+        let mut s = Simplex::new();
+        s.load(p);
+        let mut pts = Vec::new();
+        let (st, bases) =
+            s.parametric(0, 1, [0.8775825618903728, 0.479425538604203], 100, &mut pts);
+        assert_eq!(st, LpStatus::Optimal);
+        assert!(bases >= pts.len());
+        pts
+    }
+
+    /// `pts` are `want` (exactly, up to 1e-12) in counter-clockwise order from some start.
+    fn assert_cycle(pts: &[Vec2], want: &[Vec2]) {
+        assert_eq!(pts.len(), want.len(), "{pts:?}");
+        let close = |a: Vec2, b: Vec2| (a[0] - b[0]).abs().max((a[1] - b[1]).abs()) < 1e-12;
+        let k = want.iter().position(|&w| close(w, pts[0])).expect("start");
+        for (i, p) in pts.iter().enumerate() {
+            assert!(close(*p, want[(k + i) % want.len()]), "{pts:?}");
+        }
+    }
+
+    #[test]
+    fn parametric_sweep_of_a_box_cut_by_a_row() {
+        // 0 ≤ x ≤ 2, 0 ≤ y ≤ 1, x + y ≤ 2.5: a pentagon, reached by bound flips and pivots.
+        let mut p = Program::new(2);
+        p.lower = vec![0.0, 0.0];
+        p.upper = vec![2.0, 1.0];
+        p.push_le(&[1.0, 1.0], 2.5);
+        let want = [[0.0, 0.0], [2.0, 0.0], [2.0, 0.5], [1.5, 1.0], [0.0, 1.0]];
+        assert_cycle(&swept(&p), &want);
+    }
+
+    #[test]
+    fn parametric_sweep_projects_a_section_of_the_octahedron() {
+        // |x| + |y| + |z| ≤ 1 (eight rows) cut by z = x + y, projected onto (x, y):
+        // |x| + |y| + |x + y| ≤ 1, a hexagon; z is free and eliminated by the equality.
+        let mut p = Program::new(3);
+        for sx in [-1.0, 1.0] {
+            for sy in [-1.0, 1.0] {
+                for sz in [-1.0, 1.0] {
+                    p.push_le(&[sx, sy, sz], 1.0);
+                }
+            }
+        }
+        p.push_eq(&[1.0, 1.0, -1.0], 0.0);
+        let want = [
+            [0.5, 0.0],
+            [0.0, 0.5],
+            [-0.5, 0.5],
+            [-0.5, 0.0],
+            [0.0, -0.5],
+            [0.5, -0.5],
+        ];
+        assert_cycle(&swept(&p), &want);
+    }
+
+    #[test]
+    fn parametric_sweep_of_a_point_and_of_an_empty_set() {
+        let mut p = Program::new(2);
+        p.push_eq(&[1.0, 0.0], 0.25);
+        p.push_eq(&[0.0, 1.0], -0.5);
+        assert_cycle(&swept(&p), &[[0.25, -0.5]]);
+        p.push_le(&[1.0, 0.0], 0.0);
+        let mut s = Simplex::new();
+        s.load(&p);
+        let mut pts = Vec::new();
+        assert_eq!(
+            s.parametric(0, 1, [1.0, 0.0], 100, &mut pts).0,
+            LpStatus::Infeasible
+        );
+        assert!(pts.is_empty());
     }
 
     #[test]

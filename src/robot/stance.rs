@@ -62,6 +62,36 @@ pub struct ModelStanceSpec {
     pub friction: FrictionModel,
 }
 
+impl ModelStanceSpec {
+    /// The trunk level at `trunk` (no rotation), limb `i` touching at `foot` with a flat
+    /// unilateral contact (normal +z) of friction `mu` for each `(i, foot)`; standard
+    /// gravity, no payload, no external wrench, the default friction model.
+    pub fn flat(trunk: Vec3, feet: impl IntoIterator<Item = (usize, Vec3)>, mu: f64) -> Self {
+        ModelStanceSpec {
+            trunk: TrunkPose {
+                position: trunk,
+                rpy: [0.0; 3],
+            },
+            contacts: feet
+                .into_iter()
+                .map(|(limb, position)| LimbContact {
+                    limb,
+                    position,
+                    normal: [0.0, 0.0, 1.0],
+                    mu,
+                    kind: ContactKind::Unilateral,
+                    max_normal_force: None,
+                })
+                .collect(),
+            payload: None,
+            gravity: [0.0, 0.0, -crate::math::STANDARD_GRAVITY],
+            external_force: [0.0; 3],
+            external_torque: [0.0; 3],
+            friction: FrictionModel::default(),
+        }
+    }
+}
+
 /// A built model-based stance.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ModelStance {

@@ -77,6 +77,7 @@ fn bad_input_is_named() {
         (r#"{"kind": "friction", "mass": 10, "contacts": []}"#.into(), "contacts"),
         (GOOD.replace("\"mass\": 10", "\"mass\": 10, \"friction\": {\"model\": \"pyramid_outer\", \"edges\": 2}"), "friction.edges"),
         (GOOD.replace("\"mass\": 10", "\"mass\": 10, \"tolerance\": {\"area\": -1}"), "tolerance.area"),
+        (GOOD.replace("\"mass\": 10", "\"mass\": 10, \"tolerance\": {\"method\": \"shadow\"}"), "tolerance.method: unknown projection method \"shadow\"; use \"parametric\" or \"iterative\""),
         (
             r#"{"kind": "actuation", "mass": 10, "contacts": [{"position": [0, 0, 0], "mu": 0.5,
                "actuation": {"jacobian": [[1, 0], [0, 1]], "torque_max": [1, 1]}}]}"#.into(),

@@ -104,33 +104,17 @@ pub fn hyq_model_spec(
     trunk: [f64; 3],
 ) -> legfeas::robot::stance::ModelStanceSpec {
     use legfeas::robot::stance::*;
-    ModelStanceSpec {
-        trunk: TrunkPose {
-            position: trunk,
-            rpy: [0.0; 3],
-        },
-        contacts: HYQ_FEET
-            .iter()
-            .take(legs)
-            .enumerate()
-            .map(|(i, p)| LimbContact {
-                limb: i,
-                position: [p[0], p[1], 0.0],
-                normal: [0.0, 0.0, 1.0],
-                mu: 0.7,
-                kind: ContactKind::Unilateral,
-                max_normal_force: None,
-            })
-            .collect(),
-        payload: (payload > 0.0).then_some(Payload {
-            mass: payload,
-            position: [0.0; 3],
-        }),
-        gravity: [0.0, 0.0, -STANDARD_GRAVITY],
-        external_force: [0.0; 3],
-        external_torque: [0.0; 3],
-        friction: FrictionModel::default(),
-    }
+    let feet = HYQ_FEET.iter().take(legs);
+    let mut spec = ModelStanceSpec::flat(
+        trunk,
+        feet.enumerate().map(|(i, p)| (i, [p[0], p[1], 0.0])),
+        0.7,
+    );
+    spec.payload = (payload > 0.0).then_some(Payload {
+        mass: payload,
+        position: [0.0; 3],
+    });
+    spec
 }
 
 /// A scratch folder `legfeas-<label>-<pid>` in the system's temporary directory, made empty,

@@ -4,7 +4,7 @@
 
 use crate::common::*;
 use legfeas::feasibility::*;
-use legfeas::geometry::ConvexPolygon;
+use legfeas::geometry::{ConvexPolygon, ProjectionMethod};
 use legfeas::math::*;
 use proptest::prelude::*;
 
@@ -473,6 +473,41 @@ proptest! {
         let both = outer(RegionKind::Friction).intersection(&outer(RegionKind::Actuation));
         for v in region(&s, RegionKind::Feasible).polygon.vertices() {
             prop_assert!(both.contains(*v, 1e-8), "{:?} outside {:?}", v, both);
+        }
+    }
+
+    /// The parametric sweep (the default on the simplex) and the iterative projection to
+    /// ~1e-9 m — two algorithms over the same program — give the same region: the sweep's
+    /// polygon contains the iterative inner polygon and lies in its outer polygon, their
+    /// areas agree, and the statuses match.
+    #[test]
+    fn parametric_sweep_matches_the_iterative_projection(
+        s in random_stance(),
+        edges in prop::sample::select(vec![4usize, 8]),
+    ) {
+        let mut s = s;
+        s.friction = FrictionModel::PyramidOuter { edges };
+        let mut iterative = tight();
+        iterative.projection.method = ProjectionMethod::Iterative;
+        for kind in KINDS {
+            let a = region(&s, kind);
+            let b = region_with(&s, kind, &iterative);
+            prop_assert_eq!(a.status, b.status, "{:?}", kind);
+            if a.status != RegionStatus::Ok {
+                continue;
+            }
+            prop_assert_eq!(a.method, ProjectionMethod::Parametric, "{:?}", kind);
+            prop_assert_eq!(a.polygon.clone(), a.outer.clone());
+            for v in b.polygon.vertices() {
+                prop_assert!(a.polygon.contains(*v, 1e-9), "{:?}: inner {:?} outside", kind, v);
+            }
+            for v in a.polygon.vertices() {
+                prop_assert!(b.outer.contains(*v, 1e-9), "{:?}: {:?} beyond outer", kind, v);
+            }
+            prop_assert!(
+                b.area - 1e-12 <= a.area && a.area <= b.outer_area + 1e-12,
+                "{:?}: {} not in [{}, {}]", kind, a.area, b.area, b.outer_area
+            );
         }
     }
 
