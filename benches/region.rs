@@ -4,8 +4,9 @@
 //! comparison, plus the projection loop alone over an analytic polygon.
 //!
 //! The stance set (`hyq_set/…`): HyQ's model (example torque limits: hfe × 0.6, kfe × 0.35)
-//! at six stances — nominal, CoM offset, displaced feet, 30 kg payload, one foot raised
-//! 0.2 m, tilted normals — each with four and three stance legs; the Jacobians, gravity
+//! at seven stances — nominal, CoM offset, displaced feet, 30 kg payload, one foot raised
+//! 0.2 m, tilted normals, and the nominal stance with 8-edge pyramids — each with four and
+//! three stance legs; the Jacobians, gravity
 //! torques and limits come from the model (IK at set-up), and the timed work is the region
 //! from those raw data, feasible on four and three legs and friction on four.
 //!
@@ -129,6 +130,10 @@ fn stance_set() -> Vec<(String, Stance)> {
                     c.normal = scale3(n, 1.0 / norm3(n));
                 }
             }),
+        ),
+        (
+            "pyramid8",
+            variant(&|s| s.friction = FrictionModel::PyramidOuter { edges: 8 }),
         ),
     ];
     let mut out = Vec::new();

@@ -119,9 +119,75 @@ pub fn pyramid_rows(normal: Vec3, mu: f64, model: FrictionModel) -> Vec<Vec3> {
         .collect()
 }
 
+/// The generators (extreme rays) of the pyramid of [`pyramid_rows`]: `f` is in the pyramid
+/// iff `f = Σ λ_k g_k` with `λ ≥ 0`. Its cross-section at `n·f = 1` is the regular polygon
+/// whose edges are the rows', so the generators are `n + R u_k` with `u_k` the tangent
+/// direction half-way between consecutive row directions and `R = μ s / cos(π/edges)`. With
+/// μ = 0 the pyramid is the ray of `n`: one generator. Empty for the cone.
+pub fn pyramid_generators(normal: Vec3, mu: f64, model: FrictionModel) -> Vec<Vec3> {
+    let (edges, s) = match model {
+        FrictionModel::PyramidOuter { edges } => (edges, 1.0),
+        FrictionModel::PyramidInner { edges } => {
+            (edges, (std::f64::consts::PI / edges as f64).cos())
+        }
+        FrictionModel::Cone => return Vec::new(),
+    };
+    if mu * s <= 1e-12 {
+        return vec![normal];
+    }
+    let half = std::f64::consts::PI / edges as f64;
+    let r = mu * s / half.cos();
+    let (t, b) = tangent_basis(normal);
+    (0..edges)
+        .map(|k| {
+            let (sn, cs) = (half * (2 * k + 1) as f64).sin_cos();
+            add3(normal, scale3(add3(scale3(t, cs), scale3(b, sn)), r))
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Each generator lies on exactly two facets of the H form (consecutive rows) and
+    /// strictly inside the others; together they span the pyramid (a point inside, given by
+    /// the rows, is a non-negative combination: checked by an LP elsewhere, by the regions
+    /// agreeing with the reference supports).
+    #[test]
+    fn generators_are_the_edges_of_the_rows() {
+        for (n, mu) in [
+            ([0.0, 0.0, 1.0], 0.7),
+            ([0.0, -0.6, 0.8], 0.3),
+            ([1.0, 0.0, 0.0], 1.5),
+        ] {
+            for model in [
+                FrictionModel::PyramidOuter { edges: 4 },
+                FrictionModel::PyramidInner { edges: 8 },
+                FrictionModel::PyramidOuter { edges: 3 },
+            ] {
+                let rows = pyramid_rows(n, mu, model);
+                let gens = pyramid_generators(n, mu, model);
+                assert_eq!(gens.len(), rows.len());
+                for (k, g) in gens.iter().enumerate() {
+                    assert!((dot3(*g, n) - 1.0).abs() < 1e-12);
+                    for (j, r) in rows.iter().enumerate() {
+                        let tight = j == k || j == (k + 1) % rows.len();
+                        let v = dot3(*r, *g);
+                        if tight {
+                            assert!(v.abs() < 1e-12, "{model:?} g{k} row {j}: {v}");
+                        } else {
+                            assert!(v < -1e-3, "{model:?} g{k} row {j}: {v}");
+                        }
+                    }
+                }
+            }
+        }
+        assert_eq!(
+            pyramid_generators([0.0, 0.0, 1.0], 0.0, FrictionModel::default()),
+            vec![[0.0, 0.0, 1.0]]
+        );
+    }
 
     #[test]
     fn basis_is_orthonormal_and_follows_the_spec() {

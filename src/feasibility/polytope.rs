@@ -115,6 +115,12 @@ impl LegActuation {
         out
     }
 
+    /// The joints with at least one finite torque limit (the others constrain nothing).
+    pub fn limited_joints(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..self.joints())
+            .filter(|&j| self.torque_min[j].is_finite() || self.torque_max[j].is_finite())
+    }
+
     /// The joint torques that hold the contact force `f`.
     pub fn torques(&self, f: Vec3) -> Vec<f64> {
         (0..self.joints())

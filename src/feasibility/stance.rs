@@ -2,23 +2,24 @@
 //!
 //! A stance and its static-equilibrium program (Eq. 5-1, 5-12), in full 6-D.
 //!
-//! Variables `z = (f_1, …, f_nc, c_x, c_y)`, forces in **body-weight units** (`f / W` with
-//! `W = m‖g‖`): the program is then of order one, which every solver prefers (with forces in
-//! newtons ~1 % of interior-point solves end `InsufficientProgress`).
+//! Variables `z = (c_x, c_y, f_1, …, f_nc)` — each force as itself or as the weights of its
+//! friction pyramid's generators ([`build_program`]) — forces in **body-weight units**
+//! (`f / W` with `W = m‖g‖`): the program is then of order one, which every solver prefers
+//! (with forces in newtons ~1 % of interior-point solves end `InsufficientProgress`).
 //!
 //! With `G = m g + f_ext` the non-contact force at the CoM `c = (c_x, c_y, c_z)`
 //! (`c_z = com_height`), equilibrium is
 //! * `Σ f_i = −G`,
 //! * `Σ p_i × f_i + c × G + τ_ext = 0` (moments about the world origin),
 //!
-//! and the constraints of the region kind are added per contact: friction (pyramid rows or a
-//! second-order cone, `n·f ≤ f_max`) for unilateral contacts in the friction and feasible
-//! regions, the force polytope `Jᵀ f ≤ g − τ_min, −Jᵀ f ≤ τ_max − g` in the actuation and
+//! and the constraints of the region kind are added per contact: friction (the pyramid's
+//! generators with non-negative weights, or a second-order cone; `n·f ≤ f_max`) for
+//! unilateral contacts in the friction and feasible regions, the force polytope `Jᵀ f ≤ g − τ_min, −Jᵀ f ≤ τ_max − g` in the actuation and
 //! feasible regions. Bilateral contacts have no friction rows. The CoM is bounded by the clip
 //! box, which keeps every program bounded; a support point on the box means the region is
 //! unbounded in that direction.
 
-use super::contact::{pyramid_rows, tangent_basis, Contact, ContactKind, FrictionModel};
+use super::contact::{pyramid_generators, tangent_basis, Contact, ContactKind, FrictionModel};
 use super::polytope::SharedActuation;
 use crate::lp::{Program, SocBlock};
 use crate::math::*;
@@ -98,14 +99,9 @@ impl Stance {
         }
     }
 
-    /// Number of program variables: three per contact, then `c_x, c_y`.
-    pub fn n_vars(&self) -> usize {
-        3 * self.contacts.len() + 2
-    }
-
-    /// Index of `c_x` (`c_y` follows).
+    /// Index of `c_x` in the program of [`build_program`] (`c_y` follows).
     pub fn com_index(&self) -> usize {
-        3 * self.contacts.len()
+        0
     }
 
     /// The horizontal centroid of the contact points.
@@ -125,8 +121,43 @@ pub struct ComBox {
     pub hi: Vec2,
 }
 
+/// How contact `i`'s force enters the program: as itself (three free variables) or as a
+/// non-negative combination of its friction pyramid's generators.
+enum ForceBlock {
+    Force,
+    Generators(Vec<Vec3>),
+}
+
+impl ForceBlock {
+    fn len(&self) -> usize {
+        match self {
+            ForceBlock::Force => 3,
+            ForceBlock::Generators(g) => g.len(),
+        }
+    }
+
+    /// Writes the coefficients of `r·f` into the block's slice of a row.
+    fn put(&self, r: Vec3, out: &mut [f64]) {
+        match self {
+            ForceBlock::Force => out.copy_from_slice(&r),
+            ForceBlock::Generators(g) => {
+                for (o, g) in out.iter_mut().zip(g) {
+                    *o = dot3(r, *g);
+                }
+            }
+        }
+    }
+}
+
 /// Builds the program of `kind` into `p` (reusing its allocations). With `homogeneous` every
 /// right-hand side is zero: the recession cone of the same set.
+///
+/// Variables: `c_x, c_y` (bounded by `com_box`), then one block per contact: the generator
+/// weights `λ ≥ 0` of a unilateral contact's friction pyramid where friction applies (the
+/// force is `Σ λ_k g_k`: the pyramid needs no rows, and a region's program keeps six
+/// equilibrium rows plus the torque rows), otherwise the force itself (three free variables:
+/// bilateral contacts, the actuation region, and the cone, whose second-order constraint is
+/// on the force).
 pub fn build_program(
     stance: &Stance,
     kind: RegionKind,
@@ -134,7 +165,37 @@ pub fn build_program(
     homogeneous: bool,
     p: &mut Program,
 ) {
-    let n = stance.n_vars();
+    let blocks: Vec<ForceBlock> = stance
+        .contacts
+        .iter()
+        .map(|c| {
+            let pyramid = kind.friction()
+                && c.kind == ContactKind::Unilateral
+                && stance.friction != FrictionModel::Cone;
+            if pyramid {
+                ForceBlock::Generators(pyramid_generators(c.normal, c.mu, stance.friction))
+            } else {
+                ForceBlock::Force
+            }
+        })
+        .collect();
+    let mut at = Vec::with_capacity(blocks.len());
+    let mut n = 2;
+    for b in &blocks {
+        at.push(n);
+        n += b.len();
+    }
+    // One torque variable per limited joint of each contact's own actuation, after the
+    // forces.
+    let torques = n;
+    if kind.actuation() {
+        n += stance
+            .contacts
+            .iter()
+            .filter_map(|c| c.actuation.as_ref())
+            .map(|a| a.limited_joints().count())
+            .sum::<usize>();
+    }
     let ci = stance.com_index();
     let w = stance.force_unit();
     let h = if homogeneous { 0.0 } else { 1.0 };
@@ -152,6 +213,16 @@ pub fn build_program(
     p.lower[ci + 1] = com_box.lo[1];
     p.upper[ci] = com_box.hi[0];
     p.upper[ci + 1] = com_box.hi[1];
+    for (b, &k) in blocks.iter().zip(&at) {
+        if let ForceBlock::Generators(g) = b {
+            p.lower[k..k + g.len()].fill(0.0);
+        }
+    }
+    // `r·f_i` into contact i's slice of `row`.
+    let put = |row: &mut [f64], i: usize, r: Vec3| {
+        let b = &blocks[i];
+        b.put(r, &mut row[at[i]..at[i] + b.len()]);
+    };
 
     let g = [
         (stance.mass * stance.gravity[0] + stance.external_force[0]) / w,
@@ -164,8 +235,10 @@ pub fn build_program(
     // Force balance.
     for k in 0..3 {
         row.fill(0.0);
-        for i in 0..stance.contacts.len() {
-            row[3 * i + k] = 1.0;
+        let mut e = [0.0; 3];
+        e[k] = 1.0;
+        for i in 0..blocks.len() {
+            put(&mut row, i, e);
         }
         p.push_eq(&row, -g[k] * h);
     }
@@ -178,7 +251,7 @@ pub fn build_program(
         for (i, c) in stance.contacts.iter().enumerate() {
             let q = c.position;
             let skew = [[0.0, -q[2], q[1]], [q[2], 0.0, -q[0]], [-q[1], q[0], 0.0]];
-            row[3 * i..3 * i + 3].copy_from_slice(&skew[k]);
+            put(&mut row, i, skew[k]);
         }
         row[ci] = com_coef[k][0];
         row[ci + 1] = com_coef[k][1];
@@ -188,39 +261,55 @@ pub fn build_program(
     for (i, c) in stance.contacts.iter().enumerate() {
         let mut push = |r: Vec3, rhs: f64, p: &mut Program| {
             row.fill(0.0);
-            row[3 * i..3 * i + 3].copy_from_slice(&r);
+            put(&mut row, i, r);
             p.push_le(&row, rhs * h);
         };
         if kind.friction() && c.kind == ContactKind::Unilateral {
-            let rows = pyramid_rows(c.normal, c.mu, stance.friction);
-            if stance.friction == FrictionModel::Cone {
+            if let ForceBlock::Force = blocks[i] {
+                // The cone: ‖(t·f, b·f)‖ ≤ μ n·f, and n·f ≥ 0.
                 let (tb, bb) = tangent_basis(c.normal);
                 let mut blk = SocBlock {
                     u: vec![0.0; n],
                     t: vec![0.0; n],
                     b: vec![0.0; n],
                 };
-                blk.u[3 * i..3 * i + 3].copy_from_slice(&scale3(c.normal, c.mu));
-                blk.t[3 * i..3 * i + 3].copy_from_slice(&tb);
-                blk.b[3 * i..3 * i + 3].copy_from_slice(&bb);
+                put(&mut blk.u, i, scale3(c.normal, c.mu));
+                put(&mut blk.t, i, tb);
+                put(&mut blk.b, i, bb);
                 p.socs.push(blk);
-            }
-            for r in rows {
-                push(r, 0.0, p);
-            }
-            // With μ = 0 the pyramid rows do not imply n·f ≥ 0.
-            if c.mu <= 1e-12 || stance.friction == FrictionModel::Cone {
                 push(scale3(c.normal, -1.0), 0.0, p);
             }
             if let Some(fmax) = c.max_normal_force {
                 push(c.normal, fmax / w, p);
             }
         }
-        if kind.actuation() {
-            if let Some(act) = &c.actuation {
-                for (r, b) in act.h_form() {
-                    push(r, b / w, p);
-                }
+    }
+    // Torque limits: the joint torque τ_j = g_j − J_jᵀ f as a bounded variable
+    // s_j = J_jᵀ f / W ∈ [(g_j − τ_max) / W, (g_j − τ_min) / W], defined by one equality row in
+    // which it is the only new column (the simplex starts it basic there, like a slack, when
+    // the gravity torque is within the limits).
+    if kind.actuation() {
+        let mut v = torques;
+        for (i, c) in stance.contacts.iter().enumerate() {
+            let Some(act) = &c.actuation else { continue };
+            for j in act.limited_joints() {
+                let g = act.gravity_torque[j];
+                let (tmax, tmin) = (act.torque_max[j], act.torque_min[j]);
+                p.lower[v] = if tmax.is_finite() {
+                    (g - tmax) / w * h
+                } else {
+                    f64::NEG_INFINITY
+                };
+                p.upper[v] = if tmin.is_finite() {
+                    (g - tmin) / w * h
+                } else {
+                    f64::INFINITY
+                };
+                row.fill(0.0);
+                put(&mut row, i, act.columns[j]);
+                row[v] = -1.0;
+                p.push_eq(&row, 0.0);
+                v += 1;
             }
         }
     }
@@ -230,7 +319,7 @@ pub fn build_program(
             for (rs, b) in s.h_form() {
                 row.fill(0.0);
                 for (&i, r) in s.contacts.iter().zip(&rs) {
-                    row[3 * i..3 * i + 3].copy_from_slice(r);
+                    put(&mut row, i, *r);
                 }
                 p.push_le(&row, b / w * h);
             }

@@ -202,7 +202,37 @@ impl Simplex {
         for k in 0..nl {
             resid.push(p.le_rhs[k] - dot(p.le_row(k)));
         }
-        let needs_art = |i: usize| i < ne || resid[i] < 0.0;
+        // A column that appears in one equality row only (and in no inequality row) starts
+        // basic in that row, as a slack does, when the value that satisfies the row lies
+        // within its bounds: the row then needs no artificial.
+        let mut own = vec![usize::MAX; ne];
+        {
+            let mut count = vec![0u32; n];
+            let mut first = vec![usize::MAX; n];
+            for i in 0..self.rows {
+                let src = if i < ne {
+                    p.eq_row(i)
+                } else {
+                    p.le_row(i - ne)
+                };
+                for (j, &a) in src.iter().enumerate() {
+                    if a != 0.0 {
+                        count[j] += 1;
+                        first[j] = i;
+                    }
+                }
+            }
+            for j in 0..n {
+                let i = first[j];
+                if count[j] == 1 && i < ne && own[i] == usize::MAX {
+                    let v = x0[j] + resid[i] / p.eq_row(i)[j];
+                    if p.lower[j] <= v && v <= p.upper[j] {
+                        own[i] = j;
+                    }
+                }
+            }
+        }
+        let needs_art = |i: usize| (i < ne && own[i] == usize::MAX) || (i >= ne && resid[i] < 0.0);
         self.basis.clear();
         self.beta.clear();
         let mut art = n + nl;
@@ -213,11 +243,17 @@ impl Simplex {
                 self.hi.push(f64::INFINITY);
                 self.state.push(State::Basic);
                 art += 1;
+                self.beta.push(resid[i].abs());
+            } else if i < ne {
+                let j = own[i];
+                self.basis.push(j);
+                self.state[j] = State::Basic;
+                self.beta.push(x0[j] + resid[i] / p.eq_row(i)[j]);
             } else {
                 self.basis.push(n + i - ne);
                 self.state[n + i - ne] = State::Basic;
+                self.beta.push(resid[i]);
             }
-            self.beta.push(resid[i].abs());
         }
         let n_vars = art;
         self.nonbasic.clear();
@@ -234,7 +270,8 @@ impl Simplex {
             self.pos[v] = k;
         }
         // T[i][k]: with an artificial the basis entry of row i is sigma, so B⁻¹ scales the
-        // row by sigma; a slack-basic row is taken as is.
+        // row by sigma; a slack-basic row is taken as is; a row whose own column is basic is
+        // divided by that column's coefficient.
         self.tab.clear();
         self.tab.resize(self.rows * self.stride, 0.0);
         for i in 0..self.rows {
@@ -243,8 +280,14 @@ impl Simplex {
             } else {
                 p.le_row(i - ne)
             };
-            let scale = if needs_art(i) && resid[i] < 0.0 {
-                -1.0
+            let scale = if needs_art(i) {
+                if resid[i] < 0.0 {
+                    -1.0
+                } else {
+                    1.0
+                }
+            } else if i < ne {
+                1.0 / src[own[i]]
             } else {
                 1.0
             };
@@ -865,6 +908,25 @@ mod tests {
         assert_eq!(s.maximize(&[(0, 1.0)]), LpStatus::Unbounded);
         assert_eq!(s.maximize(&[(0, -1.0)]), LpStatus::Optimal);
         assert!(s.solution()[0].abs() < 1e-12);
+    }
+
+    #[test]
+    fn singleton_columns_start_basic() {
+        // x − s = 0 with s ∈ [lo, 2], x free: max x = 2, min x = lo. With lo = 0 the row's
+        // own column s starts basic at 0 (no artificial, no phase 1); with lo = 1 it cannot
+        // and an artificial is used.
+        for lo in [0.0, 1.0] {
+            let mut p = Program::new(2);
+            p.lower[1] = lo;
+            p.upper[1] = 2.0;
+            p.push_eq(&[1.0, -1.0], 0.0);
+            let mut s = Simplex::new();
+            s.load(&p);
+            assert_eq!(s.maximize(&[(0, 1.0)]), LpStatus::Optimal);
+            assert!((s.solution()[0] - 2.0).abs() < 1e-12);
+            assert_eq!(s.maximize(&[(0, -1.0)]), LpStatus::Optimal);
+            assert!((s.solution()[0] - lo).abs() < 1e-12);
+        }
     }
 
     /// Runs the sweep from the default start and returns its points.
