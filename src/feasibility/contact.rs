@@ -94,15 +94,23 @@ pub fn tangent_basis(n: Vec3) -> (Vec3, Vec3) {
     (t, cross3(n, t))
 }
 
+/// A pyramid's edge count and the factor `s` of its rows' `μ s` (1 for the outer pyramid,
+/// `cos(π/edges)` for the inner one); `None` for the cone.
+fn pyramid_shape(model: FrictionModel) -> Option<(usize, f64)> {
+    match model {
+        FrictionModel::PyramidOuter { edges } => Some((edges, 1.0)),
+        FrictionModel::PyramidInner { edges } => {
+            Some((edges, (std::f64::consts::PI / edges as f64).cos()))
+        }
+        FrictionModel::Cone => None,
+    }
+}
+
 /// The rows `r_k` of the linearised friction constraint `r_k · f ≤ 0` of a contact (empty for
 /// the cone model, which is not linear).
 pub fn pyramid_rows(normal: Vec3, mu: f64, model: FrictionModel) -> Vec<Vec3> {
-    let (edges, s) = match model {
-        FrictionModel::PyramidOuter { edges } => (edges, 1.0),
-        FrictionModel::PyramidInner { edges } => {
-            (edges, (std::f64::consts::PI / edges as f64).cos())
-        }
-        FrictionModel::Cone => return Vec::new(),
+    let Some((edges, s)) = pyramid_shape(model) else {
+        return Vec::new();
     };
     let (t, b) = tangent_basis(normal);
     (0..edges)
@@ -125,12 +133,8 @@ pub fn pyramid_rows(normal: Vec3, mu: f64, model: FrictionModel) -> Vec<Vec3> {
 /// direction half-way between consecutive row directions and `R = μ s / cos(π/edges)`. With
 /// μ = 0 the pyramid is the ray of `n`: one generator. Empty for the cone.
 pub fn pyramid_generators(normal: Vec3, mu: f64, model: FrictionModel) -> Vec<Vec3> {
-    let (edges, s) = match model {
-        FrictionModel::PyramidOuter { edges } => (edges, 1.0),
-        FrictionModel::PyramidInner { edges } => {
-            (edges, (std::f64::consts::PI / edges as f64).cos())
-        }
-        FrictionModel::Cone => return Vec::new(),
+    let Some((edges, s)) = pyramid_shape(model) else {
+        return Vec::new();
     };
     if mu * s <= 1e-12 {
         return vec![normal];
