@@ -8,7 +8,9 @@
 //! 0.2 m, tilted normals, and the nominal stance with 8-edge pyramids — each with four and
 //! three stance legs; the Jacobians, gravity
 //! torques and limits come from the model (IK at set-up), and the timed work is the region
-//! from those raw data, feasible on four and three legs and friction on four.
+//! from those raw data, feasible on four and three legs and friction on four
+//! (`hyq_set_iterative/…`: the nominal stances by the iterative projection instead of the
+//! parametric sweep).
 //!
 //! `cargo bench --bench region`; the solves per region are printed before the timings.
 //! Figures are logged in `benches/README.md`.
@@ -17,7 +19,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use legfeas::eval::{parse, Problem};
 use legfeas::feasibility::*;
 use legfeas::geometry::projection::oracles::PolygonOracle;
-use legfeas::geometry::{project, ProjectionConfig};
+use legfeas::geometry::{project, ProjectionConfig, ProjectionMethod};
 use legfeas::math::{norm3, scale3};
 use legfeas::robot::shipped::shipped;
 use legfeas::robot::stance::*;
@@ -171,6 +173,16 @@ fn stance_set_regions(c: &mut Criterion) {
             );
             c.bench_function(&format!("hyq_set/{}/{name}", kind.name()), |b| {
                 b.iter(|| compute_region(black_box(&s), kind, &cfg, &mut ws))
+            });
+        }
+        // The thesis's iterative projection on the same programs, for comparison.
+        if name == "nominal_4" || name == "nominal_3" {
+            let mut it = cfg;
+            it.projection.method = ProjectionMethod::Iterative;
+            let r = compute_region(&s, RegionKind::Feasible, &it, &mut ws);
+            eprintln!("hyq_set {name} feasible, iterative: {} solves", r.solves);
+            c.bench_function(&format!("hyq_set_iterative/feasible/{name}"), |b| {
+                b.iter(|| compute_region(black_box(&s), RegionKind::Feasible, &it, &mut ws))
             });
         }
     }
