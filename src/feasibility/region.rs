@@ -159,8 +159,9 @@ fn on_box(b: &ComBox, p: Vec2) -> bool {
 }
 
 /// The exact polygon of a linear program by the simplex's parametric sweep
-/// ([`Simplex::parametric`]), with whether it reaches the clip box; `None` when the sweep did not
-/// complete (an empty region among the cases), for the iterative projection to take over.
+/// ([`Simplex::parametric`]), with whether it reaches the clip box (an infeasible program is
+/// the empty region); `None` when the sweep did not complete, for the iterative projection to
+/// take over.
 fn parametric(
     ws: &mut RegionWorkspace,
     ci: usize,
@@ -176,6 +177,18 @@ fn parametric(
         pcfg.max_solves,
         &mut ws.points,
     );
+    if st == LpStatus::Infeasible {
+        // As the iterative projection reports it: no point, no outer bound.
+        let empty = Projection {
+            status: ProjectionStatus::Empty,
+            inner: ConvexPolygon::default(),
+            outer: ConvexPolygon::default(),
+            inner_area: 0.0,
+            outer_area: f64::INFINITY,
+            solves: bases,
+        };
+        return Some((empty, false));
+    }
     if st != LpStatus::Optimal {
         return None;
     }
@@ -250,7 +263,7 @@ pub fn compute_region(
 ) -> RegionOutcome {
     let com_box = cfg.com_box(stance);
     let ci = stance.com_index();
-    build_program(stance, kind, com_box, false, &mut ws.program);
+    build_program(stance, kind, com_box, false, cfg.backend, &mut ws.program);
     let conic = cfg.backend.is_conic_for(&ws.program);
     let mut pcfg = cfg.projection;
     pcfg.point_tol = point_tol(cfg, conic);
@@ -325,7 +338,7 @@ fn recession_directions(
         lo: [-1.0, -1.0],
         hi: [1.0, 1.0],
     };
-    build_program(stance, kind, unit, true, &mut ws.program);
+    build_program(stance, kind, unit, true, cfg.backend, &mut ws.program);
     let mut rc = pcfg;
     rc.area_abs = rc.area_abs.min(1e-9);
     rc.area_rel = 0.0;
@@ -392,6 +405,7 @@ pub fn is_feasible(
         kind,
         ComBox { lo: c, hi: c },
         false,
+        cfg.backend,
         &mut ws.program,
     );
     let conic = cfg.backend.is_conic_for(&ws.program);
@@ -435,7 +449,7 @@ pub fn ray_exit(
 ) -> RayExit {
     let com_box = cfg.com_box(stance);
     let ci = stance.com_index();
-    build_program(stance, kind, com_box, false, &mut ws.program);
+    build_program(stance, kind, com_box, false, cfg.backend, &mut ws.program);
     // n·c = n·origin with n ⊥ direction.
     let n = [-direction[1], direction[0]];
     let mut row = vec![0.0; ws.program.n];

@@ -19,8 +19,11 @@
 //! box, which keeps every program bounded; a support point on the box means the region is
 //! unbounded in that direction.
 
-use super::contact::{pyramid_generators, tangent_basis, Contact, ContactKind, FrictionModel};
+use super::contact::{
+    pyramid_generators, pyramid_rows, tangent_basis, Contact, ContactKind, FrictionModel,
+};
 use super::polytope::SharedActuation;
+use crate::lp::Backend;
 use crate::lp::{Program, SocBlock};
 use crate::math::*;
 
@@ -152,24 +155,39 @@ impl ForceBlock {
 /// Builds the program of `kind` into `p` (reusing its allocations). With `homogeneous` every
 /// right-hand side is zero: the recession cone of the same set.
 ///
-/// Variables: `c_x, c_y` (bounded by `com_box`), then one block per contact: the generator
-/// weights `λ ≥ 0` of a unilateral contact's friction pyramid where friction applies (the
-/// force is `Σ λ_k g_k`: the pyramid needs no rows, and a region's program keeps six
-/// equilibrium rows plus the torque rows), otherwise the force itself (three free variables:
-/// bilateral contacts, the actuation region, and the cone, whose second-order constraint is
-/// on the force).
+/// Variables: `c_x, c_y` (bounded by `com_box`), then one block per contact. For the simplex
+/// (the generator form): the generator weights `λ ≥ 0` of a unilateral contact's friction
+/// pyramid where friction applies (the force is `Σ λ_k g_k`: the pyramid needs no rows),
+/// otherwise the force itself (three free variables: bilateral contacts, the actuation
+/// region), then one bounded torque variable per limited joint; a region's program keeps
+/// the six equilibrium rows and one row per torque. For Clarabel (`backend`, or a cone
+/// program): the forces, with pyramid rows or second-order cones, and two torque rows per
+/// joint.
 pub fn build_program(
     stance: &Stance,
     kind: RegionKind,
     com_box: ComBox,
     homogeneous: bool,
+    backend: Backend,
     p: &mut Program,
 ) {
+    // The generator form is for the simplex; Clarabel (asked for, or for the cone) gets the
+    // rows form — forces, pyramid rows, torque rows — on which its infeasibility
+    // certificates are the more reliable (with torque variables it ends some infeasible
+    // programs `NumericalError` instead of infeasible).
+    let cone = kind.friction()
+        && stance.friction == FrictionModel::Cone
+        && stance
+            .contacts
+            .iter()
+            .any(|c| c.kind == ContactKind::Unilateral);
+    let generators = backend != Backend::Clarabel && !cone;
     let blocks: Vec<ForceBlock> = stance
         .contacts
         .iter()
         .map(|c| {
-            let pyramid = kind.friction()
+            let pyramid = generators
+                && kind.friction()
                 && c.kind == ContactKind::Unilateral
                 && stance.friction != FrictionModel::Cone;
             if pyramid {
@@ -188,7 +206,7 @@ pub fn build_program(
     // One torque variable per limited joint of each contact's own actuation, after the
     // forces.
     let torques = n;
-    if kind.actuation() {
+    if generators && kind.actuation() {
         n += stance
             .contacts
             .iter()
@@ -266,21 +284,36 @@ pub fn build_program(
         };
         if kind.friction() && c.kind == ContactKind::Unilateral {
             if let ForceBlock::Force = blocks[i] {
-                // The cone: ‖(t·f, b·f)‖ ≤ μ n·f, and n·f ≥ 0.
-                let (tb, bb) = tangent_basis(c.normal);
-                let mut blk = SocBlock {
-                    u: vec![0.0; n],
-                    t: vec![0.0; n],
-                    b: vec![0.0; n],
-                };
-                put(&mut blk.u, i, scale3(c.normal, c.mu));
-                put(&mut blk.t, i, tb);
-                put(&mut blk.b, i, bb);
-                p.socs.push(blk);
-                push(scale3(c.normal, -1.0), 0.0, p);
+                if stance.friction == FrictionModel::Cone {
+                    // ‖(t·f, b·f)‖ ≤ μ n·f.
+                    let (tb, bb) = tangent_basis(c.normal);
+                    let mut blk = SocBlock {
+                        u: vec![0.0; n],
+                        t: vec![0.0; n],
+                        b: vec![0.0; n],
+                    };
+                    put(&mut blk.u, i, scale3(c.normal, c.mu));
+                    put(&mut blk.t, i, tb);
+                    put(&mut blk.b, i, bb);
+                    p.socs.push(blk);
+                }
+                for r in pyramid_rows(c.normal, c.mu, stance.friction) {
+                    push(r, 0.0, p);
+                }
+                // n·f ≥ 0: implied by the pyramid rows only when μ > 0.
+                if c.mu <= 1e-12 || stance.friction == FrictionModel::Cone {
+                    push(scale3(c.normal, -1.0), 0.0, p);
+                }
             }
             if let Some(fmax) = c.max_normal_force {
                 push(c.normal, fmax / w, p);
+            }
+        }
+        if !generators && kind.actuation() {
+            if let Some(act) = &c.actuation {
+                for (r, b) in act.h_form() {
+                    push(r, b / w, p);
+                }
             }
         }
     }
@@ -288,7 +321,7 @@ pub fn build_program(
     // s_j = J_jᵀ f / W ∈ [(g_j − τ_max) / W, (g_j − τ_min) / W], defined by one equality row in
     // which it is the only new column (the simplex starts it basic there, like a slack, when
     // the gravity torque is within the limits).
-    if kind.actuation() {
+    if generators && kind.actuation() {
         let mut v = torques;
         for (i, c) in stance.contacts.iter().enumerate() {
             let Some(act) = &c.actuation else { continue };

@@ -6,7 +6,9 @@
 //!
 //! The program `max cᵀz, E z = e, A z ≤ b, l ≤ z ≤ u` is put in computational form with one
 //! slack per inequality row (`A z + s = b, s ≥ 0`) and, where the starting point violates a
-//! row, one artificial variable. Nonbasic variables sit at a finite bound, or at zero when
+//! row, one artificial variable; an equality row with a column of its own (a variable in no
+//! other row, like the joint torques of the equilibrium programs) starts with that variable
+//! basic instead, when the value that satisfies the row is within its bounds. Nonbasic variables sit at a finite bound, or at zero when
 //! they are free. Phase 1 maximises minus the sum of the artificials; then the artificial
 //! columns are dropped (a row whose artificial cannot be pivoted out is linearly dependent and
 //! is deleted) and the tableau is kept. Every later [`Simplex::maximize`] only recomputes the
@@ -106,11 +108,11 @@ pub struct Simplex {
     /// The program's rows in compressed sparse form (equalities, then inequalities), for
     /// verifying solutions: most rows touch three of the variables.
     csr_start: Vec<usize>,
+    csr_col: Vec<u32>,
+    csr_val: Vec<f64>,
     /// Pass 1 of the ratio test: the rows that block the entering variable, with their
     /// ratios.
     blocking: Vec<(usize, f64)>,
-    csr_col: Vec<u32>,
-    csr_val: Vec<f64>,
     /// Pivots (and bound flips) done since the program was loaded, for statistics.
     pub pivots: usize,
     /// Iteration cap per solve.
@@ -145,9 +147,9 @@ impl Simplex {
             phase: Phase::Cold,
             n_real: 0,
             csr_start: Vec::new(),
-            blocking: Vec::new(),
             csr_col: Vec::new(),
             csr_val: Vec::new(),
+            blocking: Vec::new(),
             pivots: 0,
             max_iterations: 5000,
         }

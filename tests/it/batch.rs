@@ -1011,7 +1011,9 @@ fn a_cancelled_run_resumes_to_the_uninterrupted_dataset() {
         output: Some(out.clone()),
         restart: false,
     };
-    let stop = StopAfter(3, AtomicU64::new(0));
+    // The first group is always one chunk (to measure the work); the next may be all that
+    // is left, however fast the regions: stop after the first.
+    let stop = StopAfter(1, AtomicU64::new(0));
     let r = legfeas::app::run_plan(&plan, &opts, &stop);
     assert!(
         matches!(
@@ -1020,12 +1022,12 @@ fn a_cancelled_run_resumes_to_the_uninterrupted_dataset() {
         ),
         "{r:?}"
     );
-    // The flag is read before each group of chunks: the run stops after the group that
-    // reached 3 chunks, before the last.
+    // The flag is read before each group of chunks: the run stops after the first group,
+    // before the last.
     let done = stop.1.load(Ordering::SeqCst);
     let chunks = plan.n_tasks.div_ceil(plan.chunk_size as u64);
     assert!(
-        (3..chunks).contains(&done),
+        (1..chunks).contains(&done),
         "stopped after {done} of {chunks} chunks"
     );
     assert!(!out.join(".lock").exists(), "the lock is released");

@@ -478,8 +478,10 @@ proptest! {
 
     /// The parametric sweep (the default on the simplex) and the iterative projection to
     /// ~1e-9 m — two algorithms over the same program — give the same region: the sweep's
-    /// polygon contains the iterative inner polygon and lies in its outer polygon, their
-    /// areas agree, and the statuses match.
+    /// polygon contains the iterative inner polygon and lies in its outer polygon (to 1e-8 m:
+    /// on a nearly straight edge the sweep can pass over a vertex that bulges ~1e-9 m out of
+    /// it, when its range of directions is below the angle resolution), their areas agree,
+    /// and the statuses match.
     #[test]
     fn parametric_sweep_matches_the_iterative_projection(
         s in random_stance(),
@@ -499,28 +501,36 @@ proptest! {
             prop_assert_eq!(a.method, ProjectionMethod::Parametric, "{:?}", kind);
             prop_assert_eq!(a.polygon.clone(), a.outer.clone());
             for v in b.polygon.vertices() {
-                prop_assert!(a.polygon.contains(*v, 1e-9), "{:?}: inner {:?} outside", kind, v);
+                prop_assert!(a.polygon.contains(*v, 1e-8), "{:?}: inner {:?} outside", kind, v);
             }
             for v in a.polygon.vertices() {
-                prop_assert!(b.outer.contains(*v, 1e-9), "{:?}: {:?} beyond outer", kind, v);
+                prop_assert!(b.outer.contains(*v, 1e-8), "{:?}: {:?} beyond outer", kind, v);
             }
             prop_assert!(
-                b.area - 1e-12 <= a.area && a.area <= b.outer_area + 1e-12,
+                b.area - 1e-9 <= a.area && a.area <= b.outer_area + 1e-9,
                 "{:?}: {} not in [{}, {}]", kind, a.area, b.area, b.outer_area
             );
         }
     }
 
-    /// The simplex path and the Clarabel path give the same region.
+    /// The simplex path (the exact polygon of the parametric sweep) and the Clarabel path
+    /// to 1e-7 m (an interior-point solver, the iterative projection) give the same region.
+    /// With Clarabel's default tolerances the comparison would measure their approximation:
+    /// the area gap can stop the projection while a thin region is still 1.5e-4 m short.
     #[test]
     fn backends_agree(s in random_stance()) {
+        let mut fine = clarabel();
+        fine.projection.area_abs = 1e-12;
+        fine.projection.area_rel = 0.0;
+        fine.projection.distance = 1e-7;
+        fine.projection.max_solves = 2000;
         for kind in KINDS {
             let a = region(&s, kind);
-            let b = region_with(&s, kind, &clarabel());
+            let b = region_with(&s, kind, &fine);
             prop_assert_eq!(a.status == RegionStatus::Empty, b.status == RegionStatus::Empty);
             if a.status == RegionStatus::Ok && b.status == RegionStatus::Ok {
                 let gap = support_gap(&a.polygon, &b.polygon, 64);
-                prop_assert!(gap < 1e-4, "{:?}: {}", kind, gap);
+                prop_assert!(gap < 1e-6, "{:?}: {}", kind, gap);
             }
         }
     }
