@@ -12,10 +12,12 @@
 //! * `Σ f_i = −G`,
 //! * `Σ p_i × f_i + c × G + τ_ext = 0` (moments about the world origin),
 //!
-//! and the constraints of the region kind are added per contact: friction (the pyramid's
-//! generators with non-negative weights, or a second-order cone; `n·f ≤ f_max`) for
-//! unilateral contacts in the friction and feasible regions, the force polytope `Jᵀ f ≤ g − τ_min, −Jᵀ f ≤ τ_max − g` in the actuation and
-//! feasible regions. Bilateral contacts have no friction rows. The CoM is bounded by the clip
+//! and the constraints of the region kind are added per contact: friction (`n·f ≤ f_max`,
+//! and the pyramid — as non-negative weights of its generators for the simplex, as rows for
+//! Clarabel — or a second-order cone) for unilateral contacts in the friction and feasible
+//! regions, the force polytope `g − τ_max ≤ Jᵀ f ≤ g − τ_min` in the actuation and feasible
+//! regions (bounded torque variables for the simplex, rows for Clarabel). Bilateral contacts
+//! have no friction constraints. The CoM is bounded by the clip
 //! box, which keeps every program bounded; a support point on the box means the region is
 //! unbounded in that direction.
 
@@ -23,8 +25,7 @@ use super::contact::{
     pyramid_generators, pyramid_rows, tangent_basis, Contact, ContactKind, FrictionModel,
 };
 use super::polytope::SharedActuation;
-use crate::lp::Backend;
-use crate::lp::{Program, SocBlock};
+use crate::lp::{Backend, Program, SocBlock};
 use crate::math::*;
 
 /// Which constraints the region honours (Eq. 5-14 … 5-16).
