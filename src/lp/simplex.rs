@@ -752,7 +752,14 @@ impl Simplex {
                 }
             }
             let turn = if q == usize::MAX {
-                // No column ever turns attractive: one basis for every direction.
+                // No column ever turns attractive: one basis for every direction — unless a
+                // non-finite reduced cost lost every comparison.
+                let finite = |r: Option<usize>| {
+                    r.is_none_or(|r| self.tab[r..r + self.cols].iter().all(|t| t.is_finite()))
+                };
+                if !(finite(ri) && finite(rj)) {
+                    return (LpStatus::NumericalError, steps);
+                }
                 std::f64::consts::TAU
             } else {
                 let t = (a[0] * next[1] - a[1] * next[0]).atan2(dot(a, next));
@@ -804,6 +811,10 @@ impl Simplex {
         let p = &self.program;
         let ne = p.n_eq();
         let x = &self.x[..p.n];
+        if !x.iter().all(|x| x.is_finite()) {
+            // `f64::max` would pass a NaN over.
+            return f64::INFINITY;
+        }
         let mut v: f64 = 0.0;
         for (i, w) in self.csr_start.windows(2).enumerate() {
             let mut ax = 0.0;
