@@ -7,14 +7,18 @@
 //! a batch is sized (on one thread) to take about [`BenchConfig::batch_seconds`], and
 //! [`BenchConfig::rounds`] batches are timed. Reported per workload and thread count: the
 //! median, min and max time per item (batch time / batch size — on 2 threads the wall time
-//! per item, so it halves when the work scales), items per second, and the scaling
-//! (throughput on 2 threads over 1 thread).
+//! per item, so it halves when the work scales), items per second, the CPU time per item
+//! summed over the threads (the same on 1 and 2 threads when the threads do not slow each
+//! other down), and the scaling (throughput on 2 threads over 1 thread). Each thread owns its
+//! workspace and takes the next item from a shared counter; the thread counts run in
+//! interleaved rounds with the same batch, and the scaling is the median of the rounds'
+//! paired ratios, so that a drift of the machine's speed falls on both alike.
 
 use crate::eval::{parse, solve, Problem, Workspace};
 use crate::exec::{self, ExecError, MemorySink, NoProgress};
 use crate::job::{resolve, Plan};
-use rayon::prelude::*;
 use serde_json::{json, Value};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 /// How long to measure.
@@ -28,8 +32,8 @@ pub struct BenchConfig {
 impl Default for BenchConfig {
     fn default() -> Self {
         BenchConfig {
-            rounds: 7,
-            batch_seconds: 0.3,
+            rounds: 15,
+            batch_seconds: 0.1,
             threads: [1, 2],
         }
     }
@@ -55,6 +59,9 @@ pub struct Figure {
     pub min_us: f64,
     pub max_us: f64,
     pub items_per_second: f64,
+    /// Median CPU time per item summed over the threads: equal on 1 and 2 threads when the
+    /// threads do not slow each other down (`None` without a per-thread clock).
+    pub cpu_us_per_item: Option<f64>,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -62,13 +69,53 @@ pub struct WorkloadResult {
     pub name: &'static str,
     pub what: &'static str,
     pub figures: Vec<Figure>,
-    /// Throughput on the largest thread count over one thread.
+    /// Throughput on the largest thread count over one thread: the median over rounds of the
+    /// paired ratio of batch times.
     pub scaling: f64,
 }
 
 enum Work {
     Problem(Box<Problem>),
     Job(Box<Plan>),
+    /// The machine's own scaling: [`reference_item`], arithmetic in L1 with no allocation
+    /// and nothing shared.
+    Reference,
+}
+
+/// Size of the reference kernel's matrix.
+const REF_N: usize = 24;
+
+/// One item of the reference workload: 16 Gaussian eliminations with partial pivoting of a
+/// fixed, well-conditioned 24 × 24 matrix held on the stack (~20 µs; FP arithmetic, loads,
+/// stores and branches like the simplex's pivots, with no allocation and no shared data).
+/// Returns the sum of the pivots' logarithms (so the work cannot be optimised away).
+fn reference_item() -> f64 {
+    let mut acc = 0.0;
+    for rep in 0..16 {
+        let mut a = [[0.0f64; REF_N]; REF_N];
+        for (i, row) in a.iter_mut().enumerate() {
+            for (j, x) in row.iter_mut().enumerate() {
+                *x = ((i * 7 + j * 13 + rep) % 17) as f64 / 17.0 + if i == j { 4.0 } else { 0.0 };
+            }
+        }
+        for k in 0..REF_N {
+            let p = (k..REF_N)
+                .max_by(|&x, &y| a[x][k].abs().total_cmp(&a[y][k].abs()))
+                .unwrap_or(k);
+            a.swap(k, p);
+            let pivot = a[k][k];
+            acc += pivot.abs().ln();
+            let (top, rest) = a.split_at_mut(k + 1);
+            let rk = &top[k];
+            for row in rest.iter_mut() {
+                let f = row[k] / pivot;
+                for j in k..REF_N {
+                    row[j] -= f * rk[j];
+                }
+            }
+        }
+    }
+    acc
 }
 
 struct Workload {
@@ -91,7 +138,11 @@ fn hyq_region(kind: &str, legs: usize) -> Box<Problem> {
 }
 
 fn workloads() -> Vec<Workload> {
-    let mut w = Vec::new();
+    let mut w = vec![Workload {
+        name: "reference_kernel",
+        what: "the machine's own scaling: Gaussian eliminations in L1, nothing allocated or shared",
+        work: Work::Reference,
+    }];
     for (kind, legs, name) in [
         ("friction", 4, "friction_4_legs"),
         ("actuation", 4, "actuation_4_legs"),
@@ -146,20 +197,57 @@ fn workloads() -> Vec<Workload> {
     w
 }
 
-/// Runs `n` items on the current rayon pool.
-fn run_items(w: &Workload, n: usize) {
-    match &w.work {
-        Work::Problem(p) => (0..n)
-            .into_par_iter()
-            .for_each_init(Workspace::default, |ws, _| {
-                std::hint::black_box(solve(p, ws));
-            }),
-        Work::Job(plan) => (0..n).into_par_iter().for_each(|_| {
-            // One job per item, on one thread each: the items are the parallel unit.
-            let chunks: Vec<u64> = (0..plan.n_chunks()).collect();
-            let sink = MemorySink(Default::default());
-            exec::run(plan, &chunks, 1, &sink, &NoProgress).expect("the example job runs");
-        }),
+/// Runs `n` items on `pool`, each thread taking the next item from a shared counter with its
+/// own workspace (one per thread, built once per batch). Returns the wall time and the summed
+/// CPU time of the pool's threads (`None` where the platform has no per-thread clock).
+fn run_batch(w: &Workload, n: usize, pool: &rayon::ThreadPool) -> (f64, Option<f64>) {
+    let next = AtomicUsize::new(0);
+    let t0 = Instant::now();
+    let cpu: Vec<Option<f64>> = pool.broadcast(|_| {
+        let c0 = thread_cpu_seconds();
+        match &w.work {
+            Work::Problem(p) => {
+                let mut ws = Workspace::default();
+                while next.fetch_add(1, Ordering::Relaxed) < n {
+                    std::hint::black_box(solve(p, &mut ws));
+                }
+            }
+            Work::Reference => {
+                while next.fetch_add(1, Ordering::Relaxed) < n {
+                    std::hint::black_box(reference_item());
+                }
+            }
+            Work::Job(plan) => {
+                // One job per item, on one thread each: the items are the parallel unit.
+                let chunks: Vec<u64> = (0..plan.n_chunks()).collect();
+                while next.fetch_add(1, Ordering::Relaxed) < n {
+                    let sink = MemorySink(Default::default());
+                    exec::run_on_current_thread(plan, &chunks, &sink, &NoProgress)
+                        .expect("the example job runs");
+                }
+            }
+        }
+        Some(thread_cpu_seconds()? - c0?)
+    });
+    let wall = t0.elapsed().as_secs_f64();
+    (wall, cpu.into_iter().sum())
+}
+
+/// This thread's CPU time (user + system), in seconds.
+fn thread_cpu_seconds() -> Option<f64> {
+    #[cfg(unix)]
+    {
+        let mut t = libc::timespec {
+            tv_sec: 0,
+            tv_nsec: 0,
+        };
+        // SAFETY: `t` is a valid, writable timespec; the call only writes into it.
+        let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) };
+        (rc == 0).then_some(t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9)
+    }
+    #[cfg(not(unix))]
+    {
+        None
     }
 }
 
@@ -169,6 +257,10 @@ fn median(v: &mut [f64]) -> f64 {
 }
 
 /// Measures every workload; `filter` keeps the workloads whose name contains it.
+///
+/// The thread counts are measured in interleaved rounds (1, 2, then 2, 1, …) with the same
+/// batch, so that a drift of the machine's speed during the run falls on both alike; the
+/// scaling is the median over rounds of the paired ratio of the two batch times.
 pub fn run(cfg: &BenchConfig, filter: Option<&str>) -> Result<Vec<WorkloadResult>, ExecError> {
     let pool_of = |threads: usize| {
         rayon::ThreadPoolBuilder::new()
@@ -179,45 +271,57 @@ pub fn run(cfg: &BenchConfig, filter: Option<&str>) -> Result<Vec<WorkloadResult
                 message: e.to_string(),
             })
     };
+    let pools = cfg
+        .threads
+        .iter()
+        .map(|&t| pool_of(t))
+        .collect::<Result<Vec<_>, _>>()?;
     let mut out = Vec::new();
     for w in workloads()
         .into_iter()
         .filter(|w| filter.is_none_or(|f| w.name.contains(f)))
     {
         // Calibrate the batch on one thread (one warm-up item first).
-        let one = pool_of(1)?;
-        let t = one.install(|| {
-            run_items(&w, 1);
-            let t0 = Instant::now();
-            run_items(&w, 1);
-            t0.elapsed().as_secs_f64()
-        });
+        run_batch(&w, 1, &pools[0]);
+        let (t, _) = run_batch(&w, 1, &pools[0]);
         let batch = ((cfg.batch_seconds / t.max(1e-9)).ceil() as usize).clamp(2, 1_000_000);
-        let mut figures = Vec::new();
-        for &threads in &cfg.threads {
-            let pool = pool_of(threads)?;
-            let mut per_item: Vec<f64> = (0..cfg.rounds)
-                .map(|_| {
-                    pool.install(|| {
-                        let t0 = Instant::now();
-                        run_items(&w, batch);
-                        t0.elapsed().as_secs_f64() * 1e6 / batch as f64
-                    })
-                })
-                .collect();
-            let min = per_item.iter().copied().fold(f64::INFINITY, f64::min);
-            let max = per_item.iter().copied().fold(0.0, f64::max);
-            let med = median(&mut per_item);
-            figures.push(Figure {
-                threads,
-                batch,
-                median_us: med,
-                min_us: min,
-                max_us: max,
-                items_per_second: 1e6 / med,
-            });
+        for pool in &pools[1..] {
+            run_batch(&w, pool.current_num_threads(), pool); // wake the pool's threads
         }
-        let scaling = figures.last().unwrap().items_per_second / figures[0].items_per_second;
+        // wall[k][r], cpu[k][r]: thread count k, round r, per item.
+        let mut wall = vec![Vec::new(); pools.len()];
+        let mut cpu = vec![Vec::new(); pools.len()];
+        for r in 0..cfg.rounds {
+            for i in 0..pools.len() {
+                let k = if r % 2 == 0 { i } else { pools.len() - 1 - i };
+                let (t, c) = run_batch(&w, batch, &pools[k]);
+                wall[k].push(t * 1e6 / batch as f64);
+                cpu[k].push(c.map(|c| c * 1e6 / batch as f64));
+            }
+        }
+        let last = pools.len() - 1;
+        let mut ratios: Vec<f64> = (0..cfg.rounds)
+            .map(|r| wall[0][r] / wall[last][r])
+            .collect();
+        let scaling = median(&mut ratios);
+        let figures = (0..pools.len())
+            .map(|k| {
+                let v = &mut wall[k];
+                let min = v.iter().copied().fold(f64::INFINITY, f64::min);
+                let max = v.iter().copied().fold(0.0, f64::max);
+                let med = median(v);
+                let cpu_us = cpu[k].iter().copied().collect::<Option<Vec<f64>>>();
+                Figure {
+                    threads: cfg.threads[k],
+                    batch,
+                    median_us: med,
+                    min_us: min,
+                    max_us: max,
+                    items_per_second: 1e6 / med,
+                    cpu_us_per_item: cpu_us.map(|mut c| median(&mut c)),
+                }
+            })
+            .collect();
         out.push(WorkloadResult {
             name: w.name,
             what: w.what,
@@ -241,18 +345,19 @@ fn fmt_us(us: f64) -> String {
 /// The results as a Markdown table.
 pub fn table(results: &[WorkloadResult]) -> String {
     let mut s = String::from(
-        "| workload | threads | median / item | min | max | items/s | scaling |\n|---|---|---|---|---|---|---|\n",
+        "| workload | threads | median / item | min | max | items/s | CPU / item | scaling |\n|---|---|---|---|---|---|---|---|\n",
     );
     for r in results {
         for (i, f) in r.figures.iter().enumerate() {
             s.push_str(&format!(
-                "| {} | {} | {} | {} | {} | {:.1} | {} |\n",
+                "| {} | {} | {} | {} | {} | {:.1} | {} | {} |\n",
                 if i == 0 { r.name } else { "" },
                 f.threads,
                 fmt_us(f.median_us),
                 fmt_us(f.min_us),
                 fmt_us(f.max_us),
                 f.items_per_second,
+                f.cpu_us_per_item.map_or("".into(), fmt_us),
                 if i + 1 == r.figures.len() && i > 0 {
                     format!("{:.2}×", r.scaling)
                 } else {
@@ -278,6 +383,7 @@ pub fn to_json(results: &[WorkloadResult], cfg: &BenchConfig, machine: Value) ->
             "figures": r.figures.iter().map(|f| json!({
                 "threads": f.threads, "batch": f.batch, "median_us": f.median_us,
                 "min_us": f.min_us, "max_us": f.max_us, "items_per_second": f.items_per_second,
+                "cpu_us_per_item": f.cpu_us_per_item,
             })).collect::<Vec<_>>(),
         })).collect::<Vec<_>>(),
     })

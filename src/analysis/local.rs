@@ -28,7 +28,7 @@ pub fn row(
         row.centroid = r.polygon.centroid();
         row.chebyshev = r
             .polygon
-            .chebyshev(config.backend)
+            .chebyshev_with(config.backend, &mut ws.chebyshev)
             .map(|c| (c.center, c.radius));
         row.vertices = r.polygon.into_vertices();
     }

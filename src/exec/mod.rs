@@ -297,7 +297,7 @@ pub struct Groups {
     next: usize,
     len: usize,
     threads: usize,
-    /// Seconds per chunk, averaged over the groups done (compute and write).
+    /// Compute seconds per chunk, averaged over the groups done.
     per_chunk: Option<f64>,
     rows_per_chunk: usize,
 }
@@ -344,17 +344,22 @@ impl Groups {
             Some(t) if t > 0.0 && t.is_finite() => (GROUP_MIN_SECONDS / t).ceil() as usize,
             _ => 1,
         };
-        let n = by_time
+        let mut n = by_time
             .min(by_rows)
             .min(by_tail.max(floor))
             .min(left)
             .max(1);
+        // One thread: a remainder of less than GROUP_MIN_SECONDS joins this group rather
+        // than paying a write of its own.
+        if self.threads == 1 && left - n < floor && n + (left - n) <= by_rows {
+            n = left;
+        }
         let r = self.next..self.next + n;
         self.next += n;
         Some(r)
     }
 
-    /// A group of `chunks` took `seconds`.
+    /// A group of `chunks` took `seconds` to compute.
     pub fn done(&mut self, chunks: usize, seconds: f64) {
         let t = seconds / chunks.max(1) as f64;
         self.per_chunk = Some(match self.per_chunk {
@@ -382,57 +387,116 @@ pub fn run(
             message: e.to_string(),
         })?;
     let n = pool.current_num_threads();
-    let rows_per_chunk = plan.chunk_size
-        * match &plan.work {
-            Work::Regions(r) => r.analyses.iter().map(|a| a.rows()).sum::<usize>().max(1),
-            Work::Cycles(_) => 1,
-        };
-    let groups = Mutex::new(Groups::new(chunks.len(), n, rows_per_chunk));
-    let total = Mutex::new(Counts::default());
-    let failed: Mutex<Option<ExecError>> = Mutex::new(None);
-    let stop = std::sync::atomic::AtomicBool::new(false);
-    let cache = ModelCache::default();
+    let run = Run::new(plan, chunks, n, sink, progress);
     pool.scope(|s| {
         for _ in 0..n {
-            s.spawn(|_| {
-                let mut w = Worker::default();
-                loop {
-                    if stop.load(std::sync::atomic::Ordering::Relaxed) {
-                        break;
-                    }
-                    if progress.cancelled() {
-                        failed.lock().unwrap().get_or_insert(ExecError::Cancelled);
-                        stop.store(true, std::sync::atomic::Ordering::Relaxed);
-                        break;
-                    }
-                    let Some(range) = groups.lock().unwrap().take() else {
-                        break;
-                    };
-                    let t0 = Instant::now();
-                    let group: Vec<(u64, Records)> = chunks[range.clone()]
-                        .iter()
-                        .map(|&c| (c, run_chunk(plan, c, &mut w, &cache)))
-                        .collect();
-                    if let Err(e) = sink.write_chunks(&group) {
-                        failed.lock().unwrap().get_or_insert(ExecError::Sink(e));
-                        stop.store(true, std::sync::atomic::Ordering::Relaxed);
-                        break;
-                    }
-                    groups
-                        .lock()
-                        .unwrap()
-                        .done(range.len(), t0.elapsed().as_secs_f64());
-                    for (c, recs) in &group {
-                        let cnt = count(recs, plan.chunk_range(*c).count() as u64);
-                        progress.chunk_done(*c, &cnt);
-                        total.lock().unwrap().add(&cnt);
-                    }
-                }
-            });
+            s.spawn(|_| run.work());
         }
     });
-    if let Some(e) = failed.into_inner().unwrap() {
-        return Err(e);
+    run.finish()
+}
+
+/// [`run`] on the calling thread alone, without a thread pool (`legfeas bench` runs one
+/// job per thread this way).
+pub fn run_on_current_thread(
+    plan: &Plan,
+    chunks: &[u64],
+    sink: &dyn ChunkSink,
+    progress: &dyn Progress,
+) -> Result<Counts, ExecError> {
+    let run = Run::new(plan, chunks, 1, sink, progress);
+    run.work();
+    run.finish()
+}
+
+/// The state a run's threads share.
+struct Run<'a> {
+    plan: &'a Plan,
+    chunks: &'a [u64],
+    sink: &'a dyn ChunkSink,
+    progress: &'a dyn Progress,
+    groups: Mutex<Groups>,
+    total: Mutex<Counts>,
+    failed: Mutex<Option<ExecError>>,
+    stop: std::sync::atomic::AtomicBool,
+    cache: ModelCache,
+}
+
+impl<'a> Run<'a> {
+    fn new(
+        plan: &'a Plan,
+        chunks: &'a [u64],
+        threads: usize,
+        sink: &'a dyn ChunkSink,
+        progress: &'a dyn Progress,
+    ) -> Self {
+        let rows_per_chunk = plan.chunk_size
+            * match &plan.work {
+                Work::Regions(r) => r.analyses.iter().map(|a| a.rows()).sum::<usize>().max(1),
+                Work::Cycles(_) => 1,
+            };
+        Run {
+            plan,
+            chunks,
+            sink,
+            progress,
+            groups: Mutex::new(Groups::new(chunks.len(), threads, rows_per_chunk)),
+            total: Mutex::new(Counts::default()),
+            failed: Mutex::new(None),
+            stop: std::sync::atomic::AtomicBool::new(false),
+            cache: ModelCache::default(),
+        }
     }
-    Ok(total.into_inner().unwrap())
+
+    /// One thread's loop: take a group, compute it, write it, until none is left.
+    fn work(&self) {
+        use std::sync::atomic::Ordering::Relaxed;
+        let mut w = Worker::default();
+        loop {
+            if self.stop.load(Relaxed) {
+                break;
+            }
+            if self.progress.cancelled() {
+                self.failed
+                    .lock()
+                    .unwrap()
+                    .get_or_insert(ExecError::Cancelled);
+                self.stop.store(true, Relaxed);
+                break;
+            }
+            let Some(range) = self.groups.lock().unwrap().take() else {
+                break;
+            };
+            let t0 = Instant::now();
+            let group: Vec<(u64, Records)> = self.chunks[range.clone()]
+                .iter()
+                .map(|&c| (c, run_chunk(self.plan, c, &mut w, &self.cache)))
+                .collect();
+            // Groups are sized by compute time: the write's fixed cost (fsyncs) is what the
+            // sizing amortises, so it must not count as work (the first, one-chunk group
+            // would make the chunks look slower than they are).
+            let compute = t0.elapsed().as_secs_f64();
+            if let Err(e) = self.sink.write_chunks(&group) {
+                self.failed
+                    .lock()
+                    .unwrap()
+                    .get_or_insert(ExecError::Sink(e));
+                self.stop.store(true, Relaxed);
+                break;
+            }
+            self.groups.lock().unwrap().done(range.len(), compute);
+            for (c, recs) in &group {
+                let cnt = count(recs, self.plan.chunk_range(*c).count() as u64);
+                self.progress.chunk_done(*c, &cnt);
+                self.total.lock().unwrap().add(&cnt);
+            }
+        }
+    }
+
+    fn finish(self) -> Result<Counts, ExecError> {
+        if let Some(e) = self.failed.into_inner().unwrap() {
+            return Err(e);
+        }
+        Ok(self.total.into_inner().unwrap())
+    }
 }

@@ -22,7 +22,7 @@ use crate::geometry::projection::{
     project, Projection, ProjectionConfig, ProjectionMethod, ProjectionStatus, Support,
     SupportOracle,
 };
-use crate::geometry::ConvexPolygon;
+use crate::geometry::{polygon::ChebyshevScratch, ConvexPolygon};
 pub use crate::lp::Backend;
 use crate::lp::{conic::Conic, simplex::Simplex, LpSolver, LpStatus, Program};
 use crate::math::*;
@@ -110,6 +110,8 @@ pub struct RegionWorkspace {
     conic: Conic,
     /// The support points of the parametric sweep.
     points: Vec<Vec2>,
+    /// The Chebyshev disc's LP, for the rows built from a region.
+    pub chebyshev: ChebyshevScratch,
 }
 
 impl RegionWorkspace {

@@ -4,7 +4,7 @@
 //! collinear vertices and without repeating the first vertex at the end (SPEC §1). It may be
 //! degenerate: empty, one point or a segment (two vertices).
 
-use crate::lp::{Backend, LpSolver, LpStatus, Program};
+use crate::lp::{simplex::Simplex, Backend, LpSolver, LpStatus, Program};
 use crate::math::*;
 
 /// Two hull points closer than this (m) are one point, unless a caller passes its own.
@@ -20,6 +20,13 @@ pub struct ConvexPolygon {
 pub struct Chebyshev {
     pub center: Vec2,
     pub radius: f64,
+}
+
+/// The buffers of [`ConvexPolygon::chebyshev_with`]'s LP.
+#[derive(Default)]
+pub struct ChebyshevScratch {
+    program: Program,
+    simplex: Simplex,
 }
 
 /// Convex hull, counter-clockwise, starting from the lowest-x (then lowest-y) point. Points
@@ -257,6 +264,16 @@ impl ConvexPolygon {
     /// Chebyshev centre and radius (largest inscribed disc), by a 3-variable LP on the
     /// caller's `backend`. Degenerate polygons have radius 0 and their centroid as centre.
     pub fn chebyshev(&self, backend: Backend) -> Option<Chebyshev> {
+        self.chebyshev_with(backend, &mut ChebyshevScratch::default())
+    }
+
+    /// [`ConvexPolygon::chebyshev`] with the LP's buffers in `scratch`, kept from one call
+    /// to the next (one per thread: the analyses' rows).
+    pub fn chebyshev_with(
+        &self,
+        backend: Backend,
+        scratch: &mut ChebyshevScratch,
+    ) -> Option<Chebyshev> {
         let c = self.centroid()?;
         if self.v.len() < 3 {
             return Some(Chebyshev {
@@ -265,12 +282,27 @@ impl ConvexPolygon {
             });
         }
         // Variables (x − c_x, y − c_y, r): centred for conditioning.
-        let mut p = Program::new(3);
-        p.lower[2] = 0.0;
+        let p = &mut scratch.program;
+        p.n = 3;
+        for v in [&mut p.eq, &mut p.eq_rhs, &mut p.le, &mut p.le_rhs] {
+            v.clear();
+        }
+        p.socs.clear();
+        p.lower.clear();
+        p.lower.extend([f64::NEG_INFINITY, f64::NEG_INFINITY, 0.0]);
+        p.upper.clear();
+        p.upper.extend([f64::INFINITY; 3]);
         for (a, b) in self.halfplanes() {
             p.push_le(&[a[0], a[1], 1.0], b - dot2(a, c));
         }
-        let mut s = backend.load(&p);
+        let mut conic;
+        let s: &mut dyn LpSolver = if backend.is_conic_for(p) {
+            conic = backend.load(p);
+            &mut conic
+        } else {
+            scratch.simplex.load(p);
+            &mut scratch.simplex
+        };
         match s.maximize(&[(2, 1.0)]) {
             LpStatus::Optimal => {
                 let x = s.solution();

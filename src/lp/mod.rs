@@ -45,7 +45,7 @@ pub struct SocBlock {
 }
 
 /// A linear (or second-order-cone) program in the form described in the module doc.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Debug, Default, PartialEq)]
 pub struct Program {
     pub n: usize,
     /// Equality rows, `n_eq × n`, row-major.
@@ -57,6 +57,33 @@ pub struct Program {
     pub lower: Vec<f64>,
     pub upper: Vec<f64>,
     pub socs: Vec<SocBlock>,
+}
+
+impl Clone for Program {
+    fn clone(&self) -> Self {
+        Program {
+            n: self.n,
+            eq: self.eq.clone(),
+            eq_rhs: self.eq_rhs.clone(),
+            le: self.le.clone(),
+            le_rhs: self.le_rhs.clone(),
+            lower: self.lower.clone(),
+            upper: self.upper.clone(),
+            socs: self.socs.clone(),
+        }
+    }
+    /// Field by field, so that a solver reloaded with a program of similar size (every
+    /// region's load) keeps its buffers instead of allocating new ones.
+    fn clone_from(&mut self, src: &Self) {
+        self.n = src.n;
+        self.eq.clone_from(&src.eq);
+        self.eq_rhs.clone_from(&src.eq_rhs);
+        self.le.clone_from(&src.le);
+        self.le_rhs.clone_from(&src.le_rhs);
+        self.lower.clone_from(&src.lower);
+        self.upper.clone_from(&src.upper);
+        self.socs.clone_from(&src.socs);
+    }
 }
 
 impl Program {

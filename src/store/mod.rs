@@ -603,6 +603,20 @@ fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), StoreError> {
     Ok(())
 }
 
+/// The records of a group as one list of rows, or an error if a chunk holds another table's.
+fn flatten<'a, R>(
+    group: &'a [(u64, Records)],
+    rows: impl Fn(&'a Records) -> Option<&'a [R]>,
+) -> Result<Vec<&'a R>, arrow_schema::ArrowError> {
+    let mut out = Vec::with_capacity(group.iter().map(|(_, r)| r.len()).sum());
+    for (_, r) in group {
+        out.extend(rows(r).ok_or_else(|| {
+            arrow_schema::ArrowError::InvalidArgumentError("records of another table".into())
+        })?);
+    }
+    Ok(out)
+}
+
 impl ChunkSink for Dataset {
     /// One part file for the group (staged, synced, renamed into place, the folder synced),
     /// then one manifest line naming every chunk of it (appended, synced): a kill before the
@@ -612,30 +626,52 @@ impl ChunkSink for Dataset {
             return Ok(());
         };
         let model = &self.model_name;
-        let mut batches = Vec::with_capacity(group.len());
-        for (chunk, records) in group {
-            let batch = match (records, &self.columns) {
-                (Records::Regions(r), Columns::Regions(c)) => {
-                    schema::batch(&self.schema, c, model, &|x: &RegionRecord, k| x.extra[k], r)
-                }
-                (Records::Cycles(r), Columns::Cycles(c)) => {
-                    schema::batch(&self.schema, c, model, &|_: &CycleRecord, _| f64::NAN, r)
-                }
-                _ => Err(arrow_schema::ArrowError::InvalidArgumentError(
-                    "records of another table".into(),
-                )),
+        // One batch for the whole part: a write per chunk costs each column a pass through
+        // the Parquet encoder (~20 k instructions a column) for a handful of rows.
+        let batch = match &self.columns {
+            Columns::Regions(c) => {
+                let rows = flatten(group, |r| match r {
+                    Records::Regions(r) => Some(r.as_slice()),
+                    _ => None,
+                });
+                rows.and_then(|rows| {
+                    schema::batch(
+                        &self.schema,
+                        c,
+                        model,
+                        &|x: &RegionRecord, k| x.extra[k],
+                        &rows,
+                    )
+                })
             }
-            .map_err(|e| serr(&self.root, format!("building the chunk {chunk} batch: {e}")))?;
-            batches.push(batch);
+            Columns::Cycles(c) => {
+                let rows = flatten(group, |r| match r {
+                    Records::Cycles(r) => Some(r.as_slice()),
+                    _ => None,
+                });
+                rows.and_then(|rows| {
+                    schema::batch(
+                        &self.schema,
+                        c,
+                        model,
+                        &|_: &CycleRecord, _| f64::NAN,
+                        &rows,
+                    )
+                })
+            }
         }
+        .map_err(|e| {
+            serr(
+                &self.root,
+                format!("building the batch of chunks {}–{}: {e}", first.0, last.0),
+            )
+        })?;
         let name = part_name(first.0, last.0);
         let tmp = self.staging.join(format!("{name}.tmp"));
         let file = File::create(&tmp).map_err(|e| serr(&tmp, format!("cannot write: {e}")))?;
         let mut w = ArrowWriter::try_new(file, self.schema.clone(), Some(self.props.clone()))
             .map_err(|e| serr(&tmp, e.to_string()))?;
-        for b in &batches {
-            w.write(b).map_err(|e| serr(&tmp, e.to_string()))?;
-        }
+        w.write(&batch).map_err(|e| serr(&tmp, e.to_string()))?;
         let file = w.into_inner().map_err(|e| serr(&tmp, e.to_string()))?;
         file.sync_all()
             .map_err(|e| serr(&tmp, format!("cannot sync: {e}")))?;

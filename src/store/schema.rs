@@ -359,7 +359,7 @@ pub fn batch<R>(
     columns: &[Column<R>],
     model: &str,
     extra: &dyn Fn(&R, usize) -> f64,
-    records: &[R],
+    records: &[&R],
 ) -> Result<RecordBatch, ArrowError> {
     let f64s = |nullable: bool, it: &mut dyn Iterator<Item = Option<f64>>| -> ArrayRef {
         if nullable {
@@ -374,15 +374,15 @@ pub fn batch<R>(
     let mut arrays: Vec<ArrayRef> = Vec::with_capacity(columns.len());
     for c in columns {
         let a: ArrayRef = match &c.get {
-            Get::U64(g) => Arc::new(records.iter().map(g).collect::<UInt64Array>()),
-            Get::U32(g) => Arc::new(records.iter().map(g).collect::<UInt32Array>()),
-            Get::Str(g) => Arc::new(records.iter().map(g).collect::<StringArray>()),
+            Get::U64(g) => Arc::new(records.iter().map(|r| g(r)).collect::<UInt64Array>()),
+            Get::U32(g) => Arc::new(records.iter().map(|r| g(r)).collect::<UInt32Array>()),
+            Get::Str(g) => Arc::new(records.iter().map(|r| g(r)).collect::<StringArray>()),
             Get::Model => Arc::new(records.iter().map(|_| Some(model)).collect::<StringArray>()),
-            Get::F64(g) => f64s(c.nullable, &mut records.iter().map(g)),
+            Get::F64(g) => f64s(c.nullable, &mut records.iter().map(|r| g(r))),
             Get::Extra(k) => f64s(c.nullable, &mut records.iter().map(|r| Some(extra(r, *k)))),
             Get::Bool(g) => Arc::new(records.iter().map(|r| Some(g(r))).collect::<BooleanArray>()),
             Get::Pairs(g, names) => {
-                let lists: Vec<Cow<[[f64; 2]]>> = records.iter().map(g).collect();
+                let lists: Vec<Cow<[[f64; 2]]>> = records.iter().map(|r| g(r)).collect();
                 let a: Float64Array = lists.iter().flat_map(|l| l.iter()).map(|p| p[0]).collect();
                 let b: Float64Array = lists.iter().flat_map(|l| l.iter()).map(|p| p[1]).collect();
                 let pairs =

@@ -1101,7 +1101,8 @@ fn another_shard_layout_is_refused() {
 }
 
 /// The group schedule: one chunk first (to measure), then about GROUP_SECONDS of work,
-/// never more than a share of what is left per thread, never beyond the rows bound.
+/// never more than a share of what is left per thread, never beyond the rows bound; on one
+/// thread, no group of less than GROUP_MIN_SECONDS at the end.
 #[test]
 fn group_schedule() {
     use legfeas::exec::{Groups, GROUP_MAX_ROWS};
@@ -1127,4 +1128,13 @@ fn group_schedule() {
     wide.take();
     wide.done(1, 1e-9);
     assert_eq!(wide.take().unwrap().len(), 10);
+    // One thread: a remainder under GROUP_MIN_SECONDS of work joins the group before it.
+    let mut one = Groups::new(1000, 1, 8);
+    assert_eq!(one.take(), Some(0..1));
+    one.done(1, 0.000_51); // 980 chunks of work: the 19 left (~10 ms) come along
+    assert_eq!(one.take(), Some(1..1000));
+    let mut one = Groups::new(2000, 1, 8);
+    one.take();
+    one.done(1, 0.000_51); // 980 chunks, and 1019 left: ~0.52 s, worth a group of their own
+    assert_eq!(one.take(), Some(1..981));
 }

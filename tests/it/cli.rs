@@ -445,6 +445,13 @@ fn bench_command() {
             assert!(0.0 < lo && lo <= med && med <= hi);
             let ips = fig["items_per_second"].as_f64().unwrap();
             assert!((ips * med / 1e6 - 1.0).abs() < 1e-9);
+            // The threads' CPU time per item: positive, and at most the wall time per item
+            // times the thread count (with slack for the clocks' granularity).
+            if cfg!(unix) {
+                let cpu = fig["cpu_us_per_item"].as_f64().unwrap();
+                let threads = fig["threads"].as_f64().unwrap();
+                assert!(cpu > 0.0 && cpu <= 1.5 * threads * hi, "{fig}");
+            }
         }
         assert!(x["scaling"].as_f64().unwrap() > 0.0);
     }
