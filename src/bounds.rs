@@ -148,6 +148,11 @@ pub const MAX_CHUNKS: u64 = 2_000_000;
 pub const MAX_CHUNK_SIZE: usize = 100_000;
 /// The most seeded samples of a job's `[samples]`.
 pub const MAX_JOB_SAMPLES: usize = 10_000_000;
+/// Most samples of a CVT (`[samples] method = "cvt"`): it is computed when the job is
+/// planned, in O(n log n) per Lloyd iteration with 40 probes a sample.
+pub const MAX_CVT_SAMPLES: usize = 20_000;
+/// Most Lloyd iterations of a CVT.
+pub const MAX_CVT_ITERATIONS: usize = 500;
 /// The most values of one axis.
 pub const MAX_AXIS_VALUES: usize = 1_000_000;
 /// The most `[[points]]` of a job.

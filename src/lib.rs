@@ -32,8 +32,10 @@
 //! * [`geometry`] — pure convex 2-D geometry ([`geometry::ConvexPolygon`]: hull, area,
 //!   centroid, containment, signed distance, Chebyshev centre, scaling, clipping, closest
 //!   point, Hausdorff distance), the iterative projection over any
-//!   [`geometry::SupportOracle`], testable against analytic shapes, and a 3-D convex hull
-//!   with its volume.
+//!   [`geometry::SupportOracle`], testable against analytic shapes, a 3-D convex hull
+//!   with its volume, and centroidal Voronoi tessellations of boxes in any dimension
+//!   ([`geometry::cvt`]: Lloyd iterations over seeded probes and a k-d tree) for the jobs'
+//!   stance samples.
 //! * [`feasibility`] — contacts and friction models, leg force polytopes (and the shared
 //!   torques of a limb that touches at several points: a sole), the 6-D static
 //!   equilibrium program, and the region computation (`friction`, `actuation`, `feasible`)
@@ -69,7 +71,8 @@
 //!   rejected, bad input named by field), its validation into a resolved problem, and the
 //!   JSON result. Reads no files itself: it takes text and a [`eval::ModelSource`].
 //! * [`job`] — job files (TOML): the spec mirror, validation into a [`job::Plan`] (the task
-//!   grid of design axes × stance variations × samples, chunks, shards, fingerprints). Pure.
+//!   grid of design axes × stance variations × samples, uniform or CVT, chunks, shards,
+//!   fingerprints). Pure.
 //! * [`exec`] — runs a plan, scheduling only: one worker (solver workspace, model variants)
 //!   per thread of a rayon pool, taking groups of chunks sized by measured work
 //!   ([`exec::Groups`]), each analysis' rows from `analysis`, each group pushed into a

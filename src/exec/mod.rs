@@ -38,6 +38,10 @@ pub struct RegionRecord {
     /// Values of the plan's job-specific parameter columns.
     pub extra: Vec<f64>,
     pub sample_id: Option<u32>,
+    /// The sampling round of the sample (0 for `uniform` and `cvt`).
+    pub sample_round: Option<u32>,
+    /// The volume of the sample's Voronoi cell (method `cvt`).
+    pub cell_volume: Option<f64>,
     pub stance_legs: String,
     pub friction_model: &'static str,
     /// What the analysis says ([`crate::analysis::Analysis::run`]).
@@ -241,6 +245,8 @@ fn region_chunk(plan: &Plan, c: u64, w: &mut Worker, cache: &ModelCache) -> Vec<
                 terrain: tp.terrain,
                 extra: tp.extra.clone(),
                 sample_id: tp.sample_id,
+                sample_round: tp.sample_id.map(|_| 0),
+                cell_volume: tp.cell_volume,
                 stance_legs: plan.legs_text(&tp.legs),
                 friction_model: tp.friction.name(),
                 row,

@@ -1,8 +1,11 @@
-//! Layer 2 (geometry) — may use: math, lp.
+//! Layer 2 (geometry) — may use: math, lp, rayon.
 //!
-//! Pure convex 2-D geometry, the iterative projection and a 3-D convex hull (for volumes). Everything here works on plain
-//! points and an abstract [`SupportOracle`]; no robot, no physics.
+//! Pure convex 2-D geometry, the iterative projection, a 3-D convex hull (for volumes) and
+//! centroidal Voronoi tessellations of boxes in any dimension (for the jobs' stance samples).
+//! Everything here works on plain points and an abstract [`SupportOracle`]; no robot, no
+//! physics.
 
+pub mod cvt;
 pub mod hull3;
 pub mod polygon;
 pub mod projection;

@@ -23,8 +23,9 @@ use nalgebra::Rotation3;
 
 /// Version of the output schema (columns, types, units). 2: the global, volume and
 /// wrench-polytope analyses with the `volume_m3`, `feasibility_factor`, `cwc_factor` and
-/// `wrench_vertices` columns. 3: the job-wide `[model] overrides` are columns too.
-pub const OUTPUT_SCHEMA_VERSION: u32 = 3;
+/// `wrench_vertices` columns. 3: the job-wide `[model] overrides` are columns too. 4: the
+/// `sample_round` and `cell_volume` columns of `[samples]`.
+pub const OUTPUT_SCHEMA_VERSION: u32 = 4;
 /// Default upper bound on the number of tasks of a job (a grid larger than this is almost
 /// certainly a mistake).
 pub const DEFAULT_MAX_TASKS: u64 = 100_000_000;
@@ -87,24 +88,70 @@ pub struct BaseStance {
     pub terrain: [f64; 2],
 }
 
-/// The seeded horizontal trunk offsets of `[samples]`: sample `i` is a pure function of the
-/// seed and `i` (never materialised, so their number costs no memory).
+/// How `[samples]` places its samples.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SampleMethod {
+    /// Seeded uniform draws: sample `i` is a pure function of the seed and `i`, never
+    /// materialised, so their number costs no memory.
+    Uniform,
+    /// A centroidal Voronoi tessellation of the box ([`crate::geometry::cvt`]), computed when
+    /// the job is planned (the same on every shard), with each sample's cell volume.
+    Cvt,
+}
+
+impl SampleMethod {
+    pub fn name(self) -> &'static str {
+        match self {
+            SampleMethod::Uniform => "uniform",
+            SampleMethod::Cvt => "cvt",
+        }
+    }
+}
+
+/// One sampled stance dimension: a parameter (as the axes name it) and its range, or the
+/// legacy trunk offsets `x`, `y` (`param` `None`, `offset` the trunk coordinate).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SampleDim {
+    /// The key as written in the job (`trunk.x`, `feet.lf.dz`, … or `x`, `y`).
+    pub key: String,
+    pub param: Option<Param>,
+    /// For the legacy keys: the trunk coordinate offset (0: x, 1: y).
+    pub offset: Option<usize>,
+    pub range: [f64; 2],
+}
+
+/// The samples of `[samples]`: `n` points of the box spanned by the dimensions' ranges.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Samples {
     pub n: usize,
-    pub x: [f64; 2],
-    pub y: [f64; 2],
+    pub method: SampleMethod,
+    pub dims: Vec<SampleDim>,
     pub seed: u64,
+    /// The tessellation of [`SampleMethod::Cvt`] (points and cell volumes).
+    pub cvt: Option<std::sync::Arc<crate::geometry::cvt::Cvt>>,
 }
 
 impl Samples {
-    /// Sample `i`: the draws `2i` and `2i + 1` of SplitMix64 from the seed (x, then y).
-    pub fn get(&self, i: usize) -> [f64; 2] {
-        let mut rng = SplitMix64::skipped(self.seed, 2 * i as u64);
-        [
-            rng.uniform(self.x[0], self.x[1]),
-            rng.uniform(self.y[0], self.y[1]),
-        ]
+    /// Sample `i`, one value per dimension. Uniform: the draws `d·i … d·i + d − 1` of
+    /// SplitMix64 from the seed, in the dimensions' order (for the legacy `x`, `y` alone,
+    /// the draws `2i`, `2i + 1` as before).
+    pub fn get(&self, i: usize) -> Vec<f64> {
+        match &self.cvt {
+            Some(c) => c.point(i).to_vec(),
+            None => {
+                let d = self.dims.len();
+                let mut rng = SplitMix64::skipped(self.seed, (d * i) as u64);
+                self.dims
+                    .iter()
+                    .map(|k| rng.uniform(k.range[0], k.range[1]))
+                    .collect()
+            }
+        }
+    }
+    /// The volume of sample `i`'s Voronoi cell (the units of the dimensions' product), for
+    /// [`SampleMethod::Cvt`].
+    pub fn cell_volume(&self, i: usize) -> Option<f64> {
+        self.cvt.as_ref().map(|c| c.cell_volume[i])
     }
 }
 
@@ -189,6 +236,8 @@ pub struct TaskParams {
     /// Values of [`Plan::extra_columns`].
     pub extra: Vec<f64>,
     pub sample_id: Option<u32>,
+    /// The volume of the sample's Voronoi cell (`[samples]` with method `"cvt"`).
+    pub cell_volume: Option<f64>,
 }
 
 fn err(file: &str, key: &str, msg: impl Into<String>) -> JobError {
@@ -622,41 +671,179 @@ fn base_stance(
     Ok((base, edges))
 }
 
-/// The seeded trunk offsets of `[samples]`, checked (they are computed when a task needs
-/// one, never stored).
+/// The samples of `[samples]`, checked: the method, the count within the method's bound,
+/// each dimension a numeric stance parameter (as the axes name them; not also an axis or
+/// point parameter) with a finite range of positive width inside the parameter's bounds.
+/// A CVT is computed here (at plan time, the same on every shard); uniform samples are
+/// computed when a task needs one.
 fn samples_of(
     file: &str,
     samples: Option<&super::spec::SamplesSpec>,
     seed: u64,
+    grid_params: &[Param],
+    param: &dyn Fn(&str, &str) -> Result<Param, JobError>,
+    value: &dyn Fn(&str, &Param, &toml::Value) -> Result<Value, JobError>,
 ) -> Result<Option<Samples>, JobError> {
-    Ok(match samples {
-        None => None,
-        Some(s) => {
-            if !(1..=bounds::MAX_JOB_SAMPLES).contains(&s.n) {
+    let Some(s) = samples else {
+        return Ok(None);
+    };
+    let method = match s.method.as_deref() {
+        None | Some("uniform") => SampleMethod::Uniform,
+        Some("cvt") => SampleMethod::Cvt,
+        Some(other) => {
+            let other: String = other.chars().take(40).collect();
+            return Err(err(
+                file,
+                "samples.method",
+                format!("unknown method \"{other}\": use \"uniform\" or \"cvt\""),
+            ));
+        }
+    };
+    let max = match method {
+        SampleMethod::Uniform => bounds::MAX_JOB_SAMPLES,
+        SampleMethod::Cvt => bounds::MAX_CVT_SAMPLES,
+    };
+    if !(1..=max).contains(&s.n) {
+        return Err(err(
+            file,
+            "samples.n",
+            format!(
+                "{}: give 1 to {max} samples (method \"{}\")",
+                s.n,
+                method.name()
+            ),
+        ));
+    }
+    let mut dims = Vec::new();
+    for (k, r, i) in [("x", s.x, 0), ("y", s.y, 1)] {
+        if let Some(r) = r {
+            check(file, &format!("samples.{k}"), &r, &bounds::POSITION)?;
+            if r[0] > r[1] {
                 return Err(err(
                     file,
-                    "samples.n",
-                    format!("{}: give 1 to {} samples", s.n, bounds::MAX_JOB_SAMPLES),
+                    &format!("samples.{k}"),
+                    "a [low, high] range of trunk offsets (m) with low ≤ high",
                 ));
             }
-            for (k, r) in [("x", s.x), ("y", s.y)] {
-                check(file, &format!("samples.{k}"), &r, &bounds::POSITION)?;
-                if r[0] > r[1] {
-                    return Err(err(
-                        file,
-                        &format!("samples.{k}"),
-                        "a [low, high] range of trunk offsets (m) with low ≤ high",
-                    ));
-                }
-            }
-            Some(Samples {
-                n: s.n,
-                x: s.x,
-                y: s.y,
-                seed: s.seed.unwrap_or(seed),
-            })
+            dims.push(SampleDim {
+                key: k.into(),
+                param: None,
+                offset: Some(i),
+                range: r,
+            });
         }
-    })
+    }
+    let ranges = s.ranges.as_ref().map_or(&[][..], |r| r.as_slice());
+    if ranges.len() + dims.len() > crate::geometry::cvt::MAX_DIMENSIONS {
+        return Err(err(
+            file,
+            "samples.ranges",
+            format!(
+                "{} dimensions: give at most {}",
+                ranges.len() + dims.len(),
+                crate::geometry::cvt::MAX_DIMENSIONS
+            ),
+        ));
+    }
+    for (key, r) in ranges {
+        let at = format!(
+            "samples.ranges.{}",
+            key.chars().take(60).collect::<String>()
+        );
+        let p = param(&at, key)?;
+        let numeric = matches!(
+            p,
+            Param::Trunk(_)
+                | Param::Terrain(_)
+                | Param::FeetOffset(_)
+                | Param::FootOffset(..)
+                | Param::Mu
+                | Param::PayloadKg
+        );
+        if !numeric {
+            return Err(err(file, &at, "not a stance dimension: sample trunk.x/y/z/roll/pitch/yaw, feet.dx/dy/dz, feet.<limb>.dx/dy/dz, terrain.roll/pitch, mu or payload_kg"));
+        }
+        if grid_params.contains(&p) || dims.iter().any(|d| d.param.as_ref() == Some(&p)) {
+            return Err(err(
+                file,
+                &at,
+                "this parameter is also set by the axes, the points or another key: give it one home",
+            ));
+        }
+        for x in r {
+            value(&at, &p, &toml::Value::Float(*x))?;
+        }
+        // Both ends are finite (checked above).
+        if r[0] >= r[1] {
+            return Err(err(
+                file,
+                &at,
+                format!("[{}, {}]: a [low, high] range with low < high", r[0], r[1]),
+            ));
+        }
+        dims.push(SampleDim {
+            key: key.clone(),
+            param: Some(p),
+            offset: None,
+            range: *r,
+        });
+    }
+    if dims.is_empty() {
+        return Err(err(
+            file,
+            "samples.ranges",
+            "no dimension to sample: give ranges, e.g. \"trunk.x\" = [-0.1, 0.1]",
+        ));
+    }
+    let iterations = s
+        .iterations
+        .unwrap_or(crate::geometry::cvt::CvtConfig::default().iterations);
+    if iterations > bounds::MAX_CVT_ITERATIONS {
+        return Err(err(
+            file,
+            "samples.iterations",
+            format!(
+                "{iterations}: give at most {} Lloyd iterations",
+                bounds::MAX_CVT_ITERATIONS
+            ),
+        ));
+    }
+    if s.iterations.is_some() && method != SampleMethod::Cvt {
+        return Err(err(
+            file,
+            "samples.iterations",
+            "Lloyd iterations are a setting of method = \"cvt\": remove it or set the method",
+        ));
+    }
+    let seed = s.seed.unwrap_or(seed);
+    let cvt = match method {
+        SampleMethod::Uniform => None,
+        SampleMethod::Cvt => {
+            let lo: Vec<f64> = dims.iter().map(|d| d.range[0]).collect();
+            let hi: Vec<f64> = dims.iter().map(|d| d.range[1]).collect();
+            if let Some(d) = dims.iter().find(|d| d.range[0] >= d.range[1]) {
+                return Err(err(
+                    file,
+                    &format!("samples.{}", d.key),
+                    "a CVT needs a range of positive width: low < high",
+                ));
+            }
+            let cfg = crate::geometry::cvt::CvtConfig {
+                iterations,
+                ..Default::default()
+            };
+            Some(std::sync::Arc::new(crate::geometry::cvt::cvt(
+                &lo, &hi, s.n, seed, &cfg,
+            )))
+        }
+    };
+    Ok(Some(Samples {
+        n: s.n,
+        method,
+        dims,
+        seed,
+        cvt,
+    }))
 }
 
 /// The analyses of a region job: at least one, each validated, no two of one name.
@@ -871,9 +1058,30 @@ pub fn resolve(
         &|at, p, v| value_of(file, at, p, v, &base_model, &base, edges),
     )?;
     let seed = spec.seed.unwrap_or(0);
-    let samples = samples_of(file, spec.samples.as_ref(), seed)?;
+    let grid_params: Vec<Param> = axes
+        .iter()
+        .map(|a| a.param.clone())
+        .chain(points.iter().flatten().map(|(p, _)| p.clone()))
+        .collect();
+    let samples = samples_of(
+        file,
+        spec.samples.as_ref(),
+        seed,
+        &grid_params,
+        &|at, k| param_of(file, at, k, &base_model),
+        &|at, p, v| value_of(file, at, p, v, &base_model, &base, edges),
+    )?;
     let analyses = analyses_of(file, &spec.analyses)?;
-    let extra_params = extra_params_of(&axes, &points, &base_overrides);
+    let mut extra_params = extra_params_of(&axes, &points, &base_overrides);
+    // Sampled foot offsets get their columns like the axes' (the trunk, terrain, μ and
+    // payload have columns of their own).
+    for d in samples.iter().flat_map(|s| &s.dims) {
+        if let Some(p) = d.param.as_ref().filter(|p| is_extra(p)) {
+            if !extra_params.contains(p) {
+                extra_params.push(p.clone());
+            }
+        }
+    }
     check_override_values(file, &model, &base_overrides, &axes, &points)?;
     let extra_columns = extra_params
         .iter()
@@ -1345,6 +1553,7 @@ impl Plan {
             overrides: r.base_overrides.clone(),
             extra: Vec::new(),
             sample_id: None,
+            cell_volume: None,
         };
         let mut extra: Vec<f64> = self
             .extra_params
@@ -1388,10 +1597,33 @@ impl Plan {
             }
         }
         if let Some(s) = &self.samples {
-            let d = s.get(s_idx as usize);
-            tp.trunk[0] += d[0];
-            tp.trunk[1] += d[1];
+            let i = s_idx as usize;
+            for (dim, x) in s.dims.iter().zip(s.get(i)) {
+                match (&dim.param, dim.offset) {
+                    (None, Some(k)) => tp.trunk[k] += x,
+                    (Some(p), _) => {
+                        match p {
+                            Param::PayloadKg => tp.payload_kg = x,
+                            Param::Mu => tp.mu = x,
+                            Param::Trunk(k) => tp.trunk[*k] = x,
+                            Param::Terrain(k) => tp.terrain[*k] = x,
+                            Param::FeetOffset(k) => {
+                                for off in &mut tp.feet_offset {
+                                    off[*k] += x;
+                                }
+                            }
+                            Param::FootOffset(l, k) => tp.feet_offset[*l][*k] += x,
+                            _ => {}
+                        }
+                        if let Some(k) = self.extra_params.iter().position(|e| e == p) {
+                            extra[k] = x;
+                        }
+                    }
+                    _ => {}
+                }
+            }
             tp.sample_id = Some(s_idx as u32);
+            tp.cell_volume = s.cell_volume(i);
         }
         tp.extra = extra;
         tp
@@ -1491,7 +1723,24 @@ impl Plan {
             ));
         }
         if let Some(smp) = &self.samples {
-            s.push_str(&format!("samples    {} trunk offsets (seeded)\n", smp.n));
+            let dims: Vec<String> = smp
+                .dims
+                .iter()
+                .map(|d| format!("{} [{}, {}]", d.key, d.range[0], d.range[1]))
+                .collect();
+            s.push_str(&format!(
+                "samples    {} by {} (seed {}) over {}\n",
+                smp.n,
+                smp.method.name(),
+                smp.seed,
+                dims.join(", ")
+            ));
+            if let Some(c) = &smp.cvt {
+                s.push_str(&format!(
+                    "           CVT: last Lloyd step moved the samples {:.2e} of the box on average\n",
+                    c.last_move
+                ));
+            }
         }
         let rows = match &self.work {
             Work::Regions(r) => {

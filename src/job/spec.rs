@@ -64,9 +64,30 @@ pub struct CycleJobSpec {
 #[serde(deny_unknown_fields)]
 pub struct SamplesSpec {
     pub n: usize,
-    pub x: [f64; 2],
-    pub y: [f64; 2],
+    /// `"uniform"` (default) or `"cvt"`.
+    pub method: Option<String>,
+    /// Legacy: trunk offsets (m) added to the task's trunk x and y.
+    pub x: Option<[f64; 2]>,
+    pub y: Option<[f64; 2]>,
+    /// Stance dimensions (named as the axes' parameters) and their `[low, high]` ranges,
+    /// sorted by name (the order of a sample's coordinates).
+    #[serde(default, deserialize_with = "ordered_ranges")]
+    pub ranges: Option<Ranges>,
+    /// Lloyd iterations of a CVT.
+    pub iterations: Option<usize>,
     pub seed: Option<u64>,
+}
+
+/// Sampled dimensions and their `[low, high]` ranges.
+pub type Ranges = Vec<(String, [f64; 2])>;
+
+/// The `[samples.ranges]` table as a list sorted by key.
+fn ordered_ranges<'de, D>(d: D) -> Result<Option<Ranges>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+{
+    let m: std::collections::BTreeMap<String, [f64; 2]> = serde::Deserialize::deserialize(d)?;
+    Ok(Some(m.into_iter().collect()))
 }
 
 #[derive(Clone, Debug, Deserialize)]

@@ -156,6 +156,18 @@ pub fn regions_columns(extra: &[String]) -> Vec<Column<RegionRecord>> {
         "the seeded sample, null without `[samples]`",
         Get::U32(|r: &R| r.sample_id),
     ));
+    c.push(col(
+        "sample_round",
+        true,
+        "the sampling round of the sample (0 for `uniform` and `cvt`), null without `[samples]`",
+        Get::U32(|r: &R| r.sample_round),
+    ));
+    c.push(col(
+        "cell_volume",
+        true,
+        "`[samples]` method `cvt`: the volume of the sample's Voronoi cell in the box of the sampled dimensions (their units' product; the cells sum to the box): the sample's weight in area or probability estimates",
+        Get::F64(|r: &R| r.cell_volume),
+    ));
     for (k, name) in extra.iter().enumerate() {
         c.push(col(name, true, "a job-specific parameter: one column per design override (of `[model] overrides`, the axes or the points) and per foot-offset parameter of the axes and points, e.g. `torque_scale_kfe`, `foot_lf_dz_m`; null where the task does not set it", Get::Extra(k)));
     }

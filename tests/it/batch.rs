@@ -10,17 +10,17 @@ use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
-fn bin() -> Command {
+pub(crate) fn bin() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_legfeas"));
     c.current_dir(repo());
     c
 }
 
-fn tmp(name: &str) -> crate::common::TempDir {
+pub(crate) fn tmp(name: &str) -> crate::common::TempDir {
     crate::common::TempDir::new(&format!("batch-{name}"))
 }
 
-fn run(args: &[&str]) -> (i32, String) {
+pub(crate) fn run(args: &[&str]) -> (i32, String) {
     let out = bin().args(args).output().unwrap();
     (
         out.status.code().unwrap_or(-1),
@@ -29,7 +29,7 @@ fn run(args: &[&str]) -> (i32, String) {
 }
 
 /// `legfeas run JOB --threads T --quiet --output OUT`.
-fn run_job(job: &str, threads: &str, out: &Path) -> (i32, String) {
+pub(crate) fn run_job(job: &str, threads: &str, out: &Path) -> (i32, String) {
     run(&[
         "run",
         job,
@@ -41,15 +41,35 @@ fn run_job(job: &str, threads: &str, out: &Path) -> (i32, String) {
     ])
 }
 
+/// Runs every shard of `count` of `job` into `out`, one after another, on one thread each.
+pub(crate) fn run_shards(job: &str, count: usize, out: &Path) {
+    for i in 0..count {
+        let (code, err) = run(&[
+            "run",
+            job,
+            "--threads",
+            "1",
+            "--quiet",
+            "--output",
+            out.to_str().unwrap(),
+            "--shard-index",
+            &i.to_string(),
+            "--shard-count",
+            &count.to_string(),
+        ]);
+        assert_eq!(code, 0, "shard {i} of {count}: {err}");
+    }
+}
+
 /// A cell of a row of [`rows`] (`key=value`, floats as their bits in hex).
-fn field(r: &str, k: &str) -> String {
+pub(crate) fn field(r: &str, k: &str) -> String {
     r.split(' ')
         .find_map(|c| c.strip_prefix(&format!("{k}=")).map(str::to_string))
         .unwrap()
 }
 
 /// A float cell of a row of [`rows`].
-fn num(r: &str, k: &str) -> f64 {
+pub(crate) fn num(r: &str, k: &str) -> f64 {
     f64::from_bits(u64::from_str_radix(&field(r, k), 16).unwrap())
 }
 
@@ -100,7 +120,7 @@ fn write_job(dir: &Path, text: &str) -> PathBuf {
 
 /// Every row of a dataset as text (all columns but the timing), sorted by task and
 /// analysis; floats by their bits.
-fn rows(root: &Path) -> Vec<String> {
+pub(crate) fn rows(root: &Path) -> Vec<String> {
     table_rows(root, "regions")
 }
 
@@ -252,22 +272,7 @@ fn threads_and_shards_agree() {
         ]);
         assert_eq!(code, 0, "{err}");
     }
-    for i in 0..3 {
-        let (code, err) = run(&[
-            "run",
-            job.to_str().unwrap(),
-            "--threads",
-            "1",
-            "--quiet",
-            "--output",
-            shards.to_str().unwrap(),
-            "--shard-index",
-            &i.to_string(),
-            "--shard-count",
-            "3",
-        ]);
-        assert_eq!(code, 0, "{err}");
-    }
+    run_shards(job.to_str().unwrap(), 3, &shards);
     let a = rows(&one);
     assert_eq!(a.len(), 128);
     assert!(a == rows(&two));
@@ -310,7 +315,7 @@ fn snapshot(root: &Path) -> Vec<(PathBuf, Vec<u8>)> {
     out
 }
 
-const SMALL: &str = r#"
+pub(crate) const SMALL: &str = r#"
 schema_version = 1
 name = "small"
 

@@ -9,6 +9,7 @@
 //!   (`tests/reference/`, see the PROVENANCE files there);
 //! * `robot` — models from URDF: kinematics against Pinocchio, IK, overrides, model-based regions;
 //! * `batch` — `legfeas plan` / `run` on job files: crash safety, determinism, bad jobs, locks;
+//! * `sampling` — `[samples]` in jobs: uniform and CVT stance samples, their columns and values;
 //! * `cli` — `legfeas eval` as a subprocess: results, timing, bad input and exit codes;
 //! * `import` — `legfeas model import`: detection against the shipped sidecars, SRDF
 //!   mistakes, hostile model files.
@@ -28,6 +29,7 @@ mod lp;
 mod reference;
 mod regions;
 mod robot;
+mod sampling;
 mod schema;
 mod soles;
 mod wrench;

@@ -1,0 +1,474 @@
+//! Well-spread samples of a box in any dimension: centroidal Voronoi tessellations (CVT).
+//!
+//! A CVT of a box is a set of generators each of which is the centroid (the mean, for a
+//! uniform density) of its own Voronoi cell: the samples spread evenly in every dimension,
+//! with no holes and no clumps. [`cvt`] builds one by probabilistic Lloyd iterations
+//! (MacQueen's method in batches): a seeded, scrambled Halton start, then per iteration a
+//! seeded cloud of uniform probe points, each assigned to its nearest generator (a k-d tree),
+//! and every generator moved to the mean of its probes. A final, denser cloud estimates each
+//! cell's volume (its share of the probes times the box volume), which sums to the box
+//! volume exactly.
+//!
+//! Everything is a pure function of the box, the count, the seed and the settings: the probe
+//! clouds are drawn per fixed-size block from the seed, the blocks' sums are combined in
+//! block order, and a tie between two generators goes to the lower index, so the result is
+//! bit-identical on any number of threads.
+//!
+//! [`spread`] measures a point set (nearest-neighbour distances and the dispersion: the
+//! radius of the largest empty ball about a point of the box), to compare samplers.
+
+use crate::math::SplitMix64;
+use rayon::prelude::*;
+
+/// Probe points per block (the unit of parallel work and of summation order).
+const BLOCK: usize = 4096;
+
+/// Settings of [`cvt`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CvtConfig {
+    /// Lloyd iterations.
+    pub iterations: usize,
+    /// Probe points per generator in each iteration.
+    pub probes_per_sample: usize,
+    /// Probe points per generator for the final cell volumes.
+    pub volume_probes_per_sample: usize,
+}
+
+impl Default for CvtConfig {
+    fn default() -> Self {
+        CvtConfig {
+            iterations: 30,
+            probes_per_sample: 40,
+            volume_probes_per_sample: 200,
+        }
+    }
+}
+
+/// A tessellation: the generators (row-major, `n × d`, in the box's units) and their cells'
+/// volumes (in the box's units, summing to its volume).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Cvt {
+    pub d: usize,
+    pub points: Vec<f64>,
+    pub cell_volume: Vec<f64>,
+    /// Mean distance the generators moved in the last iteration, in box-normalised units
+    /// (each side scaled to 1): how far from a fixed point the iterations stopped.
+    pub last_move: f64,
+}
+
+impl Cvt {
+    pub fn n(&self) -> usize {
+        self.points.len() / self.d.max(1)
+    }
+    pub fn point(&self, i: usize) -> &[f64] {
+        &self.points[i * self.d..(i + 1) * self.d]
+    }
+}
+
+/// The first 16 primes: Halton bases, one per dimension.
+const PRIMES: [u64; 16] = [2, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37, 41, 43, 47, 53];
+/// Most dimensions a sampler takes.
+pub const MAX_DIMENSIONS: usize = PRIMES.len();
+
+/// The radical inverse of `i` in base `b` (the Halton coordinate).
+fn radical_inverse(mut i: u64, b: u64) -> f64 {
+    let (mut f, mut r) = (1.0, 0.0);
+    let inv = 1.0 / b as f64;
+    while i > 0 {
+        f *= inv;
+        r += f * (i % b) as f64;
+        i /= b;
+    }
+    r
+}
+
+/// `n` points of the unit cube: the Halton sequence (skipping its first 20 points, which
+/// line up) shifted by a seeded vector modulo 1 (a Cranley–Patterson rotation).
+pub fn halton(n: usize, d: usize, seed: u64) -> Vec<f64> {
+    let mut rng = SplitMix64(seed ^ 0x4841_4C54_4F4E);
+    let shift: Vec<f64> = (0..d).map(|_| rng.uniform(0.0, 1.0)).collect();
+    let mut out = Vec::with_capacity(n * d);
+    for i in 0..n {
+        for (k, s) in shift.iter().enumerate() {
+            let u = radical_inverse(i as u64 + 20, PRIMES[k]) + s;
+            out.push(u - u.floor());
+        }
+    }
+    out
+}
+
+/// `n` seeded uniform points of the unit cube.
+pub fn uniform(n: usize, d: usize, seed: u64) -> Vec<f64> {
+    let mut rng = SplitMix64(seed);
+    (0..n * d).map(|_| rng.uniform(0.0, 1.0)).collect()
+}
+
+/// A k-d tree over points of `d` dimensions (row-major), for nearest-neighbour queries.
+pub struct KdTree<'a> {
+    d: usize,
+    points: &'a [f64],
+    /// Point indices, arranged so that each node's subtree is a contiguous range with the
+    /// node (the median along its axis) in the middle.
+    idx: Vec<usize>,
+}
+
+impl<'a> KdTree<'a> {
+    pub fn new(points: &'a [f64], d: usize) -> Self {
+        let n = points.len() / d;
+        let mut idx: Vec<usize> = (0..n).collect();
+        Self::build(points, d, &mut idx, 0);
+        KdTree { d, points, idx }
+    }
+
+    fn build(points: &[f64], d: usize, idx: &mut [usize], depth: usize) {
+        if idx.len() <= 1 {
+            return;
+        }
+        let axis = depth % d;
+        let mid = idx.len() / 2;
+        idx.select_nth_unstable_by(mid, |&a, &b| {
+            points[a * d + axis]
+                .total_cmp(&points[b * d + axis])
+                .then(a.cmp(&b))
+        });
+        let (lo, hi) = idx.split_at_mut(mid);
+        Self::build(points, d, lo, depth + 1);
+        Self::build(points, d, &mut hi[1..], depth + 1);
+    }
+
+    fn dist2(&self, i: usize, q: &[f64]) -> f64 {
+        let p = &self.points[i * self.d..(i + 1) * self.d];
+        p.iter().zip(q).map(|(a, b)| (a - b) * (a - b)).sum()
+    }
+
+    /// The nearest point to `q` (the lower index on a tie) and its squared distance,
+    /// skipping the point `skip` (e.g. the query itself); `None` if there is none.
+    pub fn nearest(&self, q: &[f64], skip: Option<usize>) -> Option<(usize, f64)> {
+        let mut best = (usize::MAX, f64::INFINITY);
+        self.search(&self.idx, 0, q, skip, &mut best);
+        (best.0 != usize::MAX).then_some(best)
+    }
+
+    fn search(
+        &self,
+        idx: &[usize],
+        depth: usize,
+        q: &[f64],
+        skip: Option<usize>,
+        best: &mut (usize, f64),
+    ) {
+        if idx.is_empty() {
+            return;
+        }
+        let mid = idx.len() / 2;
+        let i = idx[mid];
+        if Some(i) != skip {
+            let d2 = self.dist2(i, q);
+            if d2 < best.1 || (d2 == best.1 && i < best.0) {
+                *best = (i, d2);
+            }
+        }
+        let axis = depth % self.d;
+        let delta = q[axis] - self.points[i * self.d + axis];
+        let (near, far) = if delta < 0.0 {
+            (&idx[..mid], &idx[mid + 1..])
+        } else {
+            (&idx[mid + 1..], &idx[..mid])
+        };
+        self.search(near, depth + 1, q, skip, best);
+        // `<=`: a point at exactly the best distance may have a lower index.
+        if delta * delta <= best.1 {
+            self.search(far, depth + 1, q, skip, best);
+        }
+    }
+}
+
+/// Sums over one block of probes: per generator, the count and the coordinate sums.
+fn assign_block(
+    tree: &KdTree,
+    n: usize,
+    d: usize,
+    seed: u64,
+    block: usize,
+    len: usize,
+) -> (Vec<u64>, Vec<f64>) {
+    let mut count = vec![0u64; n];
+    let mut sum = vec![0.0; n * d];
+    let mut rng = SplitMix64::skipped(seed, (block * BLOCK * d) as u64);
+    let mut q = vec![0.0; d];
+    for _ in 0..len {
+        for x in q.iter_mut() {
+            *x = rng.uniform(0.0, 1.0);
+        }
+        if let Some((g, _)) = tree.nearest(&q, None) {
+            count[g] += 1;
+            for k in 0..d {
+                sum[g * d + k] += q[k];
+            }
+        }
+    }
+    (count, sum)
+}
+
+/// Assigns `m` seeded probes of the unit cube to their nearest generators: per generator,
+/// the count and the coordinate sums, combined in block order (deterministic).
+fn assign(gen: &[f64], d: usize, m: usize, seed: u64) -> (Vec<u64>, Vec<f64>) {
+    let n = gen.len() / d;
+    let tree = KdTree::new(gen, d);
+    let blocks = m.div_ceil(BLOCK);
+    let parts: Vec<(Vec<u64>, Vec<f64>)> = (0..blocks)
+        .into_par_iter()
+        .map(|b| assign_block(&tree, n, d, seed, b, BLOCK.min(m - b * BLOCK)))
+        .collect();
+    let mut count = vec![0u64; n];
+    let mut sum = vec![0.0; n * d];
+    for (c, s) in parts {
+        for (a, b) in count.iter_mut().zip(&c) {
+            *a += b;
+        }
+        for (a, b) in sum.iter_mut().zip(&s) {
+            *a += b;
+        }
+    }
+    (count, sum)
+}
+
+/// A CVT of the box `lo..hi` (one range per dimension, each with `lo < hi`) with `n ≥ 1`
+/// generators. The caller bounds `n`, the dimension count (≤ [`MAX_DIMENSIONS`]) and the
+/// settings.
+pub fn cvt(lo: &[f64], hi: &[f64], n: usize, seed: u64, cfg: &CvtConfig) -> Cvt {
+    let d = lo.len();
+    assert!((1..=MAX_DIMENSIONS).contains(&d) && hi.len() == d && n >= 1);
+    let mut gen = halton(n, d, seed);
+    let mut last_move = 0.0;
+    for it in 0..cfg.iterations {
+        let m = n * cfg.probes_per_sample.max(1);
+        let (count, sum) = assign(&gen, d, m, seed.wrapping_add(0x5EED_0000 + it as u64));
+        let mut moved = 0.0;
+        for g in 0..n {
+            if count[g] == 0 {
+                continue; // no probe landed in the cell: the generator stays
+            }
+            let mut d2 = 0.0;
+            for k in 0..d {
+                let c = sum[g * d + k] / count[g] as f64;
+                d2 += (c - gen[g * d + k]).powi(2);
+                gen[g * d + k] = c;
+            }
+            moved += d2.sqrt();
+        }
+        last_move = moved / n as f64;
+    }
+    let m = n * cfg.volume_probes_per_sample.max(1);
+    let (count, _) = assign(&gen, d, m, seed.wrapping_add(0x0C0F_FEE0));
+    let volume: f64 = lo.iter().zip(hi).map(|(a, b)| b - a).product();
+    let cell_volume = count
+        .iter()
+        .map(|&c| volume * c as f64 / m as f64)
+        .collect();
+    let points = gen
+        .chunks(d)
+        .flat_map(|p| {
+            p.iter()
+                .enumerate()
+                .map(|(k, u)| lo[k] + u * (hi[k] - lo[k]))
+        })
+        .collect();
+    Cvt {
+        d,
+        points,
+        cell_volume,
+        last_move,
+    }
+}
+
+/// How evenly a point set of the unit cube is spread.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Spread {
+    /// Smallest and largest distance from a point to its nearest neighbour.
+    pub nn_min: f64,
+    pub nn_max: f64,
+    /// The dispersion: the largest distance from a probe of the cube to its nearest point
+    /// (estimated with `probes` seeded uniform probes), the radius of the largest empty ball.
+    pub dispersion: f64,
+}
+
+impl Spread {
+    /// `nn_max / nn_min`: 1 for a perfect lattice, large for clumps.
+    pub fn nn_ratio(&self) -> f64 {
+        self.nn_max / self.nn_min
+    }
+}
+
+/// Measures `points` (row-major, `d` dimensions, in the unit cube).
+pub fn spread(points: &[f64], d: usize, probes: usize, seed: u64) -> Spread {
+    let n = points.len() / d;
+    let tree = KdTree::new(points, d);
+    let (mut nn_min, mut nn_max) = (f64::INFINITY, 0.0f64);
+    for i in 0..n {
+        if let Some((_, d2)) = tree.nearest(&points[i * d..(i + 1) * d], Some(i)) {
+            nn_min = nn_min.min(d2.sqrt());
+            nn_max = nn_max.max(d2.sqrt());
+        }
+    }
+    let mut rng = SplitMix64(seed);
+    let mut q = vec![0.0; d];
+    let mut dispersion = 0.0f64;
+    for _ in 0..probes {
+        for x in q.iter_mut() {
+            *x = rng.uniform(0.0, 1.0);
+        }
+        if let Some((_, d2)) = tree.nearest(&q, None) {
+            dispersion = dispersion.max(d2.sqrt());
+        }
+    }
+    Spread {
+        nn_min,
+        nn_max,
+        dispersion,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The k-d tree's nearest neighbour is the brute-force one (ties to the lower index).
+    #[test]
+    fn kd_tree_matches_brute_force() {
+        for d in [1, 2, 3, 5, 8] {
+            let pts = uniform(300, d, 7 + d as u64);
+            let tree = KdTree::new(&pts, d);
+            let qs = uniform(200, d, 99);
+            for q in qs.chunks(d) {
+                let (i, d2) = tree.nearest(q, None).unwrap();
+                let brute = (0..300)
+                    .map(|j| {
+                        let p = &pts[j * d..(j + 1) * d];
+                        (
+                            j,
+                            p.iter().zip(q).map(|(a, b)| (a - b) * (a - b)).sum::<f64>(),
+                        )
+                    })
+                    .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)))
+                    .unwrap();
+                assert_eq!((i, d2), brute);
+            }
+        }
+        // A tie: two points equally far; the lower index wins.
+        let pts = [0.0, 1.0];
+        assert_eq!(KdTree::new(&pts, 1).nearest(&[0.5], None).unwrap().0, 0);
+    }
+
+    /// In one dimension the CVT of a uniform density is the midpoint grid, `(i + ½)/n`, with
+    /// every cell `1/n` long.
+    #[test]
+    fn one_dimensional_cvt_is_the_midpoint_grid() {
+        let n = 10;
+        let cfg = CvtConfig {
+            iterations: 200,
+            probes_per_sample: 2000,
+            volume_probes_per_sample: 4000,
+        };
+        let c = cvt(&[0.0], &[1.0], n, 3, &cfg);
+        let mut x: Vec<f64> = c.points.clone();
+        x.sort_by(f64::total_cmp);
+        for (i, xi) in x.iter().enumerate() {
+            let want = (i as f64 + 0.5) / n as f64;
+            assert!((xi - want).abs() < 0.01, "{i}: {xi} vs {want}");
+        }
+        for v in &c.cell_volume {
+            assert!((v - 0.1).abs() < 0.01, "{v}");
+        }
+        let total: f64 = c.cell_volume.iter().sum();
+        assert!((total - 1.0).abs() < 1e-12);
+    }
+
+    /// The worst and the mean distance (normalised units) from a generator to the centroid
+    /// of its cell, the centroids from an independent, dense probe cloud.
+    fn centroid_error(c: &Cvt, lo: &[f64], hi: &[f64]) -> (f64, f64) {
+        let d = c.d;
+        let unit: Vec<f64> = c
+            .points
+            .chunks(d)
+            .flat_map(|p| (0..d).map(move |k| (p[k] - lo[k]) / (hi[k] - lo[k])))
+            .collect();
+        let n = c.n();
+        let (count, sum) = assign(&unit, d, n * 20_000, 12345);
+        let err: Vec<f64> = (0..n)
+            .map(|g| {
+                (0..d)
+                    .map(|k| (sum[g * d + k] / count[g] as f64 - unit[g * d + k]).powi(2))
+                    .sum::<f64>()
+                    .sqrt()
+            })
+            .collect();
+        let worst = err.iter().copied().fold(0.0, f64::max);
+        (worst, err.iter().sum::<f64>() / n as f64)
+    }
+
+    /// In a box, the cell volumes sum to the box volume and the generators lie inside it.
+    /// Each generator converges to the centroid of its cell (the defining property of a
+    /// CVT), measured with an independent probe cloud: with many probes and iterations to
+    /// well under the cells' size (~0.29 across for 40 cells of the unit cube), and with the
+    /// default settings to within the Monte Carlo noise of their 40 probes a cell.
+    #[test]
+    fn generators_are_the_centroids_of_their_cells() {
+        let (lo, hi) = ([-0.1, 0.5, -0.3], [0.1, 0.65, 0.3]);
+        let c = cvt(&lo, &hi, 40, 11, &CvtConfig::default());
+        let vol: f64 = (0..3).map(|k| hi[k] - lo[k]).product();
+        let total: f64 = c.cell_volume.iter().sum();
+        assert!((total - vol).abs() < 1e-12 * vol);
+        for i in 0..c.n() {
+            for k in 0..3 {
+                assert!(lo[k] <= c.point(i)[k] && c.point(i)[k] <= hi[k]);
+            }
+        }
+        let (worst, mean) = centroid_error(&c, &lo, &hi);
+        assert!(worst < 0.05 && mean < 0.02, "default: {worst} {mean}");
+        let fine = CvtConfig {
+            iterations: 80,
+            probes_per_sample: 1000,
+            volume_probes_per_sample: 200,
+        };
+        let c = cvt(&lo, &hi, 40, 11, &fine);
+        let (worst, mean) = centroid_error(&c, &lo, &hi);
+        assert!(worst < 0.01 && mean < 0.005, "fine: {worst} {mean}");
+    }
+
+    /// Better spread than uniform sampling of the same count, in 2, 4 and 8 dimensions.
+    #[test]
+    fn cvt_spreads_better_than_uniform() {
+        for d in [2, 4, 8] {
+            let n = 128;
+            let lo = vec![0.0; d];
+            let hi = vec![1.0; d];
+            let c = cvt(&lo, &hi, n, 5, &CvtConfig::default());
+            let s_cvt = spread(&c.points, d, 20_000, 1);
+            let s_uni = spread(&uniform(n, d, 5), d, 20_000, 1);
+            assert!(
+                s_cvt.nn_ratio() < s_uni.nn_ratio(),
+                "{d}: {s_cvt:?} {s_uni:?}"
+            );
+            assert!(
+                s_cvt.dispersion < s_uni.dispersion,
+                "{d}: {s_cvt:?} {s_uni:?}"
+            );
+        }
+    }
+
+    /// The same tessellation on 1 and 2 threads, bit for bit.
+    #[test]
+    fn deterministic_across_threads() {
+        let run = |t: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(t)
+                .build()
+                .unwrap()
+                .install(|| cvt(&[0.0; 4], &[1.0; 4], 200, 9, &CvtConfig::default()))
+        };
+        let (a, b) = (run(1), run(2));
+        assert_eq!(a.points, b.points);
+        assert_eq!(a.cell_volume, b.cell_volume);
+    }
+}

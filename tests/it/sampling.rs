@@ -1,0 +1,250 @@
+//! `[samples]` in jobs: uniform and CVT samples of stance dimensions, their columns, their
+//! values against an independent computation, and their determinism across threads and
+//! shards.
+
+use crate::batch::{bin, field, num, rows, run_job, run_shards, tmp};
+
+/// The small HyQ job of the batch tests with one axis (two payloads) and chunks of 5.
+fn stance() -> String {
+    crate::batch::SMALL.replace("\"torque_scale.kfe\" = [1.0, 0.5]\n", "")
+        + "\n[run]\nchunk_size = 5\n"
+}
+
+/// The sampled dimensions of the tests, sorted by key (the order of a sample's coordinates),
+/// with the column that shows each.
+const DIMS: [(&str, [f64; 2], &str); 5] = [
+    ("feet.lf.dx", [-0.08, 0.08], "foot_lf_dx_m"),
+    ("mu", [0.4, 0.9], "mu"),
+    ("terrain.pitch", [-0.2, 0.2], "terrain_pitch_rad"),
+    ("trunk.x", [-0.1, 0.1], "trunk_x_m"),
+    ("trunk.z", [0.52, 0.62], "trunk_z_m"),
+];
+
+fn job(method: &str, n: usize) -> String {
+    let mut s = format!(
+        "{}\n[samples]\nmethod = \"{method}\"\nn = {n}\nseed = 3\n\n[samples.ranges]\n",
+        stance()
+    );
+    for (k, r, _) in DIMS {
+        s.push_str(&format!("\"{k}\" = [{}, {}]\n", r[0], r[1]));
+    }
+    s
+}
+
+/// SplitMix64's `k`-th output (from 0) for `seed`, written out from the published
+/// algorithm (Steele, Lea, Flood 2014), independently of the crate's.
+fn splitmix(seed: u64, k: u64) -> u64 {
+    let mut z = seed.wrapping_add((k + 1).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// A CVT job: 24 samples of five stance dimensions × 2 payloads. The same rows on 1 and 2
+/// threads and on 3 shards; every sampled value in its range and in its column; the cell
+/// volumes positive and summing to the box's volume; the samples spread over each range;
+/// and a sampled row's region equal, bit for bit, to `legfeas eval` of the stance its
+/// columns describe.
+#[test]
+fn cvt_samples_agree_on_threads_and_shards_and_with_eval() {
+    let dir = tmp("cvt");
+    let path = dir.join("cvt.toml");
+    std::fs::write(&path, job("cvt", 24)).unwrap();
+    let p = path.to_str().unwrap();
+    let (one, two, shards) = (dir.join("one"), dir.join("two"), dir.join("shards"));
+    assert_eq!(run_job(p, "1", &one).0, 0);
+    assert_eq!(run_job(p, "2", &two).0, 0);
+    run_shards(p, 3, &shards);
+    let a = rows(&one);
+    assert_eq!(a.len(), 48);
+    assert!(a == rows(&two), "1 and 2 threads differ");
+    assert!(a == rows(&shards), "1 and 3 shards differ");
+
+    let box_volume: f64 = DIMS.iter().map(|(_, r, _)| r[1] - r[0]).product();
+    let mut volume = 0.0;
+    let mut seen = std::collections::BTreeSet::new();
+    for r in a.iter().filter(|r| num(r, "payload_kg") == 0.0) {
+        let id: u32 = field(r, "sample_id").parse().unwrap();
+        assert!(seen.insert(id), "sample {id} twice");
+        assert_eq!(field(r, "sample_round"), "0");
+        let v = num(r, "cell_volume");
+        assert!(v > 0.0, "{r}");
+        volume += v;
+        for (_, range, col) in DIMS {
+            let x = num(r, col);
+            assert!(range[0] <= x && x <= range[1], "{col} = {x}");
+        }
+    }
+    assert_eq!(seen.len(), 24);
+    assert!(
+        (volume - box_volume).abs() < 1e-12 * box_volume,
+        "{volume} vs {box_volume}"
+    );
+    // Spread: in every dimension the samples reach into both outer quarters of the range.
+    for (_, range, col) in DIMS {
+        let xs: Vec<f64> = a.iter().map(|r| num(r, col)).collect();
+        let (lo, hi) = xs
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &x| {
+                (l.min(x), h.max(x))
+            });
+        let q = 0.25 * (range[1] - range[0]);
+        assert!(
+            lo < range[0] + q && hi > range[1] - q,
+            "{col}: [{lo}, {hi}]"
+        );
+    }
+
+    // One sampled row against eval of the stance its columns give.
+    let r = a
+        .iter()
+        .find(|r| field(r, "status") == "ok" && num(r, "payload_kg") == 20.0)
+        .unwrap();
+    let (x, z, mu, pitch, dx) = (
+        num(r, "trunk_x_m"),
+        num(r, "trunk_z_m"),
+        num(r, "mu"),
+        num(r, "terrain_pitch_rad"),
+        num(r, "foot_lf_dx_m"),
+    );
+    let normal = [pitch.sin(), 0.0, pitch.cos()];
+    let contact = |limb: &str, p: [f64; 3]| serde_json::json!({"limb": limb, "position": p, "mu": mu, "normal": normal});
+    let problem = serde_json::json!({
+        "kind": "feasible", "model": "hyq",
+        "trunk": {"position": [x, 0.0, z]},
+        "payload": {"mass": 20.0},
+        "contacts": [
+            contact("lf", [0.37 + dx, 0.33, 0.0]),
+            contact("rf", [0.37, -0.33, 0.0]),
+            contact("lh", [-0.37, 0.33, 0.0]),
+            contact("rh", [-0.37, -0.33, 0.0]),
+        ]
+    });
+    let pj = dir.join("p.json");
+    std::fs::write(&pj, problem.to_string()).unwrap();
+    let o = bin().args(["eval", pj.to_str().unwrap()]).output().unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let area = v["area"].as_f64().unwrap();
+    assert_eq!(
+        area.to_bits(),
+        num(r, "area_m2").to_bits(),
+        "eval {area}, job {}",
+        num(r, "area_m2")
+    );
+}
+
+/// Uniform samples of several dimensions: sample `i`'s coordinate `k` (dimensions sorted by
+/// key) is SplitMix64's output `d·i + k` from the seed, mapped onto the range as
+/// `lo + (hi − lo)·(u >> 11)/2⁵³`; no cell volume.
+#[test]
+fn uniform_samples_are_the_seeded_draws() {
+    let dir = tmp("uniform");
+    let path = dir.join("u.toml");
+    std::fs::write(&path, job("uniform", 7)).unwrap();
+    let out = dir.join("out");
+    let (code, err) = run_job(path.to_str().unwrap(), "2", &out);
+    assert_eq!(code, 0, "{err}");
+    let a = rows(&out);
+    assert_eq!(a.len(), 14);
+    let d = DIMS.len() as u64;
+    for r in &a {
+        let i: u64 = field(r, "sample_id").parse().unwrap();
+        assert_eq!(field(r, "cell_volume"), "null");
+        for (k, (_, range, col)) in DIMS.iter().enumerate() {
+            let u = (splitmix(3, d * i + k as u64) >> 11) as f64 / (1u64 << 53) as f64;
+            let want = range[0] + (range[1] - range[0]) * u;
+            // Foot offsets are added to a zero offset, the others set: both exact.
+            assert_eq!(num(r, col).to_bits(), want.to_bits(), "{col} of sample {i}");
+        }
+    }
+}
+
+/// Bad sampler settings stop the job before any work, naming the key and the fix.
+#[test]
+fn bad_sampler_settings_are_named() {
+    let dir = tmp("badsamples");
+    let good = job("cvt", 8);
+    let cases: Vec<(String, &str, &str)> = vec![
+        (
+            good.replace("method = \"cvt\"", "method = \"lhs\""),
+            "samples.method",
+            "use \"uniform\" or \"cvt\"",
+        ),
+        (
+            good.replace("\"trunk.x\" = [-0.1, 0.1]", "\"trunk.x\" = [0.1, 0.1]"),
+            "samples.ranges.trunk.x",
+            "low < high",
+        ),
+        (
+            good.replace("\"trunk.x\" = [-0.1, 0.1]", "\"trunk.x\" = [0.1, -0.1]"),
+            "samples.ranges.trunk.x",
+            "low < high",
+        ),
+        (
+            good.replace("\"trunk.x\" = [-0.1, 0.1]", "\"trunk.height\" = [0.1, 0.2]"),
+            "samples.ranges.trunk.height",
+            "unknown parameter",
+        ),
+        (
+            good.replace(
+                "\"trunk.x\" = [-0.1, 0.1]",
+                "\"torque_scale.kfe\" = [0.5, 1.0]",
+            ),
+            "samples.ranges.torque_scale.kfe",
+            "not a stance dimension",
+        ),
+        (
+            good.replace("\"mu\" = [0.4, 0.9]", "\"mu\" = [-0.4, 0.9]"),
+            "samples.ranges.mu",
+            "",
+        ),
+        (
+            good.replace("\"mu\" = [0.4, 0.9]", "\"mu\" = [nan, 0.9]"),
+            "samples.ranges.mu",
+            "not finite",
+        ),
+        (
+            good.replace("payload_kg = [0.0, 20.0]", "\"trunk.x\" = [0.0, 0.1]"),
+            "samples.ranges.trunk.x",
+            "one home",
+        ),
+        (
+            good.replace("n = 8", "n = 20001"),
+            "samples.n",
+            "give 1 to 20000",
+        ),
+        (good.replace("n = 8", "n = 0"), "samples.n", "give 1 to"),
+        (
+            good.replace("n = 8", "n = 8\niterations = 100000"),
+            "samples.iterations",
+            "at most 500",
+        ),
+        (
+            job("uniform", 8).replace("n = 8", "n = 8\niterations = 5"),
+            "samples.iterations",
+            "method = \"cvt\"",
+        ),
+        (
+            format!("{}\n[samples]\nn = 4\n", stance()),
+            "samples.ranges",
+            "no dimension",
+        ),
+        (
+            good.replace("n = 8", "n = 8\ncolour = 1"),
+            "",
+            "unknown field `colour`",
+        ),
+    ];
+    for (i, (text, key, fix)) in cases.iter().enumerate() {
+        let p = dir.join(format!("bad{i}.toml"));
+        std::fs::write(&p, text).unwrap();
+        let out = dir.join(format!("out{i}"));
+        let (code, err) = run_job(p.to_str().unwrap(), "1", &out);
+        assert_eq!(code, 2, "case {i}: {err}");
+        assert!(
+            err.contains(key) && err.contains(fix),
+            "case {i}: expected {key:?} and {fix:?} in: {err}"
+        );
+        assert!(!out.exists(), "case {i}: output written");
+    }
+}
