@@ -149,6 +149,52 @@ impl<'a> KdTree<'a> {
         (best.0 != usize::MAX).then_some(best)
     }
 
+    /// The `k` nearest points to `q` (skipping `skip`), nearest first, ties to the lower
+    /// index, with their squared distances.
+    pub fn k_nearest(&self, q: &[f64], k: usize, skip: Option<usize>) -> Vec<(usize, f64)> {
+        let mut best: Vec<(usize, f64)> = Vec::with_capacity(k + 1);
+        if k > 0 {
+            self.search_k(&self.idx, 0, q, k, skip, &mut best);
+        }
+        best
+    }
+
+    fn search_k(
+        &self,
+        idx: &[usize],
+        depth: usize,
+        q: &[f64],
+        k: usize,
+        skip: Option<usize>,
+        best: &mut Vec<(usize, f64)>,
+    ) {
+        if idx.is_empty() {
+            return;
+        }
+        let mid = idx.len() / 2;
+        let i = idx[mid];
+        if Some(i) != skip {
+            let d2 = self.dist2(i, q);
+            let worse = |a: &(usize, f64)| a.1 > d2 || (a.1 == d2 && a.0 > i);
+            if best.len() < k || best.last().is_some_and(worse) {
+                let at = best.iter().position(worse).unwrap_or(best.len());
+                best.insert(at, (i, d2));
+                best.truncate(k);
+            }
+        }
+        let axis = depth % self.d;
+        let delta = q[axis] - self.points[i * self.d + axis];
+        let (near, far) = if delta < 0.0 {
+            (&idx[..mid], &idx[mid + 1..])
+        } else {
+            (&idx[mid + 1..], &idx[..mid])
+        };
+        self.search_k(near, depth + 1, q, k, skip, best);
+        if best.len() < k || best.last().is_some_and(|b| delta * delta <= b.1) {
+            self.search_k(far, depth + 1, q, k, skip, best);
+        }
+    }
+
     fn search(
         &self,
         idx: &[usize],
@@ -279,6 +325,131 @@ pub fn cvt(lo: &[f64], hi: &[f64], n: usize, seed: u64, cfg: &CvtConfig) -> Cvt 
         points,
         cell_volume,
         last_move,
+    }
+}
+
+/// The volume of each point's Voronoi cell in the unit cube (fractions summing to 1),
+/// estimated with `probes_per_sample` seeded probes a point.
+pub fn cell_volumes(points: &[f64], d: usize, probes_per_sample: usize, seed: u64) -> Vec<f64> {
+    let n = points.len() / d;
+    let m = n * probes_per_sample.max(1);
+    let (count, _) = assign(points, d, m, seed);
+    count.iter().map(|&c| c as f64 / m as f64).collect()
+}
+
+/// One round of adaptive refinement ([`refine`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Refinement {
+    /// The new points (unit cube, row-major).
+    pub points: Vec<f64>,
+    /// Per existing point, the neighbours whose class differs (empty: the cell is certain).
+    pub disagreeing: Vec<Vec<usize>>,
+}
+
+impl Refinement {
+    /// Points whose cell is uncertain (a neighbour of another class).
+    pub fn n_uncertain(&self) -> usize {
+        self.disagreeing.iter().filter(|v| !v.is_empty()).count()
+    }
+}
+
+/// Voronoi refinement toward a class boundary (the thesis's §5-3-3 idea, in any dimension):
+/// each point's neighbours are its `4d` nearest points (an approximation of its Voronoi
+/// neighbours that needs no Delaunay triangulation in `d` dimensions); a point with a
+/// neighbour of another class has an uncertain cell. Each uncertain cell gets a new point at
+/// the place of the cell farthest from its generator (found among `probes_per_sample`
+/// seeded probes a point: an estimate of the cell's farthest Voronoi vertex), the largest
+/// uncertain cells first (ties by index), up to `per_round`, skipping a place closer than
+/// half its cell's radius to one already chosen this round. So the uncertain cells shrink
+/// round by round, and with them the band where the tessellation can misclassify. No
+/// uncertain cell: no new points. A pure function of its inputs (bit-identical on any
+/// number of threads).
+pub fn refine(
+    points: &[f64],
+    d: usize,
+    class: &[bool],
+    per_round: usize,
+    probes_per_sample: usize,
+    seed: u64,
+) -> Refinement {
+    let n = points.len() / d;
+    assert_eq!(class.len(), n);
+    let tree = KdTree::new(points, d);
+    let k = (4 * d).min(n.saturating_sub(1));
+    let disagreeing: Vec<Vec<usize>> = (0..n)
+        .into_par_iter()
+        .map(|i| {
+            tree.k_nearest(&points[i * d..(i + 1) * d], k, Some(i))
+                .into_iter()
+                .map(|(j, _)| j)
+                .filter(|&j| class[j] != class[i])
+                .collect()
+        })
+        .collect();
+    let uncertain: Vec<bool> = disagreeing.iter().map(|v| !v.is_empty()).collect();
+    if per_round == 0 || !uncertain.iter().any(|&u| u) {
+        return Refinement {
+            points: Vec::new(),
+            disagreeing,
+        };
+    }
+    // The farthest probe of each uncertain cell, per block, merged in block order.
+    let m = n * probes_per_sample.max(1);
+    let blocks = m.div_ceil(BLOCK);
+    let far = |b: usize| -> Vec<(f64, u64)> {
+        let mut best = vec![(-1.0, 0u64); n];
+        let mut rng = SplitMix64::skipped(seed, (b * BLOCK * d) as u64);
+        let mut q = vec![0.0; d];
+        for t in 0..BLOCK.min(m - b * BLOCK) {
+            for x in q.iter_mut() {
+                *x = rng.uniform(0.0, 1.0);
+            }
+            if let Some((g, d2)) = tree.nearest(&q, None) {
+                if uncertain[g] && d2 > best[g].0 {
+                    best[g] = (d2, (b * BLOCK + t) as u64);
+                }
+            }
+        }
+        best
+    };
+    let parts: Vec<Vec<(f64, u64)>> = (0..blocks).into_par_iter().map(far).collect();
+    let mut best = vec![(-1.0, 0u64); n];
+    for p in parts {
+        for (a, b) in best.iter_mut().zip(p) {
+            if b.0 > a.0 {
+                *a = b;
+            }
+        }
+    }
+    let mut cells: Vec<(f64, usize)> = (0..n)
+        .filter(|&g| best[g].0 > 0.0)
+        .map(|g| (best[g].0, g))
+        .collect();
+    cells.sort_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
+    let probe = |t: u64| -> Vec<f64> {
+        let mut rng = SplitMix64::skipped(seed, t * d as u64);
+        (0..d).map(|_| rng.uniform(0.0, 1.0)).collect()
+    };
+    let mut out: Vec<f64> = Vec::new();
+    for (r2, g) in cells {
+        if out.len() / d >= per_round {
+            break;
+        }
+        let p = probe(best[g].1);
+        let crowded = out.chunks(d).any(|o| {
+            o.iter()
+                .zip(&p)
+                .map(|(x, y)| (x - y) * (x - y))
+                .sum::<f64>()
+                < r2 / 4.0
+        });
+        if !crowded {
+            out.extend(p);
+        }
+    }
+    Refinement {
+        points: out,
+        disagreeing,
     }
 }
 
@@ -455,6 +626,107 @@ mod tests {
                 "{d}: {s_cvt:?} {s_uni:?}"
             );
         }
+    }
+
+    /// The k nearest neighbours are the brute-force ones, in order.
+    #[test]
+    fn k_nearest_matches_brute_force() {
+        for d in [2, 4, 8] {
+            let pts = uniform(200, d, 3);
+            let tree = KdTree::new(&pts, d);
+            for i in [0, 17, 199] {
+                let q = &pts[i * d..(i + 1) * d];
+                let got = tree.k_nearest(q, 2 * d, Some(i));
+                let mut brute: Vec<(usize, f64)> = (0..200)
+                    .filter(|&j| j != i)
+                    .map(|j| {
+                        let p = &pts[j * d..(j + 1) * d];
+                        (
+                            j,
+                            p.iter().zip(q).map(|(a, b)| (a - b) * (a - b)).sum::<f64>(),
+                        )
+                    })
+                    .collect();
+                brute.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+                brute.truncate(2 * d);
+                assert_eq!(got, brute);
+            }
+        }
+    }
+
+    /// Refinement toward a straight boundary in the unit square (class: x + y < 1): the
+    /// disagreeing pairs straddle the line, every new point lies in an uncertain cell, the
+    /// area the tessellation misclassifies (measured on a 600 × 600 lattice) shrinks round
+    /// by round, and after eight rounds the cell-volume estimate of the class's area is
+    /// within 1 % of ½.
+    #[test]
+    fn refinement_finds_a_straight_boundary() {
+        let class_of = |p: &[f64]| p[0] + p[1] < 1.0;
+        // The share of the square whose nearest point has the other class.
+        let wrong = |pts: &[f64]| {
+            let tree = KdTree::new(pts, 2);
+            let g = 600;
+            let mut bad = 0usize;
+            for a in 0..g {
+                for b in 0..g {
+                    let q = [(a as f64 + 0.5) / g as f64, (b as f64 + 0.5) / g as f64];
+                    let (i, _) = tree.nearest(&q, None).unwrap();
+                    if class_of(&pts[i * 2..i * 2 + 2]) != class_of(&q) {
+                        bad += 1;
+                    }
+                }
+            }
+            bad as f64 / (g * g) as f64
+        };
+        let mut pts = cvt(&[0.0; 2], &[1.0; 2], 64, 2, &CvtConfig::default()).points;
+        let mut misclassified = vec![wrong(&pts)];
+        for _ in 0..8 {
+            let class: Vec<bool> = pts.chunks(2).map(class_of).collect();
+            let r = refine(&pts, 2, &class, 32, 40, 100 + pts.len() as u64);
+            for (i, js) in r.disagreeing.iter().enumerate() {
+                for &j in js {
+                    // A disagreeing pair straddles the line.
+                    assert_ne!(
+                        class_of(&pts[i * 2..i * 2 + 2]),
+                        class_of(&pts[j * 2..j * 2 + 2])
+                    );
+                }
+            }
+            let tree = KdTree::new(&pts, 2);
+            for p in r.points.chunks(2) {
+                // New points lie in uncertain cells.
+                let (g, _) = tree.nearest(p, None).unwrap();
+                assert!(
+                    !r.disagreeing[g].is_empty(),
+                    "{p:?} in the certain cell of {g}"
+                );
+            }
+            pts.extend(r.points);
+            misclassified.push(wrong(&pts));
+        }
+        let class: Vec<bool> = pts.chunks(2).map(class_of).collect();
+        let vol = cell_volumes(&pts, 2, 400, 9);
+        let area: f64 = vol
+            .iter()
+            .zip(&class)
+            .filter(|(_, &c)| c)
+            .map(|(v, _)| v)
+            .sum();
+        assert!(
+            (area - 0.5).abs() < 0.005,
+            "area {area} from {} points",
+            pts.len() / 2
+        );
+        assert!(
+            misclassified.windows(2).filter(|w| w[1] < w[0]).count() >= 6
+                && misclassified[8] < misclassified[0] / 3.0,
+            "{misclassified:?}"
+        );
+        // No boundary: nothing to refine.
+        let all = vec![true; 64];
+        let pts = cvt(&[0.0; 2], &[1.0; 2], 64, 2, &CvtConfig::default()).points;
+        let r = refine(&pts, 2, &all, 32, 40, 1);
+        assert!(r.points.is_empty() && r.n_uncertain() == 0);
     }
 
     /// The same tessellation on 1 and 2 threads, bit for bit.

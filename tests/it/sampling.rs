@@ -248,3 +248,119 @@ fn bad_sampler_settings_are_named() {
         assert!(!out.exists(), "case {i}: output written");
     }
 }
+
+/// HyQ on three legs (lf, rf, lh; the right hind lifted), the right-front and left-hind feet
+/// moved forward or back by `u ∈ [0, 1]²` mapped to ±0.25 m: is the whole-body CoM inside
+/// its feasible region? The support triangle's diagonal rf–lh runs close to the CoM, so the
+/// answer changes across the square.
+fn hyq_three_legs_feasible(
+    m: &legfeas::robot::RobotModel,
+    ws: &mut legfeas::feasibility::RegionWorkspace,
+    u: &[f64],
+) -> bool {
+    use legfeas::feasibility::*;
+    use legfeas::robot::stance::*;
+    let (a, b) = (-0.25 + 0.5 * u[0], -0.25 + 0.5 * u[1]);
+    let feet = [
+        (0, [0.37, 0.33, 0.0]),
+        (1, [0.37 + a, -0.33, 0.0]),
+        (2, [-0.37 + b, 0.33, 0.0]),
+    ];
+    let spec = ModelStanceSpec::flat([0.0, 0.0, 0.58], feet, 0.7);
+    match build_stance(m, &spec) {
+        StanceOutcome::Ready(ms) => {
+            let r = compute_region(
+                &ms.stance,
+                RegionKind::Feasible,
+                &RegionConfig::default(),
+                ws,
+            );
+            r.status == RegionStatus::Ok
+                && r.polygon
+                    .signed_distance([ms.com[0], ms.com[1]])
+                    .is_some_and(|d| d >= 0.0)
+        }
+        StanceOutcome::IkFailed { .. } => false,
+    }
+}
+
+/// Adaptive refinement earns its keep (issue #19's case with a known boundary): the
+/// feasible fraction of the square of two foothold offsets, estimated from a CVT of 64
+/// samples and eight rounds of at most 32 refinement samples weighted by their cells'
+/// volumes, is within 1 % of the truth (a 200 × 200 lattice of the same question), where
+/// uniform sampling needs `p(1 − p)/e²` samples for an RMS error `e` (binomial); the adaptive
+/// estimate needs at least 5× fewer samples than uniform sampling for an error as large as
+/// the area its tessellation misclassifies (a bound on its error, measured on the lattice),
+/// and most of the refinement samples sit in uncertain cells (within one cell of the
+/// boundary).
+#[test]
+fn adaptive_refinement_estimates_the_feasible_fraction() {
+    use legfeas::geometry::cvt::*;
+    let m = legfeas::robot::shipped::shipped("hyq", &Default::default())
+        .unwrap()
+        .unwrap();
+    let mut ws = legfeas::feasibility::RegionWorkspace::new();
+    let g = 200;
+    let lattice: Vec<([f64; 2], bool)> = (0..g * g)
+        .map(|k| {
+            let u = [
+                ((k / g) as f64 + 0.5) / g as f64,
+                ((k % g) as f64 + 0.5) / g as f64,
+            ];
+            (u, hyq_three_legs_feasible(&m, &mut ws, &u))
+        })
+        .collect();
+    let p = lattice.iter().filter(|x| x.1).count() as f64 / (g * g) as f64;
+    assert!(
+        0.2 < p && p < 0.8,
+        "the boundary crosses the square: p = {p}"
+    );
+
+    let mut pts = cvt(&[0.0; 2], &[1.0; 2], 64, 5, &CvtConfig::default()).points;
+    let mut class: Vec<bool> = pts
+        .chunks(2)
+        .map(|u| hyq_three_legs_feasible(&m, &mut ws, u))
+        .collect();
+    let mut in_uncertain = 0usize;
+    let mut added = 0usize;
+    for round in 0..8 {
+        let r = refine(&pts, 2, &class, 32, 40, 1000 + round);
+        if r.points.is_empty() {
+            break;
+        }
+        added += r.points.len() / 2;
+        for u in r.points.chunks(2) {
+            class.push(hyq_three_legs_feasible(&m, &mut ws, u));
+        }
+        pts.extend(&r.points);
+        let rr = refine(&pts, 2, &class, 0, 1, 0);
+        let n_old = pts.len() / 2 - r.points.len() / 2;
+        in_uncertain += (n_old..pts.len() / 2)
+            .filter(|&i| !rr.disagreeing[i].is_empty())
+            .count();
+    }
+    let n = pts.len() / 2;
+    let vol = cell_volumes(&pts, 2, 400, 77);
+    let est: f64 = vol
+        .iter()
+        .zip(&class)
+        .filter(|(_, &c)| c)
+        .map(|(v, _)| v)
+        .sum();
+    let e = (est - p).abs();
+    // A bound on the error whatever the luck of the cancellation: the share of the lattice
+    // whose nearest sample answers differently (the misclassified area).
+    let tree = KdTree::new(&pts, 2);
+    let wrong = lattice
+        .iter()
+        .filter(|(u, c)| class[tree.nearest(u, None).unwrap().0] != *c)
+        .count() as f64
+        / (g * g) as f64;
+    let n_uniform = p * (1.0 - p) / (wrong * wrong);
+    eprintln!(
+        "truth {p:.4}, adaptive {est:.4} from {n} samples (error {e:.4}, misclassified {wrong:.4}); uniform needs {n_uniform:.0} for an RMS error of {wrong:.4}; {in_uncertain} of {added} refinement samples in uncertain cells"
+    );
+    assert!(e < 0.01 * p, "estimate {est} vs truth {p}");
+    assert!(5.0 * n as f64 <= n_uniform, "{n} samples vs {n_uniform:.0}");
+    assert!(in_uncertain * 2 > added, "{in_uncertain} of {added}");
+}
