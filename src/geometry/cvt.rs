@@ -159,6 +159,24 @@ impl<'a> KdTree<'a> {
         best
     }
 
+    /// A node's signed offset from `q` along its axis, and its two subtrees, the one on
+    /// `q`'s side first.
+    fn split<'s>(
+        &self,
+        idx: &'s [usize],
+        depth: usize,
+        q: &[f64],
+    ) -> (f64, &'s [usize], &'s [usize]) {
+        let mid = idx.len() / 2;
+        let axis = depth % self.d;
+        let delta = q[axis] - self.points[idx[mid] * self.d + axis];
+        if delta < 0.0 {
+            (delta, &idx[..mid], &idx[mid + 1..])
+        } else {
+            (delta, &idx[mid + 1..], &idx[..mid])
+        }
+    }
+
     fn search_k(
         &self,
         idx: &[usize],
@@ -182,13 +200,7 @@ impl<'a> KdTree<'a> {
                 best.truncate(k);
             }
         }
-        let axis = depth % self.d;
-        let delta = q[axis] - self.points[i * self.d + axis];
-        let (near, far) = if delta < 0.0 {
-            (&idx[..mid], &idx[mid + 1..])
-        } else {
-            (&idx[mid + 1..], &idx[..mid])
-        };
+        let (delta, near, far) = self.split(idx, depth, q);
         self.search_k(near, depth + 1, q, k, skip, best);
         if best.len() < k || best.last().is_some_and(|b| delta * delta <= b.1) {
             self.search_k(far, depth + 1, q, k, skip, best);
@@ -214,13 +226,7 @@ impl<'a> KdTree<'a> {
                 *best = (i, d2);
             }
         }
-        let axis = depth % self.d;
-        let delta = q[axis] - self.points[i * self.d + axis];
-        let (near, far) = if delta < 0.0 {
-            (&idx[..mid], &idx[mid + 1..])
-        } else {
-            (&idx[mid + 1..], &idx[..mid])
-        };
+        let (delta, near, far) = self.split(idx, depth, q);
         self.search(near, depth + 1, q, skip, best);
         // `<=`: a point at exactly the best distance may have a lower index.
         if delta * delta <= best.1 {
