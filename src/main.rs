@@ -540,9 +540,16 @@ fn command(cmd: Command) -> Result<ExitCode, Error> {
             if !quiet {
                 notes(&plan);
             }
-            let r = plan.shard_chunks(shard.index, shard.count);
-            let total = (r.end * plan.chunk_size as u64).min(plan.n_tasks)
-                - (r.start * plan.chunk_size as u64).min(plan.n_tasks);
+            // (Adaptive samples: an upper bound, the rounds' capacity.)
+            let total = plan
+                .shard_chunks(shard.index, shard.count)
+                .0
+                .iter()
+                .map(|r| {
+                    (r.end * plan.chunk_size as u64).min(plan.n_tasks)
+                        - (r.start * plan.chunk_size as u64).min(plan.n_tasks)
+                })
+                .sum();
             let printer = Printer {
                 tty: std::io::stderr().is_terminal(),
                 quiet,
@@ -577,6 +584,11 @@ fn command(cmd: Command) -> Result<ExitCode, Error> {
                     printer.start.elapsed().as_secs_f64(),
                     st.join(", "),
                     s.output.display()
+                );
+            }
+            if let Some(r) = s.waiting_for_round {
+                eprintln!(
+                    "legfeas: round {r} of the adaptive samples is planned from the results of the rounds before it, which other shards have not finished yet: run this shard again when they have (the Slurm recipe chains the rounds as dependent job arrays)"
                 );
             }
             if let (false, Some(hint)) = (quiet, legfeas::app::uniform_failure(&s.counts)) {

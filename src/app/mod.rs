@@ -83,6 +83,9 @@ pub struct RunSummary {
     pub counts: Counts,
     /// Whether solver failures exceeded the job's `run.max_failed_fraction`.
     pub too_many_failures: bool,
+    /// Adaptive samples: the round that waits for other shards to finish the rounds before
+    /// it (run this shard again when they have).
+    pub waiting_for_round: Option<usize>,
 }
 
 /// When every row of a run ended in the same failure, what that says and the key to look
@@ -137,20 +140,69 @@ pub fn run_plan(
         .unwrap_or_else(|| PathBuf::from(&plan.output));
     let ds = Dataset::open(plan, &root, opts.shard, opts.restart)?;
     let chunks = plan.shard_chunks(opts.shard.index, opts.shard.count);
-    let pending = ds.pending(plan);
-    let skipped = (chunks.end - chunks.start) - pending.len() as u64;
-    let result = exec::run(plan, &pending, opts.threads, &ds, progress);
+    let result = if plan.round_start.is_empty() {
+        let pending = ds.pending(plan);
+        let skipped = chunks.len() - pending.len() as u64;
+        exec::run(plan, &pending, opts.threads, &ds, progress)
+            .map(|c| (c, skipped, None))
+            .map_err(Error::from)
+    } else {
+        run_rounds(plan, &root, &ds, opts, progress)
+    };
     ds.close();
-    let counts = result?;
+    let (counts, skipped, waiting) = result?;
     let too_many =
         counts.rows > 0 && counts.failures() as f64 > plan.max_failed_fraction * counts.rows as f64;
     Ok(RunSummary {
         output: root,
-        chunks: chunks.end - chunks.start,
+        chunks: chunks.len(),
         skipped,
         counts,
         too_many_failures: too_many,
+        waiting_for_round: waiting,
     })
+}
+
+/// The rounds of adaptive samples, each planned from the dataset's rows of the rounds
+/// before it: this shard's chunks of round 0, then of round 1 once every shard's chunks of
+/// round 0 are finished, and so on. A round whose inputs another shard has not finished
+/// yet stops the run (`waiting`: run the shard again then). When every chunk of every round
+/// is done, `samples.parquet` gets every sample with its final cell volume.
+fn run_rounds(
+    plan: &Plan,
+    root: &std::path::Path,
+    ds: &Dataset,
+    opts: &RunOptions,
+    progress: &dyn Progress,
+) -> Result<(Counts, u64, Option<usize>), Error> {
+    let mut p = plan.clone();
+    let mine = plan.shard_chunks(opts.shard.index, opts.shard.count);
+    let (mut total, mut skipped) = (Counts::default(), 0u64);
+    for r in 0..p.n_rounds() {
+        if r > 0 {
+            if !ds
+                .pending_of((0..r).flat_map(|q| p.round_chunks(q)))
+                .is_empty()
+            {
+                return Ok((total, skipped, Some(r)));
+            }
+            let answers = crate::store::sample_answers(root, &p, r)?;
+            let round = p.plan_round(r, &answers);
+            if let Some(a) = p.samples.as_mut().and_then(|s| s.adaptive.as_mut()) {
+                a.planned.push(round);
+            }
+        }
+        let pending = ds.pending_of(mine.0[r].clone());
+        skipped += (mine.0[r].end - mine.0[r].start) - pending.len() as u64;
+        total.add(&exec::run(&p, &pending, opts.threads, ds, progress)?);
+    }
+    // The last shard to finish writes the samples (their answers need every shard's rows).
+    let last = p.n_rounds();
+    if ds.pending_of(0..p.n_chunks()).is_empty() {
+        let answers = crate::store::sample_answers(root, &p, last)?;
+        crate::store::write_samples(root, &p, &answers)?;
+    }
+    Ok((total, skipped, None))
 }
 
 /// Figures for `legfeas plot` (SPEC-free convenience: the numbers come from `eval` and from

@@ -40,6 +40,8 @@ pub struct RegionRecord {
     pub sample_id: Option<u32>,
     /// The sampling round of the sample (0 for `uniform` and `cvt`).
     pub sample_round: Option<u32>,
+    /// Adaptive refinement samples: the sample whose uncertain cell this one refines.
+    pub refines_sample: Option<u32>,
     /// The volume of the sample's Voronoi cell (method `cvt`).
     pub cell_volume: Option<f64>,
     pub stance_legs: String,
@@ -228,7 +230,7 @@ pub fn run_chunk(plan: &Plan, c: u64, w: &mut Worker, cache: &ModelCache) -> Rec
 fn region_chunk(plan: &Plan, c: u64, w: &mut Worker, cache: &ModelCache) -> Vec<RegionRecord> {
     let analyses = &plan.regions().analyses;
     let mut out = Vec::with_capacity(plan.chunk_range(c).count() * analyses.len());
-    for t in plan.chunk_range(c) {
+    for t in plan.chunk_range(c).filter(|&t| plan.has_task(t)) {
         let tp = plan.task(t);
         let record = |analysis: &'static str, row: Row, time: f64| {
             let mut trunk = tp.trunk;
@@ -245,7 +247,8 @@ fn region_chunk(plan: &Plan, c: u64, w: &mut Worker, cache: &ModelCache) -> Vec<
                 terrain: tp.terrain,
                 extra: tp.extra.clone(),
                 sample_id: tp.sample_id,
-                sample_round: tp.sample_id.map(|_| 0),
+                sample_round: tp.sample_round,
+                refines_sample: tp.refines,
                 cell_volume: tp.cell_volume,
                 stance_legs: plan.legs_text(&tp.legs),
                 friction_model: tp.friction.name(),
@@ -492,7 +495,7 @@ impl<'a> Run<'a> {
             }
             self.groups.lock().unwrap().done(range.len(), compute);
             for (c, recs) in &group {
-                let cnt = count(recs, self.plan.chunk_range(*c).count() as u64);
+                let cnt = count(recs, self.plan.tasks_in(*c));
                 self.progress.chunk_done(*c, &cnt);
                 self.total.lock().unwrap().add(&cnt);
             }

@@ -370,10 +370,10 @@ impl Refinement {
 /// round by round, and with them the band where the tessellation can misclassify. No
 /// uncertain cell: no new points. A pure function of its inputs (bit-identical on any
 /// number of threads).
-pub fn refine(
+pub fn refine<C: PartialEq + Sync>(
     points: &[f64],
     d: usize,
-    class: &[bool],
+    class: &[C],
     per_round: usize,
     probes_per_sample: usize,
     seed: u64,

@@ -97,6 +97,9 @@ pub enum SampleMethod {
     /// A centroidal Voronoi tessellation of the box ([`crate::geometry::cvt`]), computed when
     /// the job is planned (the same on every shard), with each sample's cell volume.
     Cvt,
+    /// A CVT first (round 0), then rounds of Voronoi refinement toward where the answer
+    /// changes, each planned from the results of the rounds before ([`Adaptive`]).
+    Adaptive,
 }
 
 impl SampleMethod {
@@ -104,6 +107,7 @@ impl SampleMethod {
         match self {
             SampleMethod::Uniform => "uniform",
             SampleMethod::Cvt => "cvt",
+            SampleMethod::Adaptive => "adaptive",
         }
     }
 }
@@ -120,6 +124,55 @@ pub struct SampleDim {
     pub range: [f64; 2],
 }
 
+/// What makes two samples disagree in an adaptive job: the answer of the deciding
+/// analysis's row at each grid point.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Criterion {
+    /// The CoM is feasible: status `ok` and `margin_m ≥ 0`.
+    Feasible,
+    /// The region exists: status `ok`.
+    Status,
+}
+
+impl Criterion {
+    pub fn name(self) -> &'static str {
+        match self {
+            Criterion::Feasible => "feasible",
+            Criterion::Status => "status",
+        }
+    }
+    /// The answer of one row.
+    pub fn of(self, status: &str, margin: Option<f64>) -> bool {
+        match self {
+            Criterion::Feasible => status == "ok" && margin.is_some_and(|m| m >= 0.0),
+            Criterion::Status => status == "ok",
+        }
+    }
+}
+
+/// The refinement rounds of [`SampleMethod::Adaptive`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Adaptive {
+    pub rounds: usize,
+    pub per_round: usize,
+    pub criterion: Criterion,
+    /// The analysis whose rows decide (the job's first local region analysis).
+    pub analysis: &'static str,
+    /// Rounds 1, 2, … once planned from the results before them.
+    pub planned: Vec<RoundSamples>,
+}
+
+/// The samples of one refinement round.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RoundSamples {
+    /// In the dimensions' units, row-major.
+    pub points: Vec<f64>,
+    /// Each sample's cell volume in the tessellation of the samples up to this round.
+    pub cell_volume: Vec<f64>,
+    /// The sample whose uncertain cell each sample refines.
+    pub refines: Vec<u32>,
+}
+
 /// The samples of `[samples]`: `n` points of the box spanned by the dimensions' ranges.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Samples {
@@ -127,8 +180,10 @@ pub struct Samples {
     pub method: SampleMethod,
     pub dims: Vec<SampleDim>,
     pub seed: u64,
-    /// The tessellation of [`SampleMethod::Cvt`] (points and cell volumes).
+    /// The tessellation of [`SampleMethod::Cvt`] and of round 0 of
+    /// [`SampleMethod::Adaptive`] (points and cell volumes).
     pub cvt: Option<std::sync::Arc<crate::geometry::cvt::Cvt>>,
+    pub adaptive: Option<Adaptive>,
 }
 
 impl Samples {
@@ -136,6 +191,16 @@ impl Samples {
     /// SplitMix64 from the seed, in the dimensions' order (for the legacy `x`, `y` alone,
     /// the draws `2i`, `2i + 1` as before).
     pub fn get(&self, i: usize) -> Vec<f64> {
+        if let Some((r, j)) = self.refinement_index(i) {
+            let d = self.dims.len();
+            return self
+                .adaptive
+                .as_ref()
+                .expect("refinement samples are adaptive")
+                .planned[r - 1]
+                .points[j * d..(j + 1) * d]
+                .to_vec();
+        }
         match &self.cvt {
             Some(c) => c.point(i).to_vec(),
             None => {
@@ -151,7 +216,80 @@ impl Samples {
     /// The volume of sample `i`'s Voronoi cell (the units of the dimensions' product), for
     /// [`SampleMethod::Cvt`].
     pub fn cell_volume(&self, i: usize) -> Option<f64> {
-        self.cvt.as_ref().map(|c| c.cell_volume[i])
+        match self.refinement_index(i) {
+            Some((r, j)) => self
+                .adaptive
+                .as_ref()
+                .map(|a| a.planned[r - 1].cell_volume[j]),
+            None => self.cvt.as_ref().map(|c| c.cell_volume[i]),
+        }
+    }
+    /// The round of sample `i` (0 but for the refinement rounds of adaptive samples).
+    pub fn round(&self, i: usize) -> u32 {
+        self.refinement_index(i).map_or(0, |(r, _)| r as u32)
+    }
+    /// The sample whose uncertain cell sample `i` refines (refinement samples).
+    pub fn refines(&self, i: usize) -> Option<u32> {
+        let (r, j) = self.refinement_index(i)?;
+        self.adaptive.as_ref().map(|a| a.planned[r - 1].refines[j])
+    }
+    /// Round (≥ 1) and index within it of a refinement sample.
+    fn refinement_index(&self, i: usize) -> Option<(usize, usize)> {
+        let a = self.adaptive.as_ref()?;
+        (i >= self.n).then(|| (1 + (i - self.n) / a.per_round, (i - self.n) % a.per_round))
+    }
+    /// The samples a round can hold (round 0: `n`; a refinement round: `per_round`).
+    pub fn round_capacity(&self, r: usize) -> usize {
+        match (&self.adaptive, r) {
+            (_, 0) | (None, _) => self.n,
+            (Some(a), _) => a.per_round,
+        }
+    }
+    /// The samples round `r` holds once planned (`None`: not planned yet).
+    pub fn round_len(&self, r: usize) -> Option<usize> {
+        match (&self.adaptive, r) {
+            (_, 0) | (None, _) => Some(self.n),
+            (Some(a), _) => a
+                .planned
+                .get(r - 1)
+                .map(|p| p.points.len() / self.dims.len()),
+        }
+    }
+    /// The ids of the samples of rounds `0..rounds` that exist (a round may hold fewer
+    /// than its capacity; an unplanned one holds none).
+    pub fn ids(&self, rounds: usize) -> Vec<usize> {
+        (0..rounds)
+            .flat_map(|q| {
+                let base = self.round_base(q);
+                base..base + self.round_len(q).unwrap_or(0)
+            })
+            .collect()
+    }
+    /// The id of round `r`'s first sample.
+    pub fn round_base(&self, r: usize) -> usize {
+        match (&self.adaptive, r) {
+            (_, 0) | (None, _) => 0,
+            (Some(a), _) => self.n + (r - 1) * a.per_round,
+        }
+    }
+}
+
+/// A set of chunk ids: one range per round.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ChunkSet(pub Vec<std::ops::Range<u64>>);
+
+impl ChunkSet {
+    pub fn contains(&self, c: &u64) -> bool {
+        self.0.iter().any(|r| r.contains(c))
+    }
+    pub fn len(&self) -> u64 {
+        self.0.iter().map(|r| r.end - r.start).sum()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    pub fn iter(&self) -> impl Iterator<Item = u64> + '_ {
+        self.0.iter().flat_map(|r| r.clone())
     }
 }
 
@@ -179,6 +317,9 @@ pub struct Plan {
     pub max_failed_fraction: f64,
     /// Names of the job-specific parameter columns (override and foot-offset parameters).
     pub extra_columns: Vec<String>,
+    /// Adaptive samples: the first task id of each round (the last entry the task count);
+    /// empty otherwise.
+    pub round_start: Vec<u64>,
     /// The parameters behind [`Plan::extra_columns`], in the same order.
     pub extra_params: Vec<Param>,
     /// What the user should know but that is not an error (a former analysis name), with
@@ -236,6 +377,10 @@ pub struct TaskParams {
     /// Values of [`Plan::extra_columns`].
     pub extra: Vec<f64>,
     pub sample_id: Option<u32>,
+    /// The sampling round (0 but for adaptive refinement samples).
+    pub sample_round: Option<u32>,
+    /// Adaptive refinement samples: the sample whose uncertain cell this one refines.
+    pub refines: Option<u32>,
     /// The volume of the sample's Voronoi cell (`[samples]` with method `"cvt"`).
     pub cell_volume: Option<f64>,
 }
@@ -690,18 +835,19 @@ fn samples_of(
     let method = match s.method.as_deref() {
         None | Some("uniform") => SampleMethod::Uniform,
         Some("cvt") => SampleMethod::Cvt,
+        Some("adaptive") => SampleMethod::Adaptive,
         Some(other) => {
             let other: String = other.chars().take(40).collect();
             return Err(err(
                 file,
                 "samples.method",
-                format!("unknown method \"{other}\": use \"uniform\" or \"cvt\""),
+                format!("unknown method \"{other}\": use \"uniform\", \"cvt\" or \"adaptive\""),
             ));
         }
     };
     let max = match method {
         SampleMethod::Uniform => bounds::MAX_JOB_SAMPLES,
-        SampleMethod::Cvt => bounds::MAX_CVT_SAMPLES,
+        SampleMethod::Cvt | SampleMethod::Adaptive => bounds::MAX_CVT_SAMPLES,
     };
     if !(1..=max).contains(&s.n) {
         return Err(err(
@@ -808,17 +954,18 @@ fn samples_of(
             ),
         ));
     }
-    if s.iterations.is_some() && method != SampleMethod::Cvt {
+    if s.iterations.is_some() && method == SampleMethod::Uniform {
         return Err(err(
             file,
             "samples.iterations",
-            "Lloyd iterations are a setting of method = \"cvt\": remove it or set the method",
+            "Lloyd iterations are a setting of method = \"cvt\" or \"adaptive\": remove it or set the method",
         ));
     }
+    let adaptive = adaptive_of(file, s, method)?;
     let seed = s.seed.unwrap_or(seed);
     let cvt = match method {
         SampleMethod::Uniform => None,
-        SampleMethod::Cvt => {
+        SampleMethod::Cvt | SampleMethod::Adaptive => {
             let lo: Vec<f64> = dims.iter().map(|d| d.range[0]).collect();
             let hi: Vec<f64> = dims.iter().map(|d| d.range[1]).collect();
             if let Some(d) = dims.iter().find(|d| d.range[0] >= d.range[1]) {
@@ -843,6 +990,84 @@ fn samples_of(
         dims,
         seed,
         cvt,
+        adaptive,
+    }))
+}
+
+/// The rounds of `method = "adaptive"` (the deciding analysis is set once the analyses are
+/// known); their keys under another method are an error.
+fn adaptive_of(
+    file: &str,
+    s: &super::spec::SamplesSpec,
+    method: SampleMethod,
+) -> Result<Option<Adaptive>, JobError> {
+    if method != SampleMethod::Adaptive {
+        for (k, set) in [
+            ("rounds", s.rounds.is_some()),
+            ("per_round", s.per_round.is_some()),
+            ("criterion", s.criterion.is_some()),
+        ] {
+            if set {
+                return Err(err(
+                    file,
+                    &format!("samples.{k}"),
+                    "a setting of method = \"adaptive\": remove it or set the method",
+                ));
+            }
+        }
+        return Ok(None);
+    }
+    let rounds = s.rounds.ok_or_else(|| {
+        err(
+            file,
+            "samples.rounds",
+            "missing: give the refinement rounds after the first CVT, e.g. rounds = 4",
+        )
+    })?;
+    if !(1..=bounds::MAX_SAMPLE_ROUNDS).contains(&rounds) {
+        return Err(err(
+            file,
+            "samples.rounds",
+            format!("{rounds}: give 1 to {} rounds", bounds::MAX_SAMPLE_ROUNDS),
+        ));
+    }
+    let per_round = s.per_round.ok_or_else(|| {
+        err(
+            file,
+            "samples.per_round",
+            "missing: give the most samples a round adds, e.g. per_round = 32",
+        )
+    })?;
+    if !(1..=bounds::MAX_CVT_SAMPLES).contains(&per_round)
+        || s.n + rounds * per_round > bounds::MAX_CVT_SAMPLES
+    {
+        return Err(err(
+            file,
+            "samples.per_round",
+            format!(
+                "{per_round}: n + rounds × per_round must be 1 to {} samples",
+                bounds::MAX_CVT_SAMPLES
+            ),
+        ));
+    }
+    let criterion = match s.criterion.as_deref() {
+        None | Some("feasible") => Criterion::Feasible,
+        Some("status") => Criterion::Status,
+        Some(other) => {
+            let other: String = other.chars().take(40).collect();
+            return Err(err(
+                file,
+                "samples.criterion",
+                format!("unknown criterion \"{other}\": use \"feasible\" (status ok and the CoM inside, margin ≥ 0) or \"status\" (status ok)"),
+            ));
+        }
+    };
+    Ok(Some(Adaptive {
+        rounds,
+        per_round,
+        criterion,
+        analysis: "",
+        planned: Vec::new(),
     }))
 }
 
@@ -1072,6 +1297,14 @@ pub fn resolve(
         &|at, p, v| value_of(file, at, p, v, &base_model, &base, edges),
     )?;
     let analyses = analyses_of(file, &spec.analyses)?;
+    let mut samples = samples;
+    if let Some(a) = samples.as_mut().and_then(|s| s.adaptive.as_mut()) {
+        a.analysis = analyses
+            .iter()
+            .map(|x| x.name())
+            .find(|n| ["friction", "actuation", "feasible"].contains(n))
+            .ok_or_else(|| err(file, "samples.method", "adaptive samples are decided by a local region analysis: add an [[analysis]] of kind \"feasible\", \"actuation\" or \"friction\""))?;
+    }
     let mut extra_params = extra_params_of(&axes, &points, &base_overrides);
     // Sampled foot offsets get their columns like the axes' (the trunk, terrain, μ and
     // payload have columns of their own).
@@ -1137,6 +1370,19 @@ fn model_identity(work: &Work) -> (String, String) {
     }
 }
 
+/// First task id of each round of an adaptive job (`rounds + 2` entries, the last the task
+/// count): round `r` holds `capacity(r) × grid` task ids and starts on a chunk boundary, so
+/// that no chunk mixes rounds (a round is planned from the results of those before it).
+fn round_starts(s: &Samples, grid: u64, chunk_size: u64) -> Vec<u64> {
+    let rounds = s.adaptive.as_ref().map_or(0, |a| a.rounds);
+    let mut out = vec![0u64];
+    for r in 0..=rounds {
+        let end = out[r].saturating_add((s.round_capacity(r) as u64).saturating_mul(grid));
+        out.push(end.div_ceil(chunk_size).saturating_mul(chunk_size));
+    }
+    out
+}
+
 /// The part of resolution shared by every job: the grid size guard, run settings, canonical
 /// form and fingerprint.
 #[allow(clippy::too_many_arguments)]
@@ -1190,6 +1436,15 @@ fn finish(
             "run.chunk_size",
             format!("{chunk_size}: give 1 to {} tasks", bounds::MAX_CHUNK_SIZE),
         ));
+    }
+    let mut round_start = Vec::new();
+    if let Some(s) = samples.as_ref().filter(|s| s.adaptive.is_some()) {
+        let grid = n_tasks / s.n as u64;
+        round_start = round_starts(s, grid, chunk_size as u64);
+        n_tasks = *round_start.last().expect("two entries at least");
+        if n_tasks > max_tasks {
+            return Err(err(file, "samples", format!("the adaptive rounds make {n_tasks} tasks (task ids), more than run.max_tasks = {max_tasks}; lower rounds or per_round, or raise run.max_tasks")));
+        }
     }
     let n_chunks = n_tasks.div_ceil(chunk_size as u64);
     if n_chunks > bounds::MAX_CHUNKS {
@@ -1263,6 +1518,7 @@ fn finish(
         max_failed_fraction,
         extra_columns,
         extra_params,
+        round_start,
         notes: Vec::new(),
     })
 }
@@ -1525,10 +1781,114 @@ impl Plan {
         let lo = c * self.chunk_size as u64;
         lo..(lo + self.chunk_size as u64).min(self.n_tasks)
     }
-    /// The block of chunks of shard `i` of `n`.
-    pub fn shard_chunks(&self, i: u64, n: u64) -> std::ops::Range<u64> {
-        let c = self.n_chunks();
-        (i * c / n)..((i + 1) * c / n)
+    /// The chunks of shard `i` of `n`: a block of the job's chunks, or of each round's for
+    /// adaptive samples (so that every shard has work in every round).
+    pub fn shard_chunks(&self, i: u64, n: u64) -> ChunkSet {
+        let block = |r: std::ops::Range<u64>| {
+            let c = r.end - r.start;
+            (r.start + i * c / n)..(r.start + (i + 1) * c / n)
+        };
+        if self.round_start.is_empty() {
+            ChunkSet(vec![block(0..self.n_chunks())])
+        } else {
+            ChunkSet(
+                (0..self.round_start.len() - 1)
+                    .map(|r| block(self.round_chunks(r)))
+                    .collect(),
+            )
+        }
+    }
+    /// Tasks per sample (grid points × axes).
+    pub fn grid_tasks(&self) -> u64 {
+        self.axes
+            .iter()
+            .fold(self.points.len() as u64, |n, a| n * a.values.len() as u64)
+    }
+    /// Adaptive samples: the chunks of round `r`.
+    pub fn round_chunks(&self, r: usize) -> std::ops::Range<u64> {
+        let cs = self.chunk_size as u64;
+        (self.round_start[r] / cs)..(self.round_start[r + 1] / cs)
+    }
+    /// The number of rounds (1 but for adaptive samples).
+    pub fn n_rounds(&self) -> usize {
+        self.round_start.len().saturating_sub(1).max(1)
+    }
+    /// Adaptive samples: the round of task `t` and its index within the round.
+    pub fn round_of(&self, t: u64) -> Option<(usize, u64)> {
+        if self.round_start.is_empty() {
+            return None;
+        }
+        let r = self
+            .round_start
+            .partition_point(|&s| s <= t)
+            .saturating_sub(1);
+        Some((r, t - self.round_start[r]))
+    }
+    /// Whether task id `t` is a task: adaptive rounds hold up to their capacity (a round that
+    /// found fewer uncertain cells, or one not planned yet, leaves ids unused, as does the
+    /// padding to a chunk boundary).
+    pub fn has_task(&self, t: u64) -> bool {
+        match (self.round_of(t), &self.samples) {
+            (Some((r, local)), Some(s)) => s
+                .round_len(r)
+                .is_some_and(|len| local < len as u64 * self.grid_tasks()),
+            _ => t < self.n_tasks,
+        }
+    }
+    /// Adaptive samples: plans round `r ≥ 1` from the answers of the rounds before it.
+    /// `answers[i]` holds sample `i`'s answer at each grid task (`None` where no row said),
+    /// for every sample id below [`Samples::round_base`]`(r)`. The new samples refine the
+    /// uncertain cells ([`crate::geometry::cvt::refine`]) of the samples so far, in the
+    /// box normalised to the unit cube; a pure function of the plan and the answers, so every
+    /// shard plans the same round.
+    pub fn plan_round(&self, r: usize, answers: &[Vec<Option<bool>>]) -> RoundSamples {
+        use crate::geometry::cvt::{cell_volumes, refine, KdTree};
+        let s = self.samples.as_ref().expect("adaptive samples");
+        let a = s.adaptive.as_ref().expect("adaptive samples");
+        let d = s.dims.len();
+        let (lo, span): (Vec<f64>, Vec<f64>) = s
+            .dims
+            .iter()
+            .map(|k| (k.range[0], k.range[1] - k.range[0]))
+            .unzip();
+        let ids = s.ids(r);
+        let unit: Vec<f64> = ids
+            .iter()
+            .flat_map(|&i| {
+                let x = s.get(i);
+                (0..d).map(|k| (x[k] - lo[k]) / span[k]).collect::<Vec<_>>()
+            })
+            .collect();
+        let class: Vec<&Vec<Option<bool>>> = ids.iter().map(|&i| &answers[i]).collect();
+        let seed = s.seed ^ (r as u64).wrapping_mul(0xA24B_AED4_963E_E407);
+        let refinement = refine(&unit, d, &class, a.per_round, 40, seed);
+        let tree = KdTree::new(&unit, d);
+        let refines = refinement
+            .points
+            .chunks(d)
+            .map(|p| ids[tree.nearest(p, None).expect("samples exist").0] as u32)
+            .collect();
+        let mut all = unit.clone();
+        all.extend(&refinement.points);
+        let volume: f64 = span.iter().product();
+        let vols = cell_volumes(&all, d, 200, seed ^ 0x0C0F_FEE0);
+        RoundSamples {
+            points: refinement
+                .points
+                .chunks(d)
+                .flat_map(|p| (0..d).map(|k| lo[k] + p[k] * span[k]).collect::<Vec<_>>())
+                .collect(),
+            cell_volume: vols[ids.len()..].iter().map(|v| v * volume).collect(),
+            refines,
+        }
+    }
+
+    /// The tasks of chunk `c` ([`Plan::has_task`]).
+    pub fn tasks_in(&self, c: u64) -> u64 {
+        if self.round_start.is_empty() {
+            return self.chunk_range(c).count() as u64;
+        }
+        self.chunk_range(c).filter(|&t| self.has_task(t)).count() as u64
     }
     /// The fingerprint of a chunk: the job's and the chunk's task range.
     pub fn chunk_fingerprint(&self, c: u64) -> String {
@@ -1538,8 +1898,19 @@ impl Plan {
     /// The inputs of task `t`.
     pub fn task(&self, t: u64) -> TaskParams {
         let r = self.regions();
-        let n_s = self.samples.as_ref().map_or(1, |s| s.n as u64);
-        let (p_idx, idx, s_idx) = self.decode(t, n_s);
+        let (p_idx, idx, s_idx) = match self.round_of(t) {
+            // Adaptive: round-major, the grid innermost within a sample.
+            Some((round, local)) => {
+                let grid = self.grid_tasks();
+                let (p, idx, _) = self.decode(local % grid, 1);
+                let base = self.samples.as_ref().map_or(0, |s| s.round_base(round));
+                (p, idx, base as u64 + local / grid)
+            }
+            None => {
+                let n_s = self.samples.as_ref().map_or(1, |s| s.n as u64);
+                self.decode(t, n_s)
+            }
+        };
         let b = &r.base;
         let mut tp = TaskParams {
             task_id: t,
@@ -1553,6 +1924,8 @@ impl Plan {
             overrides: r.base_overrides.clone(),
             extra: Vec::new(),
             sample_id: None,
+            sample_round: None,
+            refines: None,
             cell_volume: None,
         };
         let mut extra: Vec<f64> = self
@@ -1623,6 +1996,8 @@ impl Plan {
                 }
             }
             tp.sample_id = Some(s_idx as u32);
+            tp.sample_round = Some(s.round(i));
+            tp.refines = s.refines(i);
             tp.cell_volume = s.cell_volume(i);
         }
         tp.extra = extra;
@@ -1756,11 +2131,24 @@ impl Plan {
                 1
             }
         };
-        s.push_str(&format!(
-            "tasks      {} ({rows} row{} per task)\n",
-            self.n_tasks,
-            if rows == 1 { "" } else { "s" }
-        ));
+        match self.samples.as_ref().and_then(|x| x.adaptive.as_ref().map(|a| (x.n, a))) {
+            Some((n, a)) => s.push_str(&format!(
+                "tasks      up to {} ({rows} row{} per task): {} grid task(s) × (a CVT of {n}, then {} round(s) of up to {} samples in the cells where the answer ({} of the {} rows) changes); task ids {} with padding, each round from a chunk boundary\n",
+                self.grid_tasks() * (n + a.rounds * a.per_round) as u64,
+                if rows == 1 { "" } else { "s" },
+                self.grid_tasks(),
+                a.rounds,
+                a.per_round,
+                a.criterion.name(),
+                a.analysis,
+                self.n_tasks,
+            )),
+            None => s.push_str(&format!(
+                "tasks      {} ({rows} row{} per task)\n",
+                self.n_tasks,
+                if rows == 1 { "" } else { "s" }
+            )),
+        }
         s.push_str(&format!(
             "chunks     {} (up to {} tasks each; the unit of resume; written in groups of about 0.5 s of measured work, one Parquet part and one fsync per group)\n",
             self.n_chunks(),

@@ -75,6 +75,11 @@ pub struct SamplesSpec {
     pub ranges: Option<Ranges>,
     /// Lloyd iterations of a CVT.
     pub iterations: Option<usize>,
+    /// Adaptive: refinement rounds after the first, samples per round, and what decides
+    /// (`"feasible"` or `"status"`).
+    pub rounds: Option<usize>,
+    pub per_round: Option<usize>,
+    pub criterion: Option<String>,
     pub seed: Option<u64>,
 }
 

@@ -108,6 +108,149 @@ pub struct Finished {
     pub part: String,
 }
 
+/// Adaptive samples: each sample's answers (the plan's criterion on the deciding
+/// analysis's rows), one per grid task, for every sample id below round `r`'s first, read
+/// back from the dataset's rows (`None` where no row answered).
+pub fn sample_answers(
+    root: &Path,
+    plan: &Plan,
+    r: usize,
+) -> Result<Vec<Vec<Option<bool>>>, StoreError> {
+    use arrow_array::{Array, Float64Array, StringArray, UInt64Array};
+    let s = plan.samples.as_ref().expect("adaptive samples");
+    let a = s.adaptive.as_ref().expect("adaptive samples");
+    let grid = plan.grid_tasks();
+    let n_ids = s.ids(r).last().map_or(0, |i| i + 1);
+    let mut out = vec![vec![None; grid as usize]; n_ids];
+    let bad = |what: &str| {
+        serr(
+            root,
+            format!("{REGIONS_TABLE}: the column {what} is missing or of another type"),
+        )
+    };
+    for b in read_table(root, REGIONS_TABLE)? {
+        let col = |n: &str| b.column_by_name(n).ok_or_else(|| bad(n));
+        let task = col("task_id")?
+            .as_any()
+            .downcast_ref::<UInt64Array>()
+            .ok_or_else(|| bad("task_id"))?;
+        let analysis = col("analysis")?
+            .as_any()
+            .downcast_ref::<StringArray>()
+            .ok_or_else(|| bad("analysis"))?;
+        let status = col("status")?
+            .as_any()
+            .downcast_ref::<StringArray>()
+            .ok_or_else(|| bad("status"))?;
+        let margin = col("margin_m")?
+            .as_any()
+            .downcast_ref::<Float64Array>()
+            .ok_or_else(|| bad("margin_m"))?;
+        for i in 0..b.num_rows() {
+            if analysis.value(i) != a.analysis {
+                continue;
+            }
+            let Some((q, local)) = plan.round_of(task.value(i)) else {
+                continue;
+            };
+            let id = s.round_base(q) + (local / grid) as usize;
+            if id < n_ids {
+                let m = (!margin.is_null(i)).then(|| margin.value(i));
+                out[id][(local % grid) as usize] = Some(a.criterion.of(status.value(i), m));
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Adaptive samples, after the last round: `samples.parquet` next to the table, one row per
+/// sample with its round, its coordinates (a column per sampled dimension, named by its
+/// key), its cell volume in the final tessellation, and the samples among its neighbours
+/// that answer differently (empty: its cell is certain). Written once (staged, synced,
+/// renamed); its content is a pure function of the dataset, so any shard may write it.
+pub fn write_samples(
+    root: &Path,
+    plan: &Plan,
+    answers: &[Vec<Option<bool>>],
+) -> Result<(), StoreError> {
+    use arrow_array::{
+        builder::{ListBuilder, UInt32Builder},
+        ArrayRef, BooleanArray, Float64Array, RecordBatch, UInt32Array,
+    };
+    use std::sync::Arc;
+    let path = root.join("samples.parquet");
+    if path.exists() {
+        return Ok(());
+    }
+    let s = plan.samples.as_ref().expect("adaptive samples");
+    let d = s.dims.len();
+    let ids = s.ids(plan.n_rounds());
+    let answers: Vec<&Vec<Option<bool>>> = ids.iter().map(|&i| &answers[i]).collect();
+    let (lo, span): (Vec<f64>, Vec<f64>) = s
+        .dims
+        .iter()
+        .map(|k| (k.range[0], k.range[1] - k.range[0]))
+        .unzip();
+    let coords: Vec<Vec<f64>> = ids.iter().map(|&i| s.get(i)).collect();
+    let unit: Vec<f64> = coords
+        .iter()
+        .flat_map(|x| (0..d).map(|k| (x[k] - lo[k]) / span[k]).collect::<Vec<_>>())
+        .collect();
+    let volume: f64 = span.iter().product();
+    let vols = crate::geometry::cvt::cell_volumes(&unit, d, 200, s.seed ^ 0xF1A1);
+    let refinement = crate::geometry::cvt::refine(&unit, d, &answers, 0, 1, 0);
+    let mut cols: Vec<(String, ArrayRef)> = vec![
+        (
+            "sample_id".into(),
+            Arc::new(UInt32Array::from_iter_values(ids.iter().map(|&i| i as u32))),
+        ),
+        (
+            "sample_round".into(),
+            Arc::new(UInt32Array::from_iter_values(
+                ids.iter().map(|&i| s.round(i)),
+            )),
+        ),
+    ];
+    for (k, dim) in s.dims.iter().enumerate() {
+        cols.push((
+            dim.key.clone(),
+            Arc::new(Float64Array::from_iter_values(coords.iter().map(|x| x[k]))),
+        ));
+    }
+    cols.push((
+        "cell_volume".into(),
+        Arc::new(Float64Array::from_iter_values(
+            vols.iter().map(|v| v * volume),
+        )),
+    ));
+    cols.push((
+        "uncertain".into(),
+        Arc::new(BooleanArray::from_iter(
+            refinement.disagreeing.iter().map(|v| Some(!v.is_empty())),
+        )),
+    ));
+    let mut lists = ListBuilder::new(UInt32Builder::new());
+    for v in &refinement.disagreeing {
+        lists
+            .values()
+            .append_slice(&v.iter().map(|&j| ids[j] as u32).collect::<Vec<_>>());
+        lists.append(true);
+    }
+    cols.push(("disagreeing_neighbours".into(), Arc::new(lists.finish())));
+    let batch = RecordBatch::try_from_iter(cols).map_err(|e| serr(&path, e.to_string()))?;
+    let tmp = root.join(".samples.parquet.tmp");
+    let file = File::create(&tmp).map_err(|e| serr(&tmp, format!("cannot write: {e}")))?;
+    let mut w =
+        ArrowWriter::try_new(file, batch.schema(), None).map_err(|e| serr(&tmp, e.to_string()))?;
+    w.write(&batch).map_err(|e| serr(&tmp, e.to_string()))?;
+    let file = w.into_inner().map_err(|e| serr(&tmp, e.to_string()))?;
+    file.sync_all()
+        .map_err(|e| serr(&tmp, format!("cannot sync: {e}")))?;
+    fs::rename(&tmp, &path).map_err(|e| serr(&path, format!("cannot rename into place: {e}")))?;
+    fsync_dir(root);
+    Ok(())
+}
+
 /// The part file of one chunk, or of a group of chunks written together (named by the
 /// first and last chunk of the group).
 pub fn part_name(first: u64, last: u64) -> String {
@@ -237,7 +380,7 @@ fn check_layouts(root: &Path, shard: &Shard) -> Result<(), StoreError> {
 /// Removes the part files of this shard's chunk range that no manifest line names: what a
 /// kill between a part's rename and its manifest line leaves (its chunks are run again, and
 /// their new group must not duplicate its rows). Only this shard writes into its range.
-fn remove_orphan_parts(root: &Path, table: &str, range: std::ops::Range<u64>) {
+fn remove_orphan_parts(root: &Path, table: &str, range: crate::job::plan::ChunkSet) {
     let named: std::collections::BTreeSet<String> = finished_chunks(root)
         .into_values()
         .map(|f| f.part)
@@ -428,8 +571,14 @@ impl Dataset {
     /// Chunks of this shard still to run: those without both a manifest line with the right
     /// fingerprint and their part file.
     pub fn pending(&self, plan: &Plan) -> Vec<u64> {
+        self.pending_of(plan.shard_chunks(self.shard.index, self.shard.count).iter())
+    }
+
+    /// Of `chunks`, those still to run (of any shard: a finished chunk is finished whoever
+    /// wrote it).
+    pub fn pending_of(&self, chunks: impl Iterator<Item = u64>) -> Vec<u64> {
         let done = finished_chunks(&self.root);
-        plan.shard_chunks(self.shard.index, self.shard.count)
+        chunks
             .filter(|c| {
                 !done.get(c).is_some_and(|f| {
                     f.fingerprint == self.chunk_fingerprint(*c)

@@ -159,13 +159,19 @@ pub fn regions_columns(extra: &[String]) -> Vec<Column<RegionRecord>> {
     c.push(col(
         "sample_round",
         true,
-        "the sampling round of the sample (0 for `uniform` and `cvt`), null without `[samples]`",
+        "the sampling round of the sample (0 for `uniform` and `cvt`; adaptive: 0 for the CVT, then the refinement round), null without `[samples]`",
         Get::U32(|r: &R| r.sample_round),
+    ));
+    c.push(col(
+        "refines_sample",
+        true,
+        "`[samples]` method `adaptive`, rounds ≥ 1: the sample whose uncertain cell (a neighbour of it answers differently) this sample was placed in",
+        Get::U32(|r: &R| r.refines_sample),
     ));
     c.push(col(
         "cell_volume",
         true,
-        "`[samples]` method `cvt`: the volume of the sample's Voronoi cell in the box of the sampled dimensions (their units' product; the cells sum to the box): the sample's weight in area or probability estimates",
+        "`[samples]` methods `cvt` and `adaptive`: the volume of the sample's Voronoi cell in the box of the sampled dimensions (their units' product; the cells sum to the box): the sample's weight in area or probability estimates. Adaptive: the cell in the tessellation of the samples up to the sample's round (the final weights of every sample are in `samples.parquet`)",
         Get::F64(|r: &R| r.cell_volume),
     ));
     for (k, name) in extra.iter().enumerate() {

@@ -168,7 +168,7 @@ fn bad_sampler_settings_are_named() {
         (
             good.replace("method = \"cvt\"", "method = \"lhs\""),
             "samples.method",
-            "use \"uniform\" or \"cvt\"",
+            "use \"uniform\", \"cvt\" or \"adaptive\"",
         ),
         (
             good.replace("\"trunk.x\" = [-0.1, 0.1]", "\"trunk.x\" = [0.1, 0.1]"),
@@ -363,4 +363,209 @@ fn adaptive_refinement_estimates_the_feasible_fraction() {
     assert!(e < 0.01 * p, "estimate {est} vs truth {p}");
     assert!(5.0 * n as f64 <= n_uniform, "{n} samples vs {n_uniform:.0}");
     assert!(in_uncertain * 2 > added, "{in_uncertain} of {added}");
+}
+
+/// An adaptive job: HyQ on three legs over the right-front and left-hind foot offsets
+/// (the case of `adaptive_refinement_estimates_the_feasible_fraction`), two payloads, a CVT
+/// of 16 and three rounds of up to 8.
+fn adaptive_job() -> String {
+    let base = crate::batch::SMALL
+        .replace(
+            "legs = [\"lf\", \"rf\", \"lh\", \"rh\"]",
+            "legs = [\"lf\", \"rf\", \"lh\"]",
+        )
+        .replace("\"torque_scale.kfe\" = [1.0, 0.5]\n", "");
+    format!(
+        "{base}\n[run]\nchunk_size = 3\n\n[samples]\nmethod = \"adaptive\"\nn = 16\nrounds = 3\nper_round = 8\nseed = 5\n\n[samples.ranges]\n\"feet.rf.dx\" = [-0.25, 0.25]\n\"feet.lh.dx\" = [-0.25, 0.25]\n"
+    )
+}
+
+/// The rows of `samples.parquet`, as text with floats by their bits.
+fn samples_rows(root: &std::path::Path) -> Vec<String> {
+    use arrow_array::{Array, BooleanArray, Float64Array, ListArray, UInt32Array};
+    let f = std::fs::File::open(root.join("samples.parquet")).unwrap();
+    let mut out = Vec::new();
+    let reader = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(f)
+        .unwrap()
+        .build()
+        .unwrap();
+    for b in reader {
+        let b = b.unwrap();
+        for r in 0..b.num_rows() {
+            let cells: Vec<String> = b
+                .schema()
+                .fields()
+                .iter()
+                .enumerate()
+                .map(|(c, fld)| {
+                    let a = b.column(c);
+                    let v = if let Some(x) = a.as_any().downcast_ref::<UInt32Array>() {
+                        x.value(r).to_string()
+                    } else if let Some(x) = a.as_any().downcast_ref::<Float64Array>() {
+                        format!("{:x}", x.value(r).to_bits())
+                    } else if let Some(x) = a.as_any().downcast_ref::<BooleanArray>() {
+                        x.value(r).to_string()
+                    } else {
+                        let l = a.as_any().downcast_ref::<ListArray>().unwrap().value(r);
+                        let l = l.as_any().downcast_ref::<UInt32Array>().unwrap();
+                        l.values()
+                            .iter()
+                            .map(|v| v.to_string())
+                            .collect::<Vec<_>>()
+                            .join(",")
+                    };
+                    format!("{}={v}", fld.name())
+                })
+                .collect();
+            out.push(cells.join(" "));
+        }
+    }
+    out
+}
+
+/// An adaptive job runs all its rounds in one `legfeas run`: the same rows (and the same
+/// `samples.parquet`) on 1 and 2 threads, and on 3 shards run round by round (a shard whose
+/// next round waits for the others stops with a note and is run again, as a chained job
+/// array would). The refinement samples carry their round and the cell they refine; the
+/// final cell volumes sum to the box; every uncertain sample's disagreeing neighbours
+/// answer differently at some grid point.
+#[test]
+fn adaptive_rounds_agree_on_threads_and_shards() {
+    let dir = tmp("adaptive");
+    let path = dir.join("a.toml");
+    std::fs::write(&path, adaptive_job()).unwrap();
+    let p = path.to_str().unwrap();
+    let (one, two, shards) = (dir.join("one"), dir.join("two"), dir.join("shards"));
+    assert_eq!(run_job(p, "1", &one), (0, String::new()));
+    assert_eq!(run_job(p, "2", &two).0, 0);
+    let mut waits = 0;
+    for _ in 0..4 {
+        for i in 0..3 {
+            let out = bin()
+                .args([
+                    "run",
+                    p,
+                    "--threads",
+                    "1",
+                    "--output",
+                    shards.to_str().unwrap(),
+                ])
+                .args(["--shard-index", &i.to_string(), "--shard-count", "3"])
+                .output()
+                .unwrap();
+            assert!(
+                out.status.success(),
+                "{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            waits += String::from_utf8_lossy(&out.stderr).contains("run this shard again") as usize;
+        }
+    }
+    assert!(
+        waits >= 2,
+        "the shards waited for each other's rounds ({waits} waits)"
+    );
+    let a = rows(&one);
+    assert!(a == rows(&two), "1 and 2 threads differ");
+    assert!(a == rows(&shards), "1 and 3 shards differ");
+    assert_eq!(samples_rows(&one), samples_rows(&two));
+    assert_eq!(samples_rows(&one), samples_rows(&shards));
+
+    let mut by_round = [0usize; 4];
+    for r in a.iter().filter(|r| num(r, "payload_kg") == 0.0) {
+        let round: usize = field(r, "sample_round").parse().unwrap();
+        by_round[round] += 1;
+        let id: usize = field(r, "sample_id").parse().unwrap();
+        if round == 0 {
+            assert!(id < 16);
+            assert_eq!(field(r, "refines_sample"), "null");
+        } else {
+            assert!(
+                (16 + (round - 1) * 8..16 + round * 8).contains(&id),
+                "{id} in round {round}"
+            );
+            let parent: usize = field(r, "refines_sample").parse().unwrap();
+            assert!(parent < 16 + (round - 1) * 8);
+        }
+    }
+    assert_eq!(by_round[0], 16);
+    assert!(by_round[1] > 0, "{by_round:?}");
+    let s = samples_rows(&one);
+    let total: usize = by_round.iter().sum();
+    assert_eq!(s.len(), total);
+    let vol: f64 = s
+        .iter()
+        .map(|r| f64::from_bits(u64::from_str_radix(&field(r, "cell_volume"), 16).unwrap()))
+        .sum();
+    assert!((vol - 0.25).abs() < 1e-12, "{vol}");
+    // The answers of each sample (both payloads), from the rows.
+    let mut answer = std::collections::BTreeMap::<u32, Vec<bool>>::new();
+    for r in &a {
+        let ok = field(r, "status") == "ok"
+            && field(r, "margin_m") != "null"
+            && num(r, "margin_m") >= 0.0;
+        answer
+            .entry(field(r, "sample_id").parse().unwrap())
+            .or_default()
+            .push(ok);
+    }
+    for r in &s {
+        let id: u32 = field(r, "sample_id").parse().unwrap();
+        let list = field(r, "disagreeing_neighbours");
+        let ns: Vec<u32> = list
+            .split(',')
+            .filter(|x| !x.is_empty())
+            .map(|x| x.parse().unwrap())
+            .collect();
+        assert_eq!(field(r, "uncertain") == "true", !ns.is_empty());
+        for n in ns {
+            assert_ne!(answer[&id], answer[&n], "{id} and {n}");
+        }
+    }
+}
+
+/// Killed with SIGKILL at pseudo-random moments and resumed, an adaptive run ends with the
+/// rows and samples of an uninterrupted one: resume works within and between rounds.
+#[test]
+fn adaptive_kill_and_resume() {
+    let dir = tmp("adaptive-kill");
+    let path = dir.join("a.toml");
+    std::fs::write(&path, adaptive_job()).unwrap();
+    let p = path.to_str().unwrap();
+    let reference = dir.join("reference");
+    let t0 = std::time::Instant::now();
+    assert_eq!(run_job(p, "1", &reference).0, 0);
+    let span = (t0.elapsed().as_millis() as u64).max(20);
+    let out = dir.join("killed");
+    let mut s: u64 = 0x9E37_79B9_7F4A_7C15;
+    let mut kills = 0;
+    for _ in 0..12 {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        let mut child = bin()
+            .args([
+                "run",
+                p,
+                "--threads",
+                "2",
+                "--quiet",
+                "--output",
+                out.to_str().unwrap(),
+            ])
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(2 + s % span));
+        if child.try_wait().unwrap().is_none() {
+            child.kill().unwrap();
+            kills += 1;
+        }
+        child.wait().unwrap();
+    }
+    assert_eq!(run_job(p, "2", &out).0, 0);
+    assert!(kills >= 3, "{kills} kills landed");
+    assert!(rows(&reference) == rows(&out), "resumed rows differ");
+    assert_eq!(samples_rows(&reference), samples_rows(&out));
 }
