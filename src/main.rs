@@ -174,6 +174,24 @@ enum Figure {
         #[arg(long)]
         allow_mixed: bool,
     },
+    /// The samples of a sampled dataset (`[samples]`) projected on two columns, coloured by
+    /// the answer (feasible, infeasible, or the status).
+    Samples {
+        /// The dataset directory (the job's output).
+        dataset: std::path::PathBuf,
+        /// The rows' analysis.
+        #[arg(long, default_value = "feasible")]
+        analysis: String,
+        /// The horizontal column, e.g. terrain_pitch_rad.
+        #[arg(long)]
+        x: String,
+        /// The vertical column, e.g. trunk_z_m.
+        #[arg(long)]
+        y: String,
+        /// Keep only rows with COLUMN=VALUE (repeatable), e.g. payload_kg=0.
+        #[arg(long = "where", value_name = "COLUMN=VALUE")]
+        filters: Vec<String>,
+    },
 }
 
 /// `COLUMN=VALUE` arguments.
@@ -246,6 +264,19 @@ fn plot(
             }
             plot::line_svg(&chart)?
         }
+        Figure::Samples {
+            dataset,
+            analysis,
+            x,
+            y,
+            filters,
+        } => plot::line_svg(&figures::samples(
+            &dataset,
+            &analysis,
+            &x,
+            &y,
+            &pairs(&filters)?,
+        )?)?,
     };
     let bytes = if png {
         plot::png(&svg)?

@@ -95,6 +95,8 @@ pub struct LineChart {
     pub series: Vec<Series>,
     /// A horizontal reference line and its label (e.g. `|λ| = 1`).
     pub reference: Option<(f64, String)>,
+    /// Points only, no lines (a scatter of samples).
+    pub scatter: bool,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -539,7 +541,11 @@ fn draw_lines(root: &DrawingArea<SVGBackend, Shift>, f: &LineChart) -> Result<()
                 .iter()
                 .flat_map(|s| s.missing.iter().map(|m| (m.0, y_any))),
         );
-    let ((x0, x1), (y0, y1)) = bounds(pts, 0.05, false);
+    let ((x0, x1), (y0, mut y1)) = bounds(pts, 0.05, false);
+    if f.scatter {
+        // Samples fill the plot: a band above them holds the legend.
+        y1 += 0.06 * (1 + f.series.len()) as f64 * (y1 - y0);
+    }
     let mut c = ChartBuilder::on(root)
         .caption(&f.title, ("sans-serif", 20))
         .margin(12)
@@ -557,6 +563,13 @@ fn draw_lines(root: &DrawingArea<SVGBackend, Shift>, f: &LineChart) -> Result<()
         .map_err(e)?;
     for (i, s) in f.series.iter().enumerate() {
         let col = COLORS[i % COLORS.len()];
+        if f.scatter {
+            c.draw_series(s.points.iter().map(|p| Circle::new(*p, 3, col.filled())))
+                .map_err(e)?
+                .label(&s.label)
+                .legend(move |(x, y)| Circle::new((x + 8, y), 4, col.filled()));
+            continue;
+        }
         c.draw_series(LineSeries::new(
             s.points.iter().copied(),
             col.stroke_width(2),
@@ -620,6 +633,7 @@ fn draw_lines(root: &DrawingArea<SVGBackend, Shift>, f: &LineChart) -> Result<()
     .into_iter()
     .min_by_key(|p| p.0)
     .map(|p| p.1)
+    .filter(|_| !f.scatter)
     .unwrap_or(SeriesLabelPosition::UpperLeft);
     c.configure_series_labels()
         .background_style(WHITE.mix(0.85))

@@ -7,7 +7,7 @@
 #   scripts/slurm/submit.sh JOB.toml SHARDS OUT [extra sbatch options…]
 #   scripts/slurm/submit.sh jobs/hyq_steps.toml 8 /scratch/$USER/hyq_steps --cpus-per-task=4 --time=02:00:00
 #
-# Prints the array job id; the tasks' logs go to OUT-slurm-logs/<job>_<index>.out. A shard that fails (or is killed) is resubmitted alone with
+# Prints the array job id (one per round for adaptive samples, chained); the tasks' logs go to OUT-slurm-logs/<job>_<index>.out. A shard that fails (or is killed) is resubmitted alone with
 # `sbatch --array=<index> …` (see resubmit_failed below): it resumes from its finished chunks.
 # N is a property of the sweep: always pass the same SHARDS when resubmitting.
 set -euo pipefail
@@ -34,7 +34,18 @@ ARRAY=${ARRAY:-0-$((SHARDS - 1))}
 LOGS="${OUT%/}-slurm-logs"
 mkdir -p "$LOGS"
 # Validate the job before queueing anything (bad input is reported here, not in 8 log files).
-"$LEGFEAS" plan "$JOB" > /dev/null
-sbatch --parsable --array="$ARRAY" --job-name="legfeas-$(basename "$JOB" .toml)" \
-  -o "$(cd "$LOGS" && pwd)/%A_%a.out" "$@" \
-  --wrap "exec \"$LEGFEAS\" run \"$JOB\" --shard-count $SHARDS --output \"$OUT\" --quiet --threads \${SLURM_CPUS_PER_TASK:-0}"
+PLAN=$("$LEGFEAS" plan "$JOB")
+# Adaptive samples: round r is planned from the merged results of the rounds before it, so
+# the rounds run as a chain of job arrays, each after the previous one succeeded
+# (--dependency=afterok). Every array runs the same command: a shard does what its inputs
+# allow and resumes the rest.
+ROUNDS=$(printf '%s\n' "$PLAN" | sed -n 's/.*then \([0-9][0-9]*\) round(s).*/\1/p')
+ARRAYS=$((${ROUNDS:-0} + 1))
+DEP=()
+for _ in $(seq 1 "$ARRAYS"); do
+  ID=$(sbatch --parsable --array="$ARRAY" --job-name="legfeas-$(basename "$JOB" .toml)" \
+    -o "$(cd "$LOGS" && pwd)/%A_%a.out" "${DEP[@]}" "$@" \
+    --wrap "exec \"$LEGFEAS\" run \"$JOB\" --shard-count $SHARDS --output \"$OUT\" --quiet --threads \${SLURM_CPUS_PER_TASK:-0}")
+  echo "$ID"
+  DEP=(--dependency="afterok:${ID%%;*}")
+done

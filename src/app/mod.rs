@@ -380,6 +380,7 @@ pub mod figures {
                 missing,
             }],
             reference: Some((1.0, "|λ| = 1 (stability limit)".into())),
+            scatter: false,
         })
     }
 
@@ -673,9 +674,84 @@ pub mod figures {
                 y_label: axis_label(y),
                 series,
                 reference: None,
+                scatter: false,
             },
             warnings,
         ))
+    }
+
+    /// The samples of a sampled dataset (`[samples]`) projected on two columns, one colour
+    /// per answer: `feasible` (status ok, margin ≥ 0), `infeasible` (status ok, margin < 0),
+    /// or the status where the region failed; the rows of `analysis` that match every
+    /// `--where`.
+    pub fn samples(
+        dataset: &Path,
+        analysis: &str,
+        x: &str,
+        y: &str,
+        filters: &[(String, String)],
+    ) -> Result<LineChart, Error> {
+        let mut groups: std::collections::BTreeMap<String, Vec<(f64, f64)>> = Default::default();
+        let mut f = filters.to_vec();
+        f.push((names::ANALYSIS.into(), analysis.into()));
+        let mut any_sample = false;
+        for b in batches(dataset)? {
+            let (cx, cy) = (col(&b, x)?, col(&b, y)?);
+            let (cs, cm, cid) = (
+                col(&b, "status")?,
+                col(&b, "margin_m")?,
+                col(&b, "sample_id")?,
+            );
+            for i in matching(&b, &f)? {
+                let (Some(px), Some(py)) = (cx.num(i), cy.num(i)) else {
+                    continue;
+                };
+                any_sample |= cid.num(i).is_some();
+                let status = cs.text(i).unwrap_or_default();
+                let key = match (status.as_str(), cm.num(i)) {
+                    ("ok", Some(m)) if m >= 0.0 => "feasible (margin ≥ 0)".to_string(),
+                    ("ok", _) => "infeasible (margin < 0)".to_string(),
+                    (other, _) => other.to_string(),
+                };
+                groups.entry(key).or_default().push((px, py));
+            }
+        }
+        if groups.is_empty() {
+            return Err(fig(format!(
+                "{}: no {analysis} rows{} to draw",
+                dataset.display(),
+                if filters.is_empty() {
+                    String::new()
+                } else {
+                    format!(" with {}", filters_text(filters))
+                }
+            )));
+        }
+        if !any_sample {
+            return Err(fig(format!("{}: the rows have no sample_id: the job has no [samples]; `plot study` draws a grid", dataset.display())));
+        }
+        let mut title = format!(
+            "{} — {analysis} samples: {y} against {x}",
+            dataset.file_name().and_then(|s| s.to_str()).unwrap_or("")
+        );
+        if !filters.is_empty() {
+            title.push_str(&format!(" ({})", filters_text(filters)));
+        }
+        Ok(LineChart {
+            title,
+            x_label: axis_label(x),
+            y_label: axis_label(y),
+            series: groups
+                .into_iter()
+                .map(|(label, points)| Series {
+                    label: format!("{label}: {}", points.len()),
+                    points,
+                    missing: Vec::new(),
+                })
+                .collect(),
+            reference: None,
+            scatter: true,
+        })
     }
 
     /// The regions of the dataset rows that match every `COLUMN=VALUE` (e.g. one task's

@@ -1895,7 +1895,8 @@ impl Plan {
         chunk_fingerprint(&self.fingerprint, c, self.chunk_range(c))
     }
 
-    /// The inputs of task `t`.
+    /// The inputs of task `t` (for an id that holds no task, [`Plan::has_task`], those of
+    /// its grid task without a sample).
     pub fn task(&self, t: u64) -> TaskParams {
         let r = self.regions();
         let (p_idx, idx, s_idx) = match self.round_of(t) {
@@ -1969,7 +1970,9 @@ impl Plan {
                 off[i] += feet_all[i];
             }
         }
-        if let Some(s) = &self.samples {
+        // An id that holds no task (adaptive padding, a round not planned yet) is the grid
+        // task without a sample.
+        if let Some(s) = self.samples.as_ref().filter(|_| self.has_task(t)) {
             let i = s_idx as usize;
             for (dim, x) in s.dims.iter().zip(s.get(i)) {
                 match (&dim.param, dim.offset) {

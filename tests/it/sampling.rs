@@ -2,7 +2,7 @@
 //! values against an independent computation, and their determinism across threads and
 //! shards.
 
-use crate::batch::{bin, field, num, rows, run_job, run_shards, tmp};
+use crate::batch::{bin, field, num, rows, run, run_job, run_shards, tmp};
 
 /// The small HyQ job of the batch tests with one axis (two payloads) and chunks of 5.
 fn stance() -> String {
@@ -135,7 +135,7 @@ fn cvt_samples_agree_on_threads_and_shards_and_with_eval() {
 
 /// Uniform samples of several dimensions: sample `i`'s coordinate `k` (dimensions sorted by
 /// key) is SplitMix64's output `d·i + k` from the seed, mapped onto the range as
-/// `lo + (hi − lo)·(u >> 11)/2⁵³`; no cell volume.
+/// `lo + (hi − lo)·(u >> 11)/2⁵³`; no cell volume. `plot samples` draws them by answer.
 #[test]
 fn uniform_samples_are_the_seeded_draws() {
     let dir = tmp("uniform");
@@ -157,6 +157,54 @@ fn uniform_samples_are_the_seeded_draws() {
             assert_eq!(num(r, col).to_bits(), want.to_bits(), "{col} of sample {i}");
         }
     }
+    // `plot samples`: one series per answer, its count in the legend, as the rows say.
+    let svg = dir.join("s.svg");
+    let (code, err) = run(&[
+        "plot",
+        "samples",
+        out.to_str().unwrap(),
+        "--x",
+        "terrain_pitch_rad",
+        "--y",
+        "trunk_z_m",
+        "--out",
+        svg.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(&svg).unwrap();
+    let feasible = a
+        .iter()
+        .filter(|r| {
+            field(r, "status") == "ok"
+                && field(r, "margin_m") != "null"
+                && num(r, "margin_m") >= 0.0
+        })
+        .count();
+    assert!(
+        text.contains(&format!("feasible (margin ≥ 0): {feasible}")),
+        "{feasible}"
+    );
+    if feasible < a.len() {
+        assert!(text.contains(&format!(": {}", a.len() - feasible)));
+    }
+    // A dataset without samples is refused, naming why.
+    let grid = dir.join("grid");
+    let g = dir.join("g.toml");
+    std::fs::write(&g, stance()).unwrap();
+    assert_eq!(run_job(g.to_str().unwrap(), "1", &grid).0, 0);
+    let (code, err) = run(&[
+        "plot",
+        "samples",
+        grid.to_str().unwrap(),
+        "--x",
+        "payload_kg",
+        "--y",
+        "mu",
+        "--out",
+        dir.join("g.svg").to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("no [samples]"), "{err}");
 }
 
 /// Bad sampler settings stop the job before any work, naming the key and the fix.

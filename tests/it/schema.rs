@@ -54,7 +54,10 @@ fn column_names_are_unique() {
     sorted.dedup();
     assert_eq!(sorted.len(), names.len());
     let at = names.iter().position(|n| *n == "sample_id").unwrap();
-    assert_eq!(&names[at + 1..at + 4], ["sample_round", "refines_sample", "cell_volume"]);
+    assert_eq!(
+        &names[at + 1..at + 4],
+        ["sample_round", "refines_sample", "cell_volume"]
+    );
     assert_eq!(&names[at + 4..at + 6], ["torque_scale_kfe", "foot_lf_dz_m"]);
     let c = cycles_columns();
     let mut n: Vec<&str> = c.iter().map(|c| c.name.as_str()).collect();

@@ -3,8 +3,9 @@
 # single-node cluster on 127.0.0.1 (munged + slurmctld + slurmd; proctrack/linuxproc,
 # task/none, see shared/recipes/distributed.md), submits the example job as a 4-shard array
 # with scripts/slurm/submit.sh, kills one shard on its first attempt, resubmits it, checks that
-# the merged dataset equals a single-machine run row for row, and stops the daemons by their
-# PIDs. Every wait has a deadline. Where the packages cannot be installed the test is skipped
+# the merged dataset equals a single-machine run row for row; then runs the adaptive example
+# job as chained arrays (one per round) and compares it the same way; and stops the daemons by
+# their PIDs. Every wait has a deadline. Where the packages cannot be installed the test is skipped
 # with a message (exit 0).
 #
 #   bash tests/slurm/ci.sh target/release/legfeas
@@ -127,4 +128,30 @@ assert a.equals(b), "rows differ"
 print(f"slurm: the merged dataset equals the single-machine run ({a.num_rows} rows)")
 PY
 ls "$OUT"/manifest/ | grep -q 'shard-3-of-4' || fail "no manifest of shard 3"
+
+# Adaptive samples: one job array per round, chained (afterok), 3 shards; the merged rows and
+# samples equal a single-machine run.
+AJOB="$ROOT/jobs/hyq_stance_space.toml"
+"$BIN" run "$AJOB" --output "$W/adaptive-reference" --quiet || fail "the adaptive reference run"
+AIDS=$(scripts/slurm/submit.sh "$AJOB" 3 "$W/adaptive" --cpus-per-task=1) || fail "sbatch (adaptive)"
+[ "$(echo "$AIDS" | wc -l)" = 4 ] || fail "expected 4 chained arrays (a CVT and 3 rounds), got: $AIDS"
+echo "slurm: submitted the adaptive job as chained arrays $(echo $AIDS)"
+until_ok 240 "the chained arrays to finish" sh -c "! squeue -h | grep -q ."
+for id in $AIDS; do
+  if scontrol -o show job "$id" | grep -v 'JobState=COMPLETED' | grep -q .; then
+    fail "adaptive array $id did not complete"
+  fi
+done
+python3 - "$W/adaptive-reference" "$W/adaptive" <<'PY' || fail "the sharded adaptive dataset differs from the single-machine run"
+import sys, glob, pyarrow.parquet as pq, pyarrow as pa
+def table(d):
+    t = pa.concat_tables([pq.read_table(f) for f in sorted(glob.glob(f"{d}/regions/*.parquet"))])
+    return t.drop(["compute_time_us"]).sort_by([("task_id", "ascending")])
+a, b = table(sys.argv[1]), table(sys.argv[2])
+assert a.num_rows == b.num_rows > 200, (a.num_rows, b.num_rows)
+assert a.equals(b), "rows differ"
+sa, sb = (pq.read_table(f"{d}/samples.parquet") for d in sys.argv[1:3])
+assert sa.equals(sb), "samples.parquet differs"
+print(f"slurm: the adaptive chain's dataset equals the single-machine run ({a.num_rows} rows, {sa.num_rows} samples)")
+PY
 echo "slurm: ok"
