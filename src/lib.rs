@@ -84,13 +84,15 @@
 //!   [`store::schema`]; one part per group of chunks), staging and atomic renames, the
 //!   manifest, locks (written whole by a hard link, broken when stale; a live run of another
 //!   shard layout refused), resume from any state a kill leaves (parts no manifest line
-//!   names removed).
+//!   names removed); for adaptive samples, the rows' answers read back and
+//!   `samples.parquet`.
 //! * [`bench`] — `legfeas bench`: the criterion workloads from the installed binary on 1 and
 //!   2 threads (median, min, max, items per second, scaling), as a table and JSON.
 //! * [`plot`] — the edge that draws: SVG (and PNG) figures from records — regions with feet,
 //!   CoM and margin; volume slices; line charts (`max |λ|` against stance time, design
 //!   studies). Never called from the numerics.
-//! * [`app`] — use cases (plan a job, run a job, read a problem, figures, import and show a
+//! * [`app`] — use cases (plan a job, run a job — round by round for adaptive samples, each
+//!   round planned from the dataset's rows — read a problem, figures, import and show a
 //!   model) over the layers,
 //!   for the binary and tests, and the crate's one [`Error`]: each layer's error wrapped
 //!   (bad input, an unusable output, a failed write, a figure that cannot be drawn).

@@ -43,6 +43,8 @@ pub enum OverrideKind {
 #[derive(Clone, Debug, PartialEq)]
 pub enum Param {
     PayloadKg,
+    /// The payload's position x, y, z (m, trunk frame): absolute values.
+    PayloadPosition(usize),
     Mu,
     /// Trunk x, y, z (m), roll, pitch, yaw (rad): absolute values.
     Trunk(usize),
@@ -371,6 +373,8 @@ pub struct TaskParams {
     pub mu: f64,
     pub friction: FrictionModel,
     pub payload_kg: f64,
+    /// The payload position (trunk frame).
+    pub payload_position: Vec3,
     pub terrain: [f64; 2],
     pub feet_offset: Vec<Vec3>,
     pub overrides: Overrides,
@@ -464,6 +468,7 @@ pub fn column_of(param: &Param, model: &RobotModel) -> String {
     let xyz = ["x", "y", "z"];
     match param {
         Param::PayloadKg => "payload_kg".into(),
+        Param::PayloadPosition(i) => format!("payload_{}_m", xyz[*i]),
         Param::Mu => "mu".into(),
         Param::Trunk(i) => TRUNK_COLUMNS[*i].into(),
         Param::Terrain(i) => TERRAIN_COLUMNS[*i].into(),
@@ -486,7 +491,10 @@ pub fn column_of(param: &Param, model: &RobotModel) -> String {
 fn is_extra(p: &Param) -> bool {
     matches!(
         p,
-        Param::FeetOffset(_) | Param::FootOffset(..) | Param::Override(..)
+        Param::FeetOffset(_)
+            | Param::FootOffset(..)
+            | Param::Override(..)
+            | Param::PayloadPosition(_)
     )
 }
 
@@ -504,6 +512,9 @@ fn param_of(file: &str, at: &str, key: &str, model: &RobotModel) -> Result<Param
     }
     match key {
         "payload_kg" => return Ok(Param::PayloadKg),
+        "payload.x" => return Ok(Param::PayloadPosition(0)),
+        "payload.y" => return Ok(Param::PayloadPosition(1)),
+        "payload.z" => return Ok(Param::PayloadPosition(2)),
         "mu" => return Ok(Param::Mu),
         "friction" => return Ok(Param::Friction),
         "legs" => return Ok(Param::Legs),
@@ -668,7 +679,9 @@ fn value_of(
                 Param::Trunk(i) if *i < 3 => &bounds::POSITION,
                 Param::Trunk(_) => &bounds::ANGLE,
                 Param::Terrain(_) => &bounds::TILT,
-                Param::FeetOffset(_) | Param::FootOffset(..) => &bounds::POSITION,
+                Param::FeetOffset(_) | Param::FootOffset(..) | Param::PayloadPosition(_) => {
+                    &bounds::POSITION
+                }
                 Param::Override(OverrideKind::TorqueMax | OverrideKind::TorqueMin, _) => {
                     &bounds::TORQUE
                 }
@@ -905,9 +918,10 @@ fn samples_of(
                 | Param::FootOffset(..)
                 | Param::Mu
                 | Param::PayloadKg
+                | Param::PayloadPosition(_)
         );
         if !numeric {
-            return Err(err(file, &at, "not a stance dimension: sample trunk.x/y/z/roll/pitch/yaw, feet.dx/dy/dz, feet.<limb>.dx/dy/dz, terrain.roll/pitch, mu or payload_kg"));
+            return Err(err(file, &at, "not a stance dimension: sample trunk.x/y/z/roll/pitch/yaw, feet.dx/dy/dz, feet.<limb>.dx/dy/dz, terrain.roll/pitch, mu, payload_kg or payload.x/y/z"));
         }
         if grid_params.contains(&p) || dims.iter().any(|d| d.param.as_ref() == Some(&p)) {
             return Err(err(
@@ -1920,6 +1934,7 @@ impl Plan {
             mu: b.mu,
             friction: b.friction,
             payload_kg: b.payload_kg,
+            payload_position: b.payload_position,
             terrain: b.terrain,
             feet_offset: vec![[0.0; 3]; r.base_model.limbs.len()],
             overrides: r.base_overrides.clone(),
@@ -1949,6 +1964,7 @@ impl Plan {
             let x = if let Value::Num(x) = v { x } else { f64::NAN };
             match (&p, v) {
                 (Param::PayloadKg, _) => tp.payload_kg = x,
+                (Param::PayloadPosition(i), _) => tp.payload_position[*i] = x,
                 (Param::Mu, _) => tp.mu = x,
                 (Param::Trunk(i), _) => tp.trunk[*i] = x,
                 (Param::Terrain(i), _) => tp.terrain[*i] = x,
@@ -1980,6 +1996,7 @@ impl Plan {
                     (Some(p), _) => {
                         match p {
                             Param::PayloadKg => tp.payload_kg = x,
+                            Param::PayloadPosition(k) => tp.payload_position[*k] = x,
                             Param::Mu => tp.mu = x,
                             Param::Trunk(k) => tp.trunk[*k] = x,
                             Param::Terrain(k) => tp.terrain[*k] = x,
@@ -2035,7 +2052,7 @@ impl Plan {
                 .collect(),
             payload: (tp.payload_kg > 0.0).then_some(Payload {
                 mass: tp.payload_kg,
-                position: r.base.payload_position,
+                position: tp.payload_position,
             }),
             gravity: [0.0, 0.0, -STANDARD_GRAVITY],
             external_force: [0.0; 3],

@@ -617,3 +617,54 @@ fn adaptive_kill_and_resume() {
     assert!(rows(&reference) == rows(&out), "resumed rows differ");
     assert_eq!(samples_rows(&reference), samples_rows(&out));
 }
+
+/// The payload's position as a sampled dimension (`payload.x`, `payload.z`): its columns
+/// hold the sampled values, and a row's region equals, bit for bit, `legfeas eval` of the
+/// same stance with the payload there.
+#[test]
+fn payload_position_is_a_stance_dimension() {
+    let dir = tmp("payload");
+    let text = format!(
+        "{}\n[samples]\nmethod = \"uniform\"\nn = 4\nseed = 8\n\n[samples.ranges]\n\"payload.x\" = [-0.2, 0.2]\n\"payload.z\" = [0.0, 0.15]\n",
+        stance().replace("payload_kg = [0.0, 20.0]", "payload_kg = [30.0]")
+    );
+    let path = dir.join("p.toml");
+    std::fs::write(&path, text).unwrap();
+    let out = dir.join("out");
+    let (code, err) = run_job(path.to_str().unwrap(), "1", &out);
+    assert_eq!(code, 0, "{err}");
+    let a = rows(&out);
+    assert_eq!(a.len(), 4);
+    for r in &a {
+        let (x, z) = (num(r, "payload_x_m"), num(r, "payload_z_m"));
+        assert!(
+            (-0.2..=0.2).contains(&x) && (0.0..=0.15).contains(&z),
+            "{x} {z}"
+        );
+    }
+    let r = &a[2];
+    let (x, z) = (num(r, "payload_x_m"), num(r, "payload_z_m"));
+    let problem = serde_json::json!({
+        "kind": "feasible", "model": "hyq",
+        "trunk": {"position": [0.0, 0.0, 0.58]},
+        "payload": {"mass": 30.0, "position": [x, 0.0, z]},
+        "contacts": [
+            {"limb": "lf", "position": [0.37, 0.33, 0.0], "mu": 0.7},
+            {"limb": "rf", "position": [0.37, -0.33, 0.0], "mu": 0.7},
+            {"limb": "lh", "position": [-0.37, 0.33, 0.0], "mu": 0.7},
+            {"limb": "rh", "position": [-0.37, -0.33, 0.0], "mu": 0.7}
+        ]
+    });
+    let pj = dir.join("p.json");
+    std::fs::write(&pj, problem.to_string()).unwrap();
+    let o = bin().args(["eval", pj.to_str().unwrap()]).output().unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(
+        v["area"].as_f64().unwrap().to_bits(),
+        num(r, "area_m2").to_bits()
+    );
+    assert_eq!(
+        v["margin"].as_f64().unwrap().to_bits(),
+        num(r, "margin_m").to_bits()
+    );
+}
