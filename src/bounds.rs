@@ -151,6 +151,8 @@ pub const MAX_JOB_SAMPLES: usize = 10_000_000;
 /// Most samples of a CVT (`[samples] method = "cvt"`): it is computed when the job is
 /// planned, in O(n log n) per Lloyd iteration with 40 probes a sample.
 pub const MAX_CVT_SAMPLES: usize = 20_000;
+/// The margin tolerance of adaptive samples refined on the margin (m).
+pub const MARGIN_TOLERANCE: Range = closed(1e-6, 10.0, "m");
 /// Most refinement rounds of adaptive samples.
 pub const MAX_SAMPLE_ROUNDS: usize = 50;
 /// Most Lloyd iterations of a CVT.

@@ -378,8 +378,28 @@ pub fn refine<C: PartialEq + Sync>(
     probes_per_sample: usize,
     seed: u64,
 ) -> Refinement {
+    assert_eq!(class.len(), points.len() / d);
+    refine_by(
+        points,
+        d,
+        &|i, j| class[i] != class[j],
+        per_round,
+        probes_per_sample,
+        seed,
+    )
+}
+
+/// [`refine`] with any test of whether two samples disagree (e.g. their margins differ by
+/// more than a tolerance), called with the indices of two samples.
+pub fn refine_by(
+    points: &[f64],
+    d: usize,
+    disagree: &(dyn Fn(usize, usize) -> bool + Sync),
+    per_round: usize,
+    probes_per_sample: usize,
+    seed: u64,
+) -> Refinement {
     let n = points.len() / d;
-    assert_eq!(class.len(), n);
     let tree = KdTree::new(points, d);
     let k = (4 * d).min(n.saturating_sub(1));
     let disagreeing: Vec<Vec<usize>> = (0..n)
@@ -388,7 +408,7 @@ pub fn refine<C: PartialEq + Sync>(
             tree.k_nearest(&points[i * d..(i + 1) * d], k, Some(i))
                 .into_iter()
                 .map(|(j, _)| j)
-                .filter(|&j| class[j] != class[i])
+                .filter(|&j| disagree(i, j))
                 .collect()
         })
         .collect();

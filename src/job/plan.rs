@@ -128,12 +128,15 @@ pub struct SampleDim {
 
 /// What makes two samples disagree in an adaptive job: the answer of the deciding
 /// analysis's row at each grid point.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Criterion {
     /// The CoM is feasible: status `ok` and `margin_m ≥ 0`.
     Feasible,
     /// The region exists: status `ok`.
     Status,
+    /// The margin changes across the cell: two samples disagree where their `margin_m`
+    /// differ by more than `tolerance` (m), or only one has a region.
+    Margin { tolerance: f64 },
 }
 
 impl Criterion {
@@ -141,14 +144,25 @@ impl Criterion {
         match self {
             Criterion::Feasible => "feasible",
             Criterion::Status => "status",
+            Criterion::Margin { .. } => "margin",
         }
     }
-    /// The answer of one row.
-    pub fn of(self, status: &str, margin: Option<f64>) -> bool {
+    /// The answer of one row: 1 or 0 (feasible, status), or the margin (`None` without a
+    /// region).
+    pub fn value(self, status: &str, margin: Option<f64>) -> Option<f64> {
+        let b = |x: bool| Some(if x { 1.0 } else { 0.0 });
         match self {
-            Criterion::Feasible => status == "ok" && margin.is_some_and(|m| m >= 0.0),
-            Criterion::Status => status == "ok",
+            Criterion::Feasible => b(status == "ok" && margin.is_some_and(|m| m >= 0.0)),
+            Criterion::Status => b(status == "ok"),
+            Criterion::Margin { .. } => margin.filter(|m| status == "ok" && m.is_finite()),
         }
+    }
+    /// Whether two samples' answers (one per grid task) disagree at some grid task.
+    pub fn disagree(self, a: &[Option<f64>], b: &[Option<f64>]) -> bool {
+        a.iter().zip(b).any(|(x, y)| match (self, x, y) {
+            (Criterion::Margin { tolerance }, Some(x), Some(y)) => (x - y).abs() > tolerance,
+            _ => x != y,
+        })
     }
 }
 
@@ -1020,6 +1034,7 @@ fn adaptive_of(
             ("rounds", s.rounds.is_some()),
             ("per_round", s.per_round.is_some()),
             ("criterion", s.criterion.is_some()),
+            ("tolerance", s.tolerance.is_some()),
         ] {
             if set {
                 return Err(err(
@@ -1067,15 +1082,32 @@ fn adaptive_of(
     let criterion = match s.criterion.as_deref() {
         None | Some("feasible") => Criterion::Feasible,
         Some("status") => Criterion::Status,
+        Some("margin") => {
+            let tolerance = s.tolerance.unwrap_or(0.01);
+            check(
+                file,
+                "samples.tolerance",
+                &[tolerance],
+                &bounds::MARGIN_TOLERANCE,
+            )?;
+            Criterion::Margin { tolerance }
+        }
         Some(other) => {
             let other: String = other.chars().take(40).collect();
             return Err(err(
                 file,
                 "samples.criterion",
-                format!("unknown criterion \"{other}\": use \"feasible\" (status ok and the CoM inside, margin ≥ 0) or \"status\" (status ok)"),
+                format!("unknown criterion \"{other}\": use \"feasible\" (status ok and the CoM inside, margin ≥ 0), \"status\" (status ok) or \"margin\" (margins differing by more than tolerance)"),
             ));
         }
     };
+    if s.tolerance.is_some() && !matches!(criterion, Criterion::Margin { .. }) {
+        return Err(err(
+            file,
+            "samples.tolerance",
+            "a setting of criterion = \"margin\": remove it or set the criterion",
+        ));
+    }
     Ok(Some(Adaptive {
         rounds,
         per_round,
@@ -1850,13 +1882,13 @@ impl Plan {
         }
     }
     /// Adaptive samples: plans round `r ≥ 1` from the answers of the rounds before it.
-    /// `answers[i]` holds sample `i`'s answer at each grid task (`None` where no row said),
+    /// `answers[i]` holds sample `i`'s answer at each grid task ([`Criterion::value`]),
     /// for every sample id below [`Samples::round_base`]`(r)`. The new samples refine the
     /// uncertain cells ([`crate::geometry::cvt::refine`]) of the samples so far, in the
     /// box normalised to the unit cube; a pure function of the plan and the answers, so every
     /// shard plans the same round.
-    pub fn plan_round(&self, r: usize, answers: &[Vec<Option<bool>>]) -> RoundSamples {
-        use crate::geometry::cvt::{cell_volumes, refine, KdTree};
+    pub fn plan_round(&self, r: usize, answers: &[Vec<Option<f64>>]) -> RoundSamples {
+        use crate::geometry::cvt::{cell_volumes, refine_by, KdTree};
         let s = self.samples.as_ref().expect("adaptive samples");
         let a = s.adaptive.as_ref().expect("adaptive samples");
         let d = s.dims.len();
@@ -1873,9 +1905,10 @@ impl Plan {
                 (0..d).map(|k| (x[k] - lo[k]) / span[k]).collect::<Vec<_>>()
             })
             .collect();
-        let class: Vec<&Vec<Option<bool>>> = ids.iter().map(|&i| &answers[i]).collect();
         let seed = s.seed ^ (r as u64).wrapping_mul(0xA24B_AED4_963E_E407);
-        let refinement = refine(&unit, d, &class, a.per_round, 40, seed);
+        let disagree =
+            |i: usize, j: usize| a.criterion.disagree(&answers[ids[i]], &answers[ids[j]]);
+        let refinement = refine_by(&unit, d, &disagree, a.per_round, 40, seed);
         let tree = KdTree::new(&unit, d);
         let refines = refinement
             .points

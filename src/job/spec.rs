@@ -80,6 +80,9 @@ pub struct SamplesSpec {
     pub rounds: Option<usize>,
     pub per_round: Option<usize>,
     pub criterion: Option<String>,
+    /// Adaptive, criterion `"margin"`: the margin difference (m) that makes two samples
+    /// disagree.
+    pub tolerance: Option<f64>,
     pub seed: Option<u64>,
 }
 

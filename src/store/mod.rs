@@ -115,7 +115,7 @@ pub fn sample_answers(
     root: &Path,
     plan: &Plan,
     r: usize,
-) -> Result<Vec<Vec<Option<bool>>>, StoreError> {
+) -> Result<Vec<Vec<Option<f64>>>, StoreError> {
     use arrow_array::{Array, Float64Array, StringArray, UInt64Array};
     let s = plan.samples.as_ref().expect("adaptive samples");
     let a = s.adaptive.as_ref().expect("adaptive samples");
@@ -156,7 +156,7 @@ pub fn sample_answers(
             let id = s.round_base(q) + (local / grid) as usize;
             if id < n_ids {
                 let m = (!margin.is_null(i)).then(|| margin.value(i));
-                out[id][(local % grid) as usize] = Some(a.criterion.of(status.value(i), m));
+                out[id][(local % grid) as usize] = a.criterion.value(status.value(i), m);
             }
         }
     }
@@ -171,7 +171,7 @@ pub fn sample_answers(
 pub fn write_samples(
     root: &Path,
     plan: &Plan,
-    answers: &[Vec<Option<bool>>],
+    answers: &[Vec<Option<f64>>],
 ) -> Result<(), StoreError> {
     use arrow_array::{
         builder::{ListBuilder, UInt32Builder},
@@ -185,7 +185,7 @@ pub fn write_samples(
     let s = plan.samples.as_ref().expect("adaptive samples");
     let d = s.dims.len();
     let ids = s.ids(plan.n_rounds());
-    let answers: Vec<&Vec<Option<bool>>> = ids.iter().map(|&i| &answers[i]).collect();
+    let criterion = s.adaptive.as_ref().expect("adaptive samples").criterion;
     let (lo, span): (Vec<f64>, Vec<f64>) = s
         .dims
         .iter()
@@ -198,7 +198,8 @@ pub fn write_samples(
         .collect();
     let volume: f64 = span.iter().product();
     let vols = crate::geometry::cvt::cell_volumes(&unit, d, 200, s.seed ^ 0xF1A1);
-    let refinement = crate::geometry::cvt::refine(&unit, d, &answers, 0, 1, 0);
+    let disagree = |i: usize, j: usize| criterion.disagree(&answers[ids[i]], &answers[ids[j]]);
+    let refinement = crate::geometry::cvt::refine_by(&unit, d, &disagree, 0, 1, 0);
     let mut cols: Vec<(String, ArrayRef)> = vec![
         (
             "sample_id".into(),

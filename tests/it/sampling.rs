@@ -668,3 +668,52 @@ fn payload_position_is_a_stance_dimension() {
         num(r, "margin_m").to_bits()
     );
 }
+
+/// `criterion = "margin"`: two samples disagree where their margins differ by more than the
+/// tolerance. Every disagreeing pair of `samples.parquet` does, at some grid task, by the
+/// rows' own margins; and refinement samples are placed (the margin changes across the
+/// square even where the answer does not).
+#[test]
+fn adaptive_on_the_margin() {
+    let dir = tmp("margin");
+    let text = adaptive_job().replace(
+        "seed = 5",
+        "seed = 5\ncriterion = \"margin\"\ntolerance = 0.02",
+    );
+    let path = dir.join("m.toml");
+    std::fs::write(&path, text).unwrap();
+    let out = dir.join("out");
+    let (code, err) = run_job(path.to_str().unwrap(), "2", &out);
+    assert_eq!(code, 0, "{err}");
+    let a = rows(&out);
+    let mut margins = std::collections::BTreeMap::<u32, Vec<Option<f64>>>::new();
+    for r in &a {
+        let m = (field(r, "status") == "ok" && field(r, "margin_m") != "null")
+            .then(|| num(r, "margin_m"));
+        margins
+            .entry(field(r, "sample_id").parse().unwrap())
+            .or_default()
+            .push(m);
+    }
+    assert!(a.iter().any(|r| field(r, "sample_round") != "0"));
+    let mut pairs = 0;
+    for r in samples_rows(&out) {
+        let id: u32 = field(&r, "sample_id").parse().unwrap();
+        for n in field(&r, "disagreeing_neighbours")
+            .split(',')
+            .filter(|x| !x.is_empty())
+        {
+            let n: u32 = n.parse().unwrap();
+            let differ = margins[&id]
+                .iter()
+                .zip(&margins[&n])
+                .any(|(x, y)| match (x, y) {
+                    (Some(x), Some(y)) => (x - y).abs() > 0.02,
+                    _ => x != y,
+                });
+            assert!(differ, "{id} and {n}: {:?} {:?}", margins[&id], margins[&n]);
+            pairs += 1;
+        }
+    }
+    assert!(pairs > 0);
+}
