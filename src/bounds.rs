@@ -155,6 +155,9 @@ pub const MAX_CVT_SAMPLES: usize = 20_000;
 pub const MARGIN_TOLERANCE: Range = closed(1e-6, 10.0, "m");
 /// Most refinement rounds of adaptive samples.
 pub const MAX_SAMPLE_ROUNDS: usize = 50;
+/// Most work of a CVT and its rounds (samples × probe rounds × query cost, ~1 µs a unit on
+/// one core: a few minutes of planning).
+pub const MAX_CVT_WORK: f64 = 2e8;
 /// Most Lloyd iterations of a CVT.
 pub const MAX_CVT_ITERATIONS: usize = 500;
 /// The most values of one axis.

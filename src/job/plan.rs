@@ -990,6 +990,30 @@ fn samples_of(
         ));
     }
     let adaptive = adaptive_of(file, s, method)?;
+    if method != SampleMethod::Uniform {
+        // The tessellation's cost, planned again by every shard: (samples) × (probe rounds)
+        // × (a nearest-neighbour query's cost, which a k-d tree keeps near 2^d until that
+        // exceeds the samples). ~1 µs a unit on one core.
+        let (rounds, per_round) = adaptive.as_ref().map_or((0, 0), |a| (a.rounds, a.per_round));
+        let total = (s.n + rounds * per_round) as f64;
+        let work = total
+            * (iterations + 5 + 6 * rounds) as f64
+            * total.min(2f64.powi(dims.len() as i32));
+        if work > bounds::MAX_CVT_WORK {
+            return Err(err(
+                file,
+                "samples.n",
+                format!(
+                    "{} samples in {} dimensions with {iterations} Lloyd iterations{}: about {:.0} s of planning on one core, more than the bound of {:.0} s; lower n, iterations or the number of dimensions",
+                    total,
+                    dims.len(),
+                    if rounds > 0 { format!(" and {rounds} rounds") } else { String::new() },
+                    work * 1e-6,
+                    bounds::MAX_CVT_WORK * 1e-6
+                ),
+            ));
+        }
+    }
     let seed = s.seed.unwrap_or(seed);
     let cvt = match method {
         SampleMethod::Uniform => None,
