@@ -86,7 +86,7 @@
 //!   shard layout refused), resume from any state a kill leaves (parts no manifest line
 //!   names removed); for adaptive samples, the rows' answers read back and
 //!   `samples.parquet`.
-//! * [`bench`] — `legfeas bench`: the criterion workloads from the installed binary on 1 and
+//! * [`bench`](mod@bench) — `legfeas bench`: the criterion workloads from the installed binary on 1 and
 //!   2 threads (median, min, max, items per second, scaling), as a table and JSON.
 //! * [`plot`] — the edge that draws: SVG (and PNG) figures from records — regions with feet,
 //!   CoM and margin; volume slices; line charts (`max |λ|` against stance time, design

@@ -42,7 +42,7 @@ pub struct RegionRecord {
     pub sample_round: Option<u32>,
     /// Adaptive refinement samples: the sample whose uncertain cell this one refines.
     pub refines_sample: Option<u32>,
-    /// The volume of the sample's Voronoi cell (method `cvt`).
+    /// The volume of the sample's Voronoi cell (methods `cvt` and `adaptive`).
     pub cell_volume: Option<f64>,
     pub stance_legs: String,
     pub friction_model: &'static str,
@@ -360,7 +360,7 @@ impl Groups {
             .max(1);
         // One thread: a remainder of less than GROUP_MIN_SECONDS joins this group rather
         // than paying a write of its own.
-        if self.threads == 1 && left - n < floor && n + (left - n) <= by_rows {
+        if self.threads == 1 && left - n < floor && left <= by_rows {
             n = left;
         }
         let r = self.next..self.next + n;

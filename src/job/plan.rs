@@ -4,9 +4,13 @@
 //!
 //! Tasks are the product `points × axes × samples` (region jobs) or `points × axes × stance
 //! times` (limit-cycle jobs) in that order, the axes sorted by key; task ids are the
-//! row-major index of that product, so they are stable for a given job.
+//! row-major index of that product, so they are stable for a given job. Adaptive samples
+//! are round-major instead ([`Plan::round_start`]): round `r`'s ids start on a chunk
+//! boundary, `sample × grid` within it, so that each round can be planned from the rows of
+//! the rounds before it ([`Plan::plan_round`]).
 //! Chunks are contiguous id ranges of `chunk_size` tasks; shard `i` of `n` runs the
-//! contiguous block of chunks `[i·C/n, (i+1)·C/n)`.
+//! contiguous block of chunks `[i·C/n, (i+1)·C/n)` (of each round's chunks for adaptive
+//! samples).
 
 use super::spec::{AnalysisSpec, JobSpec, JOB_SCHEMA_VERSION};
 use super::JobError;
@@ -325,7 +329,7 @@ pub struct Plan {
     pub model_hash: String,
     pub points: Vec<Vec<(Param, Value)>>,
     pub axes: Vec<Axis>,
-    /// Seeded horizontal trunk offsets, `None` without `[samples]`.
+    /// The samples of `[samples]` (uniform, CVT or adaptive), `None` without it.
     pub samples: Option<Samples>,
     pub work: Work,
     pub chunk_size: usize,
@@ -399,7 +403,7 @@ pub struct TaskParams {
     pub sample_round: Option<u32>,
     /// Adaptive refinement samples: the sample whose uncertain cell this one refines.
     pub refines: Option<u32>,
-    /// The volume of the sample's Voronoi cell (`[samples]` with method `"cvt"`).
+    /// The volume of the sample's Voronoi cell (`[samples]` methods `"cvt"` and `"adaptive"`).
     pub cell_volume: Option<f64>,
 }
 
@@ -994,11 +998,12 @@ fn samples_of(
         // The tessellation's cost, planned again by every shard: (samples) × (probe rounds)
         // × (a nearest-neighbour query's cost, which a k-d tree keeps near 2^d until that
         // exceeds the samples). ~1 µs a unit on one core.
-        let (rounds, per_round) = adaptive.as_ref().map_or((0, 0), |a| (a.rounds, a.per_round));
+        let (rounds, per_round) = adaptive
+            .as_ref()
+            .map_or((0, 0), |a| (a.rounds, a.per_round));
         let total = (s.n + rounds * per_round) as f64;
-        let work = total
-            * (iterations + 5 + 6 * rounds) as f64
-            * total.min(2f64.powi(dims.len() as i32));
+        let work =
+            total * (iterations + 5 + 6 * rounds) as f64 * total.min(2f64.powi(dims.len() as i32));
         if work > bounds::MAX_CVT_WORK {
             return Err(err(
                 file,

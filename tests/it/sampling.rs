@@ -262,7 +262,11 @@ fn bad_sampler_settings_are_named() {
             "give 1 to 20000",
         ),
         (good.replace("n = 8", "n = 0"), "samples.n", "give 1 to"),
-        (good.replace("n = 8", "n = 20000\niterations = 500"), "samples.n", "lower n, iterations"),
+        (
+            good.replace("n = 8", "n = 20000\niterations = 500"),
+            "samples.n",
+            "lower n, iterations",
+        ),
         (
             good.replace("n = 8", "n = 8\niterations = 100000"),
             "samples.iterations",
