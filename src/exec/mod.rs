@@ -100,8 +100,8 @@ pub enum ExecError {
 /// Progress of a run, called from the worker threads.
 pub trait Progress: Sync {
     fn chunk_done(&self, _chunk: u64, _counts: &Counts) {}
-    /// Asked before each group of chunks starts: `true` stops the run (groups in flight
-    /// finish and are written).
+    /// Asked before each chunk: `true` stops the run (the chunk in progress on each thread
+    /// finishes, and the chunks computed are written).
     fn cancelled(&self) -> bool {
         false
     }
@@ -380,7 +380,8 @@ impl Groups {
 
 /// Runs `chunks` of `plan` on `threads` threads (0: rayon's default), each thread taking the
 /// next group of chunks ([`Groups`]) and pushing it into `sink` when done. Stops at the first
-/// sink error, or before the next group when `progress` says so; groups written stay valid.
+/// sink error, or after the chunk in progress when `progress` says so (the chunks computed
+/// are written as a group); groups written stay valid.
 pub fn run(
     plan: &Plan,
     chunks: &[u64],
@@ -477,10 +478,15 @@ impl<'a> Run<'a> {
                 break;
             };
             let t0 = Instant::now();
-            let group: Vec<(u64, Records)> = self.chunks[range.clone()]
-                .iter()
-                .map(|&c| (c, run_chunk(self.plan, c, &mut w, &self.cache)))
-                .collect();
+            // A stop asked for during the group ends it after the chunk in progress: the
+            // chunks computed are written, the rest stay pending.
+            let mut group: Vec<(u64, Records)> = Vec::with_capacity(range.len());
+            for &c in &self.chunks[range.clone()] {
+                if !group.is_empty() && self.progress.cancelled() {
+                    break;
+                }
+                group.push((c, run_chunk(self.plan, c, &mut w, &self.cache)));
+            }
             // Groups are sized by compute time: the write's fixed cost (fsyncs) is what the
             // sizing amortises, so it must not count as work (the first, one-chunk group
             // would make the chunks look slower than they are).
@@ -493,7 +499,7 @@ impl<'a> Run<'a> {
                 self.stop.store(true, Relaxed);
                 break;
             }
-            self.groups.lock().unwrap().done(range.len(), compute);
+            self.groups.lock().unwrap().done(group.len(), compute);
             for (c, recs) in &group {
                 let cnt = count(recs, self.plan.tasks_in(*c));
                 self.progress.chunk_done(*c, &cnt);
