@@ -283,15 +283,8 @@ impl ConvexPolygon {
         }
         // Variables (x − c_x, y − c_y, r): centred for conditioning.
         let p = &mut scratch.program;
-        p.n = 3;
-        for v in [&mut p.eq, &mut p.eq_rhs, &mut p.le, &mut p.le_rhs] {
-            v.clear();
-        }
-        p.socs.clear();
-        p.lower.clear();
-        p.lower.extend([f64::NEG_INFINITY, f64::NEG_INFINITY, 0.0]);
-        p.upper.clear();
-        p.upper.extend([f64::INFINITY; 3]);
+        p.reset(3);
+        p.lower[2] = 0.0;
         for (a, b) in self.halfplanes() {
             p.push_le(&[a[0], a[1], 1.0], b - dot2(a, c));
         }

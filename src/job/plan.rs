@@ -275,6 +275,31 @@ impl Samples {
                 .map(|p| p.points.len() / self.dims.len()),
         }
     }
+    /// The volume of the box of the sampled dimensions.
+    pub fn box_volume(&self) -> f64 {
+        self.dims.iter().map(|k| k.range[1] - k.range[0]).product()
+    }
+    /// Samples `ids` in the box scaled to the unit cube, row-major.
+    pub fn unit_points(&self, ids: &[usize]) -> Vec<f64> {
+        ids.iter()
+            .flat_map(|&i| {
+                self.get(i)
+                    .into_iter()
+                    .zip(&self.dims)
+                    .map(|(x, k)| (x - k.range[0]) / (k.range[1] - k.range[0]))
+            })
+            .collect()
+    }
+    /// Points of the unit cube (row-major) in the box's units.
+    pub fn box_points(&self, unit: &[f64]) -> Vec<f64> {
+        unit.chunks(self.dims.len())
+            .flat_map(|p| {
+                p.iter()
+                    .zip(&self.dims)
+                    .map(|(u, k)| k.range[0] + u * (k.range[1] - k.range[0]))
+            })
+            .collect()
+    }
     /// The ids of the samples of rounds `0..rounds` that exist (a round may hold fewer
     /// than its capacity; an unplanned one holds none).
     pub fn ids(&self, rounds: usize) -> Vec<usize> {
@@ -1921,19 +1946,8 @@ impl Plan {
         let s = self.samples.as_ref().expect("adaptive samples");
         let a = s.adaptive.as_ref().expect("adaptive samples");
         let d = s.dims.len();
-        let (lo, span): (Vec<f64>, Vec<f64>) = s
-            .dims
-            .iter()
-            .map(|k| (k.range[0], k.range[1] - k.range[0]))
-            .unzip();
         let ids = s.ids(r);
-        let unit: Vec<f64> = ids
-            .iter()
-            .flat_map(|&i| {
-                let x = s.get(i);
-                (0..d).map(|k| (x[k] - lo[k]) / span[k]).collect::<Vec<_>>()
-            })
-            .collect();
+        let unit = s.unit_points(&ids);
         let seed = s.seed ^ (r as u64).wrapping_mul(0xA24B_AED4_963E_E407);
         let disagree =
             |i: usize, j: usize| a.criterion.disagree(&answers[ids[i]], &answers[ids[j]]);
@@ -1944,16 +1958,12 @@ impl Plan {
             .chunks(d)
             .map(|p| ids[tree.nearest(p, None).expect("samples exist").0] as u32)
             .collect();
-        let mut all = unit.clone();
+        let mut all = unit;
         all.extend(&refinement.points);
-        let volume: f64 = span.iter().product();
+        let volume = s.box_volume();
         let vols = cell_volumes(&all, d, 200, seed ^ 0x0C0F_FEE0);
         RoundSamples {
-            points: refinement
-                .points
-                .chunks(d)
-                .flat_map(|p| (0..d).map(|k| lo[k] + p[k] * span[k]).collect::<Vec<_>>())
-                .collect(),
+            points: s.box_points(&refinement.points),
             cell_volume: vols[ids.len()..].iter().map(|v| v * volume).collect(),
             refines,
         }

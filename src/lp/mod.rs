@@ -96,6 +96,23 @@ impl Program {
             ..Default::default()
         }
     }
+    /// Makes this the program of [`Program::new`]`(n)`, keeping its buffers.
+    pub fn reset(&mut self, n: usize) {
+        self.n = n;
+        for v in [
+            &mut self.eq,
+            &mut self.eq_rhs,
+            &mut self.le,
+            &mut self.le_rhs,
+        ] {
+            v.clear();
+        }
+        self.socs.clear();
+        self.lower.clear();
+        self.lower.resize(n, f64::NEG_INFINITY);
+        self.upper.clear();
+        self.upper.resize(n, f64::INFINITY);
+    }
     pub fn n_eq(&self) -> usize {
         self.eq_rhs.len()
     }

@@ -128,7 +128,8 @@ pub fn sample_answers(
             format!("{REGIONS_TABLE}: the column {what} is missing or of another type"),
         )
     };
-    for b in read_table(root, REGIONS_TABLE)? {
+    let wanted = ["task_id", "analysis", "status", "margin_m"];
+    for b in read_columns(root, REGIONS_TABLE, Some(&wanted))? {
         let col = |n: &str| b.column_by_name(n).ok_or_else(|| bad(n));
         let task = col("task_id")?
             .as_any()
@@ -186,17 +187,9 @@ pub fn write_samples(
     let d = s.dims.len();
     let ids = s.ids(plan.n_rounds());
     let criterion = s.adaptive.as_ref().expect("adaptive samples").criterion;
-    let (lo, span): (Vec<f64>, Vec<f64>) = s
-        .dims
-        .iter()
-        .map(|k| (k.range[0], k.range[1] - k.range[0]))
-        .unzip();
     let coords: Vec<Vec<f64>> = ids.iter().map(|&i| s.get(i)).collect();
-    let unit: Vec<f64> = coords
-        .iter()
-        .flat_map(|x| (0..d).map(|k| (x[k] - lo[k]) / span[k]).collect::<Vec<_>>())
-        .collect();
-    let volume: f64 = span.iter().product();
+    let unit = s.unit_points(&ids);
+    let volume = s.box_volume();
     let vols = crate::geometry::cvt::cell_volumes(&unit, d, 200, s.seed ^ 0xF1A1);
     let disagree = |i: usize, j: usize| criterion.disagree(&answers[ids[i]], &answers[ids[j]]);
     let refinement = crate::geometry::cvt::refine_by(&unit, d, &disagree, 0, 1, 0);
@@ -321,7 +314,17 @@ pub fn finished_chunks(root: &Path) -> BTreeMap<u64, Finished> {
 /// Every record batch of a dataset's `table`, part by part in chunk order (the parts a
 /// reader sees: staging files are not among them).
 pub fn read_table(root: &Path, table: &str) -> Result<Vec<arrow_array::RecordBatch>, StoreError> {
+    read_columns(root, table, None)
+}
+
+/// [`read_table`], only the top-level `columns` when given.
+pub fn read_columns(
+    root: &Path,
+    table: &str,
+    columns: Option<&[&str]>,
+) -> Result<Vec<arrow_array::RecordBatch>, StoreError> {
     use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+    use parquet::arrow::ProjectionMask;
     let dir = root.join(table);
     let mut parts: Vec<PathBuf> = fs::read_dir(&dir)
         .map_err(|e| serr(root, format!("not a legfeas dataset (no {table}/: {e})")))?
@@ -333,7 +336,13 @@ pub fn read_table(root: &Path, table: &str) -> Result<Vec<arrow_array::RecordBat
     for p in parts {
         let f = File::open(&p).map_err(|e| serr(&p, e.to_string()))?;
         let reader = ParquetRecordBatchReaderBuilder::try_new(f)
-            .and_then(|b| b.build())
+            .and_then(|b| match columns {
+                Some(c) => {
+                    let mask = ProjectionMask::columns(b.parquet_schema(), c.iter().copied());
+                    b.with_projection(mask).build()
+                }
+                None => b.build(),
+            })
             .map_err(|e| serr(&p, e.to_string()))?;
         for batch in reader {
             out.push(batch.map_err(|e| serr(&p, e.to_string()))?);
