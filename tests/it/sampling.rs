@@ -589,38 +589,44 @@ fn adaptive_kill_and_resume() {
     let t0 = std::time::Instant::now();
     assert_eq!(run_job(p, "1", &reference).0, 0);
     let span = (t0.elapsed().as_millis() as u64).max(20);
-    let out = dir.join("killed");
+    // Kills at pseudo-random moments; a run that completes is checked, then the next one
+    // starts from an empty directory, until enough kills have landed.
+    let (want, want_samples) = (rows(&reference), samples_rows(&reference));
     let mut s: u64 = 0x9E37_79B9_7F4A_7C15;
-    let mut kills = 0;
-    for _ in 0..12 {
-        s ^= s << 13;
-        s ^= s >> 7;
-        s ^= s << 17;
-        let mut child = bin()
-            .args([
-                "run",
-                p,
-                "--threads",
-                "2",
-                "--quiet",
-                "--output",
-                out.to_str().unwrap(),
-            ])
-            .stdout(std::process::Stdio::null())
-            .stderr(std::process::Stdio::null())
-            .spawn()
-            .unwrap();
-        std::thread::sleep(std::time::Duration::from_millis(2 + s % span));
-        if child.try_wait().unwrap().is_none() {
-            child.kill().unwrap();
-            kills += 1;
+    let (mut kills, mut round) = (0, 0);
+    while kills < 4 && round < 20 {
+        round += 1;
+        let out = dir.join(format!("killed-{round}"));
+        for _ in 0..12 {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            let mut child = bin()
+                .args([
+                    "run",
+                    p,
+                    "--threads",
+                    "2",
+                    "--quiet",
+                    "--output",
+                    out.to_str().unwrap(),
+                ])
+                .stdout(std::process::Stdio::null())
+                .stderr(std::process::Stdio::null())
+                .spawn()
+                .unwrap();
+            std::thread::sleep(std::time::Duration::from_millis(2 + s % span));
+            if child.try_wait().unwrap().is_none() {
+                child.kill().unwrap();
+                kills += 1;
+            }
+            child.wait().unwrap();
         }
-        child.wait().unwrap();
+        assert_eq!(run_job(p, "2", &out).0, 0);
+        assert!(want == rows(&out), "resumed rows differ (round {round})");
+        assert_eq!(want_samples, samples_rows(&out));
     }
-    assert_eq!(run_job(p, "2", &out).0, 0);
-    assert!(kills >= 3, "{kills} kills landed");
-    assert!(rows(&reference) == rows(&out), "resumed rows differ");
-    assert_eq!(samples_rows(&reference), samples_rows(&out));
+    assert!(kills >= 4, "{kills} kills landed");
 }
 
 /// The payload's position as a sampled dimension (`payload.x`, `payload.z`): its columns
