@@ -21,6 +21,10 @@ pub enum LayerKind {
     Feasible,
     /// Global regions and volume slices.
     Global,
+    /// The convex hull of a global region (the thesis's `G`).
+    GlobalHull,
+    /// A global region's inner and outer bounds (the uncertainty band between them).
+    Bound,
     Other,
 }
 
@@ -43,6 +47,8 @@ impl LayerKind {
             LayerKind::Actuation => RGBColor(44, 160, 44),
             LayerKind::Feasible => RGBColor(255, 127, 14),
             LayerKind::Global => RGBColor(148, 103, 189),
+            LayerKind::GlobalHull => RGBColor(90, 60, 120),
+            LayerKind::Bound => RGBColor(200, 170, 230),
             LayerKind::Other => RGBColor(140, 86, 75),
         }
     }

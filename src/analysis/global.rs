@@ -141,6 +141,8 @@ pub struct MethodSettings<'a> {
     pub alpha: Option<f64>,
     pub epsilon: Option<f64>,
     pub max_iterations: Option<usize>,
+    pub area_rel: Option<f64>,
+    pub max_directions: Option<usize>,
     pub resolution: Option<f64>,
     pub samples: Option<usize>,
     pub seed: Option<u64>,
@@ -206,13 +208,13 @@ pub fn check_global_work(method: &GlobalMethod, heights: usize) -> Result<(), In
     let h = heights.max(1) as f64;
     match method {
         GlobalMethod::Sip(c) => {
-            let w = c.directions as f64 * c.max_iterations as f64 * h;
+            let w = c.max_directions as f64 * c.max_iterations as f64 * h;
             if w > bounds::MAX_SIP_WORK {
                 return Err(InputError::new(
-                    "directions",
+                    "max_directions",
                     format!(
-                        "{} directions × {} max_iterations × {heights} height(s) = {w:.0} SIP steps at most; the bound is {:.0}: give fewer directions, iterations or heights",
-                        c.directions,
+                        "{} max_directions × {} max_iterations × {heights} height(s) = {w:.0} SIP steps at most; the bound is {:.0}: give fewer directions, iterations or heights",
+                        c.max_directions,
                         c.max_iterations,
                         bounds::MAX_SIP_WORK
                     ),
@@ -252,6 +254,8 @@ pub fn resolve_method(m: &MethodSettings) -> Result<GlobalMethod, InputError> {
         }
     };
     let sip_keys = m.directions.is_some()
+        || m.area_rel.is_some()
+        || m.max_directions.is_some()
         || m.alpha.is_some()
         || m.epsilon.is_some()
         || m.max_iterations.is_some();
@@ -293,15 +297,37 @@ pub fn resolve_method(m: &MethodSettings) -> Result<GlobalMethod, InputError> {
                     format!("{max_iterations}: give 1 to {}", bounds::MAX_SIP_ITERATIONS),
                 ));
             }
+            let area_rel = m.area_rel.unwrap_or(d.area_rel);
+            if !(area_rel.is_finite() && (0.0..=1.0).contains(&area_rel)) {
+                return Err(InputError::new(
+                    "area_rel",
+                    format!(
+                        "{}: the tolerance on the bounds' gap is a fraction of the area in [0, 1]",
+                        bounds::show(area_rel)
+                    ),
+                ));
+            }
+            let max_directions = m.max_directions.unwrap_or(d.max_directions.max(directions));
+            if !(directions..=bounds::MAX_DIRECTIONS).contains(&max_directions) {
+                return Err(InputError::new(
+                    "max_directions",
+                    format!(
+                        "{max_directions}: give {directions} (the initial directions, no refinement) to {}",
+                        bounds::MAX_DIRECTIONS
+                    ),
+                ));
+            }
             GlobalMethod::Sip(SipConfig {
                 directions,
                 alpha,
                 epsilon,
                 max_iterations,
+                area_rel,
+                max_directions,
             })
         }
         "grid" => {
-            unused("directions/alpha/epsilon/max_iterations", sip_keys)?;
+            unused("directions/alpha/epsilon/max_iterations/area_rel/max_directions", sip_keys)?;
             unused("samples", m.samples.is_some())?;
             unused("seed", m.seed.is_some())?;
             unused("refine", m.refine.is_some())?;
@@ -319,7 +345,7 @@ pub fn resolve_method(m: &MethodSettings) -> Result<GlobalMethod, InputError> {
             GlobalMethod::Grid { resolution }
         }
         "voronoi" => {
-            unused("directions/alpha/epsilon/max_iterations", sip_keys)?;
+            unused("directions/alpha/epsilon/max_iterations/area_rel/max_directions", sip_keys)?;
             unused("resolution", m.resolution.is_some())?;
             let samples = m.samples.unwrap_or(200);
             if !(1..=bounds::MAX_SAMPLES).contains(&samples) {
@@ -357,8 +383,10 @@ pub fn resolve_method(m: &MethodSettings) -> Result<GlobalMethod, InputError> {
 pub fn describe_method(m: &GlobalMethod) -> String {
     match m {
         GlobalMethod::Sip(c) => format!(
-            "sip: {} directions, alpha {}, epsilon {} m, at most {} iterations each",
+            "sip: {} directions refined to area_rel {} (at most {}), alpha {}, epsilon {} m, at most {} iterations each",
             c.directions,
+            c.area_rel,
+            c.max_directions,
             c.alpha,
             bounds::show(c.epsilon),
             c.max_iterations
@@ -403,7 +431,32 @@ pub fn region_row(
 ) -> Row {
     let r = global_region(model, spec, kind, config, method, ws);
     let d = detail(&r);
-    Row::of_polygon(r.status.name(), d, r.polygon, r.solves, com, config.backend)
+    global_row(r.status.name(), d, r, com, config.backend)
+}
+
+/// The row of a global region: the region itself (vertices, area, centroid, the CoM's
+/// margin), the hull's area and Chebyshev disc, and the bounds.
+fn global_row(
+    status: &str,
+    detail: String,
+    r: GlobalRegion,
+    com: Option<([f64; 3], f64)>,
+    backend: crate::lp::Backend,
+) -> Row {
+    let mut row = Row::of_polygon(status, detail, r.hull, r.solves, com, backend);
+    if let Some((c, _)) = com {
+        row.margin = r.region.signed_distance([c[0], c[1]]);
+    }
+    let has = !r.region.is_empty();
+    row.area = has.then_some(r.area);
+    row.centroid = r.region.centroid();
+    row.hull_area = has.then_some(r.hull_area);
+    row.area_inner = has.then_some(r.bounds.area_inner);
+    row.area_outer = has.then_some(r.bounds.area_outer);
+    row.vertices = r.region.into_vertices();
+    row.inner_vertices = r.bounds.inner.into_vertices();
+    row.outer_vertices = r.bounds.outer.into_vertices();
+    row
 }
 
 /// The rows of the volume over `heights` (one per height, which replaces the trunk z).
@@ -422,10 +475,12 @@ pub fn volume_rows(
                 Some(r) => format!("{}; singular_ratio {r:.3e}", detail(&s.region)),
                 None => "the default pose is out of reach at this height".into(),
             };
-            let (p, solves) = (s.region.polygon, s.region.solves);
-            let mut row = Row::of_polygon(s.status.name(), d, p, solves, None, config.backend);
+            let mut row = global_row(s.status.name(), d, s.region, None, config.backend);
             row.height = Some(s.height);
             row.volume = Some(v.volume);
+            row.volume_inner = Some(v.volume_inner);
+            row.volume_outer = Some(v.volume_outer);
+            row.hull_volume = Some(v.hull_volume);
             row
         })
         .collect()

@@ -172,8 +172,19 @@ pub struct Row {
     pub height: Option<f64>,
     pub area: Option<f64>,
     pub margin: Option<f64>,
-    /// Volume rows: the volume of the hull of all the task's slices (m³), on every slice row.
+    /// Volume rows: the task's volume (m³, the slices' areas over the heights), its bounds
+    /// and the volume of the hull of its slices (the thesis's), on every slice row.
     pub volume: Option<f64>,
+    pub volume_inner: Option<f64>,
+    pub volume_outer: Option<f64>,
+    pub hull_volume: Option<f64>,
+    /// Global and volume rows: the area of the convex hull (the thesis's `G`) and the
+    /// bounds `area_inner ≤ area ≤ area_outer` with their polygons.
+    pub hull_area: Option<f64>,
+    pub area_inner: Option<f64>,
+    pub area_outer: Option<f64>,
+    pub inner_vertices: Vec<[f64; 2]>,
+    pub outer_vertices: Vec<[f64; 2]>,
     /// Wrench-polytope rows: the factors of the static gravito-inertial wrench and the FWP's
     /// vertex count.
     pub feasibility_factor: Option<f64>,
@@ -432,6 +443,8 @@ pub struct AnalysisSpec {
     pub alpha: Option<f64>,
     pub epsilon: Option<f64>,
     pub max_iterations: Option<usize>,
+    pub area_rel: Option<f64>,
+    pub max_directions: Option<usize>,
     pub resolution: Option<f64>,
     pub samples: Option<usize>,
     pub seed: Option<u64>,
@@ -449,6 +462,8 @@ impl AnalysisSpec {
             || self.alpha.is_some()
             || self.epsilon.is_some()
             || self.max_iterations.is_some()
+            || self.area_rel.is_some()
+            || self.max_directions.is_some()
             || self.resolution.is_some()
             || self.samples.is_some()
             || self.seed.is_some()
@@ -488,6 +503,8 @@ impl AnalysisSpec {
                     alpha: self.alpha,
                     epsilon: self.epsilon,
                     max_iterations: self.max_iterations,
+                    area_rel: self.area_rel,
+                    max_directions: self.max_directions,
                     resolution: self.resolution,
                     samples: self.samples,
                     seed: self.seed,
@@ -521,6 +538,8 @@ impl AnalysisSpec {
                     ("region", self.region.is_some()),
                     ("method", self.method.is_some()),
                     ("alpha", self.alpha.is_some()),
+                    ("area_rel", self.area_rel.is_some()),
+                    ("max_directions", self.max_directions.is_some()),
                     ("resolution", self.resolution.is_some()),
                     ("samples", self.samples.is_some()),
                     ("seed", self.seed.is_some()),

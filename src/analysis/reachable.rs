@@ -58,6 +58,8 @@ impl ReachSettings {
             alpha: None,
             epsilon,
             max_iterations,
+            area_rel: None,
+            max_directions: None,
             resolution: None,
             samples: None,
             seed: None,

@@ -298,10 +298,28 @@ pub mod figures {
                     g.status.name(),
                     if converged { "" } else { ": dashed, not final" }
                 ),
-                polygon: g.polygon.vertices().to_vec(),
+                polygon: g.region.vertices().to_vec(),
                 kind: LayerKind::Global,
                 dashed: !converged,
             });
+            layers.push(RegionLayer {
+                label: format!("its convex hull, the thesis's G ({:.3} m²)", g.hull_area),
+                polygon: g.hull.vertices().to_vec(),
+                kind: LayerKind::GlobalHull,
+                dashed: true,
+            });
+            // The uncertainty band: between the certified inner and the outer bound.
+            for (name, p, a) in [
+                ("outer", &g.bounds.outer, g.bounds.area_outer),
+                ("inner", &g.bounds.inner, g.bounds.area_inner),
+            ] {
+                layers.push(RegionLayer {
+                    label: format!("global, {name} bound ({a:.3} m²)"),
+                    polygon: p.vertices().to_vec(),
+                    kind: LayerKind::Bound,
+                    dashed: true,
+                });
+            }
         }
         Ok(RegionFigure {
             title,
@@ -342,7 +360,7 @@ pub mod figures {
                     height: s.height,
                     status: s.status.name().to_string(),
                     area: s.region.area,
-                    polygon: s.region.polygon.vertices().to_vec(),
+                    polygon: s.region.region.vertices().to_vec(),
                 })
                 .collect(),
         })

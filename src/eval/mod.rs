@@ -514,8 +514,15 @@ fn global_json(r: &GlobalRegion) -> Value {
     let mut v = json!({
         "method": r.method.name(),
         "status": r.status.name(),
-        "vertices": r.polygon.vertices(),
+        "vertices": r.region.vertices(),
         "area": r.area,
+        "hull": r.hull.vertices(),
+        "hull_area": r.hull_area,
+        "area_inner": r.bounds.area_inner,
+        "area_outer": r.bounds.area_outer,
+        "inner": r.bounds.inner.vertices(),
+        "outer": r.bounds.outer.vertices(),
+        "center": r.center,
         "local_regions": r.local_regions,
         "solves": r.solves,
     });
@@ -528,6 +535,7 @@ fn global_json(r: &GlobalRegion) -> Value {
                     json!({
                         "direction": d.direction, "status": d.status.name(),
                         "iterations": d.iterations, "point": d.point,
+                        "lo": d.lo, "hi": d.hi,
                     })
                 })
                 .collect();

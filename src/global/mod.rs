@@ -33,31 +33,75 @@ pub use sip::{sip, SipConfig, SipDirection, SipStatus};
 pub use volume::{volume, Slice, SliceStatus, Volume};
 
 use crate::feasibility::{compute_region, RegionConfig, RegionKind, RegionStatus, RegionWorkspace};
-use crate::geometry::ConvexPolygon;
+use crate::geometry::{ConvexPolygon, SimplePolygon};
 use crate::math::*;
-use crate::robot::stance::{build_stance, ModelStance, ModelStanceSpec, StanceOutcome};
+use crate::robot::stance::{
+    build_stance, build_stance_from, pose_com, ModelStance, ModelStanceSpec, StanceOutcome,
+};
 use crate::robot::RobotModel;
 
 /// CoM placement tolerance (m) and iteration cap of [`place_trunk`].
-const PLACE_TOL: f64 = 1e-10;
+const PLACE_TOL: f64 = 1e-9;
 const PLACE_MAX: usize = 50;
 
 /// The stance with the trunk moved horizontally so that the whole-body CoM xy is `com`;
-/// `None` when IK fails on the way or the iteration does not settle. The map from trunk xy
-/// to CoM xy is the identity plus the limbs' small share, so Broyden's method from the unit
-/// Jacobian converges in a few stance builds.
+/// `None` when IK fails on the way or the iteration does not settle. See
+/// [`place_trunk_from`].
 pub fn place_trunk(model: &RobotModel, spec: &ModelStanceSpec, com: Vec2) -> Option<ModelStance> {
+    place_trunk_from(model, spec, com, None).map(|(ms, _)| ms)
+}
+
+/// Where a trunk placement starts: the trunk's xy minus the CoM's (`offset`), the limbs'
+/// joint positions (`seeds`, IK's first guess) and Broyden's Jacobian (`jacobian`, of CoM xy
+/// by trunk xy), as a nearby placement ended.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Warm {
+    pub offset: Vec2,
+    pub seeds: Vec<Vec<f64>>,
+    pub jacobian: [[f64; 2]; 2],
+}
+
+/// [`place_trunk`] from a nearby placement's end (`warm`; without it, `spec`'s trunk xy, the
+/// default pose and the unit Jacobian), and the end of this one. The map from trunk xy to
+/// CoM xy is the identity plus the limbs' small share, so Broyden's method converges in a
+/// few steps, fewer from a warm start. The steps evaluate only the CoM, each IK started
+/// from the step before; the stance is built once, at the end, from the last step's joints
+/// (so its CoM is the last step's). The result depends on `warm` only below the placement
+/// tolerance (the IK branch aside): callers pass warm starts in a fixed order.
+pub fn place_trunk_from(
+    model: &RobotModel,
+    spec: &ModelStanceSpec,
+    com: Vec2,
+    warm: Option<&Warm>,
+) -> Option<(ModelStance, Warm)> {
     let mut s = spec.clone();
-    let mut b = [[1.0, 0.0], [0.0, 1.0]];
+    let (mut seeds, mut b) = match warm {
+        Some(w) => {
+            s.trunk.position[0] = com[0] + w.offset[0];
+            s.trunk.position[1] = com[1] + w.offset[1];
+            (w.seeds.clone(), w.jacobian)
+        }
+        None => (
+            model.limbs.iter().map(|l| l.default.clone()).collect(),
+            [[1.0, 0.0], [0.0, 1.0]],
+        ),
+    };
     let mut prev: Option<(Vec2, Vec2)> = None;
     for _ in 0..PLACE_MAX {
-        let StanceOutcome::Ready(ms) = build_stance(model, &s) else {
-            return None;
-        };
+        let c = pose_com(model, &s, &mut seeds)?;
         let p = [s.trunk.position[0], s.trunk.position[1]];
-        let f = sub2([ms.com[0], ms.com[1]], com);
+        let f = sub2([c[0], c[1]], com);
         if norm2(f) < PLACE_TOL {
-            return Some(ms);
+            let ms = match build_stance_from(model, &s, Some(&seeds)) {
+                StanceOutcome::Ready(ms) => ms,
+                StanceOutcome::IkFailed { .. } => return None,
+            };
+            let end = Warm {
+                offset: sub2(p, [ms.com[0], ms.com[1]]),
+                seeds,
+                jacobian: b,
+            };
+            return Some((ms, end));
         }
         if let Some((pp, fp)) = prev {
             // Broyden's update: B += (Δf − B Δp) Δpᵀ / |Δp|².
@@ -76,7 +120,7 @@ pub fn place_trunk(model: &RobotModel, spec: &ModelStanceSpec, com: Vec2) -> Opt
             }
         }
         let det = b[0][0] * b[1][1] - b[0][1] * b[1][0];
-        let step = if det.abs() > 0.2 {
+        let step = if det.abs() > 0.2 && det.is_finite() {
             [
                 (b[1][1] * f[0] - b[0][1] * f[1]) / det,
                 (-b[1][0] * f[0] + b[0][0] * f[1]) / det,
@@ -111,6 +155,103 @@ pub fn membership(
     r.polygon.signed_distance(com)
 }
 
+/// Membership steps of [`start_point`].
+const START_STEPS: usize = 8;
+
+/// Where SIP's rays start: a globally feasible CoM well inside its own local region.
+#[derive(Clone, Debug)]
+pub struct Start {
+    pub center: Vec2,
+    /// The local region of the configuration at `center`.
+    pub local: ConvexPolygon,
+    /// The sampling domain ([`sampling_domain`]): nothing outside it is feasible.
+    pub domain: ConvexPolygon,
+    /// The placement at `center`'s end: the first guess of later placements
+    /// ([`place_trunk_from`]).
+    pub warm: Warm,
+    pub solves: usize,
+}
+
+/// A feasible start: from the default CoM, step to the Chebyshev centre of the local region
+/// of the current configuration until the CoM is inside its own local region by at least
+/// half that region's inradius (at most [`START_STEPS`] local regions after the first; the
+/// default CoM itself is never used, so a default pose whose CoM lies outside its region
+/// still starts inside). `Err((status, solves))` when the default pose is out of reach
+/// (`ik_failure`), or no step lands inside (`empty`).
+pub fn start_point(
+    model: &RobotModel,
+    spec: &ModelStanceSpec,
+    kind: RegionKind,
+    cfg: &RegionConfig,
+    ws: &mut RegionWorkspace,
+) -> Result<Start, (GlobalStatus, usize)> {
+    let Some((domain, mut solves)) = sampling_domain(model, spec, cfg, ws) else {
+        return Err((GlobalStatus::IkFailure, 0));
+    };
+    let StanceOutcome::Ready(mut ms) = build_stance(model, spec) else {
+        return Err((GlobalStatus::IkFailure, solves));
+    };
+    let mut warm: Option<Warm> = None;
+    let mut c: Option<Vec2> = None;
+    for _ in 0..=START_STEPS {
+        let r = compute_region(&ms.stance, kind, cfg, ws);
+        solves += r.solves;
+        if matches!(
+            r.status,
+            RegionStatus::Empty | RegionStatus::SolverError | RegionStatus::MaxSolves
+        ) {
+            break;
+        }
+        let Some(cheb) = r.polygon.chebyshev(cfg.backend) else {
+            break;
+        };
+        solves += 1;
+        if let Some(c) = c {
+            let margin = r.polygon.signed_distance(c).unwrap_or(f64::NEG_INFINITY);
+            if margin > 0.0 && margin >= 0.5 * cheb.radius {
+                return Ok(Start {
+                    center: c,
+                    local: r.polygon,
+                    domain,
+                    warm: warm.expect("set with c"),
+                    solves,
+                });
+            }
+        }
+        if !(cheb.radius > 0.0) {
+            break;
+        }
+        c = Some(cheb.center);
+        match place_trunk_from(model, spec, cheb.center, warm.as_ref()) {
+            Some((next, w)) => {
+                ms = next;
+                warm = Some(w);
+            }
+            None => break,
+        }
+    }
+    Err((GlobalStatus::Empty, solves))
+}
+
+/// Certified bounds of a global region: `inner` (every vertex feasible) and `outer` (nothing
+/// outside it feasible), with their areas, `area_inner ≤ area ≤ area_outer`. For SIP the
+/// polygons are the bounds themselves; for grid and Voronoi the areas are sums of cells and
+/// the polygons trace them from the centre, for plots.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Bounds {
+    pub inner: SimplePolygon,
+    pub outer: SimplePolygon,
+    pub area_inner: f64,
+    pub area_outer: f64,
+}
+
+impl Bounds {
+    /// `(area_outer − area_inner) / area`, `None` without an area.
+    pub fn gap_rel(&self, area: f64) -> Option<f64> {
+        (area > 0.0).then(|| (self.area_outer - self.area_inner) / area)
+    }
+}
+
 /// How a global region is computed.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum GlobalMethod {
@@ -142,7 +283,8 @@ impl GlobalMethod {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum GlobalStatus {
     Ok,
-    /// SIP: at least one direction did not converge (its point is left out of the hull).
+    /// SIP: a ray did not converge (its point is left out of the hull), or the bounds' gap
+    /// is above `area_rel` at `max_directions`.
     NotConverged,
     /// The trunk cannot be placed at its default position (a foothold out of reach).
     IkFailure,
@@ -184,19 +326,28 @@ pub struct SampleCounts {
 pub struct GlobalRegion {
     pub method: GlobalMethod,
     pub status: GlobalStatus,
-    pub polygon: ConvexPolygon,
+    /// The region itself, which need not be convex: SIP's rays' boundary points in angular
+    /// order; for grid and Voronoi the union of the feasible cells traced from the centre.
+    pub region: SimplePolygon,
+    /// The region's area (grid and Voronoi: the sum of the feasible cells' pieces).
     pub area: f64,
+    /// The thesis's `G`: the convex hull (of SIP's converged points, or of the pieces).
+    pub hull: ConvexPolygon,
+    pub hull_area: f64,
+    pub bounds: Bounds,
+    /// The feasible point the region is traced from (SIP: the rays' start).
+    pub center: Option<Vec2>,
     /// Local configurations evaluated: whole local regions for grid and Voronoi, ray LPs
     /// (the local region's boundary on the ray) for SIP.
     pub local_regions: usize,
     /// LP/SOCP solves in all.
     pub solves: usize,
-    /// SIP only: one entry per direction.
+    /// SIP only: one entry per ray, in angular order.
     pub directions: Vec<SipDirection>,
     /// Grid and Voronoi only: every sample and its outcome, in sample order.
     pub samples: Vec<(Vec2, SampleOutcome)>,
     pub counts: SampleCounts,
-    /// Grid and Voronoi only: the sampling domain.
+    /// The sampling domain.
     pub domain: ConvexPolygon,
 }
 
@@ -205,8 +356,12 @@ impl GlobalRegion {
         GlobalRegion {
             method,
             status,
-            polygon: ConvexPolygon::default(),
+            region: SimplePolygon::default(),
             area: 0.0,
+            hull: ConvexPolygon::default(),
+            hull_area: 0.0,
+            bounds: Bounds::default(),
+            center: None,
             local_regions: 0,
             solves: 0,
             directions: Vec::new(),

@@ -11,9 +11,9 @@
 //! CoM lies within `|c₀ − p₀|` of the trunk plus what the limbs' masses can move it. The cut
 //! only matters when `Y_f` is unbounded (bilateral contacts).
 
-use super::{place_trunk, GlobalMethod, GlobalRegion, GlobalStatus, SampleCounts};
+use super::{place_trunk, Bounds, GlobalMethod, GlobalRegion, GlobalStatus, SampleCounts};
 use crate::feasibility::{compute_region, RegionConfig, RegionKind, RegionStatus, RegionWorkspace};
-use crate::geometry::ConvexPolygon;
+use crate::geometry::{trace_union, ConvexPolygon, SimplePolygon};
 use crate::math::*;
 use crate::robot::stance::{build_stance, ModelStanceSpec, StanceOutcome};
 use crate::robot::RobotModel;
@@ -86,7 +86,8 @@ pub fn sampling_domain(
     Some((yf.polygon.intersection(&reach_box), yf.solves))
 }
 
-/// The outcome of one sample, its local region when feasible, and its solves.
+/// The outcome of one sample, its local region when feasible, its solves, and its margin in
+/// its own local region (negative outside; `None` without a local region).
 fn evaluate(
     model: &RobotModel,
     spec: &ModelStanceSpec,
@@ -96,23 +97,23 @@ fn evaluate(
     ws: &mut RegionWorkspace,
 ) -> Evaluated {
     let Some(ms) = place_trunk(model, spec, c) else {
-        return (SampleOutcome::Unreachable, None, 0);
+        return (SampleOutcome::Unreachable, None, 0, None);
     };
     let r = compute_region(&ms.stance, kind, cfg, ws);
     match r.status {
-        RegionStatus::Empty => return (SampleOutcome::Empty, None, r.solves),
+        RegionStatus::Empty => return (SampleOutcome::Empty, None, r.solves, None),
         RegionStatus::SolverError | RegionStatus::MaxSolves => {
-            return (SampleOutcome::Failed, None, r.solves)
+            return (SampleOutcome::Failed, None, r.solves, None)
         }
         _ => {}
     }
     match r.polygon.signed_distance(c) {
-        Some(d) if d >= -1e-9 => (SampleOutcome::Feasible, Some(r.polygon), r.solves),
-        _ => (SampleOutcome::Outside, None, r.solves),
+        Some(d) if d >= -1e-9 => (SampleOutcome::Feasible, Some(r.polygon), r.solves, Some(d)),
+        d => (SampleOutcome::Outside, None, r.solves, d),
     }
 }
 
-type Evaluated = (SampleOutcome, Option<ConvexPolygon>, usize);
+type Evaluated = (SampleOutcome, Option<ConvexPolygon>, usize, Option<f64>);
 
 /// Every sample evaluated in parallel (rayon's current pool, one workspace per thread),
 /// results in sample order.
@@ -131,8 +132,19 @@ fn evaluate_all(
         .collect()
 }
 
-/// The region from evaluated samples and their cells (one per sample): the hull of the
-/// feasible samples' local regions clipped to their cells.
+/// The region from evaluated samples, their cells (one per sample), each cell's neighbours
+/// and whether it touches the domain's edge (or lacks a neighbour there).
+///
+/// The area is the feasible samples' cells' (a quadrature of the region's indicator), with
+/// each edge between a feasible and an infeasible sample moved from the bisector to where
+/// the samples' margins (each CoM's signed distance to its own local region, a continuous
+/// function that vanishes on the boundary) interpolate to zero. A
+/// feasible sample whose neighbours are all feasible (and not at the edge) is an interior
+/// cell, in the inner bound; the outer bound adds the other feasible samples' cells, the
+/// cells of infeasible samples with a feasible neighbour, and `extra_outer` (cells without
+/// a sample that border a feasible one). The hull (the thesis's `G`) is of the feasible
+/// samples' local regions clipped to their cells.
+#[allow(clippy::too_many_arguments)]
 fn assemble(
     method: GlobalMethod,
     domain: ConvexPolygon,
@@ -140,6 +152,9 @@ fn assemble(
     samples: Vec<Vec2>,
     results: Vec<Evaluated>,
     cells: &[ConvexPolygon],
+    adjacency: &[Vec<(usize, f64)>],
+    edge: &[bool],
+    extra_outer: Vec<ConvexPolygon>,
 ) -> GlobalRegion {
     let mut counts = SampleCounts {
         total: samples.len(),
@@ -148,7 +163,13 @@ fn assemble(
     let mut solves = domain_solves;
     let mut local_regions = 0;
     let mut pts = Vec::new();
-    for ((o, region, s), cell) in results.iter().zip(cells) {
+    let feasible: Vec<bool> = results
+        .iter()
+        .map(|r| r.0 == SampleOutcome::Feasible)
+        .collect();
+    let (mut area, mut inner, mut outer) = (0.0, 0.0, 0.0);
+    let (mut inner_cells, mut outer_cells, mut pieces) = (Vec::new(), Vec::new(), Vec::new());
+    for (i, ((o, region, s, _), cell)) in results.iter().zip(cells).enumerate() {
         solves += s;
         if *o != SampleOutcome::Unreachable {
             local_regions += 1;
@@ -160,33 +181,92 @@ fn assemble(
             SampleOutcome::Empty => counts.empty += 1,
             SampleOutcome::Failed => counts.failed += 1,
         }
+        let all = adjacency[i].iter().all(|&(j, _)| feasible[j]) && !edge[i];
+        let any = adjacency[i].iter().any(|&(j, _)| feasible[j]);
+        // The boundary between this feasible sample and each infeasible neighbour.
+        if let (true, Some(mi)) = (feasible[i], results[i].3) {
+            for &(j, len) in &adjacency[i] {
+                if let (false, Some(mj)) = (feasible[j], results[j].3) {
+                    if mi - mj > 0.0 && len > 0.0 {
+                        let t = (mi / (mi - mj)).clamp(0.0, 1.0);
+                        area += (t - 0.5) * len * dist2(samples[i], samples[j]);
+                    }
+                }
+            }
+        }
         if let Some(r) = region {
             pts.extend_from_slice(r.intersection(cell).vertices());
+            area += cell.area();
+            outer += cell.area();
+            outer_cells.push(cell.clone());
+            pieces.push(cell.clone());
+            if all {
+                inner += cell.area();
+                inner_cells.push(cell.clone());
+            }
+        } else if any {
+            outer += cell.area();
+            outer_cells.push(cell.clone());
         }
     }
-    let polygon = ConvexPolygon::hull(&pts);
+    for cell in extra_outer {
+        outer += cell.area();
+        outer_cells.push(cell);
+    }
+    let hull = ConvexPolygon::hull(&pts);
     let status = if counts.feasible == 0 {
         GlobalStatus::Empty
     } else {
         GlobalStatus::Ok
     };
+    // Traced from the feasible sample nearest the feasible samples' mean.
+    let fs: Vec<Vec2> = samples
+        .iter()
+        .zip(&feasible)
+        .filter(|(_, f)| **f)
+        .map(|(c, _)| *c)
+        .collect();
+    let center = (!fs.is_empty()).then(|| {
+        let m = scale2(
+            fs.iter().fold([0.0, 0.0], |acc, c| add2(acc, *c)),
+            1.0 / fs.len() as f64,
+        );
+        *fs.iter()
+            .min_by(|a, b| dist2(**a, m).total_cmp(&dist2(**b, m)))
+            .unwrap()
+    });
+    let trace = |cells: &[ConvexPolygon]| {
+        center.map_or_else(SimplePolygon::default, |c| trace_union(c, cells, TRACE_RAYS))
+    };
     GlobalRegion {
         method,
         status,
-        area: polygon.area(),
-        polygon,
+        region: trace(&pieces),
+        area,
+        hull_area: hull.area(),
+        hull,
+        bounds: Bounds {
+            inner: trace(&inner_cells),
+            outer: trace(&outer_cells),
+            area_inner: inner,
+            area_outer: outer,
+        },
+        center,
         local_regions,
         solves,
         directions: Vec::new(),
         samples: samples
             .into_iter()
             .zip(&results)
-            .map(|(c, (o, _, _))| (c, *o))
+            .map(|(c, (o, ..))| (c, *o))
             .collect(),
         counts,
         domain,
     }
 }
+
+/// Rays of the traced polygons of grid and Voronoi regions.
+const TRACE_RAYS: usize = 256;
 
 /// The global region by the grid method: lattice points `(i h, j h)` inside the domain, each
 /// with its `h × h` cell.
@@ -229,16 +309,72 @@ pub fn grid(
         }
     }
     let results = evaluate_all(model, spec, kind, cfg, &samples);
-    let cells: Vec<ConvexPolygon> = samples
+    // The 8 lattice neighbours; a missing one (outside the domain) puts the cell at the edge.
+    let index: std::collections::HashMap<(i64, i64), usize> = samples
         .iter()
-        .map(|c| {
-            ConvexPolygon::rectangle(
-                [c[0] - 0.5 * h, c[1] - 0.5 * h],
-                [c[0] + 0.5 * h, c[1] + 0.5 * h],
-            )
+        .enumerate()
+        .map(|(k, c)| (((c[0] / h).round() as i64, (c[1] / h).round() as i64), k))
+        .collect();
+    let mut edge = vec![false; samples.len()];
+    let adjacency: Vec<Vec<(usize, f64)>> = samples
+        .iter()
+        .enumerate()
+        .map(|(k, c)| {
+            let (i, j) = ((c[0] / h).round() as i64, (c[1] / h).round() as i64);
+            let mut v = Vec::with_capacity(8);
+            for (di, dj) in [(-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)] {
+                match index.get(&(i + di, j + dj)) {
+                    // Diagonal neighbours share a corner, the others an edge of length h.
+                    Some(&n) => v.push((n, if di == 0 || dj == 0 { h } else { 0.0 })),
+                    None => edge[k] = true,
+                }
+            }
+            v
         })
         .collect();
-    assemble(method, domain, ds, samples, results, &cells)
+    let square = |c: Vec2| {
+        ConvexPolygon::rectangle(
+            [c[0] - 0.5 * h, c[1] - 0.5 * h],
+            [c[0] + 0.5 * h, c[1] + 0.5 * h],
+        )
+        .intersection(&domain)
+    };
+    let cells: Vec<ConvexPolygon> = samples.iter().map(|c| square(*c)).collect();
+    // The lattice cells outside the domain's samples that border a feasible cell: part of
+    // them may be feasible (the domain's edge runs through them).
+    // Their feasible part in the area: what the local region of the feasible sample next to
+    // them covers (the largest, over the feasible samples beside them).
+    let mut border = std::collections::BTreeMap::new();
+    for (k, c) in samples.iter().enumerate() {
+        if results[k].0 != SampleOutcome::Feasible || !edge[k] {
+            continue;
+        }
+        let (i, j) = ((c[0] / h).round() as i64, (c[1] / h).round() as i64);
+        for di in -1..=1 {
+            for dj in -1..=1 {
+                if !index.contains_key(&(i + di, j + dj)) {
+                    border.entry((i + di, j + dj)).or_insert_with(Vec::new).push(k);
+                }
+            }
+        }
+    }
+    let mut extra = Vec::new();
+    let mut extra_area = 0.0;
+    for ((i, j), next) in border {
+        let cell = square([i as f64 * h, j as f64 * h]);
+        if cell.len() < 3 {
+            continue;
+        }
+        extra_area += next
+            .iter()
+            .filter_map(|&k| results[k].1.as_ref())
+            .map(|r| r.intersection(&cell).area())
+            .fold(0.0, f64::max);
+        extra.push(cell);
+    }
+    let mut g = assemble(method, domain, ds, samples, results, &cells, &adjacency, &edge, extra);
+    g.area += extra_area;
+    g
 }
 
 /// The global region by the Voronoi method: `n` samples in the domain, their Voronoi cells
@@ -267,7 +403,7 @@ pub fn voronoi(
         return GlobalRegion::failed(method, GlobalStatus::IkFailure);
     };
     if domain.len() < 3 || domain.area() <= 0.0 {
-        return assemble(method, domain, ds, Vec::new(), Vec::new(), &[]);
+        return assemble(method, domain, ds, Vec::new(), Vec::new(), &[], &[], &[], Vec::new());
     }
     let n1 = n - ((n as f64 * refine.clamp(0.0, 1.0)).round() as usize).min(n.saturating_sub(1));
     let mut rng = SplitMix64(seed);
@@ -283,12 +419,9 @@ pub fn voronoi(
             .iter()
             .map(|r| r.0 == SampleOutcome::Feasible)
             .collect();
+        let adjacency = voronoi_adjacency(&cells, &points);
         let boundary: Vec<bool> = (0..points.len())
-            .map(|i| {
-                (0..points.len()).any(|j| {
-                    feasible[j] != feasible[i] && neighbours(&cells[i], points[i], points[j])
-                })
-            })
+            .map(|i| adjacency[i].iter().any(|&(j, _)| feasible[j] != feasible[i]))
             .collect();
         if !boundary.iter().any(|b| *b) {
             break;
@@ -305,7 +438,29 @@ pub fn voronoi(
         points.extend(more);
     }
     let cells = voronoi_cells(&domain, &points);
-    assemble(method, domain, ds, points, results, &cells)
+    let adjacency = voronoi_adjacency(&cells, &points);
+    // A cell with a vertex on the domain's boundary is at the edge.
+    let edge: Vec<bool> = cells
+        .iter()
+        .map(|cell| {
+            cell.vertices()
+                .iter()
+                .any(|v| domain.signed_distance(*v).is_some_and(|d| d < 1e-9))
+        })
+        .collect();
+    assemble(method, domain, ds, points, results, &cells, &adjacency, &edge, Vec::new())
+}
+
+/// The Voronoi neighbours of each point (cells sharing an edge) and the shared edge's length.
+fn voronoi_adjacency(cells: &[ConvexPolygon], points: &[Vec2]) -> Vec<Vec<(usize, f64)>> {
+    (0..points.len())
+        .map(|i| {
+            (0..points.len())
+                .filter(|&j| j != i)
+                .filter_map(|j| shared_edge(&cells[i], points[i], points[j]).map(|l| (j, l)))
+                .collect()
+        })
+        .collect()
 }
 
 /// Boundary refinement rounds of [`voronoi`].
@@ -332,17 +487,23 @@ fn draw(
     out
 }
 
-/// Do the Voronoi cells of `p` (given) and `q` share an edge? (Two of the cell's vertices on
-/// their bisector.)
-fn neighbours(cell: &ConvexPolygon, p: Vec2, q: Vec2) -> bool {
+/// The edge the Voronoi cells of `p` (given) and `q` share: its length, `None` when they do
+/// not (fewer than two of the cell's vertices on their bisector).
+fn shared_edge(cell: &ConvexPolygon, p: Vec2, q: Vec2) -> Option<f64> {
     let a = sub2(q, p);
     let b = 0.5 * (dot2(q, q) - dot2(p, p));
     let tol = 1e-9 * norm2(a).max(1e-300);
-    cell.vertices()
+    let on: Vec<Vec2> = cell
+        .vertices()
         .iter()
-        .filter(|v| (dot2(a, **v) - b).abs() <= tol * (1.0 + norm2(**v)))
-        .count()
-        >= 2
+        .copied()
+        .filter(|v| (dot2(a, *v) - b).abs() <= tol * (1.0 + norm2(*v)))
+        .collect();
+    (on.len() >= 2).then(|| {
+        on.iter()
+            .flat_map(|u| on.iter().map(move |v| dist2(*u, *v)))
+            .fold(0.0, f64::max)
+    })
 }
 
 /// The Voronoi cells of `points` clipped to `domain`, in point order: each cell is the domain

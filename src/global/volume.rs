@@ -1,8 +1,10 @@
 //! Layer 5 (global) — may use: math, bounds, lp, geometry, feasibility, robot, nalgebra.
 //!
 //! The 3D feasible volume (thesis §5-4, Fig. 5-10): the global region at each of a list of
-//! trunk heights, the convex hull of the stacked slices (points `(x, y, height)`) and its
-//! volume. A height where the region vanishes is reported with the reason: the footholds out
+//! trunk heights and the volume they enclose — the slices' true areas (and their inner and
+//! outer bounds) integrated over the height by the trapezoid rule — with the thesis's convex
+//! hull of the stacked slices (points `(x, y, height)`) and its volume alongside. The bounds
+//! bound the slices; between two heights the area is taken as linear. A height where the region vanishes is reported with the reason: the footholds out
 //! of reach (`ik_failure`), a limb at a singular configuration (`singular`: the smallest
 //! singular value of a stance limb's Jacobian, relative to its largest, below
 //! [`SINGULAR_RATIO`] at the default configuration), no feasible CoM (`empty`), or SIP not
@@ -57,9 +59,22 @@ pub struct Slice {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Volume {
     pub slices: Vec<Slice>,
-    /// Hull of the slices' vertices lifted to their heights.
+    /// Hull of the slices' hulls' vertices lifted to their heights (the thesis's volume).
     pub hull: Hull3,
+    pub hull_volume: f64,
+    /// The trapezoid rule over the sorted heights of the slices' areas, inner and outer
+    /// bounds (a slice that was not computed counts 0).
     pub volume: f64,
+    pub volume_inner: f64,
+    pub volume_outer: f64,
+}
+
+/// `∫ f dz` by the trapezoid rule over `(z, f)` sorted by `z`.
+fn trapezoid(mut v: Vec<(f64, f64)>) -> f64 {
+    v.sort_by(|a, b| a.0.total_cmp(&b.0));
+    v.windows(2)
+        .map(|w| 0.5 * (w[1].0 - w[0].0) * (w[0].1 + w[1].1))
+        .sum()
 }
 
 /// `σ_min / σ_max` of a 3 × n Jacobian given by its columns.
@@ -127,7 +142,7 @@ pub fn volume(
             GlobalStatus::NotConverged => SliceStatus::NotConverged,
             GlobalStatus::Ok => SliceStatus::Ok,
         };
-        pts.extend(region.polygon.vertices().iter().map(|v| [v[0], v[1], h]));
+        pts.extend(region.hull.vertices().iter().map(|v| [v[0], v[1], h]));
         slices.push(Slice {
             height: h,
             status,
@@ -136,8 +151,14 @@ pub fn volume(
         });
     }
     let hull = convex_hull_3d(&pts, 1e-9);
+    let integrate = |f: fn(&GlobalRegion) -> f64| {
+        trapezoid(slices.iter().map(|s| (s.height, f(&s.region))).collect())
+    };
     Volume {
-        volume: hull.volume,
+        volume: integrate(|r| r.area),
+        volume_inner: integrate(|r| r.bounds.area_inner),
+        volume_outer: integrate(|r| r.bounds.area_outer),
+        hull_volume: hull.volume,
         hull,
         slices,
     }

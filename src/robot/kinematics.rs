@@ -287,6 +287,28 @@ pub fn limb_ik(limb: &LimbModel, target: &Vector3<f64>) -> IkOutcome {
     }
 }
 
+/// [`limb_ik`] started from `seed` (a solution for a nearby target) instead of the default
+/// pose; where that does not converge within the joint limits, [`limb_ik`] itself.
+pub fn limb_ik_from(limb: &LimbModel, target: &Vector3<f64>, seed: &[f64]) -> IkOutcome {
+    let mut st = LimbState::default();
+    let mut q = seed.to_vec();
+    let (it, res) = newton(limb, target, &mut q, false, &mut st);
+    let within = limb
+        .joints
+        .iter()
+        .zip(&q)
+        .all(|(j, &v)| v >= j.lower - 1e-12 && v <= j.upper + 1e-12);
+    if res <= IK_TOL * 100.0 && within {
+        return IkOutcome {
+            status: IkStatus::Converged,
+            q,
+            iterations: it,
+            residual: res,
+        };
+    }
+    limb_ik(limb, target)
+}
+
 /// The 3 × n Jacobian by central finite differences of the contact point, for tests.
 pub fn jacobian_fd(limb: &LimbModel, q: &[f64], h: f64) -> DMatrix<f64> {
     let n = limb.dof();

@@ -9,7 +9,9 @@
 //! the trunk (trunk frame). The stance's mass is the model's plus the payload, its
 //! `com_height` the whole-body CoM height.
 
-use super::kinematics::{limb_forward, limb_ik, whole_body_com, IkOutcome, IkStatus, LimbState};
+use super::kinematics::{
+    limb_forward, limb_ik, limb_ik_from, whole_body_com, IkOutcome, IkStatus, LimbState,
+};
 use super::model::RobotModel;
 use crate::feasibility::{
     Contact, ContactKind, FrictionModel, LegActuation, SharedActuation, Stance,
@@ -121,30 +123,77 @@ pub enum StanceOutcome {
 
 /// Builds the stance of `spec` on `model`.
 pub fn build_stance(model: &RobotModel, spec: &ModelStanceSpec) -> StanceOutcome {
+    build_stance_from(model, spec, None)
+}
+
+/// The stance limbs' IK, from `seeds` (every limb's joint positions) or the default pose:
+/// all joint positions (the swing limbs' default) and each stance limb's outcome.
+fn solve_ik(
+    model: &RobotModel,
+    spec: &ModelStanceSpec,
+    seeds: Option<&[Vec<f64>]>,
+) -> (Vec<Vec<f64>>, Vec<IkOutcome>) {
     let r = spec.trunk.rotation();
     let t = Vector3::from(spec.trunk.position);
-    let g_trunk = r.inverse() * Vector3::from(spec.gravity);
     let mut qs: Vec<Vec<f64>> = model.limbs.iter().map(|l| l.default.clone()).collect();
     let mut iks = Vec::with_capacity(spec.contacts.len());
     for c in &spec.contacts {
         let target = r.inverse() * (Vector3::from(c.position) - t);
-        let ik = limb_ik(&model.limbs[c.limb], &target);
+        let limb = &model.limbs[c.limb];
+        let ik = match seeds {
+            Some(s) => limb_ik_from(limb, &target, &s[c.limb]),
+            None => limb_ik(limb, &target),
+        };
         qs[c.limb] = ik.q.clone();
         iks.push(ik);
     }
+    (qs, iks)
+}
+
+/// The whole-body CoM (world) of `spec`'s pose, IK started from `seeds` (updated to the
+/// solution); `None` when a stance limb's IK fails. What [`build_stance_from`] would report
+/// as `com`, without building the contacts.
+pub fn pose_com(model: &RobotModel, spec: &ModelStanceSpec, seeds: &mut Vec<Vec<f64>>) -> Option<Vec3> {
+    let (qs, iks) = solve_ik(model, spec, Some(seeds));
+    if iks.iter().any(|k| k.status != IkStatus::Converged) {
+        return None;
+    }
+    let (_, com_w) = pose_mass_com(model, spec, &qs);
+    *seeds = qs;
+    Some([com_w.x, com_w.y, com_w.z])
+}
+
+/// Whole-body mass and world CoM at joint positions `qs`, the payload included.
+fn pose_mass_com(model: &RobotModel, spec: &ModelStanceSpec, qs: &[Vec<f64>]) -> (f64, Vector3<f64>) {
+    let extra: Vec<(f64, Vector3<f64>)> = spec
+        .payload
+        .iter()
+        .map(|p| (p.mass, Vector3::from(p.position)))
+        .collect();
+    let (mass, com_t) = whole_body_com(model, qs, &extra);
+    (
+        mass,
+        Vector3::from(spec.trunk.position) + spec.trunk.rotation() * com_t,
+    )
+}
+
+/// [`build_stance`] with the IK started from `seeds` (every limb's joint positions, e.g. a
+/// nearby pose's) instead of the default pose.
+pub fn build_stance_from(
+    model: &RobotModel,
+    spec: &ModelStanceSpec,
+    seeds: Option<&[Vec<f64>]>,
+) -> StanceOutcome {
+    let r = spec.trunk.rotation();
+    let g_trunk = r.inverse() * Vector3::from(spec.gravity);
+    let (qs, iks) = solve_ik(model, spec, seeds);
     if iks.iter().any(|k| k.status != IkStatus::Converged) {
         return StanceOutcome::IkFailed {
             ik: iks,
             joint_positions: qs,
         };
     }
-    let extra: Vec<(f64, Vector3<f64>)> = spec
-        .payload
-        .iter()
-        .map(|p| (p.mass, Vector3::from(p.position)))
-        .collect();
-    let (mass, com_t) = whole_body_com(model, &qs, &extra);
-    let com_w = t + r * com_t;
+    let (mass, com_w) = pose_mass_com(model, spec, &qs);
     let mut st = LimbState::default();
     let mut contacts = Vec::with_capacity(spec.contacts.len());
     let mut shared = Vec::new();

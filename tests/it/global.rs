@@ -94,7 +94,7 @@ fn sip_shrinks_with_payload_and_is_deterministic() {
     );
     assert_eq!(t.status, GlobalStatus::Ok, "{:?}", t.directions);
     let tri = ConvexPolygon::hull(&FEET[..3]);
-    for v in t.polygon.vertices() {
+    for v in t.hull.vertices() {
         assert!(tri.contains(*v, 1e-9));
     }
 }
@@ -191,7 +191,7 @@ fn grid_voronoi_and_sip_agree() {
             2.0 * radius[k]
         };
         for r in [&g, &v, &s] {
-            for p in r.polygon.vertices() {
+            for p in r.hull.vertices() {
                 assert!(
                     g.domain.contains(*p, 1e-9),
                     "{:?}: {p:?} outside Y_f",
@@ -204,7 +204,7 @@ fn grid_voronoi_and_sip_agree() {
                     GlobalMethod::Voronoi { .. } => voronoi_tol(*c),
                     _ => h,
                 };
-                let d = r.polygon.signed_distance(*c).unwrap();
+                let d = r.hull.signed_distance(*c).unwrap();
                 if d > tol {
                     checked += 1;
                     if *o != SampleOutcome::Feasible {
@@ -256,7 +256,7 @@ fn sampled_methods_are_deterministic_across_threads() {
             .flat_map(|v| [v[0].to_bits(), v[1].to_bits()])
             .collect()
     };
-    assert_eq!(bits(&a.0.polygon), bits(&b.0.polygon));
+    assert_eq!(bits(&a.0.hull), bits(&b.0.hull));
     // Another seed gives other samples.
     let mut ws = RegionWorkspace::new();
     let c = voronoi(&m, &sp, RegionKind::Feasible, &cfg, 120, 4, 0.5, &mut ws);
@@ -329,7 +329,7 @@ fn volume_over_heights() {
     let loft: f64 = vol.slices[..5]
         .windows(2)
         .map(|w| {
-            let (a, b) = (&w[0].region.polygon, &w[1].region.polygon);
+            let (a, b) = (&w[0].region.hull, &w[1].region.hull);
             let mid = ConvexPolygon::hull(
                 &a.vertices()
                     .iter()
@@ -345,10 +345,13 @@ fn volume_over_heights() {
         .sum();
     let prisms: f64 = vol.slices[..5]
         .windows(2)
-        .map(|w| (w[1].height - w[0].height) * w[0].region.area.max(w[1].region.area))
+        .map(|w| (w[1].height - w[0].height) * w[0].region.hull_area.max(w[1].region.hull_area))
         .sum();
-    assert!(vol.volume >= loft * (1.0 - 1e-9), "{} < {loft}", vol.volume);
-    assert!(vol.volume <= prisms, "{} > {prisms}", vol.volume);
+    assert!(vol.hull_volume >= loft * (1.0 - 1e-9), "{} < {loft}", vol.hull_volume);
+    assert!(vol.hull_volume <= prisms, "{} > {prisms}", vol.hull_volume);
+    // The volume of the true slices is below the hull's, and inside its own bounds.
+    assert!(vol.volume <= vol.hull_volume);
+    assert!(vol.volume_inner <= vol.volume && vol.volume <= vol.volume_outer);
 }
 
 /// The ladder (thesis Fig. 5-10) with the G1 humanoid: feet unilateral on a rung, hands
@@ -439,7 +442,7 @@ fn reachable_region_contains_the_global_region() {
         // the corners): a vertex of G may sit outside the reachable polygon by at most the
         // chord's sagitta, but it is always reachable.
         let worst = g
-            .polygon
+            .hull
             .vertices()
             .iter()
             .map(|v| r.polygon.signed_distance(*v).unwrap())
@@ -448,7 +451,7 @@ fn reachable_region_contains_the_global_region() {
             worst > -5e-4,
             "a G vertex {worst} m outside the reachable region"
         );
-        for v in g.polygon.vertices() {
+        for v in g.hull.vertices() {
             assert!(
                 place_trunk(&m, &sp, *v).is_some(),
                 "G vertex {v:?} unreachable"

@@ -23,6 +23,7 @@ mod fixtures;
 mod fuzz;
 mod geometry;
 mod global;
+mod global_bounds;
 mod hostile;
 mod import;
 mod lp;
