@@ -253,12 +253,19 @@ pub fn resolve_method(m: &MethodSettings) -> Result<GlobalMethod, InputError> {
             Ok(())
         }
     };
-    let sip_keys = m.directions.is_some()
-        || m.area_rel.is_some()
-        || m.max_directions.is_some()
-        || m.alpha.is_some()
-        || m.epsilon.is_some()
-        || m.max_iterations.is_some();
+    let sip_keys = |m: &MethodSettings| -> Result<(), InputError> {
+        for (key, given) in [
+            ("directions", m.directions.is_some()),
+            ("alpha", m.alpha.is_some()),
+            ("epsilon", m.epsilon.is_some()),
+            ("max_iterations", m.max_iterations.is_some()),
+            ("area_rel", m.area_rel.is_some()),
+            ("max_directions", m.max_directions.is_some()),
+        ] {
+            unused(key, given)?;
+        }
+        Ok(())
+    };
     Ok(match m.method {
         "sip" => {
             unused("resolution", m.resolution.is_some())?;
@@ -327,7 +334,7 @@ pub fn resolve_method(m: &MethodSettings) -> Result<GlobalMethod, InputError> {
             })
         }
         "grid" => {
-            unused("directions/alpha/epsilon/max_iterations/area_rel/max_directions", sip_keys)?;
+            sip_keys(m)?;
             unused("samples", m.samples.is_some())?;
             unused("seed", m.seed.is_some())?;
             unused("refine", m.refine.is_some())?;
@@ -345,7 +352,7 @@ pub fn resolve_method(m: &MethodSettings) -> Result<GlobalMethod, InputError> {
             GlobalMethod::Grid { resolution }
         }
         "voronoi" => {
-            unused("directions/alpha/epsilon/max_iterations/area_rel/max_directions", sip_keys)?;
+            sip_keys(m)?;
             unused("resolution", m.resolution.is_some())?;
             let samples = m.samples.unwrap_or(200);
             if !(1..=bounds::MAX_SAMPLES).contains(&samples) {

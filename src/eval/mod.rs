@@ -435,6 +435,9 @@ pub fn to_json(solution: &Solution) -> Value {
             "region": kind.name(),
             "method": volume.slices.first().map(|s| s.region.method.name()),
             "volume": volume.volume,
+            "volume_inner": volume.volume_inner,
+            "volume_outer": volume.volume_outer,
+            "hull_volume": volume.hull_volume,
             "slices": volume.slices.iter().map(|s| {
                 let mut v = global_json(&s.region);
                 v["height"] = json!(s.height);

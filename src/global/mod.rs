@@ -51,6 +51,9 @@ pub fn place_trunk(model: &RobotModel, spec: &ModelStanceSpec, com: Vec2) -> Opt
     place_trunk_from(model, spec, com, None).map(|(ms, _)| ms)
 }
 
+/// The longest CoM step (m) of [`place_trunk_from`]'s continuation.
+const PLACE_STEP: f64 = 0.05;
+
 /// Where a trunk placement starts: the trunk's xy minus the CoM's (`offset`), the limbs'
 /// joint positions (`seeds`, IK's first guess) and Broyden's Jacobian (`jacobian`, of CoM xy
 /// by trunk xy), as a nearby placement ended.
@@ -62,13 +65,46 @@ pub struct Warm {
 }
 
 /// [`place_trunk`] from a nearby placement's end (`warm`; without it, `spec`'s trunk xy, the
-/// default pose and the unit Jacobian), and the end of this one. The map from trunk xy to
+/// default pose and the unit Jacobian, and where that fails, a walk from the default pose's
+/// CoM in steps of [`PLACE_STEP`]), and the end of this one. The map from trunk xy to
 /// CoM xy is the identity plus the limbs' small share, so Broyden's method converges in a
 /// few steps, fewer from a warm start. The steps evaluate only the CoM, each IK started
 /// from the step before; the stance is built once, at the end, from the last step's joints
 /// (so its CoM is the last step's). The result depends on `warm` only below the placement
 /// tolerance (the IK branch aside): callers pass warm starts in a fixed order.
 pub fn place_trunk_from(
+    model: &RobotModel,
+    spec: &ModelStanceSpec,
+    com: Vec2,
+    warm: Option<&Warm>,
+) -> Option<(ModelStance, Warm)> {
+    if let Some(done) = place_once(model, spec, com, warm) {
+        return Some(done);
+    }
+    if warm.is_some() {
+        return None;
+    }
+    // From the default pose IK may fail for a far target that a nearby pose reaches: walk
+    // the CoM there from the default pose's in steps of at most `PLACE_STEP`, each placement
+    // starting where the last ended.
+    let mut seeds: Vec<Vec<f64>> = model.limbs.iter().map(|l| l.default.clone()).collect();
+    let c0 = pose_com(model, spec, &mut seeds)?;
+    let c0 = [c0[0], c0[1]];
+    let steps = (dist2(c0, com) / PLACE_STEP).ceil().min(100.0) as usize;
+    let mut w: Option<Warm> = None;
+    for i in 1..=steps {
+        let c = add2(c0, scale2(sub2(com, c0), i as f64 / steps as f64));
+        let (ms, next) = place_once(model, spec, c, w.as_ref())?;
+        if i == steps {
+            return Some((ms, next));
+        }
+        w = Some(next);
+    }
+    None
+}
+
+/// One Broyden placement (see [`place_trunk_from`]).
+fn place_once(
     model: &RobotModel,
     spec: &ModelStanceSpec,
     com: Vec2,
@@ -155,8 +191,8 @@ pub fn membership(
     r.polygon.signed_distance(com)
 }
 
-/// Membership steps of [`start_point`].
-const START_STEPS: usize = 8;
+/// Steps of [`start_point`].
+const START_STEPS: usize = 12;
 
 /// Where SIP's rays start: a globally feasible CoM well inside its own local region.
 #[derive(Clone, Debug)]
@@ -172,12 +208,13 @@ pub struct Start {
     pub solves: usize,
 }
 
-/// A feasible start: from the default CoM, step to the Chebyshev centre of the local region
-/// of the current configuration until the CoM is inside its own local region by at least
-/// half that region's inradius (at most [`START_STEPS`] local regions after the first; the
-/// default CoM itself is never used, so a default pose whose CoM lies outside its region
-/// still starts inside). `Err((status, solves))` when the default pose is out of reach
-/// (`ik_failure`), or no step lands inside (`empty`).
+/// A feasible start. From the default CoM, each step moves halfway to the Chebyshev centre
+/// of the local region of the current configuration, until the CoM is inside its own local
+/// region by `min(1 cm, half that region's inradius)` (checked on the region computed at
+/// the CoM itself; at most [`START_STEPS`] steps). A default CoM well inside its region is
+/// kept (rays from a comfortable pose), one outside it or near its edge is left. `Err((status,
+/// solves))` when the default pose is out of reach (`ik_failure`) or no step lands inside
+/// (`empty`).
 pub fn start_point(
     model: &RobotModel,
     spec: &ModelStanceSpec,
@@ -191,8 +228,8 @@ pub fn start_point(
     let StanceOutcome::Ready(mut ms) = build_stance(model, spec) else {
         return Err((GlobalStatus::IkFailure, solves));
     };
+    let mut c = [ms.com[0], ms.com[1]];
     let mut warm: Option<Warm> = None;
-    let mut c: Option<Vec2> = None;
     for _ in 0..=START_STEPS {
         let r = compute_region(&ms.stance, kind, cfg, ws);
         solves += r.solves;
@@ -206,23 +243,29 @@ pub fn start_point(
             break;
         };
         solves += 1;
-        if let Some(c) = c {
-            let margin = r.polygon.signed_distance(c).unwrap_or(f64::NEG_INFINITY);
-            if margin > 0.0 && margin >= 0.5 * cheb.radius {
-                return Ok(Start {
-                    center: c,
-                    local: r.polygon,
-                    domain,
-                    warm: warm.expect("set with c"),
-                    solves,
-                });
-            }
+        let margin = r.polygon.signed_distance(c).unwrap_or(f64::NEG_INFINITY);
+        if margin > 0.0 && margin >= (0.5 * cheb.radius).min(START_MARGIN) {
+            let warm = match warm {
+                Some(w) => w,
+                None => Warm {
+                    offset: sub2([spec.trunk.position[0], spec.trunk.position[1]], c),
+                    seeds: ms.joint_positions.clone(),
+                    jacobian: [[1.0, 0.0], [0.0, 1.0]],
+                },
+            };
+            return Ok(Start {
+                center: c,
+                local: r.polygon,
+                domain,
+                warm,
+                solves,
+            });
         }
         if !(cheb.radius > 0.0) {
             break;
         }
-        c = Some(cheb.center);
-        match place_trunk_from(model, spec, cheb.center, warm.as_ref()) {
+        c = scale2(add2(c, cheb.center), 0.5);
+        match place_trunk_from(model, spec, c, warm.as_ref()) {
             Some((next, w)) => {
                 ms = next;
                 warm = Some(w);
@@ -232,6 +275,9 @@ pub fn start_point(
     }
     Err((GlobalStatus::Empty, solves))
 }
+
+/// The margin (m) a start needs at most ([`start_point`]).
+const START_MARGIN: f64 = 0.01;
 
 /// Certified bounds of a global region: `inner` (every vertex feasible) and `outer` (nothing
 /// outside it feasible), with their areas, `area_inner ≤ area ≤ area_outer`. For SIP the

@@ -158,6 +158,8 @@ fn march(ctx: &Ctx, a: Vec2, guess: f64, ws: &mut RegionWorkspace) -> SipDirecti
     let mut prev: Option<(f64, f64)> = None;
     let mut evals = 0;
     let mut warm = ctx.warm.clone();
+    // Whether `hi` is where the trunk could not be placed (the kinematic limit).
+    let mut unplaceable = false;
     let status = loop {
         if hi - lo <= eps {
             break SipStatus::Converged;
@@ -170,7 +172,8 @@ fn march(ctx: &Ctx, a: Vec2, guess: f64, ws: &mut RegionWorkspace) -> SipDirecti
         let feasible = g.is_some_and(|g| g >= 0.0);
         if feasible {
             lo = lo.max(t);
-        } else {
+        } else if t < hi {
+            unplaceable = g.is_none();
             hi = hi.min(t);
         }
         let g = g.filter(|g| g.is_finite());
@@ -194,7 +197,13 @@ fn march(ctx: &Ctx, a: Vec2, guess: f64, ws: &mut RegionWorkspace) -> SipDirecti
         }
         t = next;
     };
-    let point = if hi.is_finite() { 0.5 * (lo + hi) } else { lo };
+    // The middle of the bracket; at a kinematic limit its feasible end, so that the point
+    // can be placed.
+    let point = if hi.is_finite() && !unplaceable {
+        0.5 * (lo + hi)
+    } else {
+        lo
+    };
     SipDirection {
         direction: a,
         status,
@@ -393,8 +402,12 @@ pub fn sip(
     let mut probed: Vec<bool> = vec![false; rays.len()];
     let mut checks = 0;
     let mut met = false;
-    let inner_mids: Vec<Option<Vec2>>;
-    loop {
+    let mut inner_mids: Vec<Option<Vec2>> = vec![None; rays.len()];
+    if rays.len() >= sip.max_directions {
+        // The thesis's fixed directions: no refinement, no tolerance to meet.
+        met = true;
+    }
+    while !met {
         let n = rays.len();
         let checked_before = checks;
         let estimate: f64 = (0..n)

@@ -274,8 +274,16 @@ fn global_region_problems() {
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["status"], "ok");
-    assert_eq!(v["directions"].as_array().unwrap().len(), 32);
-    assert!(v["area"].as_f64().unwrap() > 0.05);
+    // 32 directions to start with, refined until the bounds' gap is 0.5 % of the area.
+    assert!(v["directions"].as_array().unwrap().len() > 32);
+    let (area, inner, outer) = (
+        v["area"].as_f64().unwrap(),
+        v["area_inner"].as_f64().unwrap(),
+        v["area_outer"].as_f64().unwrap(),
+    );
+    assert!(area > 0.05 && inner <= area && area <= outer && outer - inner <= 0.005 * area);
+    // The hull (the thesis's G) claims more than the region, which is not convex.
+    assert!(v["hull_area"].as_f64().unwrap() > area);
     assert!(v["local_regions"].as_u64().unwrap() >= 32);
     let good = std::fs::read_to_string(repo().join("jobs/hyq_global_sip.json")).unwrap();
     for (text, needle) in [
@@ -285,7 +293,7 @@ fn global_region_problems() {
         ),
         (
             good.replace("\"method\": \"sip\"", "\"method\": \"grid\""),
-            "\"directions/alpha/epsilon/max_iterations\" is not a setting of method \"grid\"",
+            "directions: \"directions\" is not a setting of method \"grid\"",
         ),
         (
             good.replace("\"trunk\": {", "\"heights\": [0.5, 0.6], \"trunk\": {"),

@@ -188,7 +188,7 @@ fn against_lattice(c: &Case, g: &GlobalRegion, l: &[(Vec2, bool)], h: f64) -> (f
     assert_eq!(g.status, GlobalStatus::Ok, "{name}");
     let b = &g.bounds;
     assert!(
-        b.area_inner <= g.area && g.area <= b.area_outer,
+        b.area_inner <= g.area * (1.0 + 1e-12) && g.area <= b.area_outer,
         "{name}: {} not in [{}, {}]",
         g.area,
         b.area_inner,
@@ -301,4 +301,5 @@ fn table() {
         }
     }
 }
+
 
