@@ -1,6 +1,7 @@
 //! Global-region benchmarks (criterion, single thread, HyQ 4-stance with weak knees and a
-//! 30 kg payload — the case of `jobs/hyq_global_sip.json`): SIP with 32 directions, Voronoi
-//! with 200 samples, grid at 1 cm, and a 10-height volume by SIP.
+//! 30 kg payload — the case of `jobs/hyq_global_sip.json`): adaptive SIP to `area_rel` 0.005
+//! (the default) and the thesis's 32 fixed directions, Voronoi with 200 and 600 samples,
+//! grid at 1 cm, and a 10-height volume by SIP.
 //!
 //! `cargo bench --bench global`; figures in `benches/README.md`.
 
@@ -36,20 +37,30 @@ fn benches(c: &mut Criterion) {
     let mut g = c.benchmark_group("global");
     g.sample_size(20).measurement_time(Duration::from_secs(8));
     // Every iteration runs inside a one-thread pool (the sampled methods use rayon).
-    g.bench_function("hyq_sip_32_directions", |b| {
+    g.bench_function("hyq_sip_adaptive_0.5pct", |b| {
         b.iter(|| pool.install(|| run(GlobalMethod::Sip(SipConfig::default()))))
     });
-    g.bench_function("hyq_voronoi_200_samples", |b| {
-        b.iter(|| {
-            pool.install(|| {
-                run(GlobalMethod::Voronoi {
-                    samples: 200,
-                    seed: 1,
-                    refine: 0.5,
+    g.bench_function("hyq_sip_32_fixed_directions", |b| {
+        let fixed = SipConfig {
+            directions: 32,
+            max_directions: 32,
+            ..Default::default()
+        };
+        b.iter(|| pool.install(|| run(GlobalMethod::Sip(fixed))))
+    });
+    for (samples, refine) in [(200, 0.5), (600, 0.7)] {
+        g.bench_function(format!("hyq_voronoi_{samples}_samples"), |b| {
+            b.iter(|| {
+                pool.install(|| {
+                    run(GlobalMethod::Voronoi {
+                        samples,
+                        seed: 1,
+                        refine,
+                    })
                 })
             })
-        })
-    });
+        });
+    }
     let vol = problem(include_str!("../jobs/hyq_volume.json"));
     g.bench_function("hyq_volume_10_heights_sip", |b| {
         let mut ws = Workspace::default();

@@ -29,9 +29,10 @@
 //!   polyhedral programs (the fast path), with the parametric objective sweep that walks a
 //!   projection's vertices one pivot at a time, and Clarabel for second-order cones and as
 //!   the reference; the caller's choice ([`lp::Backend`]) reaches every LP of an analysis.
-//! * [`geometry`] — pure convex 2-D geometry ([`geometry::ConvexPolygon`]: hull, area,
+//! * [`geometry`] — pure 2-D geometry ([`geometry::ConvexPolygon`]: hull, area,
 //!   centroid, containment, signed distance, Chebyshev centre, scaling, clipping, closest
-//!   point, Hausdorff distance), the iterative projection over any
+//!   point, Hausdorff distance; [`geometry::SimplePolygon`], which need not be convex, and
+//!   the trace of a union of convex pieces from a centre), the iterative projection over any
 //!   [`geometry::SupportOracle`], testable against analytic shapes, a 3-D convex hull
 //!   with its volume, and centroidal Voronoi tessellations of boxes in any dimension
 //!   ([`geometry::cvt`]: Lloyd iterations over seeded probes and a k-d tree) for the jobs'
@@ -56,10 +57,13 @@
 //!   enumeration, the FWP / AWP / capped CWC in V form with only true vertices (normal-cone
 //!   LPs), the gravito-inertial wrench, the feasibility factor from the vertices and directly
 //!   from the contacts, face forms by double description.
-//! * [`global`] — global regions and volumes (§5-3-3, §5-3-4, §5-4): trunk placement for a
-//!   CoM, point membership, the SIP algorithm (Alg. 3), the grid and Voronoi methods
-//!   (samples evaluated in parallel, merged in order), and volumes over trunk heights with
-//!   the reasons a slice vanishes.
+//! * [`global`] — global regions and volumes (§5-3-3, §5-3-4, §5-4) as they really are:
+//!   non-convex, with inner and outer bounds, the thesis's convex hull alongside. Trunk
+//!   placement for a CoM (warm-started, with a continuation from the default pose), point
+//!   membership, a feasible start, adaptive SIP (Alg. 3 with rays added where the bounds'
+//!   gap or a failed check says so), the grid and Voronoi methods (samples evaluated in
+//!   parallel, merged in order; areas with margin-interpolated boundaries), and volumes over
+//!   trunk heights with the reasons a slice vanishes.
 //! * [`analysis`] — one home per analysis: the settings of each kind (the same keys in a
 //!   problem and a job), validated once into one resolved type ([`analysis::Analysis`], an
 //!   enum whose variants carry exactly their settings), the shared settings parsers

@@ -414,8 +414,12 @@ def global_region(robot: Robot, feet: Mapping[str, Any], mu: Optional[float] = N
     placement at ``height`` (m) and orientation ``rpy`` is feasible, by ``method`` 'sip'
     (Alg. 3), 'grid' or 'voronoi', with that method's keys (``directions``, ``alpha``,
     ``epsilon``, ``max_iterations``, ``resolution``, ``samples``, ``seed``, ``refine``,
-    ``start``) and the stance keys of :meth:`Robot.stance`. The returned region's
-    ``answer`` is ``legfeas eval``'s answer (per-direction or per-sample details)."""
+    ``start``, and SIP's ``area_rel`` and ``max_directions``) and the stance keys of
+    :meth:`Robot.stance`. The returned region's ``vertices`` and ``area`` are the region
+    itself, which need not be convex; its queries (``contains``, margins, Chebyshev disc) are
+    those of the convex hull ``answer["hull"]`` (the thesis's G). ``answer`` is ``legfeas
+    eval``'s answer: the bounds ``area_inner`` ≤ ``area`` ≤ ``area_outer`` with their
+    polygons ``inner`` and ``outer``, and per-direction or per-sample details."""
     trunk = {"height": height}
     if rpy is not None:
         trunk["rpy"] = rpy
@@ -428,7 +432,8 @@ def global_region(robot: Robot, feet: Mapping[str, Any], mu: Optional[float] = N
 
 
 def _polygon(ans: dict, kind: str, solver: Optional[str]) -> Region:
-    v = np.asarray(ans.get("vertices", []), dtype=np.float64).reshape(-1, 2)
+    # The queries are on the convex hull (global regions carry it; reachable ones are convex).
+    v = np.asarray(ans.get("hull", ans.get("vertices", [])), dtype=np.float64).reshape(-1, 2)
     return Region(_n._polygon_region(kind, ans["status"], v, solver), ans)
 
 

@@ -29,12 +29,15 @@ pub struct ReachSettings {
     pub max_iterations: usize,
 }
 
-/// SIP's defaults: 32 rays, 1e-4 m, 100 placements.
+/// The rays of a reachable region without `directions`.
+pub const REACH_DIRECTIONS: usize = 32;
+
+/// 32 rays and SIP's ray defaults: 1e-4 m, 100 placements.
 impl Default for ReachSettings {
     fn default() -> Self {
         let d = crate::global::SipConfig::default();
         ReachSettings {
-            directions: d.directions,
+            directions: REACH_DIRECTIONS,
             epsilon: d.epsilon,
             max_iterations: d.max_iterations,
         }
@@ -54,7 +57,7 @@ impl ReachSettings {
         // The rays take SIP's ray settings: one validation (and one work bound) for both.
         let sip = resolve_method(&MethodSettings {
             method: "sip",
-            directions,
+            directions: Some(directions.unwrap_or(REACH_DIRECTIONS)),
             alpha: None,
             epsilon,
             max_iterations,

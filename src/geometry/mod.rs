@@ -13,8 +13,8 @@ pub mod simple;
 
 pub use hull3::{convex_hull_3d, Hull3};
 pub use polygon::{Chebyshev, ConvexPolygon};
-pub use simple::{star_polygon, trace_union, SimplePolygon};
 pub use projection::{
     project, Projection, ProjectionConfig, ProjectionMethod, ProjectionStatus, RefineOrder,
     Support, SupportOracle,
 };
+pub use simple::{star_polygon, trace_union, SimplePolygon};

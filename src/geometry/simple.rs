@@ -4,8 +4,8 @@
 //! feasible region as it really is), counter-clockwise, without repeating the first vertex at
 //! the end; and [`star_polygon`], the polygon of points given by their angle about a centre.
 
-use crate::math::*;
 use crate::geometry::polygon::{closest_on_segment, ConvexPolygon};
+use crate::math::*;
 
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct SimplePolygon {
@@ -131,8 +131,14 @@ pub fn trace_union(center: Vec2, pieces: &[ConvexPolygon], rays: usize) -> Simpl
     let discs: Vec<(Vec2, f64)> = pieces
         .iter()
         .map(|p| {
-            let c = p.centroid().unwrap_or(p.vertices().first().copied().unwrap_or(center));
-            let r = p.vertices().iter().map(|v| dist2(*v, c)).fold(0.0, f64::max);
+            let c = p
+                .centroid()
+                .unwrap_or(p.vertices().first().copied().unwrap_or(center));
+            let r = p
+                .vertices()
+                .iter()
+                .map(|v| dist2(*v, c))
+                .fold(0.0, f64::max);
             (c, r)
         })
         .collect();
@@ -209,7 +215,10 @@ mod tests {
         let d = l.signed_distance([0.75, 0.75]).unwrap();
         assert!((d + 0.25).abs() < 1e-15, "{d}");
         assert!((l.signed_distance([0.25, 0.25]).unwrap() - 0.25).abs() < 1e-15);
-        assert_eq!(SimplePolygon::new(vec![[0.0, f64::NAN]]), SimplePolygon::default());
+        assert_eq!(
+            SimplePolygon::new(vec![[0.0, f64::NAN]]),
+            SimplePolygon::default()
+        );
     }
 
     #[test]

@@ -8,21 +8,24 @@
 //! * [`place_trunk`] — the trunk position whose whole-body CoM lands on a given xy (fixed
 //!   point iteration: the CoM moves with the trunk, the legs' share of it through IK);
 //! * [`membership`] — is a CoM xy globally feasible, and by what margin;
-//! * [`global_region`] with a [`GlobalMethod`]:
-//!   * [`sip()`] — the Sequential Iterative Projection (Alg. 3): along each of `k` directions
-//!     from the default CoM, march `ĉ` towards `e`, the farthest point of the local region of
-//!     the configuration at `ĉ` on the ray, until `‖e − ĉ‖ < ε`; the converged points are
-//!     the vertices of `G`. `e` is one LP ([`crate::feasibility::ray_exit`]), not a whole
-//!     local region;
+//! * [`start_point`] — a feasible CoM well inside its own local region, where rays start;
+//! * [`global_region`] with a [`GlobalMethod`], each reporting the region itself (a
+//!   [`SimplePolygon`] that need not be convex), its convex hull (the thesis's `G`) and
+//!   [`Bounds`] `area_inner ≤ area ≤ area_outer`:
+//!   * [`sip()`] — the Sequential Iterative Projection (Alg. 3), adaptive: rays from the
+//!     start, each a bracket on the boundary by one LP per step
+//!     ([`crate::feasibility::ray_exit`]), rays added where the bounds' gap is wide or a
+//!     membership check fails (see the [`sip`](mod@sip) module);
 //!   * [`grid`] and [`voronoi`] ([`sampled`]) — local regions at a lattice of resolution `h`,
-//!     or at `n` seeded uniform samples, inside the sampling domain `Y_f` (the friction
-//!     region, which does not depend on the configuration, cut to the box the limbs can
-//!     reach); each globally feasible sample contributes its local region clipped to its
-//!     cell (grid square or Voronoi cell); `G` is the convex hull of the pieces. Samples are
-//!     evaluated in parallel (rayon's current pool) and merged in sample order, so the result
-//!     does not depend on the thread count;
-//! * [`volume()`] — `G` at a list of trunk heights, the convex hull of the stacked slices and
-//!   its volume, with the heights where the region vanishes and why.
+//!     or at `n` seeded samples, inside the sampling domain `Y_f` (the friction region, which
+//!     does not depend on the configuration, cut to the box the limbs can reach); the area
+//!     is the feasible samples' cells with the boundary edges moved to where the samples'
+//!     margins interpolate to zero; the bounds are the cells whose neighbours all agree.
+//!     Samples are evaluated in parallel (rayon's current pool) and merged in sample order,
+//!     so the result does not depend on the thread count;
+//! * [`volume()`] — the region at a list of trunk heights, the volume of the true slices and
+//!   its bounds (trapezoid rule), the convex hull of the stacked slices and its volume, with
+//!   the heights where the region vanishes and why.
 
 pub mod sampled;
 pub mod sip;
@@ -52,7 +55,7 @@ pub fn place_trunk(model: &RobotModel, spec: &ModelStanceSpec, com: Vec2) -> Opt
 }
 
 /// The longest CoM step (m) of [`place_trunk_from`]'s continuation.
-const PLACE_STEP: f64 = 0.05;
+pub const PLACE_STEP: f64 = 0.05;
 
 /// Where a trunk placement starts: the trunk's xy minus the CoM's (`offset`), the limbs'
 /// joint positions (`seeds`, IK's first guess) and Broyden's Jacobian (`jacobian`, of CoM xy
@@ -192,7 +195,7 @@ pub fn membership(
 }
 
 /// Steps of [`start_point`].
-const START_STEPS: usize = 12;
+pub const START_STEPS: usize = 12;
 
 /// Where SIP's rays start: a globally feasible CoM well inside its own local region.
 #[derive(Clone, Debug)]
@@ -261,7 +264,7 @@ pub fn start_point(
                 solves,
             });
         }
-        if !(cheb.radius > 0.0) {
+        if cheb.radius.is_nan() || cheb.radius <= 0.0 {
             break;
         }
         c = scale2(add2(c, cheb.center), 0.5);
@@ -277,7 +280,7 @@ pub fn start_point(
 }
 
 /// The margin (m) a start needs at most ([`start_point`]).
-const START_MARGIN: f64 = 0.01;
+pub const START_MARGIN: f64 = 0.01;
 
 /// Certified bounds of a global region: `inner` (every vertex feasible) and `outer` (nothing
 /// outside it feasible), with their areas, `area_inner ≤ area ≤ area_outer`. For SIP the

@@ -236,7 +236,9 @@ fn assemble(
             .unwrap()
     });
     let trace = |cells: &[ConvexPolygon]| {
-        center.map_or_else(SimplePolygon::default, |c| trace_union(c, cells, TRACE_RAYS))
+        center.map_or_else(SimplePolygon::default, |c| {
+            trace_union(c, cells, TRACE_RAYS)
+        })
     };
     GlobalRegion {
         method,
@@ -322,7 +324,16 @@ pub fn grid(
         .map(|(k, c)| {
             let (i, j) = ((c[0] / h).round() as i64, (c[1] / h).round() as i64);
             let mut v = Vec::with_capacity(8);
-            for (di, dj) in [(-1, -1), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)] {
+            for (di, dj) in [
+                (-1, -1),
+                (0, -1),
+                (1, -1),
+                (-1, 0),
+                (1, 0),
+                (-1, 1),
+                (0, 1),
+                (1, 1),
+            ] {
                 match index.get(&(i + di, j + dj)) {
                     // Diagonal neighbours share a corner, the others an edge of length h.
                     Some(&n) => v.push((n, if di == 0 || dj == 0 { h } else { 0.0 })),
@@ -353,7 +364,10 @@ pub fn grid(
         for di in -1..=1 {
             for dj in -1..=1 {
                 if !index.contains_key(&(i + di, j + dj)) {
-                    border.entry((i + di, j + dj)).or_insert_with(Vec::new).push(k);
+                    border
+                        .entry((i + di, j + dj))
+                        .or_insert_with(Vec::new)
+                        .push(k);
                 }
             }
         }
@@ -372,7 +386,9 @@ pub fn grid(
             .fold(0.0, f64::max);
         extra.push(cell);
     }
-    let mut g = assemble(method, domain, ds, samples, results, &cells, &adjacency, &edge, extra);
+    let mut g = assemble(
+        method, domain, ds, samples, results, &cells, &adjacency, &edge, extra,
+    );
     g.area += extra_area;
     g
 }
@@ -403,7 +419,17 @@ pub fn voronoi(
         return GlobalRegion::failed(method, GlobalStatus::IkFailure);
     };
     if domain.len() < 3 || domain.area() <= 0.0 {
-        return assemble(method, domain, ds, Vec::new(), Vec::new(), &[], &[], &[], Vec::new());
+        return assemble(
+            method,
+            domain,
+            ds,
+            Vec::new(),
+            Vec::new(),
+            &[],
+            &[],
+            &[],
+            Vec::new(),
+        );
     }
     let n1 = n - ((n as f64 * refine.clamp(0.0, 1.0)).round() as usize).min(n.saturating_sub(1));
     let mut rng = SplitMix64(seed);
@@ -421,7 +447,11 @@ pub fn voronoi(
             .collect();
         let adjacency = voronoi_adjacency(&cells, &points);
         let boundary: Vec<bool> = (0..points.len())
-            .map(|i| adjacency[i].iter().any(|&(j, _)| feasible[j] != feasible[i]))
+            .map(|i| {
+                adjacency[i]
+                    .iter()
+                    .any(|&(j, _)| feasible[j] != feasible[i])
+            })
             .collect();
         if !boundary.iter().any(|b| *b) {
             break;
@@ -448,7 +478,17 @@ pub fn voronoi(
                 .any(|v| domain.signed_distance(*v).is_some_and(|d| d < 1e-9))
         })
         .collect();
-    assemble(method, domain, ds, points, results, &cells, &adjacency, &edge, Vec::new())
+    assemble(
+        method,
+        domain,
+        ds,
+        points,
+        results,
+        &cells,
+        &adjacency,
+        &edge,
+        Vec::new(),
+    )
 }
 
 /// The Voronoi neighbours of each point (cells sharing an edge) and the shared edge's length.

@@ -223,7 +223,7 @@ fn side_of(p: Vec2, q: Vec2, c: Vec2) -> Option<(Vec2, f64)> {
     let d = sub2(q, p);
     let mut n = [d[1], -d[0]];
     let l = norm2(n);
-    if !(l > 1e-15) {
+    if l.is_nan() || l <= 1e-15 {
         return None;
     }
     n = scale2(n, 1.0 / l);
@@ -258,7 +258,12 @@ fn outer_piece(
     };
     let (a0, a1) = (r(k).direction, r(k + 1).direction);
     // The wedge as a triangle reaching past the domain, cut by the domain.
-    let far = 1.0 + domain.vertices().iter().map(|v| dist2(*v, c0)).fold(0.0, f64::max);
+    let far = 1.0
+        + domain
+            .vertices()
+            .iter()
+            .map(|v| dist2(*v, c0))
+            .fold(0.0, f64::max);
     let far = far.max(r(k).hi.min(1e3)).max(r(k + 1).hi.min(1e3)) * 4.0;
     let mid = unit_normalise(add2(a0, a1)).unwrap_or([-a0[1], a0[0]]);
     let mut piece = ConvexPolygon::hull(&[
@@ -538,7 +543,15 @@ pub fn sip(
             probed.insert(k + 1, false);
         }
     }
-    finish(method, c0, rays, &inner_mids, domain, met, start_solves + checks)
+    finish(
+        method,
+        c0,
+        rays,
+        &inner_mids,
+        domain,
+        met,
+        start_solves + checks,
+    )
 }
 
 /// The region, its hull and its bounds from the rays (in angular order).

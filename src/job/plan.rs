@@ -28,8 +28,11 @@ use nalgebra::Rotation3;
 /// Version of the output schema (columns, types, units). 2: the global, volume and
 /// wrench-polytope analyses with the `volume_m3`, `feasibility_factor`, `cwc_factor` and
 /// `wrench_vertices` columns. 3: the job-wide `[model] overrides` are columns too. 4: the
-/// `sample_round` and `cell_volume` columns of `[samples]`.
-pub const OUTPUT_SCHEMA_VERSION: u32 = 4;
+/// `sample_round` and `cell_volume` columns of `[samples]`. 5: global and volume rows hold
+/// the region itself (non-convex) with `hull_area_m2`, the bounds (`area_inner_m2`,
+/// `area_outer_m2`, `inner_vertices`, `outer_vertices`) and the volume's
+/// (`volume_inner_m3`, `volume_outer_m3`, `hull_volume_m3`).
+pub const OUTPUT_SCHEMA_VERSION: u32 = 5;
 /// Default upper bound on the number of tasks of a job (a grid larger than this is almost
 /// certainly a mistake).
 pub const DEFAULT_MAX_TASKS: u64 = 100_000_000;

@@ -153,7 +153,11 @@ fn solve_ik(
 /// The whole-body CoM (world) of `spec`'s pose, IK started from `seeds` (updated to the
 /// solution); `None` when a stance limb's IK fails. What [`build_stance_from`] would report
 /// as `com`, without building the contacts.
-pub fn pose_com(model: &RobotModel, spec: &ModelStanceSpec, seeds: &mut Vec<Vec<f64>>) -> Option<Vec3> {
+pub fn pose_com(
+    model: &RobotModel,
+    spec: &ModelStanceSpec,
+    seeds: &mut Vec<Vec<f64>>,
+) -> Option<Vec3> {
     let (qs, iks) = solve_ik(model, spec, Some(seeds));
     if iks.iter().any(|k| k.status != IkStatus::Converged) {
         return None;
@@ -164,7 +168,11 @@ pub fn pose_com(model: &RobotModel, spec: &ModelStanceSpec, seeds: &mut Vec<Vec<
 }
 
 /// Whole-body mass and world CoM at joint positions `qs`, the payload included.
-fn pose_mass_com(model: &RobotModel, spec: &ModelStanceSpec, qs: &[Vec<f64>]) -> (f64, Vector3<f64>) {
+fn pose_mass_com(
+    model: &RobotModel,
+    spec: &ModelStanceSpec,
+    qs: &[Vec<f64>],
+) -> (f64, Vector3<f64>) {
     let extra: Vec<(f64, Vector3<f64>)> = spec
         .payload
         .iter()

@@ -346,7 +346,11 @@ fn volume_over_heights() {
         .windows(2)
         .map(|w| (w[1].height - w[0].height) * w[0].region.hull_area.max(w[1].region.hull_area))
         .sum();
-    assert!(vol.hull_volume >= loft * (1.0 - 1e-9), "{} < {loft}", vol.hull_volume);
+    assert!(
+        vol.hull_volume >= loft * (1.0 - 1e-9),
+        "{} < {loft}",
+        vol.hull_volume
+    );
     assert!(vol.hull_volume <= prisms, "{} > {prisms}", vol.hull_volume);
     // The volume of the true slices (the trapezoid rule over every height, the last slice's
     // area 0) is below the prisms of the larger hull of each pair, and inside its bounds.
@@ -393,7 +397,20 @@ fn humanoid_ladder_volume() {
     // 2 mm in (5 mm where the legs are near straight: the placement is ill-conditioned
     // within a few mm of the kinematic limit).
     for d in mid.region.directions.iter().step_by(4) {
-        let back = if membership(m, &spec, sub2(d.point, scale2(d.direction, 2e-3)), kind, cfg, &mut ws).is_some() { 2e-3 } else { 5e-3 };
+        let back = if membership(
+            m,
+            &spec,
+            sub2(d.point, scale2(d.direction, 2e-3)),
+            kind,
+            cfg,
+            &mut ws,
+        )
+        .is_some()
+        {
+            2e-3
+        } else {
+            5e-3
+        };
         let inside = sub2(d.point, scale2(d.direction, back));
         let outside = add2(d.point, scale2(d.direction, 5e-3));
         let mi = membership(m, &spec, inside, kind, cfg, &mut ws);
@@ -468,7 +485,8 @@ fn reachable_region_contains_the_global_region() {
         for v in g.hull.vertices() {
             let u = scale2(sub2(c0, *v), 1.0 / dist2(c0, *v));
             assert!(
-                (0..=10).any(|i| place_trunk(&m, &sp, add2(*v, scale2(u, 1e-4 * i as f64))).is_some()),
+                (0..=10)
+                    .any(|i| place_trunk(&m, &sp, add2(*v, scale2(u, 1e-4 * i as f64))).is_some()),
                 "G vertex {v:?} unreachable"
             );
         }

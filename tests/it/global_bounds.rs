@@ -35,7 +35,10 @@ pub fn case(name: &'static str, json: &str) -> Case {
 
 /// HyQ 4-stance, weak knees and hips, 30 kg (`jobs/hyq_global_sip.json`).
 pub fn hyq4() -> Case {
-    case("hyq 4-stance", include_str!("../../jobs/hyq_global_sip.json"))
+    case(
+        "hyq 4-stance",
+        include_str!("../../jobs/hyq_global_sip.json"),
+    )
 }
 
 /// The cases of the issue: HyQ 4- and 3-stance, ANYmal B, Go1 three-leg.
@@ -138,16 +141,21 @@ pub fn check(l: &[(Vec2, bool)], g: &GlobalRegion, h: f64, tol: f64) -> LatticeC
     for (p, ok) in l {
         if *ok {
             r.area += h * h;
-            let d = g.bounds.outer.signed_distance(*p).unwrap();
+            let d = g
+                .bounds
+                .outer
+                .signed_distance(*p)
+                .unwrap_or(f64::NEG_INFINITY);
             if d < -tol {
                 r.outside_outer_feasible += 1;
-                if std::env::var_os("LF_SHOW").is_some() {
-                    let c = g.center.unwrap();
-                    let ang = (p[1] - c[1]).atan2(p[0] - c[0]);
-                    eprintln!("  out {p:?} by {d:.2e} at angle {ang:.4}");
-                }
             }
-        } else if g.bounds.inner.signed_distance(*p).unwrap() > tol {
+        } else if g
+            .bounds
+            .inner
+            .signed_distance(*p)
+            .unwrap_or(f64::NEG_INFINITY)
+            > tol
+        {
             r.inside_inner_infeasible += 1;
         }
     }
@@ -202,9 +210,15 @@ fn against_lattice(c: &Case, g: &GlobalRegion, l: &[(Vec2, bool)], h: f64) -> (f
     let lc = check(l, g, h, 2e-4);
     let noise = (inside - g.region.area()).abs() / lc.area;
     let err = (g.area - lc.area) / lc.area;
-    assert_eq!(lc.inside_inner_infeasible, 0, "{name}: infeasible points inside the inner bound");
+    assert_eq!(
+        lc.inside_inner_infeasible, 0,
+        "{name}: infeasible points inside the inner bound"
+    );
     if sip {
-        assert_eq!(lc.outside_outer_feasible, 0, "{name}: feasible points outside the outer bound");
+        assert_eq!(
+            lc.outside_outer_feasible, 0,
+            "{name}: feasible points outside the outer bound"
+        );
     } else {
         // Cells bound what their samples resolve: a sliver thinner than a cell may escape.
         assert!(
@@ -267,30 +281,69 @@ fn table() {
     all.push(g1_ladder());
     for c in all {
         let mut ws = legfeas::feasibility::RegionWorkspace::new();
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
         let settings = [
             GlobalMethod::Sip(SipConfig::default()),
-            GlobalMethod::Sip(SipConfig { area_rel: 0.01, ..Default::default() }),
-            GlobalMethod::Sip(SipConfig { directions: 32, max_directions: 32, area_rel: 0.0, ..Default::default() }),
-            GlobalMethod::Sip(SipConfig { directions: 128, max_directions: 128, area_rel: 0.0, ..Default::default() }),
+            GlobalMethod::Sip(SipConfig {
+                area_rel: 0.01,
+                ..Default::default()
+            }),
+            GlobalMethod::Sip(SipConfig {
+                directions: 32,
+                max_directions: 32,
+                area_rel: 0.0,
+                ..Default::default()
+            }),
+            GlobalMethod::Sip(SipConfig {
+                directions: 128,
+                max_directions: 128,
+                area_rel: 0.0,
+                ..Default::default()
+            }),
             GlobalMethod::Grid { resolution: 0.01 },
             GlobalMethod::Grid { resolution: 0.005 },
-            GlobalMethod::Voronoi { samples: 300, seed: 0, refine: 0.5 },
-            GlobalMethod::Voronoi { samples: 600, seed: 0, refine: 0.7 },
+            GlobalMethod::Voronoi {
+                samples: 300,
+                seed: 0,
+                refine: 0.5,
+            },
+            GlobalMethod::Voronoi {
+                samples: 600,
+                seed: 0,
+                refine: 0.7,
+            },
         ];
         let mut lat: Option<Vec<(Vec2, bool)>> = None;
-        for m in &settings {
+        // The G1 ladder's domain is large (bilateral hands): SIP only.
+        let n = if c.name.starts_with("g1") {
+            4
+        } else {
+            settings.len()
+        };
+        for m in &settings[..n] {
             // One core: the sampled methods' samples run in this one-thread pool.
             let t = std::time::Instant::now();
-            let g = pool.install(|| global_region(&c.model, &c.spec, c.kind, &c.config, m, &mut ws));
+            let g =
+                pool.install(|| global_region(&c.model, &c.spec, c.kind, &c.config, m, &mut ws));
             let ms = t.elapsed().as_secs_f64() * 1e3;
             let l = lat.get_or_insert_with(|| lattice_around(&c, &g, h));
             let lc = check(l, &g, h, 2e-4);
             let desc = match m {
-                GlobalMethod::Sip(s) if s.max_directions == s.directions => format!("SIP, {} fixed directions", s.directions),
-                GlobalMethod::Sip(s) => format!("SIP adaptive, area_rel {} ({} rays)", s.area_rel, g.directions.len()),
+                GlobalMethod::Sip(s) if s.max_directions == s.directions => {
+                    format!("SIP, {} fixed directions", s.directions)
+                }
+                GlobalMethod::Sip(s) => format!(
+                    "SIP adaptive, area_rel {} ({} rays)",
+                    s.area_rel,
+                    g.directions.len()
+                ),
                 GlobalMethod::Grid { resolution } => format!("grid {} mm", resolution * 1e3),
-                GlobalMethod::Voronoi { samples, refine, .. } => format!("Voronoi {samples}, refine {refine}"),
+                GlobalMethod::Voronoi {
+                    samples, refine, ..
+                } => format!("Voronoi {samples}, refine {refine}"),
             };
             println!(
                 "| {} | {desc} | {} | {ms:.1} ms | {:.5} | {:+.2} % | {:.5} … {:.5} | {:.5} | {} / {} |",
@@ -301,5 +354,3 @@ fn table() {
         }
     }
 }
-
-
