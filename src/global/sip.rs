@@ -21,13 +21,18 @@
 //!   infeasible points `hi`) where the arc bends outwards at both ends, the chord itself
 //!   where it bends inwards at both ends, a cap over the chord an eighth as high as it is
 //!   long where it changes (an inflection between the rays), and always the sampling
-//!   domain. Only the cap is an assumption beyond the arc's convexity or concavity between
-//!   rays; the lattice tests check all of it. A wedge is split (a ray at its mid-angle) while
-//!   its outer − inner area exceeds its share of `area_rel × area`, or while the midpoint of
-//!   its inner chord is not feasible (membership LP: the boundary bends inwards there), up to
-//!   `max_directions` rays.
-//! * **Result.** The region is the star polygon of the rays' boundary points (`(lo + hi)/2`)
-//!   in angular order, not their hull; the thesis's `G` (their convex hull) is kept
+//!   domain. Near-collinear points (within the brackets' width) count as bending both ways,
+//!   so a straight edge is bounded by its own line. Each round splits (a ray at the
+//!   mid-angle) the widest wedges until the gap left is predicted below `area_rel × area`;
+//!   where the arc may bend inwards, a point just inside the middle of the inner chord must be
+//!   feasible (membership LP) and becomes an inner vertex, else the wedge is split; where the
+//!   lines bound the arc, a point just beyond the outer bound at the mid-angle must not be
+//!   feasible, else the wedge is split (a tip between concave arcs). Up to `max_directions`
+//!   rays. Only the convexity or concavity of an arc between rays, and the cap, are assumed;
+//!   the lattice tests check the bounds on four robots' regions. A ray's placements start
+//!   where its neighbour's last one ended ([`Warm`]), in a fixed order.
+//! * **Result.** The region is the polygon of the rays' boundary points (`(lo + hi)/2`, `lo`
+//!   at a kinematic limit) in angular order, not their hull; the thesis's `G` (their convex hull) is kept
 //!   alongside. Status `ok` only when every ray converged and the gap met the tolerance.
 
 use super::{
@@ -125,7 +130,6 @@ struct Ctx<'a> {
     cfg: &'a RegionConfig,
     sip: &'a SipConfig,
     c0: Vec2,
-    warm: &'a Warm,
     domain: &'a ConvexPolygon,
 }
 
@@ -145,7 +149,15 @@ fn domain_exit(domain: &ConvexPolygon, c0: Vec2, a: Vec2) -> f64 {
 }
 
 /// One ray: its bracket, from the first guess `guess` (m).
-fn march(ctx: &Ctx, a: Vec2, guess: f64, ws: &mut RegionWorkspace) -> SipDirection {
+/// The ray's placements start from `warm` (a nearby placement's end); it returns where its
+/// last feasible placement ended, for the rays and checks near it.
+fn march(
+    ctx: &Ctx,
+    a: Vec2,
+    guess: f64,
+    warm: &Warm,
+    ws: &mut RegionWorkspace,
+) -> (SipDirection, Warm) {
     let (sip, eps) = (ctx.sip, ctx.sip.epsilon);
     let (mut lo, mut hi) = (0.0f64, domain_exit(ctx.domain, ctx.c0, a));
     let mut t = if guess.is_finite() && guess > 0.0 && guess < hi {
@@ -157,7 +169,8 @@ fn march(ctx: &Ctx, a: Vec2, guess: f64, ws: &mut RegionWorkspace) -> SipDirecti
     };
     let mut prev: Option<(f64, f64)> = None;
     let mut evals = 0;
-    let mut warm = ctx.warm.clone();
+    let mut warm = warm.clone();
+    let mut end = warm.clone();
     // Whether `hi` is where the trunk could not be placed (the kinematic limit).
     let mut unplaceable = false;
     let status = loop {
@@ -172,6 +185,7 @@ fn march(ctx: &Ctx, a: Vec2, guess: f64, ws: &mut RegionWorkspace) -> SipDirecti
         let feasible = g.is_some_and(|g| g >= 0.0);
         if feasible {
             lo = lo.max(t);
+            end = warm.clone();
         } else if t < hi {
             unplaceable = g.is_none();
             hi = hi.min(t);
@@ -204,14 +218,17 @@ fn march(ctx: &Ctx, a: Vec2, guess: f64, ws: &mut RegionWorkspace) -> SipDirecti
     } else {
         lo
     };
-    SipDirection {
-        direction: a,
-        status,
-        iterations: evals,
-        point: add2(ctx.c0, scale2(a, point)),
-        lo,
-        hi,
-    }
+    (
+        SipDirection {
+            direction: a,
+            status,
+            iterations: evals,
+            point: add2(ctx.c0, scale2(a, point)),
+            lo,
+            hi,
+        },
+        end,
+    )
 }
 
 /// The height of the outer bound's cap over a chord with an inflection, per unit chord.
@@ -390,17 +407,18 @@ pub fn sip(
         cfg,
         sip,
         c0,
-        warm: &warm,
         domain: &domain,
     };
     // Initial rays, guessed from the local region at the start.
-    let mut rays: Vec<SipDirection> = (0..sip.directions)
+    // Each ray's last feasible placement (`ends`, beside `rays`) starts the checks and rays
+    // next to it.
+    let (mut rays, mut ends): (Vec<SipDirection>, Vec<Warm>) = (0..sip.directions)
         .map(|k| {
             let a = unit_at(std::f64::consts::TAU * k as f64 / sip.directions as f64);
             let guess = domain_exit(&local, c0, a);
-            march(&ctx, a, guess, ws)
+            march(&ctx, a, guess, &warm, ws)
         })
-        .collect();
+        .unzip();
     // Per wedge (from ray k to k + 1): where the arc may bend inwards, a certified point
     // just inside the middle of its inner chord (`Some(None)`: none was feasible).
     let mut mids: Vec<Option<Option<Vec2>>> = vec![None; rays.len()];
@@ -474,7 +492,7 @@ pub fn sip(
                 m0
             };
             checks += 1;
-            let ok = place_trunk_from(model, spec, m, Some(&warm))
+            let ok = place_trunk_from(model, spec, m, Some(&ends[k]))
                 .and_then(|(ms, _)| is_feasible(&ms.stance, kind, m, cfg, ws))
                 .unwrap_or(false);
             mids[k] = Some(ok.then_some(m));
@@ -482,10 +500,11 @@ pub fn sip(
                 split.push(k);
             }
         }
-        // Each wedge's outer bound is probed once, just beyond it on the mid-angle ray: a
-        // feasible point there (a tip between the rays) splits the wedge.
+        // Each wedge bounded by its neighbours' lines (the arc bends outwards) is probed
+        // once, just beyond its outer bound on the mid-angle ray: a feasible point there (a
+        // tip between concave arcs that the lines miss) splits the wedge.
         for k in 0..n {
-            if split.contains(&k) || probed[k] {
+            if split.contains(&k) || probed[k] || !pieces[k].1 {
                 continue;
             }
             probed[k] = true;
@@ -500,7 +519,7 @@ pub fn sip(
             }
             let m = add2(c0, scale2(a, r + sip.epsilon));
             checks += 1;
-            let feasible = place_trunk_from(model, spec, m, Some(&warm))
+            let feasible = place_trunk_from(model, spec, m, Some(&ends[k]))
                 .and_then(|(ms, _)| is_feasible(&ms.stance, kind, m, cfg, ws))
                 .unwrap_or(false);
             if feasible {
@@ -535,8 +554,9 @@ pub fn sip(
             } else {
                 0.5 * (norm2(bp) + norm2(bq))
             };
-            let d = march(&ctx, a, guess, ws);
+            let (d, end) = march(&ctx, a, guess, &ends[k], ws);
             rays.insert(k + 1, d);
+            ends.insert(k + 1, end);
             mids[k] = None;
             mids.insert(k + 1, None);
             probed[k] = false;
