@@ -164,7 +164,7 @@ fn workloads() -> Vec<Workload> {
     });
     w.push(Workload {
         name: "global_sip_32",
-        what: "HyQ global region by SIP, 32 directions (jobs/hyq_global_sip.json)",
+        what: "HyQ global region by adaptive SIP, 32 directions to start with, to area_rel 0.005 (jobs/hyq_global_sip.json)",
         work: Work::Problem(problem(include_str!("../jobs/hyq_global_sip.json"))),
     });
     w.push(Workload {
