@@ -294,13 +294,6 @@ pub struct Bounds {
     pub area_outer: f64,
 }
 
-impl Bounds {
-    /// `(area_outer − area_inner) / area`, `None` without an area.
-    pub fn gap_rel(&self, area: f64) -> Option<f64> {
-        (area > 0.0).then(|| (self.area_outer - self.area_inner) / area)
-    }
-}
-
 /// How a global region is computed.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum GlobalMethod {

@@ -282,7 +282,7 @@ fn outer_piece(
             .map(|v| dist2(*v, c0))
             .fold(0.0, f64::max);
     let far = far.max(r(k).hi.min(1e3)).max(r(k + 1).hi.min(1e3)) * 4.0;
-    let mid = unit_normalise(add2(a0, a1)).unwrap_or([-a0[1], a0[0]]);
+    let mid = normalize2(add2(a0, a1), 1e-12).unwrap_or([-a0[1], a0[0]]);
     let mut piece = ConvexPolygon::hull(&[
         c0,
         add2(c0, scale2(a0, far)),
@@ -340,14 +340,13 @@ fn outer_piece(
     (piece, convex)
 }
 
-fn unit_normalise(v: Vec2) -> Option<Vec2> {
-    let l = norm2(v);
-    (l > 1e-12).then(|| scale2(v, 1.0 / l))
-}
-
 /// The certified inner-chord point of wedge `k`, where it needs one (the arc may bend
 /// inwards) and one was found.
-fn mid_of(mids: &[Option<Option<Vec2>>], pieces: &[(f64, bool)], k: usize) -> Option<Vec2> {
+fn mid_of(
+    mids: &[Option<Option<Vec2>>],
+    pieces: &[(ConvexPolygon, bool)],
+    k: usize,
+) -> Option<Vec2> {
     if pieces[k].1 {
         None
     } else {
@@ -422,7 +421,9 @@ pub fn sip(
     // Per wedge (from ray k to k + 1): where the arc may bend inwards, a certified point
     // just inside the middle of its inner chord (`Some(None)`: none was feasible).
     let mut mids: Vec<Option<Option<Vec2>>> = vec![None; rays.len()];
-    let mut probed: Vec<bool> = vec![false; rays.len()];
+    // Per wedge whose neighbouring lines bound it: whether a point just beyond its outer
+    // bound was feasible.
+    let mut probed: Vec<Option<bool>> = vec![None; rays.len()];
     let mut checks = 0;
     let mut met = false;
     let mut inner_mids: Vec<Option<Vec2>> = vec![None; rays.len()];
@@ -441,14 +442,10 @@ pub fn sip(
             .sum();
         let target = sip.area_rel * estimate.max(0.0);
         let share = target / n as f64;
-        let pieces: Vec<(f64, bool)> = (0..n)
-            .map(|k| {
-                let (piece, convex) = outer_piece(&rays, k, c0, &domain);
-                (piece.area(), convex)
-            })
-            .collect();
+        let pieces: Vec<(ConvexPolygon, bool)> =
+            (0..n).map(|k| outer_piece(&rays, k, c0, &domain)).collect();
         let gaps: Vec<f64> = (0..n)
-            .map(|k| pieces[k].0 - inner_area(&rays, k, c0, mid_of(&mids, &pieces, k)))
+            .map(|k| pieces[k].0.area() - inner_area(&rays, k, c0, mid_of(&mids, &pieces, k)))
             .collect();
         let total: f64 = gaps.iter().sum();
         // The widest gaps first, until the gap left is predicted below 90 % of the target
@@ -463,6 +460,13 @@ pub fn sip(
                     break;
                 }
                 left -= 0.75 * gaps[k];
+                split.push(k);
+            }
+        }
+        // A failed check of an earlier round that was not split then (at the cap) still is.
+        for k in 0..n {
+            let failed = (!pieces[k].1 && mids[k] == Some(None)) || probed[k] == Some(true);
+            if failed && !split.contains(&k) {
                 split.push(k);
             }
         }
@@ -504,16 +508,15 @@ pub fn sip(
         // once, just beyond its outer bound on the mid-angle ray: a feasible point there (a
         // tip between concave arcs that the lines miss) splits the wedge.
         for k in 0..n {
-            if split.contains(&k) || probed[k] || !pieces[k].1 {
+            if split.contains(&k) || probed[k].is_some() || !pieces[k].1 {
                 continue;
             }
-            probed[k] = true;
+            probed[k] = Some(false);
             let (p, q) = (&rays[k], &rays[(k + 1) % n]);
-            let Some(a) = unit_normalise(add2(p.direction, q.direction)) else {
+            let Some(a) = normalize2(add2(p.direction, q.direction), 1e-12) else {
                 continue;
             };
-            let (piece, _) = outer_piece(&rays, k, c0, &domain);
-            let r = domain_exit(&piece, c0, a);
+            let r = domain_exit(&pieces[k].0, c0, a);
             if !(r.is_finite() && r < domain_exit(&domain, c0, a)) {
                 continue;
             }
@@ -523,6 +526,7 @@ pub fn sip(
                 .and_then(|(ms, _)| is_feasible(&ms.stance, kind, m, cfg, ws))
                 .unwrap_or(false);
             if feasible {
+                probed[k] = Some(true);
                 split.push(k);
             }
         }
@@ -544,7 +548,7 @@ pub fn sip(
         // Insert the new rays from the last wedge back, so earlier indices stay put.
         for &k in split.iter().rev() {
             let (p, q) = (&rays[k], &rays[(k + 1) % n]);
-            let a = unit_normalise(add2(p.direction, q.direction))
+            let a = normalize2(add2(p.direction, q.direction), 1e-12)
                 .unwrap_or([-p.direction[1], p.direction[0]]);
             // The guess: where the ray meets the chord of the neighbouring boundary points.
             let (bp, bq) = (sub2(p.point, c0), sub2(q.point, c0));
@@ -559,8 +563,8 @@ pub fn sip(
             ends.insert(k + 1, end);
             mids[k] = None;
             mids.insert(k + 1, None);
-            probed[k] = false;
-            probed.insert(k + 1, false);
+            probed[k] = None;
+            probed.insert(k + 1, None);
         }
     }
     finish(
