@@ -412,7 +412,8 @@ def global_region(robot: Robot, feet: Mapping[str, Any], mu: Optional[float] = N
                   region: str = "feasible", **keys: Any) -> Region:
     """The global region (thesis §5-3-3): every CoM for which some horizontal trunk
     placement at ``height`` (m) and orientation ``rpy`` is feasible, by ``method`` 'sip'
-    (Alg. 3), 'grid' or 'voronoi', with that method's keys (``directions``, ``alpha``,
+    (Alg. 3), 'grid', 'voronoi' or 'trace' (the boundary followed by membership, for regions
+    that are not star-shaped), with that method's keys (``directions``, ``alpha``,
     ``epsilon``, ``max_iterations``, ``resolution``, ``samples``, ``seed``, ``refine``,
     ``start``, and SIP's ``area_rel`` and ``max_directions``) and the stance keys of
     :meth:`Robot.stance`. The returned region's ``vertices`` and ``area`` are the region

@@ -163,7 +163,7 @@ pub fn resolve_global_settings(
     let Some(m) = method else {
         return Err(InputError::new(
             "method",
-            "missing; give \"sip\", \"grid\" or \"voronoi\"",
+            "missing; give \"sip\", \"grid\", \"voronoi\" or \"trace\"",
         ));
     };
     let method = resolve_method(&m)?;
@@ -203,7 +203,8 @@ pub fn global_kind(region: Option<&str>) -> Result<RegionKind, InputError> {
 }
 
 /// Bounds the work of a global region (`heights` = 1) or a volume before it starts: SIP at its
-/// caps, the Voronoi samples (grid lattices are bounded per slice and in total as they run).
+/// caps, the Voronoi samples (grid and trace lattices are bounded per slice and in total as
+/// they run).
 pub fn check_global_work(method: &GlobalMethod, heights: usize) -> Result<(), InputError> {
     let h = heights.max(1) as f64;
     match method {
@@ -233,45 +234,48 @@ pub fn check_global_work(method: &GlobalMethod, heights: usize) -> Result<(), In
                 ));
             }
         }
-        GlobalMethod::Grid { .. } => {}
+        GlobalMethod::Grid { .. } | GlobalMethod::Trace { .. } => {}
     }
     Ok(())
 }
 
 /// Validates a method and its settings; a setting of another method is an error.
 pub fn resolve_method(m: &MethodSettings) -> Result<GlobalMethod, InputError> {
-    let unused = |key: &str, given: bool| -> Result<(), InputError> {
-        if given {
-            Err(InputError::new(
-                key,
+    // The keys of every method, as given; each method accepts its own.
+    let given = [
+        ("directions", m.directions.is_some()),
+        ("alpha", m.alpha.is_some()),
+        ("epsilon", m.epsilon.is_some()),
+        ("max_iterations", m.max_iterations.is_some()),
+        ("area_rel", m.area_rel.is_some()),
+        ("max_directions", m.max_directions.is_some()),
+        ("resolution", m.resolution.is_some()),
+        ("samples", m.samples.is_some()),
+        ("seed", m.seed.is_some()),
+        ("refine", m.refine.is_some()),
+    ];
+    let only = |own: &[&str]| -> Result<(), InputError> {
+        match given.iter().find(|(k, g)| *g && !own.contains(k)) {
+            Some((key, _)) => Err(InputError::new(
+                *key,
                 format!(
                     "\"{key}\" is not a setting of method \"{}\"",
                     echo(m.method)
                 ),
-            ))
-        } else {
-            Ok(())
+            )),
+            None => Ok(()),
         }
-    };
-    let sip_keys = |m: &MethodSettings| -> Result<(), InputError> {
-        for (key, given) in [
-            ("directions", m.directions.is_some()),
-            ("alpha", m.alpha.is_some()),
-            ("epsilon", m.epsilon.is_some()),
-            ("max_iterations", m.max_iterations.is_some()),
-            ("area_rel", m.area_rel.is_some()),
-            ("max_directions", m.max_directions.is_some()),
-        ] {
-            unused(key, given)?;
-        }
-        Ok(())
     };
     Ok(match m.method {
         "sip" => {
-            unused("resolution", m.resolution.is_some())?;
-            unused("samples", m.samples.is_some())?;
-            unused("seed", m.seed.is_some())?;
-            unused("refine", m.refine.is_some())?;
+            only(&[
+                "directions",
+                "alpha",
+                "epsilon",
+                "max_iterations",
+                "area_rel",
+                "max_directions",
+            ])?;
             let d = SipConfig::default();
             let directions = m.directions.unwrap_or(d.directions);
             if !(3..=bounds::MAX_DIRECTIONS).contains(&directions) {
@@ -287,16 +291,7 @@ pub fn resolve_method(m: &MethodSettings) -> Result<GlobalMethod, InputError> {
             if !(alpha.is_finite() && alpha > 0.0 && alpha <= 1.0) {
                 return Err(InputError::new("alpha", "the gain must be in (0, 1]"));
             }
-            let epsilon = m.epsilon.unwrap_or(d.epsilon);
-            if !(epsilon.is_finite() && (1e-9..=1.0).contains(&epsilon)) {
-                return Err(InputError::new(
-                    "epsilon",
-                    format!(
-                        "{}: the tolerance is a distance in [1e-9, 1] m",
-                        bounds::show(epsilon)
-                    ),
-                ));
-            }
+            let epsilon = epsilon_of(m.epsilon.unwrap_or(d.epsilon))?;
             let max_iterations = m.max_iterations.unwrap_or(d.max_iterations);
             if !(1..=bounds::MAX_SIP_ITERATIONS).contains(&max_iterations) {
                 return Err(InputError::new(
@@ -334,26 +329,32 @@ pub fn resolve_method(m: &MethodSettings) -> Result<GlobalMethod, InputError> {
             })
         }
         "grid" => {
-            sip_keys(m)?;
-            unused("samples", m.samples.is_some())?;
-            unused("seed", m.seed.is_some())?;
-            unused("refine", m.refine.is_some())?;
-            let resolution = m.resolution.unwrap_or(0.01);
-            if !(resolution.is_finite() && (1e-4..=10.0).contains(&resolution)) {
+            only(&["resolution"])?;
+            GlobalMethod::Grid {
+                resolution: resolution_of(m.resolution.unwrap_or(0.01))?,
+            }
+        }
+        "trace" => {
+            only(&["resolution", "epsilon"])?;
+            let resolution = resolution_of(m.resolution.unwrap_or(DEFAULT_TRACE_RESOLUTION))?;
+            let epsilon = epsilon_of(m.epsilon.unwrap_or(SipConfig::default().epsilon))?;
+            if epsilon >= resolution {
                 return Err(InputError::new(
-                    "resolution",
+                    "epsilon",
                     format!(
-                        "{}: the grid spacing is in [1e-4, 10] m (the grid itself has at most {} points)",
-                        bounds::show(resolution),
-                        bounds::MAX_SAMPLES
+                        "{}: the crossing tolerance must be below the resolution ({} m)",
+                        bounds::show(epsilon),
+                        bounds::show(resolution)
                     ),
                 ));
             }
-            GlobalMethod::Grid { resolution }
+            GlobalMethod::Trace {
+                resolution,
+                epsilon,
+            }
         }
         "voronoi" => {
-            sip_keys(m)?;
-            unused("resolution", m.resolution.is_some())?;
+            only(&["samples", "seed", "refine"])?;
             let samples = m.samples.unwrap_or(200);
             if !(1..=bounds::MAX_SAMPLES).contains(&samples) {
                 return Err(InputError::new(
@@ -378,12 +379,44 @@ pub fn resolve_method(m: &MethodSettings) -> Result<GlobalMethod, InputError> {
             return Err(InputError::new(
                 "method",
                 format!(
-                    "unknown method \"{}\"; use \"sip\", \"grid\" or \"voronoi\"",
+                    "unknown method \"{}\"; use \"sip\", \"grid\", \"voronoi\" or \"trace\"",
                     echo(other)
                 ),
             ))
         }
     })
+}
+
+/// The default lattice spacing (m) of method `trace`.
+pub const DEFAULT_TRACE_RESOLUTION: f64 = 0.005;
+
+/// A lattice spacing (`resolution`, m) of grid or trace.
+fn resolution_of(resolution: f64) -> Result<f64, InputError> {
+    if !(resolution.is_finite() && (1e-4..=10.0).contains(&resolution)) {
+        return Err(InputError::new(
+            "resolution",
+            format!(
+                "{}: the lattice spacing is in [1e-4, 10] m (the lattice itself has at most {} points)",
+                bounds::show(resolution),
+                bounds::MAX_SAMPLES
+            ),
+        ));
+    }
+    Ok(resolution)
+}
+
+/// A bracket tolerance (`epsilon`, m) of SIP or trace.
+fn epsilon_of(epsilon: f64) -> Result<f64, InputError> {
+    if !(epsilon.is_finite() && (1e-9..=1.0).contains(&epsilon)) {
+        return Err(InputError::new(
+            "epsilon",
+            format!(
+                "{}: the tolerance is a distance in [1e-9, 1] m",
+                bounds::show(epsilon)
+            ),
+        ));
+    }
+    Ok(epsilon)
 }
 
 /// A method and its settings in words, with units (`legfeas plan`).
@@ -404,6 +437,13 @@ pub fn describe_method(m: &GlobalMethod) -> String {
             seed,
             refine,
         } => format!("voronoi: {samples} samples, seed {seed}, refine {refine}"),
+        GlobalMethod::Trace {
+            resolution,
+            epsilon,
+        } => format!(
+            "trace: resolution {resolution} m, crossings to epsilon {} m",
+            bounds::show(*epsilon)
+        ),
     }
 }
 

@@ -543,7 +543,7 @@ fn global_json(r: &GlobalRegion) -> Value {
                 })
                 .collect();
         }
-        GlobalMethod::Grid { .. } | GlobalMethod::Voronoi { .. } => {
+        GlobalMethod::Grid { .. } | GlobalMethod::Voronoi { .. } | GlobalMethod::Trace { .. } => {
             let c = &r.counts;
             v["samples_count"] = json!({
                 "total": c.total, "feasible": c.feasible, "outside": c.outside,

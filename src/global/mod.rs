@@ -23,16 +23,20 @@
 //!     margins interpolate to zero; the bounds are the cells whose neighbours all agree.
 //!     Samples are evaluated in parallel (rayon's current pool) and merged in sample order,
 //!     so the result does not depend on the thread count;
+//!   * [`trace()`] — the boundary followed by membership on a lattice from the start, for
+//!     regions that are not star-shaped (see the [`trace`](mod@trace) module);
 //! * [`volume()`] — the region at a list of trunk heights, the volume of the true slices and
 //!   its bounds (trapezoid rule), the convex hull of the stacked slices and its volume, with
 //!   the heights where the region vanishes and why.
 
 pub mod sampled;
 pub mod sip;
+pub mod trace;
 pub mod volume;
 
 pub use sampled::{grid, sampling_domain, voronoi, voronoi_cells, SampleOutcome};
 pub use sip::{sip, SipConfig, SipDirection, SipStatus};
+pub use trace::trace;
 pub use volume::{volume, Slice, SliceStatus, Volume};
 
 use crate::feasibility::{compute_region, RegionConfig, RegionKind, RegionStatus, RegionWorkspace};
@@ -46,6 +50,8 @@ use crate::robot::RobotModel;
 /// CoM placement tolerance (m) and iteration cap of [`place_trunk`].
 const PLACE_TOL: f64 = 1e-9;
 const PLACE_MAX: usize = 50;
+/// Halvings of a Broyden step whose trunk position the IK cannot reach.
+pub const PLACE_BACKTRACKS: usize = 8;
 
 /// The stance with the trunk moved horizontally so that the whole-body CoM xy is `com`;
 /// `None` when IK fails on the way or the iteration does not settle. See
@@ -72,9 +78,12 @@ pub struct Warm {
 /// CoM in steps of [`PLACE_STEP`]), and the end of this one. The map from trunk xy to
 /// CoM xy is the identity plus the limbs' small share, so Broyden's method converges in a
 /// few steps, fewer from a warm start. The steps evaluate only the CoM, each IK started
-/// from the step before; the stance is built once, at the end, from the last step's joints
-/// (so its CoM is the last step's). The result depends on `warm` only below the placement
-/// tolerance (the IK branch aside): callers pass warm starts in a fixed order.
+/// from the step before (a redundant limb's from the default pose:
+/// [`crate::robot::kinematics::limb_ik_from`]); a step to where IK fails is halved back
+/// towards the last one that placed (at most [`PLACE_BACKTRACKS`] times). The stance is
+/// built once, at the end, from the last step's joints (so its CoM is the last step's). The
+/// result depends on `warm` only below the placement tolerance (the IK branch of a
+/// non-redundant limb aside): callers pass warm starts in a fixed order.
 pub fn place_trunk_from(
     model: &RobotModel,
     spec: &ModelStanceSpec,
@@ -126,8 +135,17 @@ fn place_once(
         ),
     };
     let mut prev: Option<(Vec2, Vec2)> = None;
+    let mut backtracks = 0..PLACE_BACKTRACKS;
     for _ in 0..PLACE_MAX {
-        let c = pose_com(model, &s, &mut seeds)?;
+        let Some(c) = pose_com(model, &s, &mut seeds) else {
+            // IK failed at this trunk position: back halfway towards the last one that
+            // placed.
+            let (pp, _) = prev?;
+            backtracks.next()?;
+            s.trunk.position[0] = 0.5 * (s.trunk.position[0] + pp[0]);
+            s.trunk.position[1] = 0.5 * (s.trunk.position[1] + pp[1]);
+            continue;
+        };
         let p = [s.trunk.position[0], s.trunk.position[1]];
         let f = sub2([c[0], c[1]], com);
         if norm2(f) < PLACE_TOL {
@@ -309,6 +327,13 @@ pub enum GlobalMethod {
         seed: u64,
         refine: f64,
     },
+    /// The boundary followed by membership on a lattice of spacing `resolution` (m) from the
+    /// start, each crossing bracketed to `epsilon` (m) ([`trace()`]): for regions that are
+    /// not star-shaped.
+    Trace {
+        resolution: f64,
+        epsilon: f64,
+    },
 }
 
 impl GlobalMethod {
@@ -317,6 +342,7 @@ impl GlobalMethod {
             GlobalMethod::Sip(_) => "sip",
             GlobalMethod::Grid { .. } => "grid",
             GlobalMethod::Voronoi { .. } => "voronoi",
+            GlobalMethod::Trace { .. } => "trace",
         }
     }
 }
@@ -326,7 +352,9 @@ impl GlobalMethod {
 pub enum GlobalStatus {
     Ok,
     /// SIP: a ray did not converge (its point is left out of the hull), or the bounds' gap
-    /// is above `area_rel` at `max_directions`.
+    /// is above `area_rel` at `max_directions`. Trace: a crossing's bracket did not
+    /// converge, the node budget ran out, or the walk left the domain without finding the
+    /// start's boundary.
     NotConverged,
     /// The trunk cannot be placed at its default position (a foothold out of reach).
     IkFailure,
@@ -349,7 +377,7 @@ impl GlobalStatus {
     }
 }
 
-/// Per-outcome sample counts of the grid and Voronoi methods.
+/// Per-outcome sample counts of the grid, Voronoi and trace methods.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct SampleCounts {
     pub total: usize,
@@ -369,7 +397,8 @@ pub struct GlobalRegion {
     pub method: GlobalMethod,
     pub status: GlobalStatus,
     /// The region itself, which need not be convex: SIP's rays' boundary points in angular
-    /// order; for grid and Voronoi the union of the feasible cells traced from the centre.
+    /// order; for grid and Voronoi the union of the feasible cells traced from the centre;
+    /// for trace its crossings.
     pub region: SimplePolygon,
     /// The region's area (grid and Voronoi: the sum of the feasible cells' pieces).
     pub area: f64,
@@ -386,14 +415,45 @@ pub struct GlobalRegion {
     pub solves: usize,
     /// SIP only: one entry per ray, in angular order.
     pub directions: Vec<SipDirection>,
-    /// Grid and Voronoi only: every sample and its outcome, in sample order.
+    /// Grid, Voronoi and trace only: every sample (trace: node) and its outcome, in sample
+    /// order.
     pub samples: Vec<(Vec2, SampleOutcome)>,
     pub counts: SampleCounts,
     /// The sampling domain.
     pub domain: ConvexPolygon,
 }
 
+impl SampleCounts {
+    /// Counts one outcome (not `total`).
+    pub fn add(&mut self, o: SampleOutcome) {
+        match o {
+            SampleOutcome::Feasible => self.feasible += 1,
+            SampleOutcome::Outside => self.outside += 1,
+            SampleOutcome::Unreachable => self.unreachable += 1,
+            SampleOutcome::Empty => self.empty += 1,
+            SampleOutcome::Failed => self.failed += 1,
+        }
+    }
+}
+
 impl GlobalRegion {
+    /// [`start_point`], or the failed region that says why there is none.
+    fn start(
+        model: &RobotModel,
+        spec: &ModelStanceSpec,
+        kind: RegionKind,
+        cfg: &RegionConfig,
+        method: GlobalMethod,
+        ws: &mut RegionWorkspace,
+    ) -> Result<Start, Box<GlobalRegion>> {
+        start_point(model, spec, kind, cfg, ws).map_err(|(status, solves)| {
+            Box::new(GlobalRegion {
+                solves,
+                ..GlobalRegion::failed(method, status)
+            })
+        })
+    }
+
     fn failed(method: GlobalMethod, status: GlobalStatus) -> Self {
         GlobalRegion {
             method,
@@ -432,5 +492,9 @@ pub fn global_region(
             seed,
             refine,
         } => voronoi(model, spec, kind, cfg, *samples, *seed, *refine, ws),
+        GlobalMethod::Trace {
+            resolution,
+            epsilon,
+        } => trace(model, spec, kind, cfg, *resolution, *epsilon, ws),
     }
 }

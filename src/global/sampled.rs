@@ -174,13 +174,7 @@ fn assemble(
         if *o != SampleOutcome::Unreachable {
             local_regions += 1;
         }
-        match o {
-            SampleOutcome::Feasible => counts.feasible += 1,
-            SampleOutcome::Outside => counts.outside += 1,
-            SampleOutcome::Unreachable => counts.unreachable += 1,
-            SampleOutcome::Empty => counts.empty += 1,
-            SampleOutcome::Failed => counts.failed += 1,
-        }
+        counts.add(*o);
         let all = adjacency[i].iter().all(|&(j, _)| feasible[j]) && !edge[i];
         let any = adjacency[i].iter().any(|&(j, _)| feasible[j]);
         // The boundary between this feasible sample and each infeasible neighbour.

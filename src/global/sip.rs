@@ -35,9 +35,7 @@
 //!   at a kinematic limit) in angular order, not their hull; the thesis's `G` (their convex hull) is kept
 //!   alongside. Status `ok` only when every ray converged and the gap met the tolerance.
 
-use super::{
-    place_trunk_from, start_point, Bounds, GlobalMethod, GlobalRegion, GlobalStatus, Start, Warm,
-};
+use super::{place_trunk_from, Bounds, GlobalMethod, GlobalRegion, GlobalStatus, Start, Warm};
 use crate::feasibility::{
     is_feasible, ray_exit, RayExit, RegionConfig, RegionKind, RegionWorkspace,
 };
@@ -122,15 +120,15 @@ fn gap(ctx: &Ctx, a: Vec2, t: f64, warm: &mut Warm, ws: &mut RegionWorkspace) ->
     }
 }
 
-/// The problem SIP works on, shared by its rays.
-struct Ctx<'a> {
-    model: &'a RobotModel,
-    spec: &'a ModelStanceSpec,
-    kind: RegionKind,
-    cfg: &'a RegionConfig,
-    sip: &'a SipConfig,
-    c0: Vec2,
-    domain: &'a ConvexPolygon,
+/// The problem SIP works on, shared by its rays (the trace's edges: one per edge, `c0` its
+/// feasible end).
+pub(super) struct Ctx<'a> {
+    pub(super) model: &'a RobotModel,
+    pub(super) spec: &'a ModelStanceSpec,
+    pub(super) kind: RegionKind,
+    pub(super) cfg: &'a RegionConfig,
+    pub(super) sip: &'a SipConfig,
+    pub(super) c0: Vec2,
 }
 
 /// How far the ray `c0 + t a` stays inside `domain` (`∞` when the domain is degenerate).
@@ -148,18 +146,20 @@ fn domain_exit(domain: &ConvexPolygon, c0: Vec2, a: Vec2) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
-/// One ray: its bracket, from the first guess `guess` (m).
+/// One ray: its bracket, from the first guess `guess` (m), `far` (m) known infeasible (SIP:
+/// the domain's edge).
 /// The ray's placements start from `warm` (a nearby placement's end); it returns where its
 /// last feasible placement ended, for the rays and checks near it.
-fn march(
+pub(super) fn march(
     ctx: &Ctx,
     a: Vec2,
     guess: f64,
+    far: f64,
     warm: &Warm,
     ws: &mut RegionWorkspace,
 ) -> (SipDirection, Warm) {
     let (sip, eps) = (ctx.sip, ctx.sip.epsilon);
-    let (mut lo, mut hi) = (0.0f64, domain_exit(ctx.domain, ctx.c0, a));
+    let (mut lo, mut hi) = (0.0f64, far);
     let mut t = if guess.is_finite() && guess > 0.0 && guess < hi {
         guess
     } else if hi.is_finite() {
@@ -383,14 +383,9 @@ pub fn sip(
     ws: &mut RegionWorkspace,
 ) -> GlobalRegion {
     let method = GlobalMethod::Sip(*sip);
-    let start = match start_point(model, spec, kind, cfg, ws) {
+    let start = match GlobalRegion::start(model, spec, kind, cfg, method, ws) {
         Ok(s) => s,
-        Err((status, solves)) => {
-            return GlobalRegion {
-                solves,
-                ..GlobalRegion::failed(method, status)
-            }
-        }
+        Err(failed) => return *failed,
     };
     let Start {
         center: c0,
@@ -406,7 +401,6 @@ pub fn sip(
         cfg,
         sip,
         c0,
-        domain: &domain,
     };
     // Initial rays, guessed from the local region at the start.
     // Each ray's last feasible placement (`ends`, beside `rays`) starts the checks and rays
@@ -415,7 +409,7 @@ pub fn sip(
         .map(|k| {
             let a = unit_at(std::f64::consts::TAU * k as f64 / sip.directions as f64);
             let guess = domain_exit(&local, c0, a);
-            march(&ctx, a, guess, &warm, ws)
+            march(&ctx, a, guess, domain_exit(&domain, c0, a), &warm, ws)
         })
         .unzip();
     // Per wedge (from ray k to k + 1): where the arc may bend inwards, a certified point
@@ -558,7 +552,8 @@ pub fn sip(
             } else {
                 0.5 * (norm2(bp) + norm2(bq))
             };
-            let (d, end) = march(&ctx, a, guess, &ends[k], ws);
+            let far = domain_exit(&domain, c0, a);
+            let (d, end) = march(&ctx, a, guess, far, &ends[k], ws);
             rays.insert(k + 1, d);
             ends.insert(k + 1, end);
             mids[k] = None;

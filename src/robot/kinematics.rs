@@ -10,7 +10,8 @@
 //! * [`whole_body_com`] — mass and CoM of a configuration;
 //! * [`limb_ik`] — damped Newton on the contact point, from the default pose, projected onto
 //!   the joint limits when the free solution violates them. Unreachable targets and limit
-//!   violations are statuses.
+//!   violations are statuses. [`limb_ik_from`] starts from a nearby solution, but for
+//!   redundant limbs, whose solution would then depend on the path.
 
 use super::model::{JointKind, LimbModel, RobotModel, MAX_LIMB_JOINTS};
 use crate::math::Vec3;
@@ -181,6 +182,10 @@ pub struct IkOutcome {
 /// Contact-point error (m) at which IK has converged.
 pub const IK_TOL: f64 = 1e-11;
 const IK_MAX_ITERATIONS: usize = 100;
+/// A redundant limb (more joints than the point's three coordinates) always starts from the
+/// default pose, where an arm reaching far may need a few hundred steps near its singular
+/// pose.
+const IK_MAX_ITERATIONS_REDUNDANT: usize = 300;
 const IK_MAX_STEP: f64 = 0.4;
 
 fn newton(
@@ -191,13 +196,21 @@ fn newton(
     st: &mut LimbState,
 ) -> (usize, f64) {
     let n = limb.dof();
+    let cap = if n > 3 {
+        IK_MAX_ITERATIONS_REDUNDANT
+    } else {
+        IK_MAX_ITERATIONS
+    };
     let mut err = f64::INFINITY;
-    for it in 0..IK_MAX_ITERATIONS {
+    for it in 0..cap {
         limb_forward(limb, q, st);
         let e = target - st.foot;
         err = e.norm();
         if err <= IK_TOL {
             return (it, err);
+        }
+        if !err.is_finite() {
+            return (it, f64::INFINITY);
         }
         // Damped least squares: dq = Jᵀ (J Jᵀ + λ² I)⁻¹ e, with λ → 0 as the error vanishes
         // (quadratic convergence away from singularities, bounded steps near them).
@@ -232,7 +245,7 @@ fn newton(
         }
     }
     limb_forward(limb, q, st);
-    (IK_MAX_ITERATIONS, (target - st.foot).norm().min(err))
+    (cap, (target - st.foot).norm().min(err))
 }
 
 /// Joint positions that put the limb's contact point at `target` (trunk frame), starting
@@ -289,7 +302,16 @@ pub fn limb_ik(limb: &LimbModel, target: &Vector3<f64>) -> IkOutcome {
 
 /// [`limb_ik`] started from `seed` (a solution for a nearby target) instead of the default
 /// pose; where that does not converge within the joint limits, [`limb_ik`] itself.
+///
+/// A redundant limb (more than three joints: a humanoid's arm or leg) ignores the seed: its
+/// joints that put the point at a target form a manifold, and which of them Newton's method
+/// lands on depends on where it starts. From the seed the posture, and with it the torque
+/// limits at the contact, would depend on the path by which the target was reached (the
+/// order of a region's evaluations); from the default pose it is a function of the target.
 pub fn limb_ik_from(limb: &LimbModel, target: &Vector3<f64>, seed: &[f64]) -> IkOutcome {
+    if limb.dof() > 3 {
+        return limb_ik(limb, target);
+    }
     let mut st = LimbState::default();
     let mut q = seed.to_vec();
     let (it, res) = newton(limb, target, &mut q, false, &mut st);

@@ -286,6 +286,25 @@ fn global_region_problems() {
     assert!(v["hull_area"].as_f64().unwrap() > area);
     assert!(v["local_regions"].as_u64().unwrap() >= 32);
     let good = std::fs::read_to_string(repo().join("jobs/hyq_global_sip.json")).unwrap();
+    let trace = good
+        .replace("\"method\": \"sip\"", "\"method\": \"trace\"")
+        .replace(
+            "\"directions\": 32",
+            "\"resolution\": 0.005, \"epsilon\": 1e-4",
+        );
+    assert_ne!(trace, good);
+    // The trace of the same region (a second method) agrees with SIP's to 0.5 %.
+    let (code, out, err) = run_text(&trace);
+    assert_eq!(code, 0, "{err}");
+    let t: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(t["status"], "ok");
+    let ta = t["area"].as_f64().unwrap();
+    assert!(
+        (ta - area).abs() <= 0.005 * area,
+        "trace {ta} vs sip {area}"
+    );
+    let c = &t["samples_count"];
+    assert!(c["feasible"].as_u64().unwrap() > 0 && c["total"].as_u64() > c["feasible"].as_u64());
     for (text, needle) in [
         (
             good.replace("\"method\": \"sip\"", "\"method\": \"delaunay\""),
@@ -314,6 +333,22 @@ fn global_region_problems() {
         (
             good.replace("\"region\": \"feasible\"", "\"region\": \"friction\""),
             "region",
+        ),
+        (
+            good.replace("\"method\": \"sip\"", "\"method\": \"trace\""),
+            "directions: \"directions\" is not a setting of method \"trace\"",
+        ),
+        (
+            trace.replace("\"resolution\": 0.005", "\"resolution\": 1e300"),
+            "resolution: 1e300: the lattice spacing is in [1e-4, 10] m",
+        ),
+        (
+            trace.replace("\"epsilon\": 1e-4", "\"epsilon\": 0.01"),
+            "epsilon: 0.01: the crossing tolerance must be below the resolution",
+        ),
+        (
+            trace.replace("\"epsilon\": 1e-4", "\"epsilon\": 1e-4, \"samples\": 10"),
+            "samples: \"samples\" is not a setting of method \"trace\"",
         ),
     ] {
         let (code, _, err) = run_text(&text);

@@ -365,10 +365,10 @@ fn volume_over_heights() {
 
 /// The ladder (thesis Fig. 5-10) with the G1 humanoid: feet unilateral on a rung, hands
 /// bilateral on a higher one, 6- and 7-joint limbs (H-form force polytopes, redundant IK).
-/// Every slice below the reach converges, its SIP vertices sit on the global boundary (2 mm
-/// in: feasible; 5 mm out: not), the region vanishes where the legs run out of reach, the
-/// legs straighten towards it (the singular ratio falls), and the volume lies between the
-/// stacked prismatoids and prisms.
+/// Every slice below the reach is traced (the slice at 0.65 m is checked against a flood fill
+/// in `global_bounds::g1_ladder_traced_against_its_component`), the region vanishes where the
+/// legs run out of reach, the legs straighten towards it (the singular ratio falls), and the
+/// volume lies between the stacked prismatoids and prisms.
 #[test]
 fn humanoid_ladder_volume() {
     let text =
@@ -390,33 +390,6 @@ fn humanoid_ladder_volume() {
         let r = s.singular_ratio.unwrap();
         assert!(r < last_ratio, "{} {r}", s.height);
         last_ratio = r;
-    }
-    let mid = &ok[ok.len() / 2];
-    let mut spec = p.base.spec.clone();
-    spec.trunk.position[2] = mid.height;
-    // 2 mm in (5 mm where the legs are near straight: the placement is ill-conditioned
-    // within a few mm of the kinematic limit).
-    for d in mid.region.directions.iter().step_by(4) {
-        let back = if membership(
-            m,
-            &spec,
-            sub2(d.point, scale2(d.direction, 2e-3)),
-            kind,
-            cfg,
-            &mut ws,
-        )
-        .is_some()
-        {
-            2e-3
-        } else {
-            5e-3
-        };
-        let inside = sub2(d.point, scale2(d.direction, back));
-        let outside = add2(d.point, scale2(d.direction, 5e-3));
-        let mi = membership(m, &spec, inside, kind, cfg, &mut ws);
-        assert!(mi.is_some_and(|x| x >= 0.0), "{d:?}: inside {mi:?}");
-        let mo = membership(m, &spec, outside, kind, cfg, &mut ws);
-        assert!(mo.is_none_or(|x| x < 0.0), "{d:?}: outside {mo:?}");
     }
     let pairs = ok.windows(2);
     let prisms: f64 = pairs

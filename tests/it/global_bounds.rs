@@ -177,7 +177,7 @@ pub fn g1_ladder() -> Case {
 }
 
 /// The methods the lattice checks, at settings that aim at 0.5 %.
-fn methods() -> [GlobalMethod; 3] {
+fn methods() -> [GlobalMethod; 4] {
     [
         GlobalMethod::Sip(SipConfig::default()),
         GlobalMethod::Grid { resolution: 0.005 },
@@ -185,6 +185,10 @@ fn methods() -> [GlobalMethod; 3] {
             samples: 600,
             seed: 0,
             refine: 0.7,
+        },
+        GlobalMethod::Trace {
+            resolution: 0.005,
+            epsilon: 1e-4,
         },
     ]
 }
@@ -220,7 +224,8 @@ fn against_lattice(c: &Case, g: &GlobalRegion, l: &[(Vec2, bool)], h: f64) -> (f
             "{name}: feasible points outside the outer bound"
         );
     } else {
-        // Cells bound what their samples resolve: a sliver thinner than a cell may escape.
+        // Cells and traced lattices bound what their samples resolve: a sliver thinner than
+        // a cell may escape.
         assert!(
             lc.outside_outer_feasible * 1000 <= lc.points,
             "{name}: {} feasible points outside the outer bound",
@@ -344,6 +349,7 @@ fn table() {
                 GlobalMethod::Voronoi {
                     samples, refine, ..
                 } => format!("Voronoi {samples}, refine {refine}"),
+                GlobalMethod::Trace { resolution, .. } => format!("trace {} mm", resolution * 1e3),
             };
             println!(
                 "| {} | {desc} | {} | {ms:.1} ms | {:.5} | {:+.2} % | {:.5} … {:.5} | {:.5} | {} / {} |",
@@ -353,4 +359,126 @@ fn table() {
             );
         }
     }
+}
+
+/// The 4-connected component of feasible lattice points `(i h + δx, j h + δy)` that holds
+/// the start, by flood fill: each point placed from the feasible neighbour that reached it,
+/// so that the configuration moves continuously (the region of a robot whose placement
+/// depends on the path, as a redundant humanoid's does). Breadth first, a level at a time
+/// in parallel, each point's parent the first in the level's order: the same whatever the
+/// thread count. Returns every evaluated point (the component and its infeasible rim), and
+/// those of them where the trunk could not be placed.
+pub fn component(c: &Case, h: f64, start: Vec2, warm: &Warm) -> (Vec<(Vec2, bool)>, Vec<Vec2>) {
+    use std::collections::BTreeMap;
+    let at = |n: (i64, i64)| [n.0 as f64 * h + 0.37e-3, n.1 as f64 * h + 0.61e-3];
+    let s = ((start[0] / h).round() as i64, (start[1] / h).round() as i64);
+    let mut seen: BTreeMap<(i64, i64), bool> = BTreeMap::new();
+    let mut unplaced = Vec::new();
+    let first = place_trunk_from(&c.model, &c.spec, at(s), Some(warm)).expect("start placed");
+    let mut level: Vec<((i64, i64), Warm)> = vec![(s, first.1)];
+    seen.insert(s, true);
+    while !level.is_empty() {
+        let mut cand: Vec<((i64, i64), usize)> = Vec::new();
+        for (k, (n, _)) in level.iter().enumerate() {
+            for d in [(1, 0), (0, 1), (-1, 0), (0, -1)] {
+                let m = (n.0 + d.0, n.1 + d.1);
+                if !seen.contains_key(&m) && !cand.iter().any(|(x, _)| *x == m) {
+                    cand.push((m, k));
+                }
+            }
+        }
+        // `None`: not placed; `Some(None)`: placed, outside its own region.
+        type Placed = Option<Option<Warm>>;
+        let out: Vec<((i64, i64), Placed)> = cand
+            .par_iter()
+            .map_init(legfeas::feasibility::RegionWorkspace::new, |ws, &(m, k)| {
+                let p = at(m);
+                let w = place_trunk_from(&c.model, &c.spec, p, Some(&level[k].1)).map(|(ms, w)| {
+                    is_feasible(&ms.stance, c.kind, p, &c.config, ws)
+                        .unwrap_or(false)
+                        .then_some(w)
+                });
+                (m, w)
+            })
+            .collect();
+        level = Vec::new();
+        for (m, w) in out {
+            match w {
+                Some(Some(w)) => {
+                    seen.insert(m, true);
+                    level.push((m, w));
+                }
+                Some(None) => {
+                    seen.insert(m, false);
+                }
+                None => {
+                    seen.insert(m, false);
+                    unplaced.push(at(m));
+                }
+            }
+        }
+    }
+    (
+        seen.into_iter().map(|(n, ok)| (at(n), ok)).collect(),
+        unplaced,
+    )
+}
+
+/// The G1 ladder's region is not star-shaped (a tongue that no ray from the start sees
+/// whole): SIP says so (`not_converged`), and the trace follows it. Against the 2 mm flood
+/// fill of the start's component: the traced area within 0.5 % plus the lattice points
+/// inside it where the trunk cannot be placed (thin bands where an arm's IK from the default
+/// pose changes branch: the CoM jumps across them); every infeasible lattice point inside
+/// the inner bound is such a band point; at most 0.1 % of the points feasible outside the
+/// outer bound.
+#[test]
+fn g1_ladder_traced_against_its_component() {
+    let h = 0.002;
+    let c = g1_ladder();
+    let mut ws = legfeas::feasibility::RegionWorkspace::new();
+    let st = start_point(&c.model, &c.spec, c.kind, &c.config, &mut ws).unwrap();
+    let (l, unplaced) = component(&c, h, st.center, &st.warm);
+    let m = GlobalMethod::Trace {
+        resolution: 0.005,
+        epsilon: 1e-4,
+    };
+    let g = global_region(&c.model, &c.spec, c.kind, &c.config, &m, &mut ws);
+    assert_eq!(g.status, GlobalStatus::Ok);
+    let lc = check(&l, &g, h, 2e-4);
+    let bands = unplaced.iter().filter(|p| g.region.contains(**p)).count() as f64 * h * h;
+    let err = (g.area - lc.area) / lc.area;
+    println!(
+        "g1 trace: area {:.5} [{:.5}, {:.5}], lattice {:.5} ({:+.2} %), bands {:.5}, {} of {} points: {} feasible outside outer, {} infeasible inside inner",
+        g.area, g.bounds.area_inner, g.bounds.area_outer, lc.area, 100.0 * err, bands,
+        l.len(), lc.points, lc.outside_outer_feasible, lc.inside_inner_infeasible
+    );
+    assert!(
+        (g.area - lc.area).abs() <= 0.005 * lc.area + bands,
+        "traced {} vs lattice {} (bands {bands})",
+        g.area,
+        lc.area
+    );
+    assert!(g.bounds.area_inner <= g.area && g.area <= g.bounds.area_outer);
+    assert!(lc.outside_outer_feasible * 1000 <= lc.points);
+    for (p, ok) in &l {
+        let inside = g
+            .bounds
+            .inner
+            .signed_distance(*p)
+            .unwrap_or(f64::NEG_INFINITY)
+            > 2e-4;
+        assert!(
+            *ok || !inside || unplaced.contains(p),
+            "{p:?}: placed, outside its own region, inside the inner bound"
+        );
+    }
+    let sip = global_region(
+        &c.model,
+        &c.spec,
+        c.kind,
+        &c.config,
+        &GlobalMethod::Sip(SipConfig::default()),
+        &mut ws,
+    );
+    assert_eq!(sip.status, GlobalStatus::NotConverged);
 }

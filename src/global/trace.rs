@@ -1,0 +1,300 @@
+//! The global region traced by membership: its boundary followed on a lattice, for regions
+//! that are not star-shaped (issue #17: a humanoid whose region is bounded by reach, with
+//! parts that no ray from an interior point sees).
+//!
+//! The lattice of spacing `h` is anchored at the start ([`start_point`]): node `(i, j)` is
+//! the CoM `c₀ + h (i, j)`. Nodes are evaluated only along the boundary, each placement
+//! started from the neighbour that asked for it ([`place_trunk_from`]), so that the
+//! configuration moves continuously along the boundary, and memoised:
+//!
+//! 1. **The first edge.** Walk east from `c₀` to the first node that is not feasible. If the
+//!    loop traced from there turns clockwise or does not hold `c₀`, it is a hole's: the walk
+//!    goes on to the next feasible-to-infeasible step (holes are not part of the result).
+//! 2. **The loop.** The boundary of the 4-connected component of feasible nodes that holds
+//!    `c₀`, followed counter-clockwise as directed edges `(f, d)`: node `f` is feasible, its
+//!    neighbour `f + d` is not. With `t` the direction `d` turned left, `a = f + t` and
+//!    `b = a + d`: if `a` is not feasible the boundary turns left (`(f, t)`); if `b` is
+//!    feasible it turns right (`(b, −t)`); otherwise it goes straight (`(a, d)`). The loop ends
+//!    on its first edge.
+//! 3. **The crossing.** Each edge is bracketed as a SIP ray is ([`march`](super::sip)): from
+//!    `f` towards `f + d`, `lo` feasible and `hi` not, to `epsilon`, by one LP a step.
+//!
+//! The region is the polygon of the crossings (marching squares: a simple polygon); `inner`
+//! is that of the `lo` points (each certified feasible) and `outer` that of the `hi` points.
+//! Like the grid's cells, they bound what the lattice resolves: a feature thinner than `h`
+//! between two nodes may escape both.
+
+use super::sip::{march, Ctx};
+use super::*;
+use crate::feasibility::is_feasible;
+use std::collections::BTreeMap;
+
+/// The most bracket steps of one lattice edge.
+const EDGE_ITERATIONS: usize = 50;
+
+/// A lattice node `(i, j)` and a direction (a unit step).
+type Node2 = (i64, i64);
+/// A directed boundary edge: a feasible node and the direction of its infeasible neighbour.
+type Edge = (Node2, Node2);
+
+/// One evaluated lattice node: is it feasible, and where its placement ended (`None`: the
+/// trunk could not be placed, or the node is outside the domain).
+struct Node {
+    feasible: bool,
+    warm: Option<Warm>,
+}
+
+struct Tracer<'a> {
+    model: &'a RobotModel,
+    spec: &'a ModelStanceSpec,
+    kind: RegionKind,
+    cfg: &'a RegionConfig,
+    c0: Vec2,
+    h: f64,
+    domain: &'a ConvexPolygon,
+    nodes: BTreeMap<(i64, i64), Node>,
+    samples: Vec<(Vec2, SampleOutcome)>,
+    counts: SampleCounts,
+    solves: usize,
+}
+
+impl Tracer<'_> {
+    fn at(&self, n: (i64, i64)) -> Vec2 {
+        add2(self.c0, [n.0 as f64 * self.h, n.1 as f64 * self.h])
+    }
+
+    /// The node `n`, evaluated from the placement `from` the first time it is asked for.
+    /// `None` when the node budget is spent.
+    fn node(&mut self, n: (i64, i64), from: &Warm, ws: &mut RegionWorkspace) -> Option<bool> {
+        if let Some(v) = self.nodes.get(&n) {
+            return Some(v.feasible);
+        }
+        if self.nodes.len() >= crate::bounds::MAX_SAMPLES {
+            return None;
+        }
+        let p = self.at(n);
+        let (outcome, warm) = if !self.domain.contains(p, 0.0) {
+            (SampleOutcome::Outside, None)
+        } else {
+            match place_trunk_from(self.model, self.spec, p, Some(from)) {
+                None => (SampleOutcome::Unreachable, None),
+                Some((ms, w)) => {
+                    self.solves += 1;
+                    let o = match is_feasible(&ms.stance, self.kind, p, self.cfg, ws) {
+                        Some(true) => SampleOutcome::Feasible,
+                        Some(false) => SampleOutcome::Outside,
+                        None => SampleOutcome::Failed,
+                    };
+                    (o, Some(w))
+                }
+            }
+        };
+        self.counts.total += 1;
+        self.counts.add(outcome);
+        self.samples.push((p, outcome));
+        let feasible = outcome == SampleOutcome::Feasible;
+        self.nodes.insert(n, Node { feasible, warm });
+        Some(feasible)
+    }
+
+    fn warm(&self, n: (i64, i64)) -> Option<&Warm> {
+        self.nodes.get(&n).and_then(|v| v.warm.as_ref())
+    }
+
+    /// The boundary loop from the directed edge `(f, d)` (`f` feasible, `f + d` not), as
+    /// edges; `None` when the budget is spent.
+    fn follow(
+        &mut self,
+        f0: (i64, i64),
+        d0: (i64, i64),
+        ws: &mut RegionWorkspace,
+    ) -> Option<Vec<Edge>> {
+        let mut edges = Vec::new();
+        let (mut f, mut d) = (f0, d0);
+        loop {
+            edges.push((f, d));
+            if edges.len() > 4 * crate::bounds::MAX_SAMPLES {
+                return None;
+            }
+            let t = (-d.1, d.0);
+            let a = (f.0 + t.0, f.1 + t.1);
+            let b = (a.0 + d.0, a.1 + d.1);
+            let wf = self.warm(f)?.clone();
+            if !self.node(a, &wf, ws)? {
+                d = t;
+            } else {
+                let wa = self.warm(a).unwrap_or(&wf).clone();
+                if self.node(b, &wa, ws)? {
+                    f = b;
+                    d = (-t.0, -t.1);
+                } else {
+                    f = a;
+                }
+            }
+            if (f, d) == (f0, d0) {
+                return Some(edges);
+            }
+        }
+    }
+}
+
+/// The crossing polygons of a loop: the crossings, their `lo` and `hi` ends, and whether
+/// every edge's bracket converged.
+type Crossings = (Vec<Vec2>, Vec<Vec2>, Vec<Vec2>, bool, usize);
+
+fn crossings(tr: &Tracer, edges: &[Edge], sip: &SipConfig, ws: &mut RegionWorkspace) -> Crossings {
+    let (mut mid, mut lo, mut hi) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut ok, mut evals) = (true, 0);
+    for &(f, d) in edges {
+        let c0 = tr.at(f);
+        let a = [d.0 as f64, d.1 as f64];
+        let ctx = Ctx {
+            model: tr.model,
+            spec: tr.spec,
+            kind: tr.kind,
+            cfg: tr.cfg,
+            sip,
+            c0,
+        };
+        let warm = tr.warm(f).expect("a feasible node was placed");
+        let (ray, _) = march(&ctx, a, 0.5 * tr.h, tr.h, warm, ws);
+        ok &= ray.status == SipStatus::Converged;
+        evals += ray.iterations;
+        mid.push(ray.point);
+        lo.push(add2(c0, scale2(a, ray.lo)));
+        hi.push(add2(c0, scale2(a, ray.hi)));
+    }
+    (mid, lo, hi, ok, evals)
+}
+
+/// Twice the signed area of a closed polyline (positive counter-clockwise).
+fn signed_area2(v: &[Vec2]) -> f64 {
+    (0..v.len())
+        .map(|i| cross2(v[i], v[(i + 1) % v.len()]))
+        .sum()
+}
+
+/// The global region traced by membership on a lattice of spacing `resolution` (m), each
+/// crossing bracketed to `epsilon` (m). See the module doc.
+pub fn trace(
+    model: &RobotModel,
+    spec: &ModelStanceSpec,
+    kind: RegionKind,
+    cfg: &RegionConfig,
+    resolution: f64,
+    epsilon: f64,
+    ws: &mut RegionWorkspace,
+) -> GlobalRegion {
+    let method = GlobalMethod::Trace {
+        resolution,
+        epsilon,
+    };
+    let start = match GlobalRegion::start(model, spec, kind, cfg, method, ws) {
+        Ok(s) => s,
+        Err(failed) => return *failed,
+    };
+    if start.domain.len() < 3 {
+        return GlobalRegion {
+            solves: start.solves,
+            ..GlobalRegion::failed(method, GlobalStatus::Empty)
+        };
+    }
+    // No more than `MAX_SAMPLES` nodes are evaluated (then the status is `not_converged`).
+    let h = resolution;
+    let mut tr = Tracer {
+        model,
+        spec,
+        kind,
+        cfg,
+        c0: start.center,
+        h,
+        domain: &start.domain,
+        nodes: BTreeMap::new(),
+        samples: Vec::new(),
+        counts: SampleCounts::default(),
+        solves: start.solves,
+    };
+    tr.nodes.insert(
+        (0, 0),
+        Node {
+            feasible: true,
+            warm: Some(start.warm.clone()),
+        },
+    );
+    let sip = SipConfig {
+        epsilon,
+        max_iterations: EDGE_ITERATIONS,
+        ..SipConfig::default()
+    };
+    // Walk east for the first edge of the loop around the start.
+    let mut found = None;
+    let mut i = 0i64;
+    let mut last = start.warm.clone();
+    while found.is_none() {
+        let Some(next) = tr.node((i + 1, 0), &last, ws) else {
+            break;
+        };
+        if let Some(w) = tr.warm((i + 1, 0)) {
+            last = w.clone();
+        }
+        let here = tr.nodes[&(i, 0)].feasible;
+        if here && !next {
+            let Some(edges) = tr.follow((i, 0), (1, 0), ws) else {
+                break;
+            };
+            let corners: Vec<Vec2> = edges
+                .iter()
+                .map(|&(f, d)| add2(tr.at(f), scale2([d.0 as f64, d.1 as f64], 0.5 * h)))
+                .collect();
+            if signed_area2(&corners) > 0.0 && SimplePolygon::new(corners).contains(tr.c0) {
+                found = Some(edges);
+            }
+        }
+        if !tr.domain.contains(tr.at((i + 1, 0)), 0.0) {
+            break;
+        }
+        i += 1;
+    }
+    let c0 = tr.c0;
+    let Some(edges) = found else {
+        let solves = tr.solves;
+        return GlobalRegion {
+            solves,
+            center: Some(c0),
+            counts: tr.counts,
+            samples: tr.samples,
+            domain: start.domain.clone(),
+            ..GlobalRegion::failed(method, GlobalStatus::NotConverged)
+        };
+    };
+    let (mid, lo_v, hi_v, ok, evals) = crossings(&tr, &edges, &sip, ws);
+    let region = SimplePolygon::new(mid);
+    let inner = SimplePolygon::new(lo_v);
+    let outer = SimplePolygon::new(hi_v);
+    let hull = ConvexPolygon::hull(region.vertices());
+    GlobalRegion {
+        method,
+        status: if ok {
+            GlobalStatus::Ok
+        } else {
+            GlobalStatus::NotConverged
+        },
+        area: region.area(),
+        hull_area: hull.area(),
+        hull,
+        bounds: Bounds {
+            area_inner: inner.area(),
+            area_outer: outer.area(),
+            inner,
+            outer,
+        },
+        region,
+        center: Some(c0),
+        local_regions: tr.counts.total + evals,
+        solves: tr.solves + evals,
+        directions: Vec::new(),
+        samples: tr.samples,
+        counts: tr.counts,
+        domain: start.domain.clone(),
+    }
+}
