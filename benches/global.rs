@@ -1,7 +1,7 @@
 //! Global-region benchmarks (criterion, single thread, HyQ 4-stance with weak knees and a
 //! 30 kg payload — the case of `jobs/hyq_global_sip.json`): adaptive SIP to `area_rel` 0.005
 //! (the default) and the thesis's 32 fixed directions, Voronoi with 200 and 600 samples,
-//! grid at 1 cm, and a 10-height volume by SIP.
+//! the trace at 5 mm, grid at 1 cm, and a 10-height volume by SIP.
 //!
 //! `cargo bench --bench global`; figures in `benches/README.md`.
 
@@ -61,6 +61,14 @@ fn benches(c: &mut Criterion) {
             })
         });
     }
+    g.bench_function("hyq_trace_5mm", |b| {
+        b.iter(|| {
+            run(GlobalMethod::Trace {
+                resolution: 0.005,
+                epsilon: 1e-4,
+            })
+        })
+    });
     let vol = problem(include_str!("../jobs/hyq_volume.json"));
     g.bench_function("hyq_volume_10_heights_sip", |b| {
         let mut ws = Workspace::default();

@@ -15,7 +15,9 @@
 
 use super::model::{JointKind, LimbModel, RobotModel, MAX_LIMB_JOINTS};
 use crate::math::Vec3;
-use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Point3, Vector3};
+use nalgebra::{
+    DMatrix, DVector, Isometry3, Matrix3, Point3, Translation3, Unit, UnitQuaternion, Vector3,
+};
 
 /// Per-limb scratch of [`limb_forward`]: everything in the trunk frame.
 #[derive(Clone, Debug)]
@@ -52,7 +54,11 @@ pub fn limb_forward(limb: &LimbModel, q: &[f64], st: &mut LimbState) {
         st.axis[k] = t.rotation * j.axis;
         st.prismatic[k] = j.kind == JointKind::Prismatic;
         t *= match j.kind {
-            JointKind::Revolute => Isometry3::rotation(j.axis * q[k]),
+            // The axis is a unit vector (the model builder normalises it).
+            JointKind::Revolute => Isometry3::from_parts(
+                Translation3::identity(),
+                UnitQuaternion::from_axis_angle(&Unit::new_unchecked(j.axis), q[k]),
+            ),
             JointKind::Prismatic => {
                 Isometry3::translation(j.axis.x * q[k], j.axis.y * q[k], j.axis.z * q[k])
             }
@@ -128,15 +134,28 @@ pub fn whole_body_com(
     qs: &[Vec<f64>],
     extra: &[(f64, Vector3<f64>)],
 ) -> (f64, Vector3<f64>) {
+    let mut st = LimbState::default();
+    whole_body_com_of(
+        model,
+        |i| {
+            limb_forward(&model.limbs[i], &qs[i], &mut st);
+            limb_moment(&model.limbs[i], &st)
+        },
+        extra,
+    )
+}
+
+/// [`whole_body_com`] from each limb's `Σ m_b c_b` (`moment(i)`, limb `i` in model order).
+pub fn whole_body_com_of(
+    model: &RobotModel,
+    mut moment: impl FnMut(usize) -> Vector3<f64>,
+    extra: &[(f64, Vector3<f64>)],
+) -> (f64, Vector3<f64>) {
     let mut m = model.trunk_mass;
     let mut s = model.trunk_mass * model.trunk_com;
-    let mut st = LimbState::default();
-    for (limb, q) in model.limbs.iter().zip(qs) {
-        limb_forward(limb, q, &mut st);
-        for (k, j) in limb.joints.iter().enumerate() {
-            m += j.mass;
-            s += j.mass * st.com[k];
-        }
+    for (i, limb) in model.limbs.iter().enumerate() {
+        m += limb.joints.iter().map(|j| j.mass).sum::<f64>();
+        s += moment(i);
     }
     for (em, ep) in extra {
         m += em;
@@ -177,6 +196,36 @@ pub struct IkOutcome {
     pub q: Vec<f64>,
     pub iterations: usize,
     pub residual: f64,
+    /// `Σ m_b c_b` over the limb's bodies at `q` (kg·m, trunk frame): its share of the
+    /// whole-body CoM, from IK's last forward kinematics.
+    pub moment: Vector3<f64>,
+}
+
+/// `Σ m_b c_b` over the limb's bodies in the state `st`.
+pub fn limb_moment(limb: &LimbModel, st: &LimbState) -> Vector3<f64> {
+    let mut s = Vector3::zeros();
+    for (k, j) in limb.joints.iter().enumerate() {
+        s += j.mass * st.com[k];
+    }
+    s
+}
+
+/// The outcome of IK with `st` the forward kinematics at `q`.
+fn outcome(
+    limb: &LimbModel,
+    st: &LimbState,
+    status: IkStatus,
+    q: Vec<f64>,
+    iterations: usize,
+    residual: f64,
+) -> IkOutcome {
+    IkOutcome {
+        status,
+        q,
+        iterations,
+        residual,
+        moment: limb_moment(limb, st),
+    }
 }
 
 /// Contact-point error (m) at which IK has converged.
@@ -255,12 +304,8 @@ pub fn limb_ik(limb: &LimbModel, target: &Vector3<f64>) -> IkOutcome {
     let mut q = limb.default.clone();
     let (it, res) = newton(limb, target, &mut q, false, &mut st);
     if res > IK_TOL * 100.0 {
-        return IkOutcome {
-            status: IkStatus::Unreachable { residual: res },
-            q,
-            iterations: it,
-            residual: res,
-        };
+        let status = IkStatus::Unreachable { residual: res };
+        return outcome(limb, &st, status, q, it, res);
     }
     let violated = limb
         .joints
@@ -268,36 +313,23 @@ pub fn limb_ik(limb: &LimbModel, target: &Vector3<f64>) -> IkOutcome {
         .zip(&q)
         .position(|(j, &v)| v < j.lower - 1e-12 || v > j.upper + 1e-12);
     let Some(bad) = violated else {
-        return IkOutcome {
-            status: IkStatus::Converged,
-            q,
-            iterations: it,
-            residual: res,
-        };
+        return outcome(limb, &st, IkStatus::Converged, q, it, res);
     };
     // Another branch may be within the limits: retry projected onto them.
     let mut qc = limb.default.clone();
     let (it2, res2) = newton(limb, target, &mut qc, true, &mut st);
     if res2 <= IK_TOL * 100.0 {
-        return IkOutcome {
-            status: IkStatus::Converged,
-            q: qc,
-            iterations: it + it2,
-            residual: res2,
-        };
+        return outcome(limb, &st, IkStatus::Converged, qc, it + it2, res2);
     }
     let j = &limb.joints[bad];
-    IkOutcome {
-        status: IkStatus::JointLimit {
-            joint: j.name.clone(),
-            position: q[bad],
-            lower: j.lower,
-            upper: j.upper,
-        },
-        q,
-        iterations: it + it2,
-        residual: res,
-    }
+    let status = IkStatus::JointLimit {
+        joint: j.name.clone(),
+        position: q[bad],
+        lower: j.lower,
+        upper: j.upper,
+    };
+    limb_forward(limb, &q, &mut st);
+    outcome(limb, &st, status, q, it + it2, res)
 }
 
 /// [`limb_ik`] started from `seed` (a solution for a nearby target) instead of the default
@@ -321,12 +353,7 @@ pub fn limb_ik_from(limb: &LimbModel, target: &Vector3<f64>, seed: &[f64]) -> Ik
         .zip(&q)
         .all(|(j, &v)| v >= j.lower - 1e-12 && v <= j.upper + 1e-12);
     if res <= IK_TOL * 100.0 && within {
-        return IkOutcome {
-            status: IkStatus::Converged,
-            q,
-            iterations: it,
-            residual: res,
-        };
+        return outcome(limb, &st, IkStatus::Converged, q, it, res);
     }
     limb_ik(limb, target)
 }

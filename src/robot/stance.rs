@@ -10,7 +10,8 @@
 //! `com_height` the whole-body CoM height.
 
 use super::kinematics::{
-    limb_forward, limb_ik, limb_ik_from, whole_body_com, IkOutcome, IkStatus, LimbState,
+    limb_forward, limb_ik, limb_ik_from, limb_moment, whole_body_com_of, IkOutcome, IkStatus,
+    LimbState,
 };
 use super::model::RobotModel;
 use crate::feasibility::{
@@ -162,23 +163,36 @@ pub fn pose_com(
     if iks.iter().any(|k| k.status != IkStatus::Converged) {
         return None;
     }
-    let (_, com_w) = pose_mass_com(model, spec, &qs);
+    let (_, com_w) = pose_mass_com(model, spec, &qs, &iks);
     *seeds = qs;
     Some([com_w.x, com_w.y, com_w.z])
 }
 
-/// Whole-body mass and world CoM at joint positions `qs`, the payload included.
+/// Whole-body mass and world CoM at joint positions `qs`, the payload included; the stance
+/// limbs' shares from their IK (`iks`, in contact order), the others' at `qs`.
 fn pose_mass_com(
     model: &RobotModel,
     spec: &ModelStanceSpec,
     qs: &[Vec<f64>],
+    iks: &[IkOutcome],
 ) -> (f64, Vector3<f64>) {
     let extra: Vec<(f64, Vector3<f64>)> = spec
         .payload
         .iter()
         .map(|p| (p.mass, Vector3::from(p.position)))
         .collect();
-    let (mass, com_t) = whole_body_com(model, qs, &extra);
+    let mut st = LimbState::default();
+    let (mass, com_t) = whole_body_com_of(
+        model,
+        |i| match spec.contacts.iter().position(|c| c.limb == i) {
+            Some(k) => iks[k].moment,
+            None => {
+                limb_forward(&model.limbs[i], &qs[i], &mut st);
+                limb_moment(&model.limbs[i], &st)
+            }
+        },
+        &extra,
+    );
     (
         mass,
         Vector3::from(spec.trunk.position) + spec.trunk.rotation() * com_t,
@@ -201,7 +215,7 @@ pub fn build_stance_from(
             joint_positions: qs,
         };
     }
-    let (mass, com_w) = pose_mass_com(model, spec, &qs);
+    let (mass, com_w) = pose_mass_com(model, spec, &qs, &iks);
     let mut st = LimbState::default();
     let mut contacts = Vec::with_capacity(spec.contacts.len());
     let mut shared = Vec::new();

@@ -320,15 +320,26 @@ fn table() {
                 seed: 0,
                 refine: 0.7,
             },
+            GlobalMethod::Trace {
+                resolution: 0.01,
+                epsilon: 1e-4,
+            },
+            GlobalMethod::Trace {
+                resolution: 0.005,
+                epsilon: 1e-4,
+            },
         ];
-        let mut lat: Option<Vec<(Vec2, bool)>> = None;
-        // The G1 ladder's domain is large (bilateral hands): SIP only.
-        let n = if c.name.starts_with("g1") {
-            4
-        } else {
-            settings.len()
-        };
-        for m in &settings[..n] {
+        let g1 = c.name.starts_with("g1");
+        // The G1 ladder's domain is large (bilateral hands): no grid or Voronoi; its lattice
+        // is the flood fill of the start's component.
+        let mut lat: Option<Vec<(Vec2, bool)>> = g1.then(|| {
+            let st = start_point(&c.model, &c.spec, c.kind, &c.config, &mut ws).unwrap();
+            component(&c, h, st.center, &st.warm).0
+        });
+        for m in settings
+            .iter()
+            .filter(|m| !g1 || matches!(m, GlobalMethod::Sip(_) | GlobalMethod::Trace { .. }))
+        {
             // One core: the sampled methods' samples run in this one-thread pool.
             let t = std::time::Instant::now();
             let g =
