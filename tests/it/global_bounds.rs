@@ -493,3 +493,49 @@ fn g1_ladder_traced_against_its_component() {
     );
     assert_eq!(sip.status, GlobalStatus::NotConverged);
 }
+
+/// Voronoi's spread over seeds on HyQ 4-stance, one thread, against the 2 mm lattice (run by
+/// hand: `cargo test --release --test it global_bounds::voronoi_seeds -- --ignored
+/// --nocapture`; figures in `benches/README.md`).
+#[test]
+#[ignore]
+fn voronoi_seeds() {
+    let h = 0.002;
+    let c = hyq4();
+    let mut ws = legfeas::feasibility::RegionWorkspace::new();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let g0 = global_region(
+        &c.model,
+        &c.spec,
+        c.kind,
+        &c.config,
+        &GlobalMethod::Sip(SipConfig::default()),
+        &mut ws,
+    );
+    let l = lattice_around(&c, &g0, h);
+    let lc = check(&l, &g0, h, 2e-4);
+    for (samples, refine) in [(200, 0.5), (200, 0.7), (300, 0.5), (300, 0.7), (400, 0.7)] {
+        let mut errs = Vec::new();
+        let mut ms = Vec::new();
+        for seed in 0..5 {
+            let m = GlobalMethod::Voronoi {
+                samples,
+                seed,
+                refine,
+            };
+            let t = std::time::Instant::now();
+            let g =
+                pool.install(|| global_region(&c.model, &c.spec, c.kind, &c.config, &m, &mut ws));
+            ms.push(t.elapsed().as_secs_f64() * 1e3);
+            errs.push(100.0 * (g.area - lc.area) / lc.area);
+        }
+        println!(
+            "voronoi {samples} refine {refine}: errors {:?} ms {:?}",
+            errs.iter().map(|e| format!("{e:+.2}")).collect::<Vec<_>>(),
+            ms.iter().map(|e| format!("{e:.0}")).collect::<Vec<_>>()
+        );
+    }
+}
