@@ -19,6 +19,17 @@ pub struct Case {
     pub config: RegionConfig,
 }
 
+impl Case {
+    /// The case's global region by `m`.
+    pub fn region(
+        &self,
+        m: &GlobalMethod,
+        ws: &mut legfeas::feasibility::RegionWorkspace,
+    ) -> GlobalRegion {
+        global_region(&self.model, &self.spec, self.kind, &self.config, m, ws)
+    }
+}
+
 /// A global-region problem's model and default configuration.
 pub fn case(name: &'static str, json: &str) -> Case {
     let Problem::GlobalRegion(p) = parse(json).unwrap() else {
@@ -483,14 +494,7 @@ fn g1_ladder_traced_against_its_component() {
             "{p:?}: placed, outside its own region, inside the inner bound"
         );
     }
-    let sip = global_region(
-        &c.model,
-        &c.spec,
-        c.kind,
-        &c.config,
-        &GlobalMethod::Sip(SipConfig::default()),
-        &mut ws,
-    );
+    let sip = c.region(&GlobalMethod::Sip(SipConfig::default()), &mut ws);
     assert_eq!(sip.status, GlobalStatus::NotConverged);
 }
 
@@ -507,14 +511,7 @@ fn voronoi_seeds() {
         .num_threads(1)
         .build()
         .unwrap();
-    let g0 = global_region(
-        &c.model,
-        &c.spec,
-        c.kind,
-        &c.config,
-        &GlobalMethod::Sip(SipConfig::default()),
-        &mut ws,
-    );
+    let g0 = c.region(&GlobalMethod::Sip(SipConfig::default()), &mut ws);
     let l = lattice_around(&c, &g0, h);
     let lc = check(&l, &g0, h, 2e-4);
     for (samples, refine) in [(200, 0.5), (200, 0.7), (300, 0.5), (300, 0.7), (400, 0.7)] {
