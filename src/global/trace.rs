@@ -33,9 +33,9 @@ use std::collections::BTreeMap;
 const EDGE_ITERATIONS: usize = 50;
 
 /// A lattice node `(i, j)` and a direction (a unit step).
-type Node2 = (i64, i64);
+pub type Node2 = (i64, i64);
 /// A directed boundary edge: a feasible node and the direction of its infeasible neighbour.
-type Edge = (Node2, Node2);
+pub type Edge = (Node2, Node2);
 
 /// One evaluated lattice node: is it feasible, and where its placement ended (`None`: the
 /// trunk could not be placed, or the node is outside the domain).
@@ -56,6 +56,8 @@ struct Tracer<'a> {
     samples: Vec<(Vec2, SampleOutcome)>,
     counts: SampleCounts,
     solves: usize,
+    /// The last placement's end: where a node asked for by one that was not placed starts.
+    last: Warm,
 }
 
 impl Tracer<'_> {
@@ -63,12 +65,14 @@ impl Tracer<'_> {
         add2(self.c0, [n.0 as f64 * self.h, n.1 as f64 * self.h])
     }
 
-    /// The node `n`, evaluated from the placement `from` the first time it is asked for.
+    /// The node `n`, evaluated the first time it is asked for, its placement started from
+    /// that of `from` (the neighbour that asks; the last placement if `from` was not placed).
     /// `None` when the node budget is spent.
-    fn node(&mut self, n: (i64, i64), from: &Warm, ws: &mut RegionWorkspace) -> Option<bool> {
+    fn node(&mut self, n: Node2, from: Node2, ws: &mut RegionWorkspace) -> Option<bool> {
         if let Some(v) = self.nodes.get(&n) {
             return Some(v.feasible);
         }
+        let from = self.warm(from).unwrap_or(&self.last).clone();
         if self.nodes.len() >= crate::bounds::MAX_SAMPLES {
             return None;
         }
@@ -76,9 +80,10 @@ impl Tracer<'_> {
         let (outcome, warm) = if !self.domain.contains(p, 0.0) {
             (SampleOutcome::Outside, None)
         } else {
-            match place_trunk_from(self.model, self.spec, p, Some(from)) {
+            match place_trunk_from(self.model, self.spec, p, Some(&from)) {
                 None => (SampleOutcome::Unreachable, None),
                 Some((ms, w)) => {
+                    self.last = w.clone();
                     self.solves += 1;
                     let o = match is_feasible(&ms.stance, self.kind, p, self.cfg, ws) {
                         Some(true) => SampleOutcome::Feasible,
@@ -100,40 +105,66 @@ impl Tracer<'_> {
     fn warm(&self, n: (i64, i64)) -> Option<&Warm> {
         self.nodes.get(&n).and_then(|v| v.warm.as_ref())
     }
+}
 
-    /// The boundary loop from the directed edge `(f, d)` (`f` feasible, `f + d` not), as
-    /// edges; `None` when the budget is spent.
-    fn follow(
-        &mut self,
-        f0: (i64, i64),
-        d0: (i64, i64),
-        ws: &mut RegionWorkspace,
-    ) -> Option<Vec<Edge>> {
-        let mut edges = Vec::new();
-        let (mut f, mut d) = (f0, d0);
-        loop {
-            edges.push((f, d));
-            if edges.len() > 4 * crate::bounds::MAX_SAMPLES {
-                return None;
-            }
-            let t = (-d.1, d.0);
-            let a = (f.0 + t.0, f.1 + t.1);
-            let b = (a.0 + d.0, a.1 + d.1);
-            let wf = self.warm(f)?.clone();
-            if !self.node(a, &wf, ws)? {
-                d = t;
-            } else {
-                let wa = self.warm(a).unwrap_or(&wf).clone();
-                if self.node(b, &wa, ws)? {
-                    f = b;
-                    d = (-t.0, -t.1);
-                } else {
-                    f = a;
-                }
-            }
-            if (f, d) == (f0, d0) {
+/// Steps 1 and 2 of the module doc over any membership: `node(n, from)` says whether node
+/// `n` is feasible (asked for by its neighbour `from`, evaluated before it; node `(0, 0)`
+/// must be feasible), `None` when the budget is spent; `beyond(n)` says that nothing east
+/// of node `n` is feasible (the walk east stops there). The loop around `(0, 0)` as directed
+/// edges, counter-clockwise; `None` when there is none or the budget is spent.
+pub fn boundary_loop(
+    mut node: impl FnMut(Node2, Node2) -> Option<bool>,
+    mut beyond: impl FnMut(Node2) -> bool,
+) -> Option<Vec<Edge>> {
+    let mut i = 0i64;
+    loop {
+        let next = node((i + 1, 0), (i, 0))?;
+        if node((i, 0), (i, 0))? && !next {
+            let edges = follow((i, 0), (1, 0), &mut node)?;
+            // The loop around the start turns counter-clockwise and holds it; a hole's
+            // turns clockwise.
+            let corners: Vec<Vec2> = edges
+                .iter()
+                .map(|&(f, d)| [f.0 as f64 + 0.5 * d.0 as f64, f.1 as f64 + 0.5 * d.1 as f64])
+                .collect();
+            if signed_area2(&corners) > 0.0 && SimplePolygon::new(corners).contains([0.0, 0.0]) {
                 return Some(edges);
             }
+        }
+        if beyond((i + 1, 0)) {
+            return None;
+        }
+        i += 1;
+    }
+}
+
+/// The boundary loop from the directed edge `(f₀, d₀)` (`f₀` feasible, `f₀ + d₀` not), as
+/// edges (step 2 of the module doc); `None` when the budget is spent.
+fn follow(
+    f0: Node2,
+    d0: Node2,
+    node: &mut impl FnMut(Node2, Node2) -> Option<bool>,
+) -> Option<Vec<Edge>> {
+    let mut edges = Vec::new();
+    let (mut f, mut d) = (f0, d0);
+    loop {
+        edges.push((f, d));
+        if edges.len() > 4 * crate::bounds::MAX_SAMPLES {
+            return None;
+        }
+        let t = (-d.1, d.0);
+        let a = (f.0 + t.0, f.1 + t.1);
+        let b = (a.0 + d.0, a.1 + d.1);
+        if !node(a, f)? {
+            d = t;
+        } else if node(b, a)? {
+            f = b;
+            d = (-t.0, -t.1);
+        } else {
+            f = a;
+        }
+        if (f, d) == (f0, d0) {
+            return Some(edges);
         }
     }
 }
@@ -213,6 +244,7 @@ pub fn trace(
         samples: Vec::new(),
         counts: SampleCounts::default(),
         solves: start.solves,
+        last: start.warm.clone(),
     };
     tr.nodes.insert(
         (0, 0),
@@ -226,36 +258,12 @@ pub fn trace(
         max_iterations: EDGE_ITERATIONS,
         ..SipConfig::default()
     };
-    // Walk east for the first edge of the loop around the start.
-    let mut found = None;
-    let mut i = 0i64;
-    let mut last = start.warm.clone();
-    while found.is_none() {
-        let Some(next) = tr.node((i + 1, 0), &last, ws) else {
-            break;
-        };
-        if let Some(w) = tr.warm((i + 1, 0)) {
-            last = w.clone();
-        }
-        let here = tr.nodes[&(i, 0)].feasible;
-        if here && !next {
-            let Some(edges) = tr.follow((i, 0), (1, 0), ws) else {
-                break;
-            };
-            let corners: Vec<Vec2> = edges
-                .iter()
-                .map(|&(f, d)| add2(tr.at(f), scale2([d.0 as f64, d.1 as f64], 0.5 * h)))
-                .collect();
-            if signed_area2(&corners) > 0.0 && SimplePolygon::new(corners).contains(tr.c0) {
-                found = Some(edges);
-            }
-        }
-        if !tr.domain.contains(tr.at((i + 1, 0)), 0.0) {
-            break;
-        }
-        i += 1;
-    }
-    let c0 = tr.c0;
+    let (c0, domain) = (tr.c0, tr.domain);
+    let node_at = |n: Node2| add2(c0, [n.0 as f64 * h, n.1 as f64 * h]);
+    let found = boundary_loop(
+        |n, from| tr.node(n, from, ws),
+        |n| !domain.contains(node_at(n), 0.0),
+    );
     let Some(edges) = found else {
         let solves = tr.solves;
         return GlobalRegion {
@@ -296,5 +304,77 @@ pub fn trace(
         samples: tr.samples,
         counts: tr.counts,
         domain: start.domain.clone(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::HashMap;
+
+    /// A C-shaped region, not star-shaped from any of its points: the annulus
+    /// `0.5 ≤ |p − o| ≤ 1` around `o = (−0.75, 0)` without the sector `|angle − π| < 0.4`,
+    /// minus a disc of radius 0.05 at `(0.1, 0)` (a hole on the walk east), plus an island
+    /// disc at `(2, 0)`. Node `(i, j)` is the point `h (i, j)`.
+    fn inside(p: Vec2) -> bool {
+        let q = sub2(p, [-0.75, 0.0]);
+        let (r, a) = (norm2(q), q[1].atan2(q[0]));
+        let c = (0.5..=1.0).contains(&r) && a.abs() < std::f64::consts::PI - 0.4;
+        let hole = dist2(p, [0.1, 0.0]) < 0.05;
+        let island = dist2(p, [2.0, 0.0]) < 0.2;
+        (c && !hole) || island
+    }
+
+    /// The loop's crossings, each bracketed by bisection on the analytic membership.
+    fn traced(h: f64) -> (SimplePolygon, usize) {
+        let mut memo: HashMap<Node2, bool> = HashMap::new();
+        let at = |n: Node2| [n.0 as f64 * h, n.1 as f64 * h];
+        let edges = boundary_loop(
+            |n, _| Some(*memo.entry(n).or_insert_with(|| inside(at(n)))),
+            |n| at(n)[0] > 3.0,
+        )
+        .expect("a loop");
+        let pts = edges
+            .iter()
+            .map(|&(f, d)| {
+                let (a, dir) = (at(f), [d.0 as f64, d.1 as f64]);
+                let (mut lo, mut hi) = (0.0, h);
+                for _ in 0..40 {
+                    let m = 0.5 * (lo + hi);
+                    if inside(add2(a, scale2(dir, m))) {
+                        lo = m;
+                    } else {
+                        hi = m;
+                    }
+                }
+                add2(a, scale2(dir, 0.5 * (lo + hi)))
+            })
+            .collect();
+        (SimplePolygon::new(pts), memo.len())
+    }
+
+    #[test]
+    fn traces_a_region_that_is_not_star_shaped() {
+        // The C without its hole (holes are not traced), without the island.
+        let exact = (std::f64::consts::PI - 0.4) * (1.0 - 0.25);
+        for h in [0.02, 0.01, 0.005] {
+            let (poly, evaluated) = traced(h);
+            let err = (poly.area() - exact).abs() / exact;
+            // Chords of arcs of radius ≥ 0.5 cut ≤ h²/4 per unit length; the four corners of
+            // the opening about h² each.
+            assert!(
+                err < 2.0 * h * h / exact + 1e-9,
+                "h {h}: {} vs {exact}",
+                poly.area()
+            );
+            assert!(poly.contains([0.0, 0.0]) && !poly.contains([2.0, 0.0]));
+            assert!(!poly.contains([-0.75, 0.0]) && poly.contains([-0.75, 0.75]));
+            // Only the nodes near the boundary (and the walk) are evaluated: far fewer than
+            // the C's lattice.
+            assert!(
+                (evaluated as f64) < 0.3 * exact / (h * h),
+                "h {h}: {evaluated}"
+            );
+        }
     }
 }

@@ -64,7 +64,10 @@ proptest! {
             if sw == LpStatus::Optimal {
                 let val = |x: &[f64]| obj.iter().map(|&(j, cj)| cj * x[j]).sum::<f64>();
                 prop_assert!(p.max_violation(warm.solution()) <= 1e-7);
-                prop_assert!((val(warm.solution()) - val(fresh.solution())).abs() <= 1e-9);
+                // Relative: an objective of 5724 differed by 1.2e-9 (2e-13 of it) after the
+                // warm start's pivots (tests/proptest-regressions/lp.txt).
+                let (w, f) = (val(warm.solution()), val(fresh.solution()));
+                prop_assert!((w - f).abs() <= 1e-9 * (1.0 + f.abs()), "warm {w} fresh {f}");
                 if sc == LpStatus::Optimal {
                     let (a, b) = (val(warm.solution()), val(ip.solution()));
                     prop_assert!((a - b).abs() <= 1e-6 * (1.0 + a.abs()), "simplex {a} clarabel {b}");
