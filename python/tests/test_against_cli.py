@@ -91,6 +91,21 @@ def test_global_region_is_the_cli_answer(cli_eval):
     assert not g.contains([10.0, 10.0]) and g.margin([10.0, 10.0]) < 0
 
 
+def test_trace_agrees_with_sip(cli_eval):
+    """The trace (the boundary followed by membership) and SIP are two methods: the same
+    region's area to 0.5 %."""
+    p = problem("hyq_global_sip.json")
+    sip = cli_eval("hyq_global_sip.json")
+    g = legfeas.global_region(robot_of(p), feet_of(p), height=p["trunk"]["height"],
+                              rpy=p["trunk"]["rpy"], method="trace", region=p["region"],
+                              resolution=0.005, payload=p["payload"])
+    assert g.status == "ok"
+    assert g.area == pytest.approx(sip["area"], rel=0.005)
+    a = g.answer
+    assert a["area_inner"] <= a["area"] <= a["area_outer"]
+    assert a["samples_count"]["feasible"] > 0
+
+
 def test_volume_is_the_cli_answer(cli_eval):
     p = problem("hyq_volume.json")
     ans = cli_eval("hyq_volume.json")
