@@ -147,16 +147,7 @@ impl ConvexPolygon {
     }
 
     pub fn area(&self) -> f64 {
-        let k = self.v.len();
-        if k < 3 {
-            return 0.0;
-        }
-        let o = self.v[0];
-        let mut a = 0.0;
-        for i in 1..k - 1 {
-            a += cross2(sub2(self.v[i], o), sub2(self.v[i + 1], o));
-        }
-        0.5 * a
+        super::simple::signed_area(&self.v)
     }
 
     pub fn perimeter(&self) -> f64 {
@@ -177,14 +168,7 @@ impl ConvexPolygon {
             2 => Some(scale2(add2(self.v[0], self.v[1]), 0.5)),
             _ => {
                 let o = self.v[0];
-                let (mut a, mut cx, mut cy) = (0.0, 0.0, 0.0);
-                for i in 1..k - 1 {
-                    let (p, q) = (sub2(self.v[i], o), sub2(self.v[i + 1], o));
-                    let w = cross2(p, q);
-                    a += w;
-                    cx += w * (p[0] + q[0]);
-                    cy += w * (p[1] + q[1]);
-                }
+                let (a, cx, cy) = super::simple::fan_moments(&self.v);
                 if a <= 0.0 {
                     let s = self.v.iter().fold([0.0, 0.0], |s, p| add2(s, *p));
                     return Some(scale2(s, 1.0 / k as f64));

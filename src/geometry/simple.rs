@@ -52,19 +52,8 @@ impl SimplePolygon {
 
     /// The area centroid; `None` when the area is 0.
     pub fn centroid(&self) -> Option<Vec2> {
-        let n = self.v.len();
-        if n < 3 {
-            return None;
-        }
-        let o = self.v[0];
-        let (mut a, mut cx, mut cy) = (0.0, 0.0, 0.0);
-        for i in 1..n - 1 {
-            let (p, q) = (sub2(self.v[i], o), sub2(self.v[i + 1], o));
-            let w = cross2(p, q);
-            a += w;
-            cx += w * (p[0] + q[0]);
-            cy += w * (p[1] + q[1]);
-        }
+        let (a, cx, cy) = fan_moments(&self.v);
+        let o = *self.v.first()?;
         (a.abs() > 0.0).then(|| [o[0] + cx / (3.0 * a), o[1] + cy / (3.0 * a)])
     }
 
@@ -100,17 +89,31 @@ impl SimplePolygon {
     }
 }
 
-/// Twice-signed shoelace area / 2: positive counter-clockwise.
-fn signed_area(v: &[Vec2]) -> f64 {
+/// The shoelace area of the closed polyline `v`: positive counter-clockwise, 0 below three
+/// vertices.
+pub fn signed_area(v: &[Vec2]) -> f64 {
+    fan_moments(v).0 * 0.5
+}
+
+/// The fan from `v[0]` over the closed polyline `v` (at least three vertices, else zeros):
+/// twice the signed area and the sums `Σ w (p + q)` of its triangles `(v₀, p, q)` (relative
+/// to `v₀`, weighted by `w = p × q`), from which the area centroid is
+/// `v₀ + Σ w (p + q) / (3 · 2A)`.
+pub(crate) fn fan_moments(v: &[Vec2]) -> (f64, f64, f64) {
     let n = v.len();
+    let (mut a, mut cx, mut cy) = (0.0, 0.0, 0.0);
     if n < 3 {
-        return 0.0;
+        return (a, cx, cy);
     }
     let o = v[0];
-    (1..n - 1)
-        .map(|i| cross2(sub2(v[i], o), sub2(v[i + 1], o)))
-        .sum::<f64>()
-        * 0.5
+    for i in 1..n - 1 {
+        let (p, q) = (sub2(v[i], o), sub2(v[i + 1], o));
+        let w = cross2(p, q);
+        a += w;
+        cx += w * (p[0] + q[0]);
+        cy += w * (p[1] + q[1]);
+    }
+    (a, cx, cy)
 }
 
 /// The polygon through `center + r_k (cos θ_k, sin θ_k)` in the given (increasing) angle

@@ -27,6 +27,7 @@
 use super::sip::{march, Ctx};
 use super::*;
 use crate::feasibility::is_feasible;
+use crate::geometry::simple::signed_area;
 use std::collections::BTreeMap;
 
 /// The most bracket steps of one lattice edge.
@@ -56,8 +57,8 @@ struct Tracer<'a> {
     samples: Vec<(Vec2, SampleOutcome)>,
     counts: SampleCounts,
     solves: usize,
-    /// The last placement's end: where a node asked for by one that was not placed starts.
-    last: Warm,
+    /// The node placed last: where a node asked for by one that was not placed starts.
+    last: Node2,
 }
 
 impl Tracer<'_> {
@@ -72,7 +73,6 @@ impl Tracer<'_> {
         if let Some(v) = self.nodes.get(&n) {
             return Some(v.feasible);
         }
-        let from = self.warm(from).unwrap_or(&self.last).clone();
         if self.nodes.len() >= crate::bounds::MAX_SAMPLES {
             return None;
         }
@@ -80,10 +80,11 @@ impl Tracer<'_> {
         let (outcome, warm) = if !self.domain.contains(p, 0.0) {
             (SampleOutcome::Outside, None)
         } else {
-            match place_trunk_from(self.model, self.spec, p, Some(&from)) {
+            let from = self.warm(from).or_else(|| self.warm(self.last));
+            match place_trunk_from(self.model, self.spec, p, from) {
                 None => (SampleOutcome::Unreachable, None),
                 Some((ms, w)) => {
-                    self.last = w.clone();
+                    self.last = n;
                     self.solves += 1;
                     let o = match is_feasible(&ms.stance, self.kind, p, self.cfg, ws) {
                         Some(true) => SampleOutcome::Feasible,
@@ -127,7 +128,7 @@ pub fn boundary_loop(
                 .iter()
                 .map(|&(f, d)| [f.0 as f64 + 0.5 * d.0 as f64, f.1 as f64 + 0.5 * d.1 as f64])
                 .collect();
-            if signed_area2(&corners) > 0.0 && SimplePolygon::new(corners).contains([0.0, 0.0]) {
+            if signed_area(&corners) > 0.0 && SimplePolygon::new(corners).contains([0.0, 0.0]) {
                 return Some(edges);
             }
         }
@@ -198,13 +199,6 @@ fn crossings(tr: &Tracer, edges: &[Edge], sip: &SipConfig, ws: &mut RegionWorksp
     (mid, lo, hi, ok, evals)
 }
 
-/// Twice the signed area of a closed polyline (positive counter-clockwise).
-fn signed_area2(v: &[Vec2]) -> f64 {
-    (0..v.len())
-        .map(|i| cross2(v[i], v[(i + 1) % v.len()]))
-        .sum()
-}
-
 /// The global region traced by membership on a lattice of spacing `resolution` (m), each
 /// crossing bracketed to `epsilon` (m). See the module doc.
 pub fn trace(
@@ -244,7 +238,7 @@ pub fn trace(
         samples: Vec::new(),
         counts: SampleCounts::default(),
         solves: start.solves,
-        last: start.warm.clone(),
+        last: (0, 0),
     };
     tr.nodes.insert(
         (0, 0),
