@@ -1,6 +1,6 @@
 //! Global-region benchmarks (criterion, single thread, HyQ 4-stance with weak knees and a
 //! 30 kg payload — the case of `jobs/hyq_global_sip.json`): adaptive SIP to `area_rel` 0.005
-//! (the default) and the thesis's 32 fixed directions, Voronoi with 200 and 600 samples,
+//! (the default) and the thesis's 32 fixed directions, Voronoi with 100 (refine 0.7) and 200 samples (the default),
 //! the trace at 5 mm, grid at 1 cm, and a 10-height volume by SIP.
 //!
 //! `cargo bench --bench global`; figures in `benches/README.md`.
@@ -48,7 +48,7 @@ fn benches(c: &mut Criterion) {
         };
         b.iter(|| pool.install(|| run(GlobalMethod::Sip(fixed))))
     });
-    for (samples, refine) in [(200, 0.5), (600, 0.7)] {
+    for (samples, refine) in [(100, 0.7), (200, 0.5)] {
         g.bench_function(format!("hyq_voronoi_{samples}_samples"), |b| {
             b.iter(|| {
                 pool.install(|| {

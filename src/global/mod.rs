@@ -29,6 +29,7 @@
 //!   its bounds (trapezoid rule), the convex hull of the stacked slices and its volume, with
 //!   the heights where the region vanishes and why.
 
+pub mod contour;
 pub mod sampled;
 pub mod sip;
 pub mod trace;
@@ -210,6 +211,31 @@ pub fn membership(
         return None;
     }
     r.polygon.signed_distance(com)
+}
+
+/// One membership evaluation of a CoM xy `p` inside the domain, its placement started from
+/// `from` (a nearby placement's end): the outcome (feasible, outside its local region,
+/// unreachable, or failed) and, when the trunk was placed, where its placement ended. One LP.
+pub(crate) fn member_from(
+    model: &RobotModel,
+    spec: &ModelStanceSpec,
+    kind: RegionKind,
+    cfg: &RegionConfig,
+    p: Vec2,
+    from: Option<&Warm>,
+    ws: &mut RegionWorkspace,
+) -> (SampleOutcome, Option<Warm>) {
+    match place_trunk_from(model, spec, p, from) {
+        None => (SampleOutcome::Unreachable, None),
+        Some((ms, w)) => {
+            let o = match crate::feasibility::is_feasible(&ms.stance, kind, p, cfg, ws) {
+                Some(true) => SampleOutcome::Feasible,
+                Some(false) => SampleOutcome::Outside,
+                None => SampleOutcome::Failed,
+            };
+            (o, Some(w))
+        }
+    }
 }
 
 /// Steps of [`start_point`].

@@ -11,7 +11,10 @@
 //! CoM lies within `|c₀ − p₀|` of the trunk plus what the limbs' masses can move it. The cut
 //! only matters when `Y_f` is unbounded (bilateral contacts).
 
-use super::{place_trunk, Bounds, GlobalMethod, GlobalRegion, GlobalStatus, SampleCounts};
+use super::contour::contour;
+use super::{
+    place_trunk_from, Bounds, GlobalMethod, GlobalRegion, GlobalStatus, SampleCounts, Warm,
+};
 use crate::feasibility::{compute_region, RegionConfig, RegionKind, RegionStatus, RegionWorkspace};
 use crate::geometry::{trace_union, ConvexPolygon, SimplePolygon};
 use crate::math::*;
@@ -59,13 +62,7 @@ pub fn sampling_domain(
     let mut shift = dist2([ms.com[0], ms.com[1]], p0);
     let (mut lo, mut hi) = ([f64::NEG_INFINITY; 2], [f64::INFINITY; 2]);
     for (li, l) in model.limbs.iter().enumerate() {
-        let reach: f64 = l
-            .joints
-            .iter()
-            .skip(1)
-            .map(|j| j.placement.translation.vector.norm())
-            .sum::<f64>()
-            + l.foot.norm();
+        let reach = l.reach();
         let limb_mass: f64 = l.joints.iter().map(|j| j.mass).sum();
         shift += 2.0 * reach * limb_mass / total;
         for c in spec.contacts.iter().filter(|c| c.limb == li) {
@@ -86,48 +83,83 @@ pub fn sampling_domain(
     Some((yf.polygon.intersection(&reach_box), yf.solves))
 }
 
-/// The outcome of one sample, its local region when feasible, its solves, and its margin in
-/// its own local region (negative outside; `None` without a local region).
+/// What one sample found: its outcome, its local region when feasible, its solves, its
+/// margin in its own local region (negative outside; `None` without a local region) and where
+/// its placement ended (`None` when the trunk could not be placed).
+pub(super) struct Evaluated {
+    pub(super) outcome: SampleOutcome,
+    pub(super) region: Option<ConvexPolygon>,
+    pub(super) solves: usize,
+    pub(super) margin: Option<f64>,
+    pub(super) warm: Option<Warm>,
+}
+
 fn evaluate(
     model: &RobotModel,
     spec: &ModelStanceSpec,
     kind: RegionKind,
     cfg: &RegionConfig,
     c: Vec2,
+    from: Option<&Warm>,
     ws: &mut RegionWorkspace,
 ) -> Evaluated {
-    let Some(ms) = place_trunk(model, spec, c) else {
-        return (SampleOutcome::Unreachable, None, 0, None);
+    let mut e = Evaluated {
+        outcome: SampleOutcome::Unreachable,
+        region: None,
+        solves: 0,
+        margin: None,
+        warm: None,
     };
+    let placed = place_trunk_from(model, spec, c, from)
+        .or_else(|| from.and_then(|_| place_trunk_from(model, spec, c, None)));
+    let Some((ms, warm)) = placed else {
+        return e;
+    };
+    e.warm = Some(warm);
     let r = compute_region(&ms.stance, kind, cfg, ws);
+    e.solves = r.solves;
     match r.status {
-        RegionStatus::Empty => return (SampleOutcome::Empty, None, r.solves, None),
-        RegionStatus::SolverError | RegionStatus::MaxSolves => {
-            return (SampleOutcome::Failed, None, r.solves, None)
+        RegionStatus::Empty => e.outcome = SampleOutcome::Empty,
+        RegionStatus::SolverError | RegionStatus::MaxSolves => e.outcome = SampleOutcome::Failed,
+        _ => {
+            e.margin = r.polygon.signed_distance(c);
+            if e.margin.is_some_and(|d| d >= -1e-9) {
+                e.outcome = SampleOutcome::Feasible;
+                e.region = Some(r.polygon);
+            } else {
+                e.outcome = SampleOutcome::Outside;
+            }
         }
-        _ => {}
     }
-    match r.polygon.signed_distance(c) {
-        Some(d) if d >= -1e-9 => (SampleOutcome::Feasible, Some(r.polygon), r.solves, Some(d)),
-        d => (SampleOutcome::Outside, None, r.solves, d),
-    }
+    e
 }
 
-type Evaluated = (SampleOutcome, Option<ConvexPolygon>, usize, Option<f64>);
-
 /// Every sample evaluated in parallel (rayon's current pool, one workspace per thread),
-/// results in sample order.
+/// results in sample order. Each placement starts from that of the nearest of the `earlier`
+/// samples that was placed (from the default pose if there is none, or if that fails), so
+/// the result does not depend on the thread count.
 fn evaluate_all(
     model: &RobotModel,
     spec: &ModelStanceSpec,
     kind: RegionKind,
     cfg: &RegionConfig,
     samples: &[Vec2],
+    earlier: (&[Vec2], &[Evaluated]),
 ) -> Vec<Evaluated> {
+    let placed: Vec<(Vec2, &Warm)> = earlier
+        .0
+        .iter()
+        .zip(earlier.1)
+        .filter_map(|(p, e)| e.warm.as_ref().map(|w| (*p, w)))
+        .collect();
     samples
         .par_iter()
         .map_init(RegionWorkspace::new, |ws, c| {
-            evaluate(model, spec, kind, cfg, *c, ws)
+            let from = placed
+                .iter()
+                .min_by(|a, b| dist2(a.0, *c).total_cmp(&dist2(b.0, *c)))
+                .map(|(_, w)| *w);
+            evaluate(model, spec, kind, cfg, *c, from, ws)
         })
         .collect()
 }
@@ -150,7 +182,7 @@ fn assemble(
     domain: ConvexPolygon,
     domain_solves: usize,
     samples: Vec<Vec2>,
-    results: Vec<Evaluated>,
+    results: &[Evaluated],
     cells: &[ConvexPolygon],
     adjacency: &[Vec<(usize, f64)>],
     edge: &[bool],
@@ -165,12 +197,13 @@ fn assemble(
     let mut pts = Vec::new();
     let feasible: Vec<bool> = results
         .iter()
-        .map(|r| r.0 == SampleOutcome::Feasible)
+        .map(|r| r.outcome == SampleOutcome::Feasible)
         .collect();
     let (mut area, mut inner, mut outer) = (0.0, 0.0, 0.0);
     let (mut inner_cells, mut outer_cells, mut pieces) = (Vec::new(), Vec::new(), Vec::new());
-    for (i, ((o, region, s, _), cell)) in results.iter().zip(cells).enumerate() {
-        solves += s;
+    for (i, (e, cell)) in results.iter().zip(cells).enumerate() {
+        let (o, region) = (&e.outcome, &e.region);
+        solves += e.solves;
         if *o != SampleOutcome::Unreachable {
             local_regions += 1;
         }
@@ -178,9 +211,9 @@ fn assemble(
         let all = adjacency[i].iter().all(|&(j, _)| feasible[j]) && !edge[i];
         let any = adjacency[i].iter().any(|&(j, _)| feasible[j]);
         // The boundary between this feasible sample and each infeasible neighbour.
-        if let (true, Some(mi)) = (feasible[i], results[i].3) {
+        if let (true, Some(mi)) = (feasible[i], results[i].margin) {
             for &(j, len) in &adjacency[i] {
-                if let (false, Some(mj)) = (feasible[j], results[j].3) {
+                if let (false, Some(mj)) = (feasible[j], results[j].margin) {
                     if mi - mj > 0.0 && len > 0.0 {
                         let t = (mi / (mi - mj)).clamp(0.0, 1.0);
                         area += (t - 0.5) * len * dist2(samples[i], samples[j]);
@@ -253,8 +286,8 @@ fn assemble(
         directions: Vec::new(),
         samples: samples
             .into_iter()
-            .zip(&results)
-            .map(|(c, (o, ..))| (c, *o))
+            .zip(results)
+            .map(|(c, e)| (c, e.outcome))
             .collect(),
         counts,
         domain,
@@ -304,7 +337,7 @@ pub fn grid(
             }
         }
     }
-    let results = evaluate_all(model, spec, kind, cfg, &samples);
+    let results = evaluate_all(model, spec, kind, cfg, &samples, (&[], &[]));
     // The 8 lattice neighbours; a missing one (outside the domain) puts the cell at the edge.
     let index: std::collections::HashMap<(i64, i64), usize> = samples
         .iter()
@@ -351,7 +384,7 @@ pub fn grid(
     // them covers (the largest, over the feasible samples beside them).
     let mut border = std::collections::BTreeMap::new();
     for (k, c) in samples.iter().enumerate() {
-        if results[k].0 != SampleOutcome::Feasible || !edge[k] {
+        if results[k].outcome != SampleOutcome::Feasible || !edge[k] {
             continue;
         }
         let (i, j) = ((c[0] / h).round() as i64, (c[1] / h).round() as i64);
@@ -375,13 +408,13 @@ pub fn grid(
         }
         extra_area += next
             .iter()
-            .filter_map(|&k| results[k].1.as_ref())
+            .filter_map(|&k| results[k].region.as_ref())
             .map(|r| r.intersection(&cell).area())
             .fold(0.0, f64::max);
         extra.push(cell);
     }
     let mut g = assemble(
-        method, domain, ds, samples, results, &cells, &adjacency, &edge, extra,
+        method, domain, ds, samples, &results, &cells, &adjacency, &edge, extra,
     );
     g.area += extra_area;
     g
@@ -418,7 +451,7 @@ pub fn voronoi(
             domain,
             ds,
             Vec::new(),
-            Vec::new(),
+            &[],
             &[],
             &[],
             &[],
@@ -428,7 +461,7 @@ pub fn voronoi(
     let n1 = n - ((n as f64 * refine.clamp(0.0, 1.0)).round() as usize).min(n.saturating_sub(1));
     let mut rng = SplitMix64(seed);
     let mut points = draw(&domain, n1, &mut rng, |_| true);
-    let mut results = evaluate_all(model, spec, kind, cfg, &points);
+    let mut results = evaluate_all(model, spec, kind, cfg, &points, (&[], &[]));
     for round in 0..REFINE_ROUNDS {
         let m = (n - points.len()) / (REFINE_ROUNDS - round);
         if m == 0 {
@@ -437,7 +470,7 @@ pub fn voronoi(
         let cells = voronoi_cells(&domain, &points);
         let feasible: Vec<bool> = results
             .iter()
-            .map(|r| r.0 == SampleOutcome::Feasible)
+            .map(|r| r.outcome == SampleOutcome::Feasible)
             .collect();
         let adjacency = voronoi_adjacency(&cells, &points);
         let boundary: Vec<bool> = (0..points.len())
@@ -458,7 +491,8 @@ pub fn voronoi(
                 .unwrap();
             boundary[k]
         });
-        results.extend(evaluate_all(model, spec, kind, cfg, &more));
+        let found = evaluate_all(model, spec, kind, cfg, &more, (&points, &results));
+        results.extend(found);
         points.extend(more);
     }
     let cells = voronoi_cells(&domain, &points);
@@ -472,17 +506,34 @@ pub fn voronoi(
                 .any(|v| domain.signed_distance(*v).is_some_and(|d| d < 1e-9))
         })
         .collect();
-    assemble(
+    let mut g = assemble(
         method,
-        domain,
+        domain.clone(),
         ds,
-        points,
-        results,
+        points.clone(),
+        &results,
         &cells,
         &adjacency,
         &edge,
         Vec::new(),
-    )
+    );
+    if refine > 0.0 && g.center.is_some() {
+        let c = contour(model, spec, kind, cfg, &domain, &points, &results);
+        g.area = c.area;
+        g.bounds = c.bounds;
+        g.region = c.region;
+        if !c.converged {
+            g.status = GlobalStatus::NotConverged;
+        }
+        g.local_regions += c.evaluations;
+        g.solves += c.evaluations;
+        for &(p, o) in &c.edge_samples {
+            g.counts.total += 1;
+            g.counts.add(o);
+            g.samples.push((p, o));
+        }
+    }
+    g
 }
 
 /// The Voronoi neighbours of each point (cells sharing an edge) and the shared edge's length.

@@ -26,12 +26,11 @@
 
 use super::sip::{march, Ctx};
 use super::*;
-use crate::feasibility::is_feasible;
 use crate::geometry::simple::signed_area;
 use std::collections::BTreeMap;
 
 /// The most bracket steps of one lattice edge.
-const EDGE_ITERATIONS: usize = 50;
+pub(super) const EDGE_ITERATIONS: usize = 50;
 
 /// A lattice node `(i, j)` and a direction (a unit step).
 pub type Node2 = (i64, i64);
@@ -81,19 +80,12 @@ impl Tracer<'_> {
             (SampleOutcome::Outside, None)
         } else {
             let from = self.warm(from).or_else(|| self.warm(self.last));
-            match place_trunk_from(self.model, self.spec, p, from) {
-                None => (SampleOutcome::Unreachable, None),
-                Some((ms, w)) => {
-                    self.last = n;
-                    self.solves += 1;
-                    let o = match is_feasible(&ms.stance, self.kind, p, self.cfg, ws) {
-                        Some(true) => SampleOutcome::Feasible,
-                        Some(false) => SampleOutcome::Outside,
-                        None => SampleOutcome::Failed,
-                    };
-                    (o, Some(w))
-                }
+            let (o, w) = member_from(self.model, self.spec, self.kind, self.cfg, p, from, ws);
+            if w.is_some() {
+                self.last = n;
+                self.solves += 1;
             }
+            (o, w)
         };
         self.counts.total += 1;
         self.counts.add(outcome);

@@ -297,11 +297,34 @@ fn newton(
     (cap, (target - st.foot).norm().min(err))
 }
 
+/// `Unreachable` at once (no iteration) when `target` is farther from the first joint than
+/// the limb reaches ([`LimbModel::reach`]), with the pose `q`.
+fn beyond_reach(
+    limb: &LimbModel,
+    target: &Vector3<f64>,
+    q: &[f64],
+    st: &mut LimbState,
+) -> Option<IkOutcome> {
+    let root = limb.joints.first()?.placement.translation.vector;
+    let reach = limb.reach();
+    let excess = (target - root).norm() - reach;
+    if excess.is_nan() || excess <= 1e-9 * reach.max(1.0) {
+        return None;
+    }
+    limb_forward(limb, q, st);
+    let res = (target - st.foot).norm();
+    let status = IkStatus::Unreachable { residual: res };
+    Some(outcome(limb, st, status, q.to_vec(), 0, res))
+}
+
 /// Joint positions that put the limb's contact point at `target` (trunk frame), starting
 /// from the default pose.
 pub fn limb_ik(limb: &LimbModel, target: &Vector3<f64>) -> IkOutcome {
     let mut st = LimbState::default();
     let mut q = limb.default.clone();
+    if let Some(out) = beyond_reach(limb, target, &q, &mut st) {
+        return out;
+    }
     let (it, res) = newton(limb, target, &mut q, false, &mut st);
     if res > IK_TOL * 100.0 {
         let status = IkStatus::Unreachable { residual: res };
@@ -346,6 +369,9 @@ pub fn limb_ik_from(limb: &LimbModel, target: &Vector3<f64>, seed: &[f64]) -> Ik
     }
     let mut st = LimbState::default();
     let mut q = seed.to_vec();
+    if let Some(out) = beyond_reach(limb, target, &q, &mut st) {
+        return out;
+    }
     let (it, res) = newton(limb, target, &mut q, false, &mut st);
     let within = limb
         .joints

@@ -261,6 +261,24 @@ impl LimbModel {
     pub fn dof(&self) -> usize {
         self.joints.len()
     }
+    /// How far the contact point can be from the first joint's origin: the links' offsets
+    /// and the foot's (each joint turns what follows about its own origin), plus each
+    /// prismatic joint's longest travel.
+    pub fn reach(&self) -> f64 {
+        let links: f64 = self
+            .joints
+            .iter()
+            .skip(1)
+            .map(|j| j.placement.translation.vector.norm())
+            .sum();
+        let travel: f64 = self
+            .joints
+            .iter()
+            .filter(|j| j.kind == JointKind::Prismatic)
+            .map(|j| j.lower.abs().max(j.upper.abs()) * j.axis.norm())
+            .sum();
+        links + self.foot.norm() + travel
+    }
     pub fn joint_names(&self) -> Vec<String> {
         self.joints.iter().map(|j| j.name.clone()).collect()
     }

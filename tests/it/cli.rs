@@ -371,8 +371,10 @@ fn voronoi_and_volume_examples() {
         .iter()
         .map(|k| c[k].as_u64().unwrap())
         .sum();
-    assert_eq!(c["total"].as_u64().unwrap(), 200);
-    assert_eq!(sum, 200);
+    // The 200 samples and the points along the domain's edges of the boundary refinement.
+    let total = c["total"].as_u64().unwrap();
+    assert!(total > 200, "{total}");
+    assert_eq!(sum, total);
     assert!(v["area"].as_f64().unwrap() > 0.1);
     let (code, out, err) = run(&["eval", "jobs/hyq_volume.json"]);
     assert_eq!(code, 0, "{err}");

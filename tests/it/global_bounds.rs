@@ -193,7 +193,7 @@ fn methods() -> [GlobalMethod; 4] {
         GlobalMethod::Sip(SipConfig::default()),
         GlobalMethod::Grid { resolution: 0.005 },
         GlobalMethod::Voronoi {
-            samples: 600,
+            samples: 100,
             seed: 0,
             refine: 0.7,
         },
@@ -514,7 +514,7 @@ fn voronoi_seeds() {
     let g0 = c.region(&GlobalMethod::Sip(SipConfig::default()), &mut ws);
     let l = lattice_around(&c, &g0, h);
     let lc = check(&l, &g0, h, 2e-4);
-    for (samples, refine) in [(200, 0.5), (200, 0.7), (300, 0.5), (300, 0.7), (400, 0.7)] {
+    for (samples, refine) in [(80, 0.5), (100, 0.5), (100, 0.7), (150, 0.7), (200, 0.7)] {
         let mut errs = Vec::new();
         let mut ms = Vec::new();
         for seed in 0..5 {

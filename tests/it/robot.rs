@@ -191,6 +191,31 @@ proptest! {
             }
         }
     }
+
+    /// Every pose's contact point (any joint positions, limits or not) lies within
+    /// `LimbModel::reach` of the first joint; a target beyond it is refused without one
+    /// Newton step.
+    #[test]
+    fn reach_bounds_the_workspace(
+        seed in prop::collection::vec(-4.0..4.0f64, 12),
+        which in 0usize..5,
+    ) {
+        let m = model(["hyq", "anymal_b", "solo12", "g1", "talos"][which]);
+        for (li, l) in m.limbs.iter().enumerate() {
+            let q: Vec<f64> = (0..l.dof()).map(|k| seed[(li * 3 + k) % 12]).collect();
+            let mut st = LimbState::default();
+            limb_forward(l, &q, &mut st);
+            let root = l.joints[0].placement.translation.vector;
+            let d = st.foot - root;
+            prop_assert!(d.norm() <= l.reach() * (1.0 + 1e-12), "{} > {}", d.norm(), l.reach());
+            let beyond = root + d.normalize() * (l.reach() * 1.001);
+            let ik = limb_ik(l, &beyond);
+            prop_assert!(matches!(ik.status, IkStatus::Unreachable { .. }), "{:?}", ik.status);
+            prop_assert_eq!(ik.iterations, 0);
+            let ik = limb_ik_from(l, &beyond, &q);
+            prop_assert_eq!(ik.iterations, 0);
+        }
+    }
 }
 
 #[test]

@@ -1,0 +1,372 @@
+//! Voronoi's boundary refinement (issue #17): the region's boundary bracketed on the edges of
+//! the samples' Delaunay triangulation (the dual of their Voronoi cells), where the area error
+//! of the cells' quadrature lives.
+//!
+//! 1. **The triangulation** ([`delaunator`]) of the samples, of points along the domain's
+//!    edges (spaced like the samples, each evaluated by membership) and of a ring of points
+//!    just outside the domain (infeasible by definition), so that every contour closes.
+//! 2. **The crossings.** Each edge between a feasible and an infeasible point is bracketed as
+//!    a SIP ray is ([`march`](super::sip)): from the feasible end towards the other, its first
+//!    guess where the two points' margins interpolate to zero, `lo` feasible and `hi` not, to
+//!    [`BRACKET_EPSILON`], by one LP a step.
+//! 3. **The loops** (marching triangles): a triangle with both labels holds one segment of
+//!    the boundary, between its two crossings; chained from triangle to triangle across the
+//!    crossed edges, the segments close into loops, oriented with the feasible side on the
+//!    left (outer boundaries counter-clockwise, holes clockwise).
+//! 4. **The corners.** A chord across a corner of the region cuts it off. Where the loop turns
+//!    by more than [`TURN`] at a segment's end, the boundary is bracketed once more along the
+//!    segment's normal from its midpoint (from the feasible side), and the point inserted;
+//!    at most [`CORNER_PASSES`] times over.
+//!
+//! The area is the sum of the loops' signed areas (holes subtract, islands add); the
+//! region's polygon is the largest loop. `area_inner` and `area_outer` are the same sums
+//! over the loops through the brackets' `lo` points (every vertex certified feasible) and
+//! `hi` points. The boundary is piecewise linear between points that lie on it (to
+//! `epsilon`), so the area error is that of the chords (second order in their length), not
+//! the cells' (first order). Like the cells, the triangles bound what the samples resolve: a
+//! feature between three feasible samples escapes them.
+
+use super::sip::{march, Ctx};
+use super::*;
+use crate::geometry::simple::signed_area;
+use rayon::prelude::*;
+
+/// The bracket tolerance (m) of the crossings.
+pub const BRACKET_EPSILON: f64 = 1e-4;
+/// The turn (rad) of the boundary at a segment's end above which the segment is bracketed
+/// again at its midpoint.
+pub const TURN: f64 = 0.2;
+/// Rounds of corner brackets.
+pub const CORNER_PASSES: usize = 3;
+
+/// The refined region: its area, bounds and polygons,
+/// whether every crossing converged, and the local configurations it evaluated.
+pub(super) struct Contour {
+    pub(super) area: f64,
+    pub(super) bounds: Bounds,
+    pub(super) region: SimplePolygon,
+    pub(super) converged: bool,
+    pub(super) evaluations: usize,
+    /// The points along the domain's edges and what they found.
+    pub(super) edge_samples: Vec<(Vec2, SampleOutcome)>,
+}
+
+/// Points along the domain's edges, about `spacing` apart (at most `cap` in all), each moved
+/// `1e-7` m inwards, and as many moved `spacing` outwards along their edge's normal.
+fn edge_points(domain: &ConvexPolygon, spacing: f64, cap: usize) -> (Vec<Vec2>, Vec<Vec2>) {
+    let v = domain.vertices();
+    let k = v.len();
+    let perimeter: f64 = (0..k).map(|i| dist2(v[i], v[(i + 1) % k])).sum();
+    let s = spacing.max(perimeter / cap.max(1) as f64);
+    let (mut inside, mut ring) = (Vec::new(), Vec::new());
+    for i in 0..k {
+        let (a, b) = (v[i], v[(i + 1) % k]);
+        let l = dist2(a, b);
+        if l.is_nan() || l <= 0.0 {
+            continue;
+        }
+        // Counter-clockwise vertices: the outward normal is the edge turned right.
+        let n = [(b[1] - a[1]) / l, -(b[0] - a[0]) / l];
+        let m = ((l / s).ceil() as usize).clamp(1, cap);
+        for j in 0..=m {
+            let p = add2(a, scale2(sub2(b, a), j as f64 / m as f64));
+            if j < m && inside.len() < cap {
+                inside.push(add2(p, scale2(n, -1e-7)));
+            }
+            ring.push(add2(p, scale2(n, s)));
+        }
+    }
+    (inside, ring)
+}
+
+/// A point of the boundary: the bracket's middle and its feasible and infeasible ends.
+type Bracketed = [Vec2; 3];
+
+/// A bracket along `a` (unit) from `p` (feasible, placed as `warm` ended) over at most `far`
+/// (infeasible there), its first guess at `guess`: the point, converged, evaluations, and
+/// where the last feasible placement ended.
+#[allow(clippy::too_many_arguments)]
+fn bracket(
+    model: &RobotModel,
+    spec: &ModelStanceSpec,
+    kind: RegionKind,
+    cfg: &RegionConfig,
+    p: Vec2,
+    a: Vec2,
+    guess: f64,
+    far: f64,
+    warm: &Warm,
+    ws: &mut RegionWorkspace,
+) -> (Bracketed, bool, usize, Warm) {
+    let sip = SipConfig {
+        epsilon: BRACKET_EPSILON,
+        max_iterations: super::trace::EDGE_ITERATIONS,
+        ..SipConfig::default()
+    };
+    let ctx = Ctx {
+        model,
+        spec,
+        kind,
+        cfg,
+        sip: &sip,
+        c0: p,
+    };
+    let (ray, end) = march(&ctx, a, guess, far, warm, ws);
+    let at = |s: f64| add2(p, scale2(a, s));
+    (
+        [ray.point, at(ray.lo), at(ray.hi)],
+        ray.status == SipStatus::Converged,
+        ray.iterations,
+        end,
+    )
+}
+
+/// The turn (rad, unsigned) at `b` of the path `a → b → c`.
+fn turn(a: Vec2, b: Vec2, c: Vec2) -> f64 {
+    let (u, v) = (sub2(b, a), sub2(c, b));
+    (u[0] * v[1] - u[1] * v[0]).atan2(dot2(u, v)).abs()
+}
+
+/// Steps 1–4 of the module doc over the evaluated samples (`samples[k]` and what it found).
+#[allow(clippy::too_many_arguments)]
+pub(super) fn contour(
+    model: &RobotModel,
+    spec: &ModelStanceSpec,
+    kind: RegionKind,
+    cfg: &RegionConfig,
+    domain: &ConvexPolygon,
+    samples: &[Vec2],
+    evaluated: &[super::sampled::Evaluated],
+) -> Contour {
+    let n = samples.len();
+    // 1. The domain's edges, evaluated by membership (in parallel, merged in order), each
+    // placement started from the nearest placed sample's.
+    let spacing = (domain.area() / n.max(1) as f64).sqrt();
+    let (extra, ring) = edge_points(domain, spacing, n.max(8));
+    let placed: Vec<usize> = (0..n).filter(|&k| evaluated[k].warm.is_some()).collect();
+    let extra_found: Vec<(SampleOutcome, Option<Warm>)> = extra
+        .par_iter()
+        .map_init(RegionWorkspace::new, |ws, p| {
+            let near = placed
+                .iter()
+                .min_by(|&&a, &&b| dist2(samples[a], *p).total_cmp(&dist2(samples[b], *p)));
+            let from = near.and_then(|&k| evaluated[k].warm.as_ref());
+            member_from(model, spec, kind, cfg, *p, from, ws)
+        })
+        .collect();
+    let points: Vec<Vec2> = samples.iter().chain(&extra).chain(&ring).copied().collect();
+    let feasible: Vec<bool> = evaluated
+        .iter()
+        .map(|e| e.outcome == SampleOutcome::Feasible)
+        .chain(
+            extra_found
+                .iter()
+                .map(|(o, _)| *o == SampleOutcome::Feasible),
+        )
+        .chain(ring.iter().map(|_| false))
+        .collect();
+    let warm = |k: usize| match k.checked_sub(n) {
+        None => evaluated[k].warm.as_ref(),
+        Some(i) => extra_found.get(i).and_then(|f| f.1.as_ref()),
+    };
+    let margin = |k: usize| evaluated.get(k).and_then(|e| e.margin);
+    let tri = delaunator::triangulate(
+        &points
+            .iter()
+            .map(|p| delaunator::Point { x: p[0], y: p[1] })
+            .collect::<Vec<_>>(),
+    );
+    // 2. The mixed edges, once each (a half-edge and its twin share one crossing).
+    let t = &tri.triangles;
+    let mut slot = vec![usize::MAX; t.len()];
+    let mut mixed: Vec<(usize, usize)> = Vec::new();
+    for e in 0..t.len() {
+        let (a, b) = (t[e], t[delaunator::next_halfedge(e)]);
+        if feasible[a] == feasible[b] || slot[e] != usize::MAX {
+            continue;
+        }
+        slot[e] = mixed.len();
+        let twin = tri.halfedges[e];
+        if twin != delaunator::EMPTY {
+            slot[twin] = mixed.len();
+        }
+        mixed.push(if feasible[a] { (a, b) } else { (b, a) });
+    }
+    let crossings: Vec<(Bracketed, bool, usize, Option<Warm>)> = mixed
+        .par_iter()
+        .map_init(RegionWorkspace::new, |ws, &(f, i)| {
+            let (p, q) = (points[f], points[i]);
+            let len = dist2(p, q);
+            let Some(w) = warm(f) else {
+                // A feasible point was placed; should it not have been, the edge is uncertain.
+                return ([scale2(add2(p, q), 0.5), p, q], false, 0, None);
+            };
+            let guess = match (margin(f), margin(i)) {
+                (Some(mf), Some(mi)) if mf >= 0.0 && mi < 0.0 => len * mf / (mf - mi),
+                _ => 0.5 * len,
+            };
+            let a = scale2(sub2(q, p), 1.0 / len);
+            let (x, ok, evals, end) = bracket(model, spec, kind, cfg, p, a, guess, len, w, ws);
+            (x, ok, evals, Some(end))
+        })
+        .collect();
+    // 3. The loops: in each triangle the segment runs from the crossing of the edge that
+    // leaves the feasible side (counter-clockwise) to that of the edge that enters it.
+    let mut succ = vec![usize::MAX; mixed.len()];
+    for tr in 0..t.len() / 3 {
+        let es = [3 * tr, 3 * tr + 1, 3 * tr + 2];
+        let [a, b, c] = es.map(|e| points[t[e]]);
+        let ccw = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]) > 0.0;
+        let (mut exit, mut entry) = (None, None);
+        for &e in &es {
+            if slot[e] == usize::MAX {
+                continue;
+            }
+            if feasible[t[e]] == ccw {
+                exit = Some(slot[e]);
+            } else {
+                entry = Some(slot[e]);
+            }
+        }
+        if let (Some(x), Some(y)) = (exit, entry) {
+            succ[x] = y;
+        }
+    }
+    let mut seen = vec![false; mixed.len()];
+    let mut loops: Vec<Vec<usize>> = Vec::new();
+    let mut closed = true;
+    for s0 in 0..mixed.len() {
+        if seen[s0] {
+            continue;
+        }
+        let mut lp = Vec::new();
+        let mut s = s0;
+        while !seen[s] {
+            seen[s] = true;
+            lp.push(s);
+            s = succ[s];
+            if s == usize::MAX {
+                closed = false;
+                break;
+            }
+        }
+        closed &= s == s0;
+        loops.push(lp);
+    }
+    let mut loops: Vec<Vec<(Bracketed, Option<Warm>)>> = loops
+        .into_iter()
+        .map(|lp| {
+            lp.into_iter()
+                .map(|s| (crossings[s].0, crossings[s].3.clone()))
+                .collect()
+        })
+        .collect();
+    // 4. The corners.
+    let mut converged = closed && crossings.iter().all(|c| c.1);
+    let mut evaluations = crossings.iter().map(|c| c.2).sum::<usize>() + extra.len();
+    let mut ws = RegionWorkspace::new();
+    for _ in 0..CORNER_PASSES {
+        let mut added = 0;
+        for lp in &mut loops {
+            let k = lp.len();
+            if k < 3 {
+                continue;
+            }
+            let at = |i: usize| lp[i % k].0[0];
+            let bent: Vec<bool> = (0..k)
+                .map(|i| turn(at(i + k - 1), at(i), at(i + 1)) > TURN)
+                .collect();
+            let mut next = Vec::with_capacity(k);
+            for i in 0..k {
+                next.push(lp[i].clone());
+                let (x, y) = (at(i), at(i + 1));
+                let chord = dist2(x, y);
+                if !((bent[i] || bent[(i + 1) % k]) && chord > 20.0 * BRACKET_EPSILON) {
+                    continue;
+                }
+                let Some(w) = lp[i].1.as_ref().or(lp[(i + 1) % k].1.as_ref()) else {
+                    continue;
+                };
+                // The outward normal (the feasible side is on the left).
+                let d = scale2(sub2(y, x), 1.0 / chord);
+                let nrm = [d[1], -d[0]];
+                let m = scale2(add2(x, y), 0.5);
+                let half = 0.5 * chord;
+                let (o, wm) = member_from(model, spec, kind, cfg, m, Some(w), &mut ws);
+                evaluations += 1;
+                let (start, ws0) = match (o, wm) {
+                    (SampleOutcome::Feasible, Some(wm)) => (m, wm),
+                    _ => {
+                        // The chord leaves the set: bracket from inside, towards the midpoint.
+                        let s = add2(m, scale2(nrm, -half));
+                        let (o, ws1) = member_from(model, spec, kind, cfg, s, Some(w), &mut ws);
+                        evaluations += 1;
+                        match (o, ws1) {
+                            (SampleOutcome::Feasible, Some(ws1)) => (s, ws1),
+                            _ => continue,
+                        }
+                    }
+                };
+                let far = if start == m {
+                    half
+                } else {
+                    half + BRACKET_EPSILON
+                };
+                let (p, ok, evals, end) = bracket(
+                    model,
+                    spec,
+                    kind,
+                    cfg,
+                    start,
+                    nrm,
+                    0.5 * far,
+                    far,
+                    &ws0,
+                    &mut ws,
+                );
+                evaluations += evals;
+                converged &= ok;
+                next.push((p, Some(end)));
+                added += 1;
+            }
+            *lp = next;
+        }
+        if added == 0 {
+            break;
+        }
+    }
+    let version = |lp: &[(Bracketed, Option<Warm>)], which: usize| -> Vec<Vec2> {
+        lp.iter().map(|(b, _)| b[which]).collect()
+    };
+    let sum = |which: usize| {
+        loops
+            .iter()
+            .map(|lp| signed_area(&version(lp, which)))
+            .sum::<f64>()
+    };
+    let largest = loops
+        .iter()
+        .max_by(|a, b| signed_area(&version(a, 0)).total_cmp(&signed_area(&version(b, 0))));
+    let polygon = |which: usize| {
+        largest.map_or_else(SimplePolygon::default, |lp| {
+            SimplePolygon::new(version(lp, which))
+        })
+    };
+    Contour {
+        area: sum(0).max(0.0),
+        bounds: Bounds {
+            inner: polygon(1),
+            outer: polygon(2),
+            area_inner: sum(1).max(0.0),
+            area_outer: sum(2).max(0.0),
+        },
+        region: polygon(0),
+        converged,
+        evaluations,
+        edge_samples: extra
+            .into_iter()
+            .zip(extra_found)
+            .map(|(p, (o, _))| (p, o))
+            .collect(),
+    }
+}
