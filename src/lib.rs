@@ -62,7 +62,8 @@
 //!   placement for a CoM (warm-started, with a continuation from the default pose), point
 //!   membership, a feasible start, adaptive SIP (Alg. 3 with rays added where the bounds'
 //!   gap or a failed check says so), the grid and Voronoi methods (samples evaluated in
-//!   parallel, merged in order; areas with margin-interpolated boundaries), the trace (the
+//!   parallel, merged in order; areas with margin-interpolated boundaries, or for a refined
+//!   Voronoi the boundary bracketed on the samples' Delaunay edges), the trace (the
 //!   boundary followed by membership, for regions that are not star-shaped), and volumes
 //!   over trunk heights with the reasons a slice vanishes.
 //! * [`analysis`] — one home per analysis: the settings of each kind (the same keys in a

@@ -91,14 +91,19 @@ def test_global_region_is_the_cli_answer(cli_eval):
     assert not g.contains([10.0, 10.0]) and g.margin([10.0, 10.0]) < 0
 
 
-def test_trace_agrees_with_sip(cli_eval):
-    """The trace (the boundary followed by membership) and SIP are two methods: the same
-    region's area to 0.5 %."""
+@pytest.mark.parametrize("method, keys", [
+    ("trace", {"resolution": 0.005}),
+    ("voronoi", {"samples": 100, "refine": 0.7}),
+])
+def test_methods_agree_with_sip(cli_eval, method, keys):
+    """The trace (the boundary followed by membership), the refined Voronoi (the boundary
+    bracketed between samples) and SIP are different methods: the same region's area to
+    0.5 %."""
     p = problem("hyq_global_sip.json")
     sip = cli_eval("hyq_global_sip.json")
     g = legfeas.global_region(robot_of(p), feet_of(p), height=p["trunk"]["height"],
-                              rpy=p["trunk"]["rpy"], method="trace", region=p["region"],
-                              resolution=0.005, payload=p["payload"])
+                              rpy=p["trunk"]["rpy"], method=method, region=p["region"],
+                              payload=p["payload"], **keys)
     assert g.status == "ok"
     assert g.area == pytest.approx(sip["area"], rel=0.005)
     a = g.answer

@@ -13,10 +13,11 @@
 //!    the boundary, between its two crossings; chained from triangle to triangle across the
 //!    crossed edges, the segments close into loops, oriented with the feasible side on the
 //!    left (outer boundaries counter-clockwise, holes clockwise).
-//! 4. **The corners.** A chord across a corner of the region cuts it off. Where the loop turns
-//!    by more than [`TURN`] at a segment's end, the boundary is bracketed once more along the
-//!    segment's normal from its midpoint (from the feasible side), and the point inserted;
-//!    at most [`CORNER_PASSES`] times over.
+//! 4. **The chords.** A chord across a corner of the region cuts it off, one across a bend
+//!    inwards leaves the set. Where the arc over a chord, estimated from the loop's turns at
+//!    its ends, rises more than [`SAGITTA`], the boundary is bracketed once more along the
+//!    chord's normal from its midpoint (from the feasible side), and the point inserted; at
+//!    most [`CORNER_PASSES`] rounds.
 //!
 //! The area is the sum of the loops' signed areas (holes subtract, islands add); the
 //! region's polygon is the largest loop. `area_inner` and `area_outer` are the same sums
@@ -33,11 +34,11 @@ use rayon::prelude::*;
 
 /// The bracket tolerance (m) of the crossings.
 pub const BRACKET_EPSILON: f64 = 1e-4;
-/// The turn (rad) of the boundary at a segment's end above which the segment is bracketed
-/// again at its midpoint.
-pub const TURN: f64 = 0.2;
-/// Rounds of corner brackets.
-pub const CORNER_PASSES: usize = 3;
+/// The arc height (m) over a chord, estimated from the loop's turns at its ends, above which
+/// the chord is bracketed again at its midpoint.
+pub const SAGITTA: f64 = 2.0 * BRACKET_EPSILON;
+/// Rounds of chord brackets.
+pub const CORNER_PASSES: usize = 4;
 
 /// The refined region: its area, bounds and polygons,
 /// whether every crossing converged, and the local configurations it evaluated.
@@ -81,6 +82,10 @@ fn edge_points(domain: &ConvexPolygon, spacing: f64, cap: usize) -> (Vec<Vec2>, 
 
 /// A point of the boundary: the bracket's middle and its feasible and infeasible ends.
 type Bracketed = [Vec2; 3];
+/// A loop's point and where its last feasible placement ended.
+type LoopPoint = (Bracketed, Option<Warm>);
+/// A chord's bracket: the point, whether it converged, where its placement ended.
+type ChordPoint = (Bracketed, bool, Warm);
 
 /// A bracket along `a` (unit) from `p` (feasible, placed as `warm` ended) over at most `far`
 /// (infeasible there), its first guess at `guess`: the point, converged, evaluations, and
@@ -119,6 +124,57 @@ fn bracket(
         ray.iterations,
         end,
     )
+}
+
+/// A bracket on the chord from `x` to `y` of a loop (the feasible side on the left),
+/// each with where its placement ended: from the chord's midpoint along the outward normal
+/// over one chord length when the midpoint is feasible, else from half a chord inside
+/// towards the midpoint. The evaluations, and the point (with whether it converged — not
+/// when it reached the far end, which was not known infeasible — and where its last
+/// placement ended), `None` when no feasible start was found.
+fn chord_bracket(
+    model: &RobotModel,
+    spec: &ModelStanceSpec,
+    kind: RegionKind,
+    cfg: &RegionConfig,
+    x: (Vec2, Option<&Warm>),
+    y: (Vec2, Option<&Warm>),
+    ws: &mut RegionWorkspace,
+) -> (usize, Option<ChordPoint>) {
+    let Some(w) = x.1.or(y.1) else {
+        return (0, None);
+    };
+    let chord = dist2(x.0, y.0);
+    let d = scale2(sub2(y.0, x.0), 1.0 / chord);
+    let nrm = [d[1], -d[0]];
+    let m = scale2(add2(x.0, y.0), 0.5);
+    let mut evals = 1;
+    let (start, far, from) = match member_from(model, spec, kind, cfg, m, Some(w), ws) {
+        (SampleOutcome::Feasible, Some(wm)) => (m, chord, wm),
+        _ => {
+            // The chord leaves the set: bracket from inside, towards the midpoint.
+            let s = add2(m, scale2(nrm, -0.5 * chord));
+            evals += 1;
+            match member_from(model, spec, kind, cfg, s, Some(w), ws) {
+                (SampleOutcome::Feasible, Some(ws1)) => (s, 0.5 * chord, ws1),
+                _ => return (evals, None),
+            }
+        }
+    };
+    let (p, ok, e, end) = bracket(
+        model,
+        spec,
+        kind,
+        cfg,
+        start,
+        nrm,
+        0.25 * chord,
+        far,
+        &from,
+        ws,
+    );
+    let reached_far = start == m && dist2(p[1], start) >= far - 2.0 * BRACKET_EPSILON;
+    (evals + e, Some((p, ok && !reached_far, end)))
 }
 
 /// The turn (rad, unsigned) at `b` of the path `a → b → c`.
@@ -253,7 +309,7 @@ pub(super) fn contour(
         closed &= s == s0;
         loops.push(lp);
     }
-    let mut loops: Vec<Vec<(Bracketed, Option<Warm>)>> = loops
+    let mut loops: Vec<Vec<LoopPoint>> = loops
         .into_iter()
         .map(|lp| {
             lp.into_iter()
@@ -261,81 +317,72 @@ pub(super) fn contour(
                 .collect()
         })
         .collect();
-    // 4. The corners.
+    // 4. The chords, each round's brackets in parallel (merged in loop order).
     let mut converged = closed && crossings.iter().all(|c| c.1);
     let mut evaluations = crossings.iter().map(|c| c.2).sum::<usize>() + extra.len();
-    let mut ws = RegionWorkspace::new();
     for _ in 0..CORNER_PASSES {
-        let mut added = 0;
-        for lp in &mut loops {
+        let mut jobs: Vec<(usize, usize)> = Vec::new();
+        for (l, lp) in loops.iter().enumerate() {
             let k = lp.len();
             if k < 3 {
                 continue;
             }
             let at = |i: usize| lp[i % k].0[0];
-            let bent: Vec<bool> = (0..k)
-                .map(|i| turn(at(i + k - 1), at(i), at(i + 1)) > TURN)
+            let turns: Vec<f64> = (0..k)
+                .map(|i| turn(at(i + k - 1), at(i), at(i + 1)))
                 .collect();
-            let mut next = Vec::with_capacity(k);
             for i in 0..k {
-                next.push(lp[i].clone());
-                let (x, y) = (at(i), at(i + 1));
-                let chord = dist2(x, y);
-                if !((bent[i] || bent[(i + 1) % k]) && chord > 20.0 * BRACKET_EPSILON) {
-                    continue;
+                let chord = dist2(at(i), at(i + 1));
+                // The arc's height over the chord, were the turns at its ends spread evenly.
+                let sagitta = chord * (turns[i] + turns[(i + 1) % k]) / 8.0;
+                if sagitta > SAGITTA && chord > 20.0 * BRACKET_EPSILON {
+                    jobs.push((l, i));
                 }
-                let Some(w) = lp[i].1.as_ref().or(lp[(i + 1) % k].1.as_ref()) else {
-                    continue;
-                };
-                // The outward normal (the feasible side is on the left).
-                let d = scale2(sub2(y, x), 1.0 / chord);
-                let nrm = [d[1], -d[0]];
-                let m = scale2(add2(x, y), 0.5);
-                let half = 0.5 * chord;
-                let (o, wm) = member_from(model, spec, kind, cfg, m, Some(w), &mut ws);
-                evaluations += 1;
-                let (start, ws0) = match (o, wm) {
-                    (SampleOutcome::Feasible, Some(wm)) => (m, wm),
-                    _ => {
-                        // The chord leaves the set: bracket from inside, towards the midpoint.
-                        let s = add2(m, scale2(nrm, -half));
-                        let (o, ws1) = member_from(model, spec, kind, cfg, s, Some(w), &mut ws);
-                        evaluations += 1;
-                        match (o, ws1) {
-                            (SampleOutcome::Feasible, Some(ws1)) => (s, ws1),
-                            _ => continue,
-                        }
-                    }
-                };
-                let far = if start == m {
-                    half
-                } else {
-                    half + BRACKET_EPSILON
-                };
-                let (p, ok, evals, end) = bracket(
+            }
+        }
+        if jobs.is_empty() {
+            break;
+        }
+        let found: Vec<(usize, Option<ChordPoint>)> = jobs
+            .par_iter()
+            .map_init(RegionWorkspace::new, |ws, &(l, i)| {
+                let lp = &loops[l];
+                let (x, y) = (&lp[i], &lp[(i + 1) % lp.len()]);
+                chord_bracket(
                     model,
                     spec,
                     kind,
                     cfg,
-                    start,
-                    nrm,
-                    0.5 * far,
-                    far,
-                    &ws0,
-                    &mut ws,
-                );
-                evaluations += evals;
+                    (x.0[0], x.1.as_ref()),
+                    (y.0[0], y.1.as_ref()),
+                    ws,
+                )
+            })
+            .collect();
+        let mut inserts: Vec<Vec<(usize, LoopPoint)>> = vec![Vec::new(); loops.len()];
+        for (&(l, i), (evals, f)) in jobs.iter().zip(found) {
+            evaluations += evals;
+            if let Some((p, ok, end)) = f {
                 converged &= ok;
-                next.push((p, Some(end)));
-                added += 1;
+                inserts[l].push((i, (p, Some(end))));
+            }
+        }
+        for (lp, ins) in loops.iter_mut().zip(inserts) {
+            if ins.is_empty() {
+                continue;
+            }
+            let mut next = Vec::with_capacity(lp.len() + ins.len());
+            let mut ins = ins.into_iter().peekable();
+            for (i, v) in lp.drain(..).enumerate() {
+                next.push(v);
+                while let Some((_, p)) = ins.next_if(|(j, _)| *j == i) {
+                    next.push(p);
+                }
             }
             *lp = next;
         }
-        if added == 0 {
-            break;
-        }
     }
-    let version = |lp: &[(Bracketed, Option<Warm>)], which: usize| -> Vec<Vec2> {
+    let version = |lp: &[LoopPoint], which: usize| -> Vec<Vec2> {
         lp.iter().map(|(b, _)| b[which]).collect()
     };
     let sum = |which: usize| {

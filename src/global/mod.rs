@@ -20,7 +20,9 @@
 //!     or at `n` seeded samples, inside the sampling domain `Y_f` (the friction region, which
 //!     does not depend on the configuration, cut to the box the limbs can reach); the area
 //!     is the feasible samples' cells with the boundary edges moved to where the samples'
-//!     margins interpolate to zero; the bounds are the cells whose neighbours all agree.
+//!     margins interpolate to zero; the bounds are the cells whose neighbours all agree. A
+//!     refined Voronoi (`refine > 0`) then brackets the boundary on the samples' Delaunay
+//!     edges and chains the crossings into loops (see the [`contour`](mod@contour) module);
 //!     Samples are evaluated in parallel (rayon's current pool) and merged in sample order,
 //!     so the result does not depend on the thread count;
 //!   * [`trace()`] — the boundary followed by membership on a lattice from the start, for

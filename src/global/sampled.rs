@@ -424,8 +424,10 @@ pub fn grid(
 /// clipped to the domain. A fraction `1 − refine` of them are uniform in the domain
 /// (rejection sampling from its bounding box, SplitMix64 from `seed`); the rest are uniform in
 /// the boundary cells of that first set — the cells of samples whose Voronoi neighbours
-/// disagree with them on feasibility — where the area error of the method lives. `refine = 0`
-/// is the thesis's method.
+/// disagree with them on feasibility — where the area error of the method lives. Then the
+/// boundary is bracketed on the samples' Delaunay edges ([`super::contour`]): the area, the
+/// region and its bounds come from the crossings' loops; the hull (`G`) stays the cells'.
+/// `refine = 0` is the thesis's method (the cells' quadrature).
 #[allow(clippy::too_many_arguments)]
 pub fn voronoi(
     model: &RobotModel,

@@ -182,7 +182,7 @@ pub fn regions_columns(extra: &[String]) -> Vec<Column<RegionRecord>> {
         col("detail", true, "what failed (IK: the limbs and joints); global and volume rows: directions converged or samples feasible, and the singular ratio", Get::Str(|r: &R| r.row.detail.as_deref())),
         col("area_m2", true, "region area (global and volume rows: of the region itself, which need not be convex)", Get::F64(|r: &R| r.row.area)),
         col("hull_area_m2", true, "global and volume rows: the area of the region's convex hull (the thesis's G)", Get::F64(|r: &R| r.row.hull_area)),
-        col("area_inner_m2", true, "global and volume rows: the inner bound's area (SIP: every vertex certified feasible; grid, Voronoi: the cells whose neighbours are all feasible; trace: the crossings' feasible ends)", Get::F64(|r: &R| r.row.area_inner)),
+        col("area_inner_m2", true, "global and volume rows: the inner bound's area (SIP: every vertex certified feasible; grid, plain Voronoi: the cells whose neighbours are all feasible; refined Voronoi, trace: the crossings' feasible ends)", Get::F64(|r: &R| r.row.area_inner)),
         col("area_outer_m2", true, "global and volume rows: the outer bound's area (nothing feasible outside it, up to what the rays or cells resolve)", Get::F64(|r: &R| r.row.area_outer)),
         col(names::MARGIN, true, "signed distance of the whole-body CoM to the region's boundary, positive inside (global rows: of the CoM at the task's trunk pose)", Get::F64(|r: &R| r.row.margin)),
         col("volume_m3", true, "volume rows: the task's volume, the slices' areas integrated over the heights by the trapezoid rule (the same on each slice row)", Get::F64(|r: &R| r.row.volume)),
@@ -204,8 +204,8 @@ pub fn regions_columns(extra: &[String]) -> Vec<Column<RegionRecord>> {
         col("solves", false, "LP/SOCP solves", Get::U32(|r: &R| Some(r.row.solves))),
         col("wrench_vertices", true, "wrench-polytope rows: the FWP's vertex count", Get::U32(|r: &R| r.row.wrench_vertices)),
         col(names::VERTICES, false, "the region, counter-clockwise (global and volume rows: the region itself, a simple polygon that need not be convex)", Get::Pairs(|r: &R| Cow::Borrowed(&r.row.vertices), names::VERTEX_FIELDS)),
-        col("inner_vertices", false, "global and volume rows: the inner bound, counter-clockwise (grid, Voronoi: its cells traced from the centre, for plots; trace: the crossings' feasible ends); empty otherwise", Get::Pairs(|r: &R| Cow::Borrowed(&r.row.inner_vertices), names::VERTEX_FIELDS)),
-        col("outer_vertices", false, "global and volume rows: the outer bound, counter-clockwise (grid, Voronoi: traced, for plots; trace: the crossings' infeasible ends); empty otherwise", Get::Pairs(|r: &R| Cow::Borrowed(&r.row.outer_vertices), names::VERTEX_FIELDS)),
+        col("inner_vertices", false, "global and volume rows: the inner bound, counter-clockwise (grid, plain Voronoi: its cells traced from the centre, for plots; refined Voronoi, trace: the crossings' feasible ends); empty otherwise", Get::Pairs(|r: &R| Cow::Borrowed(&r.row.inner_vertices), names::VERTEX_FIELDS)),
+        col("outer_vertices", false, "global and volume rows: the outer bound, counter-clockwise (grid, plain Voronoi: traced, for plots; refined Voronoi, trace: the crossings' infeasible ends); empty otherwise", Get::Pairs(|r: &R| Cow::Borrowed(&r.row.outer_vertices), names::VERTEX_FIELDS)),
         col("compute_time_us", false, "computation time of the row (the stance build counts in the task's first row)", Get::F64(|r: &R| Some(r.compute_time_us))),
     ]);
     c

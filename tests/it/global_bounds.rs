@@ -322,14 +322,19 @@ fn table() {
             GlobalMethod::Grid { resolution: 0.01 },
             GlobalMethod::Grid { resolution: 0.005 },
             GlobalMethod::Voronoi {
-                samples: 300,
+                samples: 100,
+                seed: 0,
+                refine: 0.7,
+            },
+            GlobalMethod::Voronoi {
+                samples: 200,
                 seed: 0,
                 refine: 0.5,
             },
             GlobalMethod::Voronoi {
-                samples: 600,
+                samples: 200,
                 seed: 0,
-                refine: 0.7,
+                refine: 0.0,
             },
             GlobalMethod::Trace {
                 resolution: 0.01,
@@ -341,15 +346,15 @@ fn table() {
             },
         ];
         let g1 = c.name.starts_with("g1");
-        // The G1 ladder's domain is large (bilateral hands): no grid or Voronoi; its lattice
-        // is the flood fill of the start's component.
+        // The G1 ladder's domain is large (bilateral hands): no grid; its lattice is the flood
+        // fill of the start's component.
         let mut lat: Option<Vec<(Vec2, bool)>> = g1.then(|| {
             let st = start_point(&c.model, &c.spec, c.kind, &c.config, &mut ws).unwrap();
             component(&c, h, st.center, &st.warm).0
         });
         for m in settings
             .iter()
-            .filter(|m| !g1 || matches!(m, GlobalMethod::Sip(_) | GlobalMethod::Trace { .. }))
+            .filter(|m| !g1 || !matches!(m, GlobalMethod::Grid { .. }))
         {
             // One core: the sampled methods' samples run in this one-thread pool.
             let t = std::time::Instant::now();
@@ -517,6 +522,7 @@ fn voronoi_seeds() {
     for (samples, refine) in [(80, 0.5), (100, 0.5), (100, 0.7), (150, 0.7), (200, 0.7)] {
         let mut errs = Vec::new();
         let mut ms = Vec::new();
+        let mut wrong = Vec::new();
         for seed in 0..5 {
             let m = GlobalMethod::Voronoi {
                 samples,
@@ -528,11 +534,17 @@ fn voronoi_seeds() {
                 pool.install(|| global_region(&c.model, &c.spec, c.kind, &c.config, &m, &mut ws));
             ms.push(t.elapsed().as_secs_f64() * 1e3);
             errs.push(100.0 * (g.area - lc.area) / lc.area);
+            let gc = check(&l, &g, h, 2e-4);
+            wrong.push(format!(
+                "{}/{}",
+                gc.outside_outer_feasible, gc.inside_inner_infeasible
+            ));
         }
         println!(
-            "voronoi {samples} refine {refine}: errors {:?} ms {:?}",
+            "voronoi {samples} refine {refine}: errors {:?} ms {:?} wrong side (outer/inner) {:?}",
             errs.iter().map(|e| format!("{e:+.2}")).collect::<Vec<_>>(),
-            ms.iter().map(|e| format!("{e:.0}")).collect::<Vec<_>>()
+            ms.iter().map(|e| format!("{e:.0}")).collect::<Vec<_>>(),
+            wrong
         );
     }
 }
