@@ -366,7 +366,7 @@ fn volume_over_heights() {
 /// The ladder (thesis Fig. 5-10) with the G1 humanoid: feet unilateral on a rung, hands
 /// bilateral on a higher one, 6- and 7-joint limbs (H-form force polytopes, redundant IK).
 /// Every slice below the reach is traced (the slice at 0.65 m is checked against a flood fill
-/// in `global_bounds::g1_ladder_traced_against_its_component`), the region vanishes where the
+/// in `global_bounds::g1_ladder_against_its_component`), the region vanishes where the
 /// legs run out of reach, the legs straighten towards it (the singular ratio falls), and the
 /// volume lies between the stacked prismatoids and prisms.
 #[test]

@@ -452,52 +452,66 @@ pub fn component(c: &Case, h: f64, start: Vec2, warm: &Warm) -> (Vec<(Vec2, bool
 }
 
 /// The G1 ladder's region is not star-shaped (a tongue that no ray from the start sees
-/// whole): SIP says so (`not_converged`), and the trace follows it. Against the 2 mm flood
-/// fill of the start's component: the traced area within 0.5 % plus the lattice points
-/// inside it where the trunk cannot be placed (thin bands where an arm's IK from the default
-/// pose changes branch: the CoM jumps across them); every infeasible lattice point inside
-/// the inner bound is such a band point; at most 0.1 % of the points feasible outside the
-/// outer bound.
+/// whole): SIP says so (`not_converged`), the trace follows it and the refined Voronoi's
+/// loops bound it. Against the 2 mm flood fill of the start's component: each area within
+/// 0.5 % plus the lattice points inside it where the trunk cannot be placed (thin bands where
+/// an arm's IK from the default pose changes branch: the CoM jumps across them); every
+/// infeasible lattice point inside the inner bound is such a band point; for the trace, at
+/// most 0.1 % of the points feasible outside the outer bound.
 #[test]
-fn g1_ladder_traced_against_its_component() {
+fn g1_ladder_against_its_component() {
     let h = 0.002;
     let c = g1_ladder();
     let mut ws = legfeas::feasibility::RegionWorkspace::new();
     let st = start_point(&c.model, &c.spec, c.kind, &c.config, &mut ws).unwrap();
     let (l, unplaced) = component(&c, h, st.center, &st.warm);
-    let m = GlobalMethod::Trace {
-        resolution: 0.005,
-        epsilon: 1e-4,
-    };
-    let g = global_region(&c.model, &c.spec, c.kind, &c.config, &m, &mut ws);
-    assert_eq!(g.status, GlobalStatus::Ok);
-    let lc = check(&l, &g, h, 2e-4);
-    let bands = unplaced.iter().filter(|p| g.region.contains(**p)).count() as f64 * h * h;
-    let err = (g.area - lc.area) / lc.area;
-    println!(
-        "g1 trace: area {:.5} [{:.5}, {:.5}], lattice {:.5} ({:+.2} %), bands {:.5}, {} of {} points: {} feasible outside outer, {} infeasible inside inner",
-        g.area, g.bounds.area_inner, g.bounds.area_outer, lc.area, 100.0 * err, bands,
-        l.len(), lc.points, lc.outside_outer_feasible, lc.inside_inner_infeasible
-    );
-    assert!(
-        (g.area - lc.area).abs() <= 0.005 * lc.area + bands,
-        "traced {} vs lattice {} (bands {bands})",
-        g.area,
-        lc.area
-    );
-    assert!(g.bounds.area_inner <= g.area && g.area <= g.bounds.area_outer);
-    assert!(lc.outside_outer_feasible * 1000 <= lc.points);
-    for (p, ok) in &l {
-        let inside = g
-            .bounds
-            .inner
-            .signed_distance(*p)
-            .unwrap_or(f64::NEG_INFINITY)
-            > 2e-4;
-        assert!(
-            *ok || !inside || unplaced.contains(p),
-            "{p:?}: placed, outside its own region, inside the inner bound"
+    let methods = [
+        GlobalMethod::Trace {
+            resolution: 0.005,
+            epsilon: 1e-4,
+        },
+        GlobalMethod::Voronoi {
+            samples: 200,
+            seed: 0,
+            refine: 0.5,
+        },
+    ];
+    for m in &methods {
+        let g = global_region(&c.model, &c.spec, c.kind, &c.config, m, &mut ws);
+        let name = m.name();
+        assert_eq!(g.status, GlobalStatus::Ok, "{name}");
+        let lc = check(&l, &g, h, 2e-4);
+        let bands = unplaced.iter().filter(|p| g.region.contains(**p)).count() as f64 * h * h;
+        let err = (g.area - lc.area) / lc.area;
+        println!(
+            "g1 {name}: area {:.5} [{:.5}, {:.5}], lattice {:.5} ({:+.2} %), bands {:.5}, {} of {} points: {} feasible outside outer, {} infeasible inside inner",
+            g.area, g.bounds.area_inner, g.bounds.area_outer, lc.area, 100.0 * err, bands,
+            l.len(), lc.points, lc.outside_outer_feasible, lc.inside_inner_infeasible
         );
+        assert!(
+            (g.area - lc.area).abs() <= 0.005 * lc.area + bands,
+            "{name}: {} vs lattice {} (bands {bands})",
+            g.area,
+            lc.area
+        );
+        assert!(g.bounds.area_inner <= g.area && g.area <= g.bounds.area_outer);
+        // The trace's polygon is the whole loop; Voronoi's `outer` is its largest loop, and
+        // the bands cut the region into several (their areas are all counted).
+        if matches!(m, GlobalMethod::Trace { .. }) {
+            assert!(lc.outside_outer_feasible * 1000 <= lc.points);
+        }
+        for (p, ok) in &l {
+            let inside = g
+                .bounds
+                .inner
+                .signed_distance(*p)
+                .unwrap_or(f64::NEG_INFINITY)
+                > 2e-4;
+            assert!(
+                *ok || !inside || unplaced.contains(p),
+                "{name} {p:?}: placed, outside its own region, inside the inner bound"
+            );
+        }
     }
     let sip = c.region(&GlobalMethod::Sip(SipConfig::default()), &mut ws);
     assert_eq!(sip.status, GlobalStatus::NotConverged);
