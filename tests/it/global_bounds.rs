@@ -346,16 +346,15 @@ fn table() {
             },
         ];
         let g1 = c.name.starts_with("g1");
-        // The G1 ladder's domain is large (bilateral hands): no grid; its lattice is the flood
-        // fill of the start's component.
+        // The G1 ladder's domain is large (bilateral hands): the grid at 1 cm only (72 000
+        // samples, ~45 s); its lattice is the flood fill of the start's component.
         let mut lat: Option<Vec<(Vec2, bool)>> = g1.then(|| {
             let st = start_point(&c.model, &c.spec, c.kind, &c.config, &mut ws).unwrap();
             component(&c, h, st.center, &st.warm).0
         });
-        for m in settings
-            .iter()
-            .filter(|m| !g1 || !matches!(m, GlobalMethod::Grid { .. }))
-        {
+        for m in settings.iter().filter(|m| {
+            !g1 || !matches!(m, GlobalMethod::Grid { resolution } if *resolution < 0.01)
+        }) {
             // One core: the sampled methods' samples run in this one-thread pool.
             let t = std::time::Instant::now();
             let g =
