@@ -156,6 +156,15 @@ impl Simplex {
     }
 
     #[inline]
+    /// The current basic solution's value of variable `v`.
+    fn value(&self, v: usize) -> f64 {
+        if self.state[v] == State::Basic {
+            self.beta[self.pos[v]]
+        } else {
+            self.value_nonbasic(v)
+        }
+    }
+
     fn value_nonbasic(&self, v: usize) -> f64 {
         match self.state[v] {
             State::Lower => self.lo[v],
@@ -591,11 +600,7 @@ impl Simplex {
     fn extract(&mut self) {
         self.x.clear();
         for j in 0..self.n {
-            let v = if self.state[j] == State::Basic {
-                self.beta[self.pos[j]]
-            } else {
-                self.value_nonbasic(j)
-            };
+            let v = self.value(j);
             self.x.push(v);
         }
     }
@@ -771,6 +776,7 @@ impl Simplex {
             };
             if turn > 0.0 && pending {
                 // The last point is where this direction leaves it: a vertex, verified.
+                self.extract();
                 if self.violation() > VERIFY_TOL {
                     return (LpStatus::NumericalError, steps);
                 }
@@ -792,8 +798,8 @@ impl Simplex {
             if self.step(q, sigma, stalled >= DEGENERATE_RUN) == Step::Unbounded {
                 return (LpStatus::Unbounded, steps);
             }
-            self.extract();
-            let p = [self.x[ci], self.x[cj]];
+            // Only the two projected coordinates; the whole solution when it is verified.
+            let p = [self.value(ci), self.value(cj)];
             if points.last() != Some(&p) {
                 if pending {
                     // A step along the edge of normal `a`: the last point lies inside it.
