@@ -424,8 +424,9 @@ pub fn grid(
 /// clipped to the domain. A fraction `1 − refine` of them are uniform in the domain
 /// (rejection sampling from its bounding box, SplitMix64 from `seed`); the rest are uniform in
 /// the boundary cells of that first set — the cells of samples whose Voronoi neighbours
-/// disagree with them on feasibility — where the area error of the method lives. Then the
-/// boundary is bracketed on the samples' Delaunay edges ([`super::contour`]): the area, the
+/// disagree with them on feasibility — where the area error of the method lives. With
+/// `refine > 0` the first sample is the feasible start ([`super::start_point`]), and the
+/// boundary is then bracketed on the samples' Delaunay edges ([`super::contour`]): the area, the
 /// region and its bounds come from the crossings' loops; the hull (`G`) stays the cells'.
 /// `refine = 0` is the thesis's method (the cells' quadrature).
 #[allow(clippy::too_many_arguments)]
@@ -462,8 +463,28 @@ pub fn voronoi(
     }
     let n1 = n - ((n as f64 * refine.clamp(0.0, 1.0)).round() as usize).min(n.saturating_sub(1));
     let mut rng = SplitMix64(seed);
-    let mut points = draw(&domain, n1, &mut rng, |_| true);
-    let mut results = evaluate_all(model, spec, kind, cfg, &points, (&[], &[]));
+    // A refined Voronoi's first sample is the feasible start (when there is one), so that a
+    // region that the first draws miss is not reported empty.
+    let (mut points, mut results) = (Vec::new(), Vec::new());
+    let mut ds = ds;
+    if refine > 0.0 {
+        if let Ok(st) = super::start_point(model, spec, kind, cfg, ws) {
+            ds += st.solves;
+            results.push(evaluate(
+                model,
+                spec,
+                kind,
+                cfg,
+                st.center,
+                Some(&st.warm),
+                ws,
+            ));
+            points.push(st.center);
+        }
+    }
+    let first = draw(&domain, n1 - points.len(), &mut rng, |_| true);
+    results.extend(evaluate_all(model, spec, kind, cfg, &first, (&[], &[])));
+    points.extend(first);
     for round in 0..REFINE_ROUNDS {
         let m = (n - points.len()) / (REFINE_ROUNDS - round);
         if m == 0 {

@@ -141,9 +141,10 @@ fn grid_voronoi_and_sip_agree() {
         for r in [&g, &v, &s] {
             assert_eq!(r.status, GlobalStatus::Ok, "{:?}", r.method);
         }
-        // Grid and SIP within 2 %. Voronoi (300 samples, half of them in the boundary cells)
-        // varies with the seed: its mean over five seeds is within 2 % of both, each seed
-        // within 3 %.
+        // Grid and SIP within 2 %. The refined Voronoi (its boundary bracketed between
+        // samples) within 0.5 % of SIP at every seed, from 100 samples and from 4 (the first
+        // of them the feasible start: a region the draws miss is not empty); its mean over
+        // five seeds within 2 % of the grid.
         let n = sp.contacts.len();
         assert!(
             rel(g.area, s.area) < 0.02,
@@ -152,21 +153,31 @@ fn grid_voronoi_and_sip_agree() {
             s.area
         );
         let seeds: Vec<f64> = (1..5)
-            .map(|seed| voronoi(m, sp, kind, &cfg, 300, seed, 0.5, &mut ws).area)
+            .map(|seed| voronoi(m, sp, kind, &cfg, 100, seed, 0.5, &mut ws).area)
             .chain([v.area])
             .collect();
         let mean = seeds.iter().sum::<f64>() / seeds.len() as f64;
-        for (name, a) in [("grid", g.area), ("sip", s.area)] {
+        assert!(
+            rel(mean, g.area) < 0.02,
+            "{n} legs: voronoi mean {mean} vs grid {}",
+            g.area
+        );
+        for x in &seeds {
             assert!(
-                rel(mean, a) < 0.02,
-                "{n} legs: voronoi mean {mean} vs {name} {a}"
+                rel(*x, s.area) < 0.005,
+                "{n} legs: voronoi {seeds:?} vs sip {}",
+                s.area
             );
-            for x in &seeds {
-                assert!(
-                    rel(*x, a) < 0.03,
-                    "{n} legs: voronoi {seeds:?} vs {name} {a}"
-                );
-            }
+        }
+        for seed in 0..3 {
+            let few = voronoi(m, sp, kind, &cfg, 4, seed, 0.5, &mut ws);
+            assert_eq!(few.status, GlobalStatus::Ok);
+            assert!(
+                rel(few.area, s.area) < 0.005,
+                "{n} legs, 4 samples: voronoi {} vs sip {}",
+                few.area,
+                s.area
+            );
         }
         assert!(g.counts.feasible > 100 && g.counts.outside > 0);
         // Each method resolves the boundary to its own cell size: h for the grid and SIP (128
