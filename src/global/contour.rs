@@ -17,7 +17,8 @@
 //!    inwards leaves the set. Where the arc over a chord, estimated from the loop's turns at
 //!    its ends, rises more than [`SAGITTA`], the boundary is bracketed once more along the
 //!    chord's normal from its midpoint (from the feasible side), and the point inserted; at
-//!    most [`CORNER_PASSES`] rounds.
+//!    most [`CORNER_PASSES`] rounds. A loop that another's brackets swallowed (two pieces of
+//!    one region that the samples did not connect) is dropped, so no area counts twice.
 //!
 //! The area is the sum of the loops' signed areas (holes subtract, islands add); the
 //! region's polygon is the largest loop. `area_inner` and `area_outer` are the same sums
@@ -81,11 +82,14 @@ fn edge_points(domain: &ConvexPolygon, spacing: f64, cap: usize) -> (Vec<Vec2>, 
 }
 
 /// A point of the boundary: the bracket's middle and its feasible and infeasible ends.
-type Bracketed = [Vec2; 3];
-/// A loop's point and where its last feasible placement ended.
-type LoopPoint = (Bracketed, Option<Warm>);
+pub type Bracketed = [Vec2; 3];
+/// A loop's point and where its last feasible placement ended (`W`: a [`Warm`]).
+pub type LoopPoint<W> = (Bracketed, Option<W>);
 /// A chord's bracket: the point, whether it converged, where its placement ended.
-type ChordPoint = (Bracketed, bool, Warm);
+pub type ChordPoint<W> = (Bracketed, bool, W);
+/// A crossing's bracket: the point, whether it converged, its evaluations, where its last
+/// feasible placement ended.
+pub type Crossing<W> = (Bracketed, bool, usize, Option<W>);
 
 /// A bracket along `a` (unit) from `p` (feasible, placed as `warm` ended) over at most `far`
 /// (infeasible there), its first guess at `guess`: the point, converged, evaluations, and
@@ -140,7 +144,7 @@ fn chord_bracket(
     x: (Vec2, Option<&Warm>),
     y: (Vec2, Option<&Warm>),
     ws: &mut RegionWorkspace,
-) -> (usize, Option<ChordPoint>) {
+) -> (usize, Option<ChordPoint<Warm>>) {
     let Some(w) = x.1.or(y.1) else {
         return (0, None);
     };
@@ -226,13 +230,59 @@ pub(super) fn contour(
         Some(i) => extra_found.get(i).and_then(|f| f.1.as_ref()),
     };
     let margin = |k: usize| evaluated.get(k).and_then(|e| e.margin);
+    let cross = |f: usize, i: usize, ws: &mut RegionWorkspace| -> Crossing<Warm> {
+        let (p, q) = (points[f], points[i]);
+        let len = dist2(p, q);
+        let Some(w) = warm(f) else {
+            // A feasible point was placed; should it not have been, the edge is uncertain.
+            return ([scale2(add2(p, q), 0.5), p, q], false, 0, None);
+        };
+        let guess = match (margin(f), margin(i)) {
+            (Some(mf), Some(mi)) if mf >= 0.0 && mi < 0.0 => len * mf / (mf - mi),
+            _ => 0.5 * len,
+        };
+        let a = scale2(sub2(q, p), 1.0 / len);
+        let (x, ok, evals, end) = bracket(model, spec, kind, cfg, p, a, guess, len, w, ws);
+        (x, ok, evals, Some(end))
+    };
+    let (mut loops, mut converged, mut evaluations) = loops_of(&points, &feasible, cross);
+    evaluations += extra.len();
+    let (ok, evals) = refine_chords(&mut loops, |x, y, ws| {
+        chord_bracket(model, spec, kind, cfg, x, y, ws)
+    });
+    converged &= ok;
+    evaluations += evals;
+    let (area, bounds, region) = areas(&loops);
+    Contour {
+        area,
+        bounds,
+        region,
+        converged,
+        evaluations,
+        edge_samples: extra
+            .into_iter()
+            .zip(extra_found)
+            .map(|(p, (o, _))| (p, o))
+            .collect(),
+    }
+}
+
+/// Steps 2 and 3 of the module doc over any membership: the loops of the boundary between
+/// `points` labelled `feasible`, each crossing bracketed by `cross(feasible end, infeasible
+/// end, workspace)` (in parallel, merged in edge order). Returns the loops, whether they all
+/// closed and every crossing converged, and the evaluations.
+pub fn loops_of<W: Clone + Send + Sync>(
+    points: &[Vec2],
+    feasible: &[bool],
+    cross: impl Fn(usize, usize, &mut RegionWorkspace) -> Crossing<W> + Sync,
+) -> (Vec<Vec<LoopPoint<W>>>, bool, usize) {
     let tri = delaunator::triangulate(
         &points
             .iter()
             .map(|p| delaunator::Point { x: p[0], y: p[1] })
             .collect::<Vec<_>>(),
     );
-    // 2. The mixed edges, once each (a half-edge and its twin share one crossing).
+    // The mixed edges, once each (a half-edge and its twin share one crossing).
     let t = &tri.triangles;
     let mut slot = vec![usize::MAX; t.len()];
     let mut mixed: Vec<(usize, usize)> = Vec::new();
@@ -248,26 +298,12 @@ pub(super) fn contour(
         }
         mixed.push(if feasible[a] { (a, b) } else { (b, a) });
     }
-    let crossings: Vec<(Bracketed, bool, usize, Option<Warm>)> = mixed
+    let crossings: Vec<Crossing<W>> = mixed
         .par_iter()
-        .map_init(RegionWorkspace::new, |ws, &(f, i)| {
-            let (p, q) = (points[f], points[i]);
-            let len = dist2(p, q);
-            let Some(w) = warm(f) else {
-                // A feasible point was placed; should it not have been, the edge is uncertain.
-                return ([scale2(add2(p, q), 0.5), p, q], false, 0, None);
-            };
-            let guess = match (margin(f), margin(i)) {
-                (Some(mf), Some(mi)) if mf >= 0.0 && mi < 0.0 => len * mf / (mf - mi),
-                _ => 0.5 * len,
-            };
-            let a = scale2(sub2(q, p), 1.0 / len);
-            let (x, ok, evals, end) = bracket(model, spec, kind, cfg, p, a, guess, len, w, ws);
-            (x, ok, evals, Some(end))
-        })
+        .map_init(RegionWorkspace::new, |ws, &(f, i)| cross(f, i, ws))
         .collect();
-    // 3. The loops: in each triangle the segment runs from the crossing of the edge that
-    // leaves the feasible side (counter-clockwise) to that of the edge that enters it.
+    // In each triangle the segment runs from the crossing of the edge that leaves the
+    // feasible side (counter-clockwise) to that of the edge that enters it.
     let mut succ = vec![usize::MAX; mixed.len()];
     for tr in 0..t.len() / 3 {
         let es = [3 * tr, 3 * tr + 1, 3 * tr + 2];
@@ -289,7 +325,7 @@ pub(super) fn contour(
         }
     }
     let mut seen = vec![false; mixed.len()];
-    let mut loops: Vec<Vec<usize>> = Vec::new();
+    let mut loops = Vec::new();
     let mut closed = true;
     for s0 in 0..mixed.len() {
         if seen[s0] {
@@ -299,7 +335,7 @@ pub(super) fn contour(
         let mut s = s0;
         while !seen[s] {
             seen[s] = true;
-            lp.push(s);
+            lp.push((crossings[s].0, crossings[s].3.clone()));
             s = succ[s];
             if s == usize::MAX {
                 closed = false;
@@ -309,17 +345,24 @@ pub(super) fn contour(
         closed &= s == s0;
         loops.push(lp);
     }
-    let mut loops: Vec<Vec<LoopPoint>> = loops
-        .into_iter()
-        .map(|lp| {
-            lp.into_iter()
-                .map(|s| (crossings[s].0, crossings[s].3.clone()))
-                .collect()
-        })
-        .collect();
-    // 4. The chords, each round's brackets in parallel (merged in loop order).
-    let mut converged = closed && crossings.iter().all(|c| c.1);
-    let mut evaluations = crossings.iter().map(|c| c.2).sum::<usize>() + extra.len();
+    let converged = closed && crossings.iter().all(|c| c.1);
+    (loops, converged, crossings.iter().map(|c| c.2).sum())
+}
+
+/// Step 4 of the module doc: chords bracketed again by `chord(from, to, workspace)` (each
+/// end with where its placement ended; the evaluations and the point, `None` for none), in
+/// parallel rounds, the points inserted in loop order. Returns whether every bracket
+/// converged, and the evaluations.
+pub fn refine_chords<W: Clone + Send + Sync>(
+    loops: &mut Vec<Vec<LoopPoint<W>>>,
+    chord: impl Fn(
+            (Vec2, Option<&W>),
+            (Vec2, Option<&W>),
+            &mut RegionWorkspace,
+        ) -> (usize, Option<ChordPoint<W>>)
+        + Sync,
+) -> (bool, usize) {
+    let (mut converged, mut evaluations) = (true, 0);
     for _ in 0..CORNER_PASSES {
         let mut jobs: Vec<(usize, usize)> = Vec::new();
         for (l, lp) in loops.iter().enumerate() {
@@ -343,23 +386,16 @@ pub(super) fn contour(
         if jobs.is_empty() {
             break;
         }
-        let found: Vec<(usize, Option<ChordPoint>)> = jobs
+        let shared: &[Vec<LoopPoint<W>>] = loops;
+        let found: Vec<(usize, Option<ChordPoint<W>>)> = jobs
             .par_iter()
             .map_init(RegionWorkspace::new, |ws, &(l, i)| {
-                let lp = &loops[l];
+                let lp = &shared[l];
                 let (x, y) = (&lp[i], &lp[(i + 1) % lp.len()]);
-                chord_bracket(
-                    model,
-                    spec,
-                    kind,
-                    cfg,
-                    (x.0[0], x.1.as_ref()),
-                    (y.0[0], y.1.as_ref()),
-                    ws,
-                )
+                chord((x.0[0], x.1.as_ref()), (y.0[0], y.1.as_ref()), ws)
             })
             .collect();
-        let mut inserts: Vec<Vec<(usize, LoopPoint)>> = vec![Vec::new(); loops.len()];
+        let mut inserts: Vec<Vec<(usize, LoopPoint<W>)>> = vec![Vec::new(); loops.len()];
         for (&(l, i), (evals, f)) in jobs.iter().zip(found) {
             evaluations += evals;
             if let Some((p, ok, end)) = f {
@@ -382,7 +418,50 @@ pub(super) fn contour(
             *lp = next;
         }
     }
-    let version = |lp: &[LoopPoint], which: usize| -> Vec<Vec2> {
+    drop_swallowed(loops);
+    (converged, evaluations)
+}
+
+/// Drops the loops that the chord brackets of another swallowed. Two loops of one region that
+/// the samples did not connect (an arm's tip whose one feasible sample is cut off from the rest
+/// by infeasible ones) both grow into the stretch between them, and their areas would count it
+/// twice. A loop whose centroid has, from the other loops, a winding number it cannot have
+/// (an outer loop inside the region, a hole outside it) while a larger loop of its sense holds
+/// it is such a loop.
+fn drop_swallowed<W>(loops: &mut Vec<Vec<LoopPoint<W>>>) {
+    let polys: Vec<SimplePolygon> = loops
+        .iter()
+        .map(|lp| SimplePolygon::new(lp.iter().map(|b| b.0[0]).collect()))
+        .collect();
+    let signed: Vec<f64> = loops
+        .iter()
+        .map(|lp| signed_area(&lp.iter().map(|b| b.0[0]).collect::<Vec<_>>()))
+        .collect();
+    let keep: Vec<bool> = (0..loops.len())
+        .map(|l| {
+            let Some(p) = polys[l].centroid() else {
+                return true;
+            };
+            let holders: Vec<usize> = (0..loops.len())
+                .filter(|&m| m != l && polys[m].contains(p))
+                .collect();
+            let w: f64 = holders.iter().map(|&m| signed[m].signum()).sum();
+            // Outside every region for an outer loop, inside one for a hole.
+            let valid = if signed[l] > 0.0 { w < 0.5 } else { w > 0.5 };
+            valid
+                || !holders.iter().any(|&m| {
+                    signed[m].signum() == signed[l].signum() && signed[m].abs() > signed[l].abs()
+                })
+        })
+        .collect();
+    let mut k = keep.iter();
+    loops.retain(|_| *k.next().unwrap_or(&true));
+}
+
+/// The loops' summed signed areas through the brackets' middles, and the bounds through
+/// their feasible and infeasible ends, with the largest loop's polygons.
+pub fn areas<W>(loops: &[Vec<LoopPoint<W>>]) -> (f64, Bounds, SimplePolygon) {
+    let version = |lp: &[LoopPoint<W>], which: usize| -> Vec<Vec2> {
         lp.iter().map(|(b, _)| b[which]).collect()
     };
     let sum = |which: usize| {
@@ -390,6 +469,7 @@ pub(super) fn contour(
             .iter()
             .map(|lp| signed_area(&version(lp, which)))
             .sum::<f64>()
+            .max(0.0)
     };
     let largest = loops
         .iter()
@@ -399,21 +479,111 @@ pub(super) fn contour(
             SimplePolygon::new(version(lp, which))
         })
     };
-    Contour {
-        area: sum(0).max(0.0),
-        bounds: Bounds {
-            inner: polygon(1),
-            outer: polygon(2),
-            area_inner: sum(1).max(0.0),
-            area_outer: sum(2).max(0.0),
-        },
-        region: polygon(0),
-        converged,
-        evaluations,
-        edge_samples: extra
-            .into_iter()
-            .zip(extra_found)
-            .map(|(p, (o, _))| (p, o))
-            .collect(),
+    let bounds = Bounds {
+        inner: polygon(1),
+        outer: polygon(2),
+        area_inner: sum(1),
+        area_outer: sum(2),
+    };
+    (sum(0), bounds, polygon(0))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The region of the trace's test, with its hole and island: the annulus
+    /// `0.5 ≤ |p − o| ≤ 1` around `o = (−0.75, 0)` without the sector `|angle − π| < 0.4`,
+    /// minus the disc of radius 0.05 at `(0.1, 0)`, plus the disc of radius 0.2 at `(2, 0)`.
+    fn inside(p: Vec2) -> bool {
+        let q = sub2(p, [-0.75, 0.0]);
+        let (r, a) = (norm2(q), q[1].atan2(q[0]));
+        let c = (0.5..=1.0).contains(&r) && a.abs() < std::f64::consts::PI - 0.4;
+        (c && dist2(p, [0.1, 0.0]) >= 0.05) || dist2(p, [2.0, 0.0]) < 0.2
+    }
+
+    /// Bisection from `p` (inside) towards `q` (outside) to `BRACKET_EPSILON`.
+    fn bisect(p: Vec2, q: Vec2) -> Bracketed {
+        let (mut lo, mut hi) = (p, q);
+        while dist2(lo, hi) > BRACKET_EPSILON {
+            let m = scale2(add2(lo, hi), 0.5);
+            if inside(m) {
+                lo = m;
+            } else {
+                hi = m;
+            }
+        }
+        [scale2(add2(lo, hi), 0.5), lo, hi]
+    }
+
+    /// The loops over `n` seeded points of the box around the shapes (its border outside),
+    /// with and without the chord brackets.
+    fn run(n: usize, seed: u64, chords: bool) -> (f64, Bounds, usize) {
+        let mut rng = crate::math::SplitMix64(seed);
+        let mut points: Vec<Vec2> = (0..n)
+            .map(|_| [rng.uniform(-2.0, 2.5), rng.uniform(-1.2, 1.2)])
+            .collect();
+        for k in 0..=20 {
+            let t = k as f64 / 20.0;
+            points.extend([
+                [-2.0 + 4.5 * t, -1.2],
+                [-2.0 + 4.5 * t, 1.2],
+                [-2.0, -1.2 + 2.4 * t],
+                [2.5, -1.2 + 2.4 * t],
+            ]);
+        }
+        let feasible: Vec<bool> = points.iter().map(|p| inside(*p)).collect();
+        let (mut loops, ok, _) = loops_of(&points, &feasible, |f, i, _| {
+            (bisect(points[f], points[i]), true, 1, Some(()))
+        });
+        assert!(ok, "every loop closes");
+        if chords {
+            refine_chords(&mut loops, |x, y, _| {
+                let chord = dist2(x.0, y.0);
+                let d = scale2(sub2(y.0, x.0), 1.0 / chord);
+                let nrm = [d[1], -d[0]];
+                let m = scale2(add2(x.0, y.0), 0.5);
+                let (start, far) = if inside(m) {
+                    (m, chord)
+                } else {
+                    (add2(m, scale2(nrm, -0.5 * chord)), 0.5 * chord)
+                };
+                if !inside(start) || inside(add2(start, scale2(nrm, far))) {
+                    return (1, None);
+                }
+                let p = bisect(start, add2(start, scale2(nrm, far)));
+                (1, Some((p, true, ())))
+            });
+        }
+        let (area, bounds, _) = areas(&loops);
+        (area, bounds, loops.len())
+    }
+
+    #[test]
+    fn loops_bound_a_region_with_a_hole_and_an_island() {
+        use std::f64::consts::PI;
+        let (c, hole, island) = ((PI - 0.4) * 0.75, PI * 0.05 * 0.05, PI * 0.2 * 0.2);
+        let exact = c - hole + island;
+        for seed in 0..3 {
+            for n in [300, 1000, 3000] {
+                let (plain, _, _) = run(n, seed, false);
+                let (area, b, loops) = run(n, seed, true);
+                // The C, its hole (subtracted) and the island; fewer samples may miss the
+                // hole (a disc of radius 5 cm), never the others.
+                let expected = match loops {
+                    3 => exact,
+                    2 => exact + hole,
+                    _ => panic!("n {n} seed {seed}: {loops} loops"),
+                };
+                assert!(n < 3000 || loops == 3, "seed {seed}: the hole is missed");
+                assert!(b.area_inner <= area && area <= b.area_outer);
+                assert!(b.area_inner <= expected && expected <= b.area_outer + 2e-4 * exact);
+                // Chords cut convex arcs and span concave ones; bracketed along their normals
+                // they leave the right-angled corners of the C's opening (about `ε` each).
+                let (e0, e1) = ((plain - expected) / exact, (area - expected) / exact);
+                assert!(e1.abs() < 5e-4, "n {n} seed {seed}: {e1}");
+                assert!(e1.abs() < e0.abs(), "n {n} seed {seed}: {e1} vs plain {e0}");
+            }
+        }
     }
 }
