@@ -492,15 +492,8 @@ pub fn areas<W>(loops: &[Vec<LoopPoint<W>>]) -> (f64, Bounds, SimplePolygon) {
 mod tests {
     use super::*;
 
-    /// The region of the trace's test, with its hole and island: the annulus
-    /// `0.5 ≤ |p − o| ≤ 1` around `o = (−0.75, 0)` without the sector `|angle − π| < 0.4`,
-    /// minus the disc of radius 0.05 at `(0.1, 0)`, plus the disc of radius 0.2 at `(2, 0)`.
-    fn inside(p: Vec2) -> bool {
-        let q = sub2(p, [-0.75, 0.0]);
-        let (r, a) = (norm2(q), q[1].atan2(q[0]));
-        let c = (0.5..=1.0).contains(&r) && a.abs() < std::f64::consts::PI - 0.4;
-        (c && dist2(p, [0.1, 0.0]) >= 0.05) || dist2(p, [2.0, 0.0]) < 0.2
-    }
+    // The region of the trace's test: a C (the annulus sector), a hole on it, an island.
+    use crate::global::trace::tests::inside;
 
     /// Bisection from `p` (inside) towards `q` (outside) to `BRACKET_EPSILON`.
     fn bisect(p: Vec2, q: Vec2) -> Bracketed {

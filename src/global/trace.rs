@@ -294,15 +294,16 @@ pub fn trace(
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
     use std::collections::HashMap;
 
     /// A C-shaped region, not star-shaped from any of its points: the annulus
     /// `0.5 ≤ |p − o| ≤ 1` around `o = (−0.75, 0)` without the sector `|angle − π| < 0.4`,
     /// minus a disc of radius 0.05 at `(0.1, 0)` (a hole on the walk east), plus an island
-    /// disc at `(2, 0)`. Node `(i, j)` is the point `h (i, j)`.
-    fn inside(p: Vec2) -> bool {
+    /// disc at `(2, 0)` (also the contour's test region). Node `(i, j)` is the point
+    /// `h (i, j)`.
+    pub(in crate::global) fn inside(p: Vec2) -> bool {
         let q = sub2(p, [-0.75, 0.0]);
         let (r, a) = (norm2(q), q[1].atan2(q[0]));
         let c = (0.5..=1.0).contains(&r) && a.abs() < std::f64::consts::PI - 0.4;
