@@ -6,7 +6,7 @@
 //!    edges (spaced like the samples, each evaluated by membership) and of a ring of points
 //!    just outside the domain (infeasible by definition), so that every contour closes.
 //! 2. **The crossings.** Each edge between a feasible and an infeasible point is bracketed as
-//!    a SIP ray is ([`march`](super::sip)): from the feasible end towards the other, its first
+//!    a SIP ray is ([`march`](mod@super::sip)): from the feasible end towards the other, its first
 //!    guess where the two points' margins interpolate to zero, `lo` feasible and `hi` not, to
 //!    [`BRACKET_EPSILON`], by one LP a step.
 //! 3. **The loops** (marching triangles): a triangle with both labels holds one segment of
@@ -17,7 +17,7 @@
 //!    inwards leaves the set. Where the arc over a chord, estimated from the loop's turns at
 //!    its ends, rises more than [`SAGITTA`], the boundary is bracketed once more along the
 //!    chord's normal from its midpoint (from the feasible side), and the point inserted; at
-//!    most [`CORNER_PASSES`] rounds. A loop that another's brackets swallowed (two pieces of
+//!    most [`CHORD_ROUNDS`] rounds. A loop that another's brackets swallowed (two pieces of
 //!    one region that the samples did not connect) is dropped, so no area counts twice.
 //!
 //! The area is the sum of the loops' signed areas (holes subtract, islands add); the
@@ -39,10 +39,10 @@ pub const BRACKET_EPSILON: f64 = 1e-4;
 /// the chord is bracketed again at its midpoint.
 pub const SAGITTA: f64 = 2.0 * BRACKET_EPSILON;
 /// Rounds of chord brackets.
-pub const CORNER_PASSES: usize = 4;
+pub const CHORD_ROUNDS: usize = 4;
 
-/// The refined region: its area, bounds and polygons,
-/// whether every crossing converged, and the local configurations it evaluated.
+/// The refined region: its area, bounds and polygons, whether every bracket converged, and
+/// the local configurations it evaluated.
 pub(super) struct Contour {
     pub(super) area: f64,
     pub(super) bounds: Bounds,
@@ -363,7 +363,7 @@ pub fn refine_chords<W: Clone + Send + Sync>(
         + Sync,
 ) -> (bool, usize) {
     let (mut converged, mut evaluations) = (true, 0);
-    for _ in 0..CORNER_PASSES {
+    for _ in 0..CHORD_ROUNDS {
         let mut jobs: Vec<(usize, usize)> = Vec::new();
         for (l, lp) in loops.iter().enumerate() {
             let k = lp.len();

@@ -16,7 +16,7 @@
 //!    `b = a + d`: if `a` is not feasible the boundary turns left (`(f, t)`); if `b` is
 //!    feasible it turns right (`(b, −t)`); otherwise it goes straight (`(a, d)`). The loop ends
 //!    on its first edge.
-//! 3. **The crossing.** Each edge is bracketed as a SIP ray is ([`march`](super::sip)): from
+//! 3. **The crossing.** Each edge is bracketed as a SIP ray is ([`march`](mod@super::sip)): from
 //!    `f` towards `f + d`, `lo` feasible and `hi` not, to `epsilon`, by one LP a step.
 //!
 //! The region is the polygon of the crossings (marching squares: a simple polygon); `inner`
