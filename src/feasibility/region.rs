@@ -17,6 +17,7 @@
 //! program (the same rows with zero right-hand sides) clipped to the unit box; `max_solves`;
 //! `solver_error`. Every outcome is a value; nothing here panics on numerical input.
 
+use super::contact::{ContactKind, FrictionModel};
 use super::stance::{build_program, ComBox, RegionKind, Stance};
 use crate::geometry::projection::{
     project, Projection, ProjectionConfig, ProjectionMethod, ProjectionStatus, Support,
@@ -98,7 +99,9 @@ pub struct RegionOutcome {
     /// Recession directions (unit vectors, CCW), non-empty only when unbounded.
     pub rays: Vec<Vec2>,
     /// The method that produced the polygon: [`ProjectionMethod::Iterative`] where it was
-    /// asked for, on cone programs, and after a parametric sweep that did not complete.
+    /// asked for, on cone programs, and after a parametric sweep that did not complete;
+    /// otherwise the exact polygon, by the sweep or, for a friction region on coplanar flat
+    /// contacts, in closed form (the support polygon, `solves` 0).
     pub method: ProjectionMethod,
 }
 
@@ -264,6 +267,24 @@ pub fn compute_region(
     ws: &mut RegionWorkspace,
 ) -> RegionOutcome {
     let com_box = cfg.com_box(stance);
+    if kind == RegionKind::Friction
+        && cfg.backend == Backend::Auto
+        && cfg.projection.method == ProjectionMethod::Parametric
+    {
+        if let Some(polygon) = support_polygon(stance, com_box, cfg.projection.point_tol) {
+            let area = polygon.area();
+            return RegionOutcome {
+                status: RegionStatus::Ok,
+                area,
+                outer: polygon.clone(),
+                polygon,
+                outer_area: area,
+                solves: 0,
+                rays: Vec::new(),
+                method: ProjectionMethod::Parametric,
+            };
+        }
+    }
     let ci = stance.com_index();
     build_program(stance, kind, com_box, false, cfg.backend, &mut ws.program);
     let conic = cfg.backend.is_conic_for(&ws.program);
@@ -323,6 +344,50 @@ fn project_program(
 }
 
 /// A segment or a point: fewer than three vertices, or no width beyond the point tolerance.
+/// The friction region in closed form where it is the support polygon (the convex hull of
+/// the contact points' xy): gravity along −z and no other wrench, every contact unilateral
+/// on one horizontal plane with its normal along +z, no cap on its normal force, and a
+/// polyhedral friction model. Then vertical contact forces, which every friction pyramid
+/// holds, balance gravity with the CoM anywhere over the hull; and no forces do with the CoM
+/// outside it: the horizontal components sum to zero and, all at one height, add no moment
+/// about a horizontal axis, so the CoM is the normal forces' weighted mean of the contact
+/// points. (Contacts at different heights let friction couples move it beyond the hull.)
+/// `None` otherwise, or when the hull is degenerate or leaves the CoM box: the program
+/// decides.
+fn support_polygon(stance: &Stance, com_box: ComBox, tol: f64) -> Option<ConvexPolygon> {
+    let g = stance.gravity;
+    let flat = g[0] == 0.0
+        && g[1] == 0.0
+        && g[2] < 0.0
+        && stance.mass > 0.0
+        && stance.external_force == [0.0; 3]
+        && stance.external_torque == [0.0; 3]
+        && !matches!(stance.friction, FrictionModel::Cone)
+        && !stance.contacts.is_empty()
+        && stance.contacts.iter().all(|c| {
+            c.kind == ContactKind::Unilateral
+                && c.position[2] == stance.contacts[0].position[2]
+                && c.max_normal_force.is_none()
+                && c.normal[0] == 0.0
+                && c.normal[1] == 0.0
+                && c.normal[2] > 0.0
+        });
+    if !flat {
+        return None;
+    }
+    let xy: Vec<Vec2> = stance
+        .contacts
+        .iter()
+        .map(|c| [c.position[0], c.position[1]])
+        .collect();
+    let hull = ConvexPolygon::hull(&xy);
+    let inside = hull
+        .vertices()
+        .iter()
+        .all(|v| (0..2).all(|k| v[k] >= com_box.lo[k] && v[k] <= com_box.hi[k]));
+    (inside && !is_degenerate(&hull, tol)).then_some(hull)
+}
+
 fn is_degenerate(p: &ConvexPolygon, tol: f64) -> bool {
     p.len() < 3 || 2.0 * p.area() <= tol * p.perimeter()
 }

@@ -34,6 +34,64 @@ fn flat_feet_give_the_support_polygon() {
     }
 }
 
+/// The closed form of the friction region on coplanar flat contacts (the support polygon,
+/// no solve) against the program solved two other ways — by Clarabel, and by the thesis's
+/// iterative projection on the simplex — over random feet, masses, μ and pyramids; and a
+/// stance on tall steps, where friction couples move the CoM beyond the hull, is left to the
+/// program (its region is larger than the hull).
+#[test]
+fn support_polygon_closed_form_matches_the_program() {
+    let mut rng = SplitMix64(7);
+    let mut iterative = tight();
+    iterative.projection.method = ProjectionMethod::Iterative;
+    for case in 0..40 {
+        let n = 3 + case % 4;
+        let xy: Vec<Vec2> = (0..n)
+            .map(|_| [rng.uniform(-0.5, 0.5), rng.uniform(-0.4, 0.4)])
+            .collect();
+        let mut s = flat_stance(rng.uniform(5.0, 300.0), &xy, rng.uniform(0.05, 1.2));
+        let z = rng.uniform(-0.3, 0.3);
+        for c in &mut s.contacts {
+            c.position[2] = z;
+        }
+        s.friction = match case % 3 {
+            0 => FrictionModel::PyramidOuter { edges: 4 },
+            1 => FrictionModel::PyramidInner { edges: 8 },
+            _ => FrictionModel::PyramidOuter { edges: 6 },
+        };
+        let hull = ConvexPolygon::hull(&xy);
+        let fast = region(&s, RegionKind::Friction);
+        assert_eq!(fast.status, RegionStatus::Ok);
+        assert_eq!(fast.solves, 0, "case {case}: the closed form");
+        assert!(fast.polygon.hausdorff(&hull) < 1e-12);
+        for cfg in [tight_clarabel(), iterative] {
+            let r = region_with(&s, RegionKind::Friction, &cfg);
+            assert_eq!(r.status, RegionStatus::Ok);
+            assert!(r.solves > 0);
+            let gap = r.polygon.hausdorff(&fast.polygon);
+            assert!(gap < 1e-6, "case {case} {:?}: {gap}", cfg.backend);
+        }
+    }
+    // Front feet 1.2 m up (a wall's ledge), μ 1: pushing the front feet back and the hind feet
+    // forward with a force F adds 1.2 F / (m g) to the CoM's reach, more than the 0.6 F the
+    // weight moved onto the hind feet costs: the CoM may stand ahead of the front feet.
+    let mut s = flat_stance(
+        80.0,
+        &[[0.3, 0.2], [0.3, -0.2], [-0.3, 0.2], [-0.3, -0.2]],
+        1.0,
+    );
+    s.contacts[0].position[2] = 1.2;
+    s.contacts[1].position[2] = 1.2;
+    let r = region(&s, RegionKind::Friction);
+    assert!(r.solves > 0);
+    let hull_area = 0.6 * 0.4;
+    assert!(
+        r.area > hull_area * 1.05,
+        "{} vs the hull's {hull_area}",
+        r.area
+    );
+}
+
 /// Feet on steps with vertical normals: still the hull of the feet's xy.
 #[test]
 fn steps_with_vertical_normals_give_the_support_polygon() {
