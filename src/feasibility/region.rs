@@ -343,7 +343,6 @@ fn project_program(
     (proj, oracle.box_hit, ProjectionMethod::Iterative)
 }
 
-/// A segment or a point: fewer than three vertices, or no width beyond the point tolerance.
 /// The friction region in closed form where it is the support polygon (the convex hull of
 /// the contact points' xy): gravity along −z and no other wrench, every contact unilateral
 /// on one horizontal plane with its normal along +z, no cap on its normal force, and a
@@ -388,6 +387,7 @@ fn support_polygon(stance: &Stance, com_box: ComBox, tol: f64) -> Option<ConvexP
     (inside && !is_degenerate(&hull, tol)).then_some(hull)
 }
 
+/// A segment or a point: fewer than three vertices, or no width beyond the point tolerance.
 fn is_degenerate(p: &ConvexPolygon, tol: f64) -> bool {
     p.len() < 3 || 2.0 * p.area() <= tol * p.perimeter()
 }
