@@ -197,34 +197,45 @@ fn workloads() -> Vec<Workload> {
     w
 }
 
-/// Runs `n` items on `pool`, each thread taking the next item from a shared counter with its
-/// own workspace (one per thread, built once per batch). Returns the wall time and the summed
-/// CPU time of the pool's threads (`None` where the platform has no per-thread clock).
+/// Runs `n` items on `pool`, each thread taking the next block of items from a shared counter
+/// with its own workspace (one per thread, built once per batch). A block is 1/64 of a
+/// thread's share (at least one item), so that the counter's cache line does not pass between
+/// the cores once per sub-microsecond item. Returns the wall time and the summed CPU time of
+/// the pool's threads (`None` where the platform has no per-thread clock).
 fn run_batch(w: &Workload, n: usize, pool: &rayon::ThreadPool) -> (f64, Option<f64>) {
     let next = AtomicUsize::new(0);
+    let block = (n / (64 * pool.current_num_threads())).max(1);
+    // Items until the counter runs out, a block at a time.
+    let items = |item: &mut dyn FnMut()| loop {
+        let start = next.fetch_add(block, Ordering::Relaxed);
+        if start >= n {
+            break;
+        }
+        for _ in start..(start + block).min(n) {
+            item();
+        }
+    };
     let t0 = Instant::now();
     let cpu: Vec<Option<f64>> = pool.broadcast(|_| {
         let c0 = thread_cpu_seconds();
         match &w.work {
             Work::Problem(p) => {
                 let mut ws = Workspace::default();
-                while next.fetch_add(1, Ordering::Relaxed) < n {
+                items(&mut || {
                     std::hint::black_box(solve(p, &mut ws));
-                }
+                });
             }
-            Work::Reference => {
-                while next.fetch_add(1, Ordering::Relaxed) < n {
-                    std::hint::black_box(reference_item());
-                }
-            }
+            Work::Reference => items(&mut || {
+                std::hint::black_box(reference_item());
+            }),
             Work::Job(plan) => {
                 // One job per item, on one thread each: the items are the parallel unit.
                 let chunks: Vec<u64> = (0..plan.n_chunks()).collect();
-                while next.fetch_add(1, Ordering::Relaxed) < n {
+                items(&mut || {
                     let sink = MemorySink(Default::default());
                     exec::run_on_current_thread(plan, &chunks, &sink, &NoProgress)
                         .expect("the example job runs");
-                }
+                });
             }
         }
         Some(thread_cpu_seconds()? - c0?)
@@ -249,6 +260,16 @@ fn thread_cpu_seconds() -> Option<f64> {
     {
         None
     }
+}
+
+fn lcm(a: usize, b: usize) -> usize {
+    let gcd = |mut a: usize, mut b: usize| {
+        while b != 0 {
+            (a, b) = (b, a % b);
+        }
+        a
+    };
+    a / gcd(a, b) * b
 }
 
 fn median(v: &mut [f64]) -> f64 {
@@ -284,7 +305,13 @@ pub fn run(cfg: &BenchConfig, filter: Option<&str>) -> Result<Vec<WorkloadResult
         // Calibrate the batch on one thread (one warm-up item first).
         run_batch(&w, 1, &pools[0]);
         let (t, _) = run_batch(&w, 1, &pools[0]);
-        let batch = ((cfg.batch_seconds / t.max(1e-9)).ceil() as usize).clamp(2, 1_000_000);
+        // A whole number of items per thread: with items of ~10 ms in a batch of 0.1 s, an odd
+        // batch leaves one thread an item more than the other, and the scaling measured
+        // would be the batch's remainder (9 items: 9 / 5 = 1.8× at best), not the threads'.
+        let whole = cfg.threads.iter().fold(1, |l, &k| lcm(l, k.max(1)));
+        let batch = ((cfg.batch_seconds / t.max(1e-9)).ceil() as usize)
+            .clamp(2, 1_000_000)
+            .next_multiple_of(whole);
         for pool in &pools[1..] {
             run_batch(&w, pool.current_num_threads(), pool); // wake the pool's threads
         }

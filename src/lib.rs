@@ -80,9 +80,10 @@
 //!   grid of design axes × stance variations × samples, uniform or CVT, chunks, shards,
 //!   fingerprints). Pure.
 //! * [`exec`] — runs a plan, scheduling only: one worker (solver workspace, model variants)
-//!   per thread of a rayon pool, taking groups of chunks sized by measured work
-//!   ([`exec::Groups`]), each analysis' rows from `analysis`, each group pushed into a
-//!   [`exec::ChunkSink`] as one write; never names Parquet or the terminal.
+//!   per thread of a rayon pool, claiming a few chunks at a time by measured work
+//!   ([`exec::Claims`]), each analysis' rows from `analysis`, what a thread computed pushed
+//!   into a [`exec::ChunkSink`] as one write per ~0.5 s of work and at the end; never names
+//!   Parquet or the terminal.
 //! * [`io`] — the edge that reads files: bounded UTF-8 text (a byte-order mark dropped),
 //!   models given by the path of their folder or sidecar, an MJCF's includes kept inside the
 //!   model's folder; and writes an imported model's folder, all or nothing.

@@ -149,8 +149,9 @@ pub fn run_plan(
     } else {
         run_rounds(plan, &root, &ds, opts, progress)
     };
-    ds.close();
+    let closed = ds.close();
     let (counts, skipped, waiting) = result?;
+    closed?;
     let too_many =
         counts.rows > 0 && counts.failures() as f64 > plan.max_failed_fraction * counts.rows as f64;
     Ok(RunSummary {

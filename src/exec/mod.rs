@@ -296,79 +296,64 @@ fn count(records: &Records, tasks: u64) -> Counts {
     c
 }
 
-/// How finished chunks are grouped into durable writes: by measured work, so that the
-/// fixed cost of a write (a Parquet part, its fsync, a manifest line) cannot cost throughput
-/// however small the job's chunks. A group is ~[`GROUP_SECONDS`] of work (the first is one
-/// chunk, to measure), at most [`GROUP_MAX_ROWS`] rows, and with several threads at most a
-/// share of what is left, so that they finish together. The chunk stays the unit of the plan
-/// (task ids, fingerprints, resume); grouping changes neither a row nor a task id.
-pub struct Groups {
+/// How the pending chunks are handed to the threads and grouped into durable writes, so that
+/// the fixed cost of a write (a Parquet part, its fsyncs, a manifest line) cannot cost
+/// throughput however small the job's chunks.
+///
+/// * **Claims.** A thread takes the next few chunks at a time: about [`CLAIM_SECONDS`] of
+///   measured work (one chunk until a chunk has been timed), never more than a share of what
+///   is left per thread, so that the threads finish together.
+/// * **Groups.** A thread keeps what it computed and writes it as one group once it holds
+///   [`GROUP_SECONDS`] of work or [`GROUP_MAX_ROWS`] rows, and when no chunk is left (or the
+///   run stops). A run shorter than `GROUP_SECONDS` writes one part per thread.
+///
+/// The chunk stays the unit of the plan (task ids, fingerprints, resume); neither a row nor a
+/// task id depends on the claims or the groups.
+pub struct Claims {
     next: usize,
     len: usize,
     threads: usize,
-    /// Compute seconds per chunk, averaged over the groups done.
+    /// Compute seconds per chunk, averaged over the claims done.
     per_chunk: Option<f64>,
-    rows_per_chunk: usize,
 }
 
-/// Target work of one group (s).
+/// Target work of one claim (s): small enough that the threads finish together, large
+/// enough that claiming is not contended.
+pub const CLAIM_SECONDS: f64 = 0.002;
+/// Work held by a thread before it writes a group (s).
 pub const GROUP_SECONDS: f64 = 0.5;
-/// Least work of a group near the end of a run (s).
-pub const GROUP_MIN_SECONDS: f64 = 0.05;
 /// Most rows held for one group.
 pub const GROUP_MAX_ROWS: usize = 200_000;
 
-impl Groups {
-    pub fn new(len: usize, threads: usize, rows_per_chunk: usize) -> Self {
-        Groups {
+impl Claims {
+    pub fn new(len: usize, threads: usize) -> Self {
+        Claims {
             next: 0,
             len,
             threads: threads.max(1),
             per_chunk: None,
-            rows_per_chunk: rows_per_chunk.max(1),
         }
     }
 
-    /// The next group, as a range of indices into the pending chunks.
+    /// The next claim, as a range of indices into the pending chunks.
     pub fn take(&mut self) -> Option<std::ops::Range<usize>> {
         if self.next >= self.len {
             return None;
         }
         let left = self.len - self.next;
         let by_time = match self.per_chunk {
-            None => 1,
-            Some(t) if t > 0.0 && t.is_finite() => (GROUP_SECONDS / t).floor().max(1.0) as usize,
-            Some(_) => GROUP_MAX_ROWS,
+            None => 1.0,
+            Some(t) if t > 0.0 && t.is_finite() => (CLAIM_SECONDS / t).floor().max(1.0),
+            Some(_) => left as f64,
         };
-        let by_rows = (GROUP_MAX_ROWS / self.rows_per_chunk).max(1);
-        // Near the end, threads share what is left (one thread needs no sharing).
-        let by_tail = if self.threads == 1 {
-            left
-        } else {
-            left.div_ceil(2 * self.threads).max(1)
-        };
-        // A group is never shorter than GROUP_MIN_SECONDS of work while that much is left:
-        // the tail's shares shrink, their writes do not.
-        let floor = match self.per_chunk {
-            Some(t) if t > 0.0 && t.is_finite() => (GROUP_MIN_SECONDS / t).ceil() as usize,
-            _ => 1,
-        };
-        let mut n = by_time
-            .min(by_rows)
-            .min(by_tail.max(floor))
-            .min(left)
-            .max(1);
-        // One thread: a remainder of less than GROUP_MIN_SECONDS joins this group rather
-        // than paying a write of its own.
-        if self.threads == 1 && left - n < floor && left <= by_rows {
-            n = left;
-        }
-        let r = self.next..self.next + n;
-        self.next += n;
+        let share = left.div_ceil(2 * self.threads) as f64;
+        let n = by_time.min(share).max(1.0) as usize;
+        let r = self.next..self.next + n.min(left);
+        self.next = r.end;
         Some(r)
     }
 
-    /// A group of `chunks` took `seconds` to compute.
+    /// A claim of `chunks` took `seconds` to compute.
     pub fn done(&mut self, chunks: usize, seconds: f64) {
         let t = seconds / chunks.max(1) as f64;
         self.per_chunk = Some(match self.per_chunk {
@@ -378,8 +363,13 @@ impl Groups {
     }
 }
 
-/// Runs `chunks` of `plan` on `threads` threads (0: rayon's default), each thread taking the
-/// next group of chunks ([`Groups`]) and pushing it into `sink` when done. Stops at the first
+/// Whether a thread holding `rows` rows and `seconds` of work writes them now.
+pub fn group_full(rows: usize, seconds: f64) -> bool {
+    seconds >= GROUP_SECONDS || rows >= GROUP_MAX_ROWS
+}
+
+/// Runs `chunks` of `plan` on `threads` threads (0: rayon's default), each thread claiming
+/// the next chunks ([`Claims`]) and pushing a group of them into `sink` once it holds enough. Stops at the first
 /// sink error, or after the chunk in progress when `progress` says so (the chunks computed
 /// are written as a group); groups written stay valid.
 pub fn run(
@@ -425,7 +415,7 @@ struct Run<'a> {
     chunks: &'a [u64],
     sink: &'a dyn ChunkSink,
     progress: &'a dyn Progress,
-    groups: Mutex<Groups>,
+    claims: Mutex<Claims>,
     total: Mutex<Counts>,
     failed: Mutex<Option<ExecError>>,
     stop: std::sync::atomic::AtomicBool,
@@ -440,17 +430,12 @@ impl<'a> Run<'a> {
         sink: &'a dyn ChunkSink,
         progress: &'a dyn Progress,
     ) -> Self {
-        let rows_per_chunk = plan.chunk_size
-            * match &plan.work {
-                Work::Regions(r) => r.analyses.iter().map(|a| a.rows()).sum::<usize>().max(1),
-                Work::Cycles(_) => 1,
-            };
         Run {
             plan,
             chunks,
             sink,
             progress,
-            groups: Mutex::new(Groups::new(chunks.len(), threads, rows_per_chunk)),
+            claims: Mutex::new(Claims::new(chunks.len(), threads)),
             total: Mutex::new(Counts::default()),
             failed: Mutex::new(None),
             stop: std::sync::atomic::AtomicBool::new(false),
@@ -458,52 +443,69 @@ impl<'a> Run<'a> {
         }
     }
 
-    /// One thread's loop: take a group, compute it, write it, until none is left.
+    /// One thread's loop: claim chunks and compute them, writing a group whenever it is full
+    /// ([`group_full`]), until no chunk is left or the run stops.
     fn work(&self) {
         use std::sync::atomic::Ordering::Relaxed;
         let mut w = Worker::default();
+        let mut group: Vec<(u64, Records)> = Vec::new();
+        let (mut rows, mut seconds) = (0usize, 0.0f64);
         loop {
-            if self.stop.load(Relaxed) {
-                break;
-            }
-            if self.progress.cancelled() {
+            let mut stopping = self.stop.load(Relaxed);
+            if !stopping && self.progress.cancelled() {
                 self.failed
                     .lock()
                     .unwrap()
                     .get_or_insert(ExecError::Cancelled);
                 self.stop.store(true, Relaxed);
-                break;
+                stopping = true;
             }
-            let Some(range) = self.groups.lock().unwrap().take() else {
-                break;
+            let claim = if stopping {
+                None
+            } else {
+                self.claims.lock().unwrap().take()
             };
-            let t0 = Instant::now();
-            // A stop asked for during the group ends it after the chunk in progress: the
-            // chunks computed are written, the rest stay pending.
-            let mut group: Vec<(u64, Records)> = Vec::with_capacity(range.len());
-            for &c in &self.chunks[range.clone()] {
-                if !group.is_empty() && self.progress.cancelled() {
+            let last = claim.is_none();
+            if let Some(range) = claim {
+                let t0 = Instant::now();
+                let n = range.len();
+                for (i, &c) in self.chunks[range].iter().enumerate() {
+                    // A stop asked for during a claim ends it after the chunk in progress:
+                    // the chunks computed are written, the rest stay pending.
+                    if i > 0 && self.progress.cancelled() {
+                        break;
+                    }
+                    let recs = run_chunk(self.plan, c, &mut w, &self.cache);
+                    rows += recs.len();
+                    group.push((c, recs));
+                }
+                // Claims and groups are sized by compute time: the write's fixed cost (the
+                // fsyncs) is what the grouping amortises, so it must not count as work.
+                let t = t0.elapsed().as_secs_f64();
+                seconds += t;
+                self.claims.lock().unwrap().done(n, t);
+                if !group_full(rows, seconds) {
+                    continue;
+                }
+            }
+            if !group.is_empty() {
+                if let Err(e) = self.sink.write_chunks(&group) {
+                    self.failed
+                        .lock()
+                        .unwrap()
+                        .get_or_insert(ExecError::Sink(e));
+                    self.stop.store(true, Relaxed);
                     break;
                 }
-                group.push((c, run_chunk(self.plan, c, &mut w, &self.cache)));
+                for (c, recs) in group.drain(..) {
+                    let cnt = count(&recs, self.plan.tasks_in(c));
+                    self.progress.chunk_done(c, &cnt);
+                    self.total.lock().unwrap().add(&cnt);
+                }
+                (rows, seconds) = (0, 0.0);
             }
-            // Groups are sized by compute time: the write's fixed cost (fsyncs) is what the
-            // sizing amortises, so it must not count as work (the first, one-chunk group
-            // would make the chunks look slower than they are).
-            let compute = t0.elapsed().as_secs_f64();
-            if let Err(e) = self.sink.write_chunks(&group) {
-                self.failed
-                    .lock()
-                    .unwrap()
-                    .get_or_insert(ExecError::Sink(e));
-                self.stop.store(true, Relaxed);
+            if last {
                 break;
-            }
-            self.groups.lock().unwrap().done(group.len(), compute);
-            for (c, recs) in &group {
-                let cnt = count(recs, self.plan.tasks_in(*c));
-                self.progress.chunk_done(*c, &cnt);
-                self.total.lock().unwrap().add(&cnt);
             }
         }
     }

@@ -2245,7 +2245,7 @@ impl Plan {
             )),
         }
         s.push_str(&format!(
-            "chunks     {} (up to {} tasks each; the unit of resume; written in groups of about 0.5 s of measured work, one Parquet part and one fsync per group)\n",
+            "chunks     {} (up to {} tasks each; the unit of resume; each thread writes what it computed as one Parquet part per 0.5 s of measured work and at the end, a part with one fsync and one manifest line)\n",
             self.n_chunks(),
             self.chunk_size
         ));
@@ -2266,11 +2266,13 @@ pub fn chunk_fingerprint(job: &str, c: u64, r: std::ops::Range<u64>) -> String {
     h.update(c.to_le_bytes());
     h.update(r.start.to_le_bytes());
     h.update(r.end.to_le_bytes());
-    h.finalize()
-        .iter()
-        .take(16)
-        .map(|b| format!("{b:02x}"))
-        .collect()
+    const HEX: &[u8; 16] = b"0123456789abcdef";
+    let mut out = String::with_capacity(32);
+    for b in &h.finalize()[..16] {
+        out.push(HEX[usize::from(b >> 4)] as char);
+        out.push(HEX[usize::from(b & 15)] as char);
+    }
+    out
 }
 
 /// The column of a limit-cycle parameter (units in the name).

@@ -5,16 +5,19 @@
 //! ```text
 //! <output>/job.json                      the canonical job, its fingerprint (what resume compares)
 //! <output>/job.toml                      the job file as given
-//! <output>/<table>/part-<chunk>.parquet  one part per chunk, one fixed schema ([`schema`]);
-//!                                        the table is `regions` or `limit_cycles`
-//! <output>/manifest/shard-<i>-of-<n>.jsonl  one line per finished chunk, per shard
+//! <output>/<table>/part-<first>[-<last>].parquet  one part per group of chunks, one fixed
+//!                                        schema ([`schema`]); the table is `regions` or
+//!                                        `limit_cycles`
+//! <output>/manifest/shard-<i>-of-<n>.jsonl  one line per written group, per shard
 //! <output>/.staging/shard-<i>-of-<n>/     part files being written (outside the scanned tree)
 //! <output>/.lock/shard-<i>-of-<n>         "pid host" of the run holding the shard
 //! ```
 //!
-//! A part is written under `.staging`, synced, renamed into `regions/` and only then recorded
-//! in the manifest (also synced), so a reader never sees a partial file and a chunk counts as
-//! finished only when both its part and its manifest line exist with the right fingerprint.
+//! A part is written under `.staging`, synced, renamed into `regions/` (the folder synced) and
+//! only then recorded in the manifest (also synced), so a reader never sees a partial file and
+//! a chunk counts as finished only when both its part and its manifest line exist with the
+//! right fingerprint. The job files are written and synced on a thread of their own while the
+//! first chunks compute, and the first part waits for them.
 //! A kill at any moment leaves at worst a stray staging file (deleted at the next start) or a
 //! part without a manifest line (recomputed, and renamed over with identical content).
 
@@ -25,7 +28,7 @@ use crate::job::plan::Work;
 use crate::job::plan::{differences, CYCLES_TABLE, OUTPUT_SCHEMA_VERSION, REGIONS_TABLE};
 use crate::job::Plan;
 use parquet::arrow::ArrowWriter;
-use parquet::basic::{Compression, ZstdLevel};
+use parquet::basic::Compression;
 use parquet::file::metadata::KeyValue;
 use parquet::file::properties::WriterProperties;
 use std::collections::BTreeMap;
@@ -75,6 +78,9 @@ pub struct Dataset {
     staging: PathBuf,
     lock: PathBuf,
     manifest: Mutex<File>,
+    /// The durable write of `job.json` and `job.toml`, started by [`Dataset::open`] and
+    /// awaited before the first part is committed: the fsyncs overlap the first chunks.
+    job_files: Mutex<Option<std::thread::JoinHandle<Result<(), StoreError>>>>,
     props: WriterProperties,
     /// The job's fingerprint, chunk size and task count: a chunk's fingerprint is computed
     /// when needed (a plan may have millions of chunks).
@@ -85,6 +91,37 @@ pub struct Dataset {
     columns: Columns,
     model_name: String,
     table: &'static str,
+}
+
+/// How the parts are encoded: LZ4 (`LZ4_RAW`), no dictionaries (the columns are mostly
+/// distinct floats), statistics per column chunk (what readers prune on; page-level ones cost
+/// more than they save on parts of a few thousand rows), and the float columns in
+/// `BYTE_STREAM_SPLIT` (the bytes of each value grouped by position, so that the compressor
+/// finds the signs and exponents shared by neighbouring rows). On the sweep benchmark this is
+/// as compact as zstd level 1 on plain floats and takes half the instructions to write
+/// (benches/README, session 11). Parts written with zstd by earlier versions still read.
+fn writer_properties(
+    schema: &arrow_schema::Schema,
+    meta: Vec<KeyValue>,
+) -> Result<WriterProperties, parquet::errors::ParquetError> {
+    let mut b = WriterProperties::builder()
+        .set_compression(Compression::LZ4_RAW)
+        .set_created_by(format!("legfeas {}", env!("CARGO_PKG_VERSION")))
+        .set_statistics_enabled(parquet::file::properties::EnabledStatistics::Chunk)
+        .set_dictionary_enabled(false)
+        .set_key_value_metadata(Some(meta));
+    for c in parquet::arrow::ArrowSchemaConverter::new()
+        .convert(schema)?
+        .columns()
+    {
+        if c.physical_type() == parquet::basic::Type::DOUBLE {
+            b = b.set_column_encoding(
+                c.path().clone(),
+                parquet::basic::Encoding::BYTE_STREAM_SPLIT,
+            );
+        }
+    }
+    Ok(b.build())
 }
 
 fn fsync_dir(p: &Path) {
@@ -479,6 +516,12 @@ impl Dataset {
             plan.table(),
             plan.shard_chunks(shard.index, shard.count),
         );
+        // The job as given and as resolved, written (and synced) on a thread of its own while
+        // the first chunks compute; no part is committed before they are durable. A kill
+        // before the rename of job.json leaves only scaffolding (the next run starts over); a
+        // kill between the two renames leaves job.json without job.toml: the job as given
+        // is never lost.
+        let mut files = Vec::new();
         if !job_json.exists() {
             let v = serde_json::json!({
                 "name": plan.name,
@@ -487,17 +530,30 @@ impl Dataset {
                 "schema_version": OUTPUT_SCHEMA_VERSION,
                 "job": plan.canonical,
             });
-            write_atomic(
-                &job_json,
-                serde_json::to_string_pretty(&v).unwrap().as_bytes(),
-            )?;
+            files.push((job_json, serde_json::to_vec_pretty(&v).unwrap()));
         }
-        // A kill between the two writes leaves job.json without job.toml: the job as given
-        // is never lost.
         let job_toml = root.join("job.toml");
         if !job_toml.exists() {
-            write_atomic(&job_toml, plan.job_text.as_bytes())?;
+            files.push((job_toml, plan.job_text.clone().into_bytes()));
         }
+        let job_files = if files.is_empty() {
+            None
+        } else {
+            let dir = root.to_path_buf();
+            let files = std::sync::Arc::new(files);
+            let f = files.clone();
+            match std::thread::Builder::new()
+                .name("legfeas-job-files".into())
+                .spawn(move || write_atomic_all(&dir, &f))
+            {
+                Ok(h) => Some(h),
+                // No thread to spare: written here and now.
+                Err(_) => {
+                    write_atomic_all(root, &files)?;
+                    None
+                }
+            }
+        };
         remove_stray_temporaries(root);
         // Stray staging files of this shard (a kill during a write).
         let staging = root.join(".staging").join(shard.tag());
@@ -538,31 +594,24 @@ impl Dataset {
             Work::Regions(_) => Columns::Regions(schema::regions_columns(&plan.extra_columns)),
             Work::Cycles(_) => Columns::Cycles(schema::cycles_columns()),
         };
-        let props = WriterProperties::builder()
-            .set_compression(Compression::ZSTD(
-                ZstdLevel::try_new(1).expect("valid level"),
-            ))
-            .set_created_by(format!("legfeas {}", env!("CARGO_PKG_VERSION")))
-            // Chunk-level statistics are what readers prune on; page-level ones cost more
-            // than they save on parts of a few thousand rows.
-            .set_statistics_enabled(parquet::file::properties::EnabledStatistics::Chunk)
-            .set_dictionary_enabled(false)
-            .set_key_value_metadata(Some(meta))
-            .build();
+        let schema = match &columns {
+            Columns::Regions(c) => schema::schema(c),
+            Columns::Cycles(c) => schema::schema(c),
+        };
+        let props = writer_properties(&schema, meta)
+            .map_err(|e| serr(root, format!("the output schema: {e}")))?;
         Ok(Dataset {
             root: root.to_path_buf(),
             shard,
             staging,
             lock,
             manifest: Mutex::new(manifest),
+            job_files: Mutex::new(job_files),
             props,
             job_fingerprint: plan.fingerprint.clone(),
             chunk_size: plan.chunk_size as u64,
             n_tasks: plan.n_tasks,
-            schema: match &columns {
-                Columns::Regions(c) => schema::schema(c),
-                Columns::Cycles(c) => schema::schema(c),
-            },
+            schema,
             columns,
             model_name: plan.model_name.clone(),
             table: plan.table(),
@@ -601,11 +650,30 @@ impl Dataset {
     /// Releases the shard's lock; the last shard out also removes the then empty `.lock` and
     /// `.staging` folders (`remove_dir` removes only an empty folder, so a running shard's
     /// lock or parts are never touched), leaving a finished dataset clean.
-    pub fn close(self) {
+    ///
+    /// Fails only if the job files could not be written (when no part was committed to
+    /// report it).
+    pub fn close(self) -> Result<(), StoreError> {
+        let job_files = self.job_files_written();
         let _ = fs::remove_file(&self.lock);
         let _ = fs::remove_dir(&self.staging);
         let _ = fs::remove_dir(self.root.join(".staging"));
         let _ = fs::remove_dir(self.root.join(".lock"));
+        job_files
+    }
+
+    /// Waits for the write of the job files started by [`Dataset::open`] (once; later calls
+    /// return at once).
+    fn job_files_written(&self) -> Result<(), StoreError> {
+        match self.job_files.lock().unwrap().take() {
+            None => Ok(()),
+            Some(h) => h.join().unwrap_or_else(|_| {
+                Err(serr(
+                    &self.root.join("job.json"),
+                    "the thread writing it panicked",
+                ))
+            }),
+        }
     }
 }
 
@@ -617,19 +685,19 @@ fn lock_owner(text: &str) -> Option<(u32, String)> {
     it.next().is_none().then_some((pid, host))
 }
 
-/// Takes the lock of a shard. The owner is written under a temporary name, synced and
-/// hard-linked into place, so a lock file always holds its owner in full: a kill leaves
-/// either no lock or a complete one (and a stray temporary, removed at the next start). A lock
-/// whose owner is not running on this host — or that is empty or unreadable as an owner,
-/// which only a crashed older engine or a full disk can leave — is stale: it is moved aside
-/// (one rename, so two runs cannot both break it) and taken anew.
+/// Takes the lock of a shard. The owner is written under a temporary name and hard-linked
+/// into place, so a lock file always holds its owner in full: a kill leaves either no lock or
+/// a complete one (and a stray temporary, removed at the next start). A lock speaks for a
+/// running process, and no process survives a power loss, so it is not synced: a lock that
+/// a power loss left empty or unreadable as an owner (or that a full disk or a crashed older
+/// engine left) is stale, as is one whose owner is not running on this host. A stale lock
+/// is moved aside (one rename, so two runs cannot both break it) and taken anew.
 fn take_lock(lock: &Path, shard: &Shard) -> Result<(), StoreError> {
     let me = format!("{} {}", std::process::id(), hostname());
     let tmp = lock.with_file_name(format!(".{}.{}.tmp", shard.tag(), std::process::id()));
     let write_tmp = || -> std::io::Result<()> {
         let mut f = File::create(&tmp)?;
-        f.write_all(me.as_bytes())?;
-        f.sync_all()
+        f.write_all(me.as_bytes())
     };
     // The `.lock` folder may have just been removed by a shard that finished the dataset
     // (see [`Dataset::close`]): make it again once.
@@ -647,12 +715,7 @@ fn take_lock(lock: &Path, shard: &Shard) -> Result<(), StoreError> {
     let result = (|| {
         for _ in 0..3 {
             match fs::hard_link(&tmp, lock) {
-                Ok(()) => {
-                    if let Some(d) = lock.parent() {
-                        fsync_dir(d);
-                    }
-                    return Ok(());
-                }
+                Ok(()) => return Ok(()),
                 Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
                 Err(e) => return Err(serr(lock, format!("cannot take the lock: {e}"))),
             }
@@ -741,24 +804,32 @@ fn only_scaffolding(root: &Path) -> bool {
             matches!(
                 n.as_str(),
                 REGIONS_TABLE | CYCLES_TABLE | "manifest" | ".staging" | ".lock"
-            ) || n.starts_with("job.json.") && n.ends_with(".tmp")
+            ) || (n.starts_with("job.json.") || n.starts_with("job.toml.")) && n.ends_with(".tmp")
         })
     })
 }
 
-fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), StoreError> {
-    // A per-process temporary name: shards starting together write the same file at once.
-    let mut name = path.file_name().unwrap_or_default().to_os_string();
-    name.push(format!(".{}.tmp", std::process::id()));
-    let tmp = path.with_file_name(name);
-    let mut f = File::create(&tmp).map_err(|e| serr(&tmp, format!("cannot write: {e}")))?;
-    f.write_all(bytes)
-        .and_then(|_| f.sync_all())
-        .map_err(|e| serr(&tmp, format!("cannot write: {e}")))?;
-    fs::rename(&tmp, path).map_err(|e| serr(path, format!("cannot rename into place: {e}")))?;
-    if let Some(p) = path.parent() {
-        fsync_dir(p);
+/// Writes each `(path, bytes)` of folder `dir` atomically and durably: every file under a
+/// temporary name and synced, then renamed into place in order, then the folder synced once.
+fn write_atomic_all(dir: &Path, files: &[(PathBuf, Vec<u8>)]) -> Result<(), StoreError> {
+    let tmp = |path: &Path| {
+        // A per-process temporary name: shards starting together write the same file at once.
+        let mut name = path.file_name().unwrap_or_default().to_os_string();
+        name.push(format!(".{}.tmp", std::process::id()));
+        path.with_file_name(name)
+    };
+    for (path, bytes) in files {
+        let t = tmp(path);
+        let mut f = File::create(&t).map_err(|e| serr(&t, format!("cannot write: {e}")))?;
+        f.write_all(bytes)
+            .and_then(|_| f.sync_all())
+            .map_err(|e| serr(&t, format!("cannot write: {e}")))?;
     }
+    for (path, _) in files {
+        fs::rename(tmp(path), path)
+            .map_err(|e| serr(path, format!("cannot rename into place: {e}")))?;
+    }
+    fsync_dir(dir);
     Ok(())
 }
 
@@ -834,6 +905,8 @@ impl ChunkSink for Dataset {
         let file = w.into_inner().map_err(|e| serr(&tmp, e.to_string()))?;
         file.sync_all()
             .map_err(|e| serr(&tmp, format!("cannot sync: {e}")))?;
+        // No part is visible before the job it belongs to is durable.
+        self.job_files_written()?;
         let dest = self.root.join(self.table).join(&name);
         fs::rename(&tmp, &dest)
             .map_err(|e| serr(&dest, format!("cannot rename into place: {e}")))?;

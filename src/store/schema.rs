@@ -15,7 +15,7 @@ use arrow_array::{
     ArrayRef, BooleanArray, Float64Array, ListArray, RecordBatch, StringArray, StructArray,
     UInt32Array, UInt64Array,
 };
-use arrow_buffer::OffsetBuffer;
+use arrow_buffer::{BooleanBufferBuilder, NullBuffer, OffsetBuffer};
 use arrow_schema::{ArrowError, DataType, Field, Fields, Schema};
 use std::borrow::Cow;
 use std::sync::Arc;
@@ -387,15 +387,23 @@ pub fn batch<R>(
     extra: &dyn Fn(&R, usize) -> f64,
     records: &[&R],
 ) -> Result<RecordBatch, ArrowError> {
-    let f64s = |nullable: bool, it: &mut dyn Iterator<Item = Option<f64>>| -> ArrayRef {
-        if nullable {
-            Arc::new(
-                it.map(|x| x.filter(|v| v.is_finite()))
-                    .collect::<Float64Array>(),
-            )
-        } else {
-            Arc::new(it.map(|x| x.unwrap_or(f64::NAN)).collect::<Float64Array>())
+    // Straight into the array's buffers: the float columns are most of a part's values.
+    let f64s = |nullable: bool, get: &dyn Fn(&R) -> Option<f64>| -> ArrayRef {
+        let mut v = Vec::with_capacity(records.len());
+        if !nullable {
+            v.extend(records.iter().map(|r| get(r).unwrap_or(f64::NAN)));
+            return Arc::new(Float64Array::from(v));
         }
+        let mut valid = BooleanBufferBuilder::new(records.len());
+        for r in records {
+            let x = get(r).filter(|x| x.is_finite());
+            valid.append(x.is_some());
+            v.push(x.unwrap_or(0.0));
+        }
+        Arc::new(Float64Array::new(
+            v.into(),
+            Some(NullBuffer::new(valid.finish())),
+        ))
     };
     let mut arrays: Vec<ArrayRef> = Vec::with_capacity(columns.len());
     for c in columns {
@@ -404,13 +412,18 @@ pub fn batch<R>(
             Get::U32(g) => Arc::new(records.iter().map(|r| g(r)).collect::<UInt32Array>()),
             Get::Str(g) => Arc::new(records.iter().map(|r| g(r)).collect::<StringArray>()),
             Get::Model => Arc::new(records.iter().map(|_| Some(model)).collect::<StringArray>()),
-            Get::F64(g) => f64s(c.nullable, &mut records.iter().map(|r| g(r))),
-            Get::Extra(k) => f64s(c.nullable, &mut records.iter().map(|r| Some(extra(r, *k)))),
+            Get::F64(g) => f64s(c.nullable, g),
+            Get::Extra(k) => f64s(c.nullable, &|r| Some(extra(r, *k))),
             Get::Bool(g) => Arc::new(records.iter().map(|r| Some(g(r))).collect::<BooleanArray>()),
             Get::Pairs(g, names) => {
                 let lists: Vec<Cow<[[f64; 2]]>> = records.iter().map(|r| g(r)).collect();
-                let a: Float64Array = lists.iter().flat_map(|l| l.iter()).map(|p| p[0]).collect();
-                let b: Float64Array = lists.iter().flat_map(|l| l.iter()).map(|p| p[1]).collect();
+                let n = lists.iter().map(|l| l.len()).sum();
+                let (mut a, mut b) = (Vec::with_capacity(n), Vec::with_capacity(n));
+                for p in lists.iter().flat_map(|l| l.iter()) {
+                    a.push(p[0]);
+                    b.push(p[1]);
+                }
+                let (a, b) = (Float64Array::from(a), Float64Array::from(b));
                 let pairs =
                     StructArray::try_new(pair_fields(names), vec![Arc::new(a), Arc::new(b)], None)?;
                 let offsets = OffsetBuffer::<i32>::from_lengths(lists.iter().map(|l| l.len()));

@@ -691,6 +691,15 @@ fn torn_manifest_lines_are_ignored() {
         &SMALL.replace("[[analysis]]", "[run]\nchunk_size = 1\n\n[[analysis]]"),
     );
     let out = dir.join("out");
+    // A manifest of two lines: the first chunk alone (a run stopped after it), then the rest.
+    let plan = legfeas::app::plan_job(&job).unwrap();
+    let opts = legfeas::app::RunOptions {
+        threads: 1,
+        shard: legfeas::store::Shard { index: 0, count: 1 },
+        output: Some(out.clone()),
+        restart: false,
+    };
+    assert!(legfeas::app::run_plan(&plan, &opts, &StopAt::new(2)).is_err());
     let (code, _) = run(&[
         "run",
         job.to_str().unwrap(),
@@ -700,8 +709,8 @@ fn torn_manifest_lines_are_ignored() {
     ]);
     assert_eq!(code, 0);
     let want = rows(&out);
-    // Keep the first line (the first group is one chunk), tear the second, drop the rest,
-    // and remove every part but the first line's.
+    // Keep the first line (one chunk), tear the second, drop the rest, and remove every part
+    // but the first line's.
     let m = out.join("manifest/shard-0-of-1.jsonl");
     let text = std::fs::read_to_string(&m).unwrap();
     let lines: Vec<&str> = text.lines().collect();
@@ -987,22 +996,35 @@ fn rerun_says_complete_and_uniform_failures_are_named() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// A progress that says stop when asked the `n`-th time, counting the chunks written.
+struct StopAt {
+    n: u64,
+    asked: std::sync::atomic::AtomicU64,
+    done: std::sync::atomic::AtomicU64,
+}
+impl StopAt {
+    fn new(n: u64) -> Self {
+        StopAt {
+            n,
+            asked: Default::default(),
+            done: Default::default(),
+        }
+    }
+}
+impl legfeas::exec::Progress for StopAt {
+    fn chunk_done(&self, _chunk: u64, _counts: &legfeas::exec::Counts) {
+        self.done.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+    }
+    fn cancelled(&self) -> bool {
+        self.asked.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1 >= self.n
+    }
+}
+
 /// A run told to stop by its progress (the Python package's Ctrl-C) stops between chunks
 /// with `ExecError::Cancelled`, keeps what it wrote, releases its lock, and the next run
 /// resumes to the uninterrupted dataset.
 #[test]
 fn a_cancelled_run_resumes_to_the_uninterrupted_dataset() {
-    use legfeas::exec::{Counts, Progress};
-    use std::sync::atomic::{AtomicU64, Ordering};
-    struct StopAfter(u64, AtomicU64);
-    impl Progress for StopAfter {
-        fn chunk_done(&self, _chunk: u64, _counts: &Counts) {
-            self.1.fetch_add(1, Ordering::SeqCst);
-        }
-        fn cancelled(&self) -> bool {
-            self.1.load(Ordering::SeqCst) >= self.0
-        }
-    }
     let dir = tmp("cancel");
     let job = write_job(&dir, JOB);
     let reference = dir.join("reference");
@@ -1016,9 +1038,9 @@ fn a_cancelled_run_resumes_to_the_uninterrupted_dataset() {
         output: Some(out.clone()),
         restart: false,
     };
-    // The first group is always one chunk (to measure the work); the next may be all that
-    // is left, however fast the regions: stop after the first.
-    let stop = StopAfter(1, AtomicU64::new(0));
+    // The first claim is one chunk (to measure the work); the flag is read before each
+    // claim: stop when asked the second time, after the first chunk.
+    let stop = StopAt::new(2);
     let r = legfeas::app::run_plan(&plan, &opts, &stop);
     assert!(
         matches!(
@@ -1027,14 +1049,11 @@ fn a_cancelled_run_resumes_to_the_uninterrupted_dataset() {
         ),
         "{r:?}"
     );
-    // The flag is read before each group of chunks: the run stops after the first group,
-    // before the last.
-    let done = stop.1.load(Ordering::SeqCst);
+    // What was computed is written: the one chunk, as one group.
+    let done = stop.done.load(std::sync::atomic::Ordering::SeqCst);
     let chunks = plan.n_tasks.div_ceil(plan.chunk_size as u64);
-    assert!(
-        (1..chunks).contains(&done),
-        "stopped after {done} of {chunks} chunks"
-    );
+    assert_eq!(done, 1, "stopped after {done} of {chunks} chunks");
+    assert!(chunks > 1);
     assert!(!out.join(".lock").exists(), "the lock is released");
     let again = legfeas::app::run_plan(&plan, &opts, &legfeas::exec::NoProgress).unwrap();
     assert_eq!(again.skipped, done);
@@ -1105,41 +1124,43 @@ fn another_shard_layout_is_refused() {
     assert_eq!(code, 0, "{err}");
 }
 
-/// The group schedule: one chunk first (to measure), then about GROUP_SECONDS of work,
-/// never more than a share of what is left per thread, never beyond the rows bound; on one
-/// thread, no group of less than GROUP_MIN_SECONDS at the end.
+/// The claim schedule: one chunk first (to measure), then about CLAIM_SECONDS of work, never
+/// more than a share of what is left per thread; a thread writes its group once it holds
+/// GROUP_SECONDS of work or GROUP_MAX_ROWS rows.
 #[test]
-fn group_schedule() {
-    use legfeas::exec::{Groups, GROUP_MAX_ROWS};
-    let mut g = Groups::new(1000, 2, 8);
-    assert_eq!(g.take(), Some(0..1));
-    g.done(1, 0.001); // 1 ms a chunk: 500 chunks of work, but 999 left over 2 threads
-    assert_eq!(g.take(), Some(1..251));
-    g.done(250, 0.25);
-    let r = g.take().unwrap();
-    assert_eq!(r, 251..439); // ceil(749 / 4)
-    let mut total = r.end;
-    while let Some(r) = g.take() {
+fn claim_schedule() {
+    use legfeas::exec::{group_full, Claims, CLAIM_SECONDS, GROUP_MAX_ROWS, GROUP_SECONDS};
+    let mut c = Claims::new(1000, 2);
+    assert_eq!(c.take(), Some(0..1));
+    c.done(1, CLAIM_SECONDS / 128.0); // 128 chunks a claim
+    assert_eq!(c.take(), Some(1..129));
+    c.done(128, 0.0); // averaged: 256 chunks a claim, but 871 left over 2 threads
+    assert_eq!(c.take(), Some(129..347)); // ceil(871 / 4)
+    let mut total = 347;
+    while let Some(r) = c.take() {
+        assert_eq!(
+            r.start, total,
+            "claims are contiguous and cover every chunk once"
+        );
         assert!(!r.is_empty());
         total = r.end;
     }
     assert_eq!(total, 1000);
-    // Slow chunks: one at a time; huge chunks: bounded by rows.
-    let mut slow = Groups::new(10, 1, 8);
+    // Slow chunks: one at a time, to the last.
+    let mut slow = Claims::new(3, 1);
     slow.take();
     slow.done(1, 5.0);
     assert_eq!(slow.take(), Some(1..2));
-    let mut wide = Groups::new(1_000_000, 1, GROUP_MAX_ROWS / 10);
-    wide.take();
-    wide.done(1, 1e-9);
-    assert_eq!(wide.take().unwrap().len(), 10);
-    // One thread: a remainder under GROUP_MIN_SECONDS of work joins the group before it.
-    let mut one = Groups::new(1000, 1, 8);
-    assert_eq!(one.take(), Some(0..1));
-    one.done(1, 0.000_51); // 980 chunks of work: the 19 left (~10 ms) come along
-    assert_eq!(one.take(), Some(1..1000));
-    let mut one = Groups::new(2000, 1, 8);
-    one.take();
-    one.done(1, 0.000_51); // 980 chunks, and 1019 left: ~0.52 s, worth a group of their own
-    assert_eq!(one.take(), Some(1..981));
+    assert_eq!(slow.take(), Some(2..3));
+    assert_eq!(slow.take(), None);
+    // A chunk timed at zero (or a clock that failed) does not stall the schedule.
+    let mut instant = Claims::new(10, 1);
+    instant.take();
+    instant.done(1, 0.0);
+    assert_eq!(instant.take(), Some(1..6)); // half of what is left, the one-thread share
+                                            // Groups: by work or by rows, whichever comes first.
+    assert!(!group_full(10, GROUP_SECONDS * 0.99));
+    assert!(group_full(10, GROUP_SECONDS));
+    assert!(group_full(GROUP_MAX_ROWS, 0.0));
+    assert!(!group_full(GROUP_MAX_ROWS - 1, 0.0));
 }
