@@ -302,9 +302,18 @@ pub fn run(cfg: &BenchConfig, filter: Option<&str>) -> Result<Vec<WorkloadResult
         .into_iter()
         .filter(|w| filter.is_none_or(|f| w.name.contains(f)))
     {
-        // Calibrate the batch on one thread (one warm-up item first).
+        // Calibrate the batch on one thread (one warm-up item first), on batches doubled
+        // until they take a tenth of the target: a batch of one sub-microsecond item would
+        // time the pool's start, not the item, and make the batches far too small.
         run_batch(&w, 1, &pools[0]);
-        let (t, _) = run_batch(&w, 1, &pools[0]);
+        let mut probe = 1;
+        let t = loop {
+            let (t, _) = run_batch(&w, probe, &pools[0]);
+            if t >= 0.1 * cfg.batch_seconds || probe >= 1 << 20 {
+                break t / probe as f64;
+            }
+            probe *= 2;
+        };
         // A whole number of items per thread: with items of ~10 ms in a batch of 0.1 s, an odd
         // batch leaves one thread an item more than the other, and the scaling measured
         // would be the batch's remainder (9 items: 9 / 5 = 1.8× at best), not the threads'.

@@ -2245,7 +2245,7 @@ impl Plan {
             )),
         }
         s.push_str(&format!(
-            "chunks     {} (up to {} tasks each; the unit of resume; each thread writes what it computed as one Parquet part per 0.5 s of measured work and at the end, a part with one fsync and one manifest line)\n",
+            "chunks     {} (up to {} tasks each; the unit of resume; each thread writes one Parquet part, synced and with one manifest line, per 0.5 s of measured work and one at the end)\n",
             self.n_chunks(),
             self.chunk_size
         ));
