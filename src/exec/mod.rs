@@ -322,8 +322,9 @@ pub struct Claims {
 pub const CLAIM_SECONDS: f64 = 0.002;
 /// Work held by a thread before it writes a group (s).
 pub const GROUP_SECONDS: f64 = 0.5;
-/// Most rows held for one group.
-pub const GROUP_MAX_ROWS: usize = 200_000;
+/// Most rows a thread holds for one group: with a region's vertices a row is ~0.5–1 kB, so a
+/// thread holds at most a few tens of MB, whatever the speed of its rows.
+pub const GROUP_MAX_ROWS: usize = 20_000;
 
 impl Claims {
     pub fn new(len: usize, threads: usize) -> Self {
