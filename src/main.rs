@@ -488,7 +488,25 @@ fn shard_of(index: Option<u64>, count: u64) -> Result<Shard, Error> {
     Ok(Shard { index, count })
 }
 
+/// glibc's allocator, tuned for a batch process: keep freed memory rather than give it back
+/// to the system after every group of rows (by default a worker thread's heap shrinks and
+/// grows again with each group: 662 `mprotect` calls in the 2000-region sweep, 12 with these
+/// settings, each regrowth paid again in page faults), and serve the large buffers of a
+/// Parquet part from the heap rather than from fresh `mmap`s. What is kept is bounded by the
+/// run's own peak (a few tens of MB a thread).
+fn tune_allocator() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: `mallopt` only sets allocator parameters; it is called before any thread is
+    // started, and an unaccepted value is ignored (its return value says so).
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, 32 << 20);
+        libc::mallopt(libc::M_TRIM_THRESHOLD, 256 << 20);
+        libc::mallopt(libc::M_TOP_PAD, 16 << 20);
+    }
+}
+
 fn main() -> ExitCode {
+    tune_allocator();
     match command(Cli::parse().command) {
         Ok(code) => code,
         Err(e) => fail(&e),

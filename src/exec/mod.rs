@@ -301,8 +301,8 @@ fn count(records: &Records, tasks: u64) -> Counts {
 /// throughput however small the job's chunks.
 ///
 /// * **Claims.** A thread takes the next few chunks at a time: about [`CLAIM_SECONDS`] of
-///   measured work (one chunk until a chunk has been timed), never more than a share of what
-///   is left per thread, so that the threads finish together.
+///   measured work (one chunk until a chunk has been timed), never more than half a thread's
+///   share of what is left, so that the threads finish together.
 /// * **Groups.** A thread keeps what it computed and writes it as one group once it holds
 ///   [`GROUP_SECONDS`] of work or [`GROUP_MAX_ROWS`] rows, and when no chunk is left (or the
 ///   run stops). A run shorter than `GROUP_SECONDS` writes one part per thread.
