@@ -490,7 +490,7 @@ fn shard_of(index: Option<u64>, count: u64) -> Result<Shard, Error> {
 
 /// glibc's allocator, tuned for a batch process: keep freed memory rather than give it back
 /// to the system after every group of rows (by default a worker thread's heap shrinks and
-/// grows again with each group: 662 `mprotect` calls in the 2000-region sweep, 12 with these
+/// grows again with each group: 662 `mprotect` calls in the 2000-region sweep, 11 with these
 /// settings, each regrowth paid again in page faults), and serve the large buffers of a
 /// Parquet part from the heap rather than from fresh `mmap`s. What is kept is bounded by the
 /// run's own peak (a few tens of MB a thread).

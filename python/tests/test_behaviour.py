@@ -187,10 +187,11 @@ def copy_job(tmp, name, chunk_size=None):
 
 
 def big_job(tmp):
-    """A job of 5000 HyQ regions (about a second on one thread): long enough that a run
-    has several groups of writes (~0.5 s of work each) to stop between."""
+    """A job of 40 000 HyQ regions (1–3 s on one thread): long enough that a run has
+    several groups of writes to stop between (a thread writes what it computed once it holds
+    0.5 s of work, and progress is reported per group written)."""
     text = open(os.path.join(ROOT, "benches", "jobs", "sweep_2000.toml")).read()
-    xs = ", ".join(f"{-0.15 + 0.3 * i / 499:.6f}" for i in range(500))
+    xs = ", ".join(f"{-0.15 + 0.3 * i / 3999:.6f}" for i in range(4000))
     lines = [f'"trunk.x" = [{xs}]' if l.startswith('"trunk.x"') else l for l in text.splitlines()]
     text = "\n".join(l for l in lines if not l.startswith("output ="))
     path = os.path.join(tmp, "big.toml")
@@ -229,7 +230,7 @@ def test_run_interrupted_by_ctrl_c_then_resumed(tmp, cli):
     again = []
     s = legfeas.run(job, threads=2, output=out, progress=again.append)
     # every chunk reported before the stop is kept (and the group in flight then); the
-    # chunks are full (5000 tasks of 8), so the two runs' tasks add up exactly
+    # chunks are full (40 000 tasks of 8), so the two runs' tasks add up exactly
     size = plan["chunk_size"]
     assert total % size == 0
     assert s["skipped_chunks"] * size >= done_before

@@ -370,9 +370,10 @@ pub fn group_full(rows: usize, seconds: f64) -> bool {
 }
 
 /// Runs `chunks` of `plan` on `threads` threads (0: rayon's default), each thread claiming
-/// the next chunks ([`Claims`]) and pushing a group of them into `sink` once it holds enough. Stops at the first
-/// sink error, or after the chunk in progress when `progress` says so (the chunks computed
-/// are written as a group); groups written stay valid.
+/// the next chunks ([`Claims`]) and pushing what it computed into `sink` as a group whenever
+/// it holds enough ([`group_full`]). Stops at the first sink error, or after the chunk in
+/// progress when `progress` says so (the chunks computed are written as a group); groups
+/// written stay valid.
 pub fn run(
     plan: &Plan,
     chunks: &[u64],
@@ -469,7 +470,7 @@ impl<'a> Run<'a> {
             let last = claim.is_none();
             if let Some(range) = claim {
                 let t0 = Instant::now();
-                let n = range.len();
+                let mut n = 0;
                 for (i, &c) in self.chunks[range].iter().enumerate() {
                     // A stop asked for during a claim ends it after the chunk in progress:
                     // the chunks computed are written, the rest stay pending.
@@ -479,6 +480,7 @@ impl<'a> Run<'a> {
                     let recs = run_chunk(self.plan, c, &mut w, &self.cache);
                     rows += recs.len();
                     group.push((c, recs));
+                    n += 1;
                 }
                 // Claims and groups are sized by compute time: the write's fixed cost (the
                 // fsyncs) is what the grouping amortises, so it must not count as work.

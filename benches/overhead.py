@@ -1,0 +1,89 @@
+"""The engine's overhead on a job (issue #18): what a `legfeas run` process costs beyond the
+computation of its rows.
+
+    cargo build --release
+    python3 benches/overhead.py [--job benches/jobs/sweep_2000.toml] [--runs 10]
+                                [--threads 1 2] [BINARY ...]
+
+Runs the job `--runs` times per binary and thread count, interleaved (binary A, B, then B,
+A, ...) so that a drift of the machine's speed falls on each alike; each run writes into a
+fresh temporary output. Per run: the process's wall time, its CPU time (user + system), and
+Σ `compute_time_us` of the rows written (read back with pyarrow): the time the rows' stance
+builds and regions took. Reported per binary and thread count, as medians over the runs:
+
+* regions/s: rows over wall time, start-up and Parquet included;
+* overhead by wall: (wall × threads − Σ compute) / Σ compute — what the process spends on
+  anything but its rows, counting an idle thread as spent;
+* overhead by CPU: (CPU − Σ compute) / Σ compute.
+
+Several binaries (e.g. a build of an earlier commit) are compared in one run; by default
+target/release/legfeas alone. Needs pyarrow (`pip install pyarrow`).
+"""
+
+import argparse
+import os
+import resource
+import shutil
+import statistics
+import subprocess
+import tempfile
+import time
+
+import pyarrow.dataset as ds
+
+
+def one_run(binary, job, threads, out):
+    shutil.rmtree(out, ignore_errors=True)
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    subprocess.run(
+        [binary, "run", job, "--threads", str(threads), "--output", out, "--quiet"],
+        check=True,
+        stdout=subprocess.DEVNULL,
+    )
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    table = None
+    for name in ("regions", "limit_cycles"):
+        if os.path.isdir(os.path.join(out, name)):
+            table = ds.dataset(os.path.join(out, name), format="parquet").to_table(
+                columns=["compute_time_us"]
+            )
+    compute = sum(table.column(0).to_pylist()) * 1e-6
+    return wall, cpu, compute, table.num_rows
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--job", default="benches/jobs/sweep_2000.toml")
+    p.add_argument("--runs", type=int, default=10)
+    p.add_argument("--threads", type=int, nargs="+", default=[1, 2])
+    p.add_argument("binaries", nargs="*", default=["target/release/legfeas"])
+    a = p.parse_args()
+    figures = {}
+    with tempfile.TemporaryDirectory(prefix="legfeas-overhead-") as tmp:
+        out = os.path.join(tmp, "out")
+        for r in range(a.runs):
+            for t in a.threads:
+                order = a.binaries if r % 2 == 0 else a.binaries[::-1]
+                for b in order:
+                    figures.setdefault((b, t), []).append(one_run(b, a.job, t, out))
+    print(f"{a.job}, {a.runs} runs each (medians)")
+    print("| binary | threads | rows | wall | regions/s | Σ compute | overhead by wall | by CPU |")
+    print("|---|---|---|---|---|---|---|---|")
+    for b in a.binaries:
+        for t in a.threads:
+            v = figures[(b, t)]
+            med = lambda f: statistics.median(f(x) for x in v)
+            rows = v[0][3]
+            print(
+                f"| {b} | {t} | {rows} | {med(lambda x: x[0]) * 1e3:.1f} ms "
+                f"| {med(lambda x: x[3] / x[0]):.0f} | {med(lambda x: x[2]) * 1e3:.1f} ms "
+                f"| {med(lambda x: (x[0] * t - x[2]) / x[2]) * 100:.1f} % "
+                f"| {med(lambda x: (x[1] - x[2]) / x[2]) * 100:.1f} % |"
+            )
+
+
+if __name__ == "__main__":
+    main()
