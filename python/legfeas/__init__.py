@@ -561,9 +561,10 @@ def run(job: Union[str, "os.PathLike[str]"], threads: int = 0, output: Optional[
     the job's ``output``), the same bytes as the command line's.
 
     ``progress``: called on this thread with the number of tasks finished since its last
-    call (tqdm-compatible: ``progress=bar.update`` with ``total=plan(job)["tasks"]``).
+    call (tqdm-compatible: ``progress=bar.update`` with ``total=plan(job)["tasks"]``); tasks
+    count as finished when written, which each thread does per ~0.5 s of work and at the end.
     Ctrl-C (KeyboardInterrupt), or an exception from ``progress``, stops the run cleanly
-    within about half a second (the group of chunks in flight is finished and written):
+    after the chunk in progress on each thread (what the threads computed is written first):
     finished chunks are kept and the next ``run`` resumes. ``shard=(index, count)`` runs one
     shard. Returns the summary: output, chunks, skipped_chunks, tasks, rows, by_status,
     too_many_failures, hint."""
