@@ -1,13 +1,13 @@
 //! Layer 8 (exec) — may use: everything below, rayon.
 //!
 //! Runs a [`Plan`]: it only schedules. One [`Worker`] per thread of a rayon pool (its solver
-//! workspace and a cache of the last model variant) takes the next group of pending chunks
-//! ([`Groups`]: sized by measured work, so that the fixed cost of a durable write cannot
-//! cost throughput) and runs every task of each chunk in order: the task's model variant and
-//! stance are built once, each analysis computes its rows
+//! workspace and a cache of the last model variant) claims the next few pending chunks
+//! ([`Claims`]: sized by measured work) and runs every task of each chunk in order: the
+//! task's model variant and stance are built once, each analysis computes its rows
 //! ([`crate::analysis::Analysis::run`]), or the limit cycle is solved; the rows get the
-//! task's inputs and timings, and the group's [`Records`] go into a [`ChunkSink`] as one
-//! write, counted for [`Progress`]. The engine never names Parquet or the terminal: the sink
+//! task's inputs and timings. What a thread computed goes into a [`ChunkSink`] as one write
+//! per ~0.5 s of work and at the end ([`group_full`]: so that the fixed cost of a durable
+//! write cannot cost throughput), counted for [`Progress`]. The engine never names Parquet or the terminal: the sink
 //! and the progress are the edges' traits.
 //!
 //! Determinism: a chunk's records depend only on the plan and the chunk, never on the thread

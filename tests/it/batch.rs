@@ -1157,8 +1157,9 @@ fn claim_schedule() {
     let mut instant = Claims::new(10, 1);
     instant.take();
     instant.done(1, 0.0);
-    assert_eq!(instant.take(), Some(1..6)); // half of what is left, the one-thread share
-                                            // Groups: by work or by rows, whichever comes first.
+    // Half of what is left: the one-thread share.
+    assert_eq!(instant.take(), Some(1..6));
+    // Groups: by work or by rows, whichever comes first.
     assert!(!group_full(10, GROUP_SECONDS * 0.99));
     assert!(group_full(10, GROUP_SECONDS));
     assert!(group_full(GROUP_MAX_ROWS, 0.0));
