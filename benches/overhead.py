@@ -50,6 +50,8 @@ def one_run(binary, job, threads, out):
             table = ds.dataset(os.path.join(out, name), format="parquet").to_table(
                 columns=["compute_time_us"]
             )
+    if table is None or table.num_rows == 0:
+        raise SystemExit(f"{job}: the run wrote no rows to measure")
     compute = sum(table.column(0).to_pylist()) * 1e-6
     return wall, cpu, compute, table.num_rows
 
@@ -61,6 +63,8 @@ def main():
     p.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     p.add_argument("binaries", nargs="*", default=["target/release/legfeas"])
     a = p.parse_args()
+    if a.runs < 1 or any(t < 1 for t in a.threads):
+        p.error("--runs and --threads take positive counts")
     figures = {}
     with tempfile.TemporaryDirectory(prefix="legfeas-overhead-") as tmp:
         out = os.path.join(tmp, "out")

@@ -347,9 +347,10 @@ impl Claims {
             Some(t) if t > 0.0 && t.is_finite() => (CLAIM_SECONDS / t).floor().max(1.0),
             Some(_) => left as f64,
         };
+        // 1 ≤ share ≤ left.
         let share = left.div_ceil(2 * self.threads) as f64;
         let n = by_time.min(share).max(1.0) as usize;
-        let r = self.next..self.next + n.min(left);
+        let r = self.next..self.next + n;
         self.next = r.end;
         Some(r)
     }
