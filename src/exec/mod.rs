@@ -44,7 +44,8 @@ pub struct RegionRecord {
     pub refines_sample: Option<u32>,
     /// The volume of the sample's Voronoi cell (methods `cvt` and `adaptive`).
     pub cell_volume: Option<f64>,
-    pub stance_legs: String,
+    /// Shared by the rows of a thread with the same stance legs.
+    pub stance_legs: Arc<str>,
     pub friction_model: &'static str,
     /// What the analysis says ([`crate::analysis::Analysis::run`]).
     pub row: Row,
@@ -152,11 +153,12 @@ impl ModelCache {
     }
 }
 
-/// Per-thread state: scratch and the last model variant used.
+/// Per-thread state: scratch, the last model variant used and the last stance legs' text.
 #[derive(Default)]
 pub struct Worker {
     region: RegionWorkspace,
     model: Option<(Overrides, Variant)>,
+    legs: Option<(Vec<usize>, Arc<str>)>,
 }
 
 impl Worker {
@@ -165,6 +167,13 @@ impl Worker {
             self.model = Some((o.clone(), cache.get(plan, o)));
         }
         self.model.as_ref().unwrap().1.clone()
+    }
+
+    fn legs_text(&mut self, plan: &Plan, legs: &[usize]) -> Arc<str> {
+        if self.legs.as_ref().is_none_or(|(k, _)| k.as_slice() != legs) {
+            self.legs = Some((legs.to_vec(), plan.legs_text(legs).into()));
+        }
+        self.legs.as_ref().unwrap().1.clone()
     }
 }
 
@@ -232,6 +241,7 @@ fn region_chunk(plan: &Plan, c: u64, w: &mut Worker, cache: &ModelCache) -> Vec<
     let mut out = Vec::with_capacity(plan.chunk_range(c).count() * analyses.len());
     for t in plan.chunk_range(c).filter(|&t| plan.has_task(t)) {
         let tp = plan.task(t);
+        let stance_legs = w.legs_text(plan, &tp.legs);
         let record = |analysis: &'static str, row: Row, time: f64| {
             let mut trunk = tp.trunk;
             if let Some(h) = row.height {
@@ -250,7 +260,7 @@ fn region_chunk(plan: &Plan, c: u64, w: &mut Worker, cache: &ModelCache) -> Vec<
                 sample_round: tp.sample_round,
                 refines_sample: tp.refines,
                 cell_volume: tp.cell_volume,
-                stance_legs: plan.legs_text(&tp.legs),
+                stance_legs: stance_legs.clone(),
                 friction_model: tp.friction.name(),
                 row,
                 compute_time_us: time,
@@ -268,9 +278,10 @@ fn region_chunk(plan: &Plan, c: u64, w: &mut Worker, cache: &ModelCache) -> Vec<
         };
         let spec = plan.stance_spec(&tp);
         let built = build_stance(&model, &spec);
-        // The stance build (IK, Jacobians) counts in the task's first row; each analysis'
-        // time is shared by its rows.
+        // The stance (its build: IK, Jacobians; and its release) counts in the task's first
+        // row; each analysis' time is shared by its rows.
         let mut stance_time = t0.elapsed().as_secs_f64() * 1e6;
+        let first = out.len();
         for a in analyses {
             let t1 = Instant::now();
             let rows = a.run(&model, &spec, &built, &mut w.region);
@@ -279,6 +290,11 @@ fn region_chunk(plan: &Plan, c: u64, w: &mut Worker, cache: &ModelCache) -> Vec<
                 out.push(record(a.name(), row, time + stance_time));
                 stance_time = 0.0;
             }
+        }
+        let t2 = Instant::now();
+        drop((built, spec));
+        if let Some(r) = out.get_mut(first) {
+            r.compute_time_us += t2.elapsed().as_secs_f64() * 1e6;
         }
     }
     out

@@ -2028,16 +2028,16 @@ impl Plan {
             })
             .map(|v| v.unwrap_or(f64::NAN))
             .collect();
-        let sets = self.points[p_idx].iter().cloned().chain(
+        let sets = self.points[p_idx].iter().map(|(p, v)| (p, v)).chain(
             self.axes
                 .iter()
                 .zip(&idx)
-                .map(|(a, &i)| (a.param.clone(), a.values[i].clone())),
+                .map(|(a, &i)| (&a.param, &a.values[i])),
         );
         let mut feet_all = [0.0; 3];
         for (p, v) in sets {
-            let x = if let Value::Num(x) = v { x } else { f64::NAN };
-            match (&p, v) {
+            let x = if let Value::Num(x) = v { *x } else { f64::NAN };
+            match (p, v) {
                 (Param::PayloadKg, _) => tp.payload_kg = x,
                 (Param::PayloadPosition(i), _) => tp.payload_position[*i] = x,
                 (Param::Mu, _) => tp.mu = x,
@@ -2046,12 +2046,12 @@ impl Plan {
                 (Param::FeetOffset(i), _) => feet_all[*i] = x,
                 (Param::FootOffset(l, i), _) => tp.feet_offset[*l][*i] += x,
                 (Param::Override(k, n), _) => set_override(&mut tp.overrides, *k, n, x),
-                (Param::Friction, Value::Friction(f)) => tp.friction = f,
-                (Param::Legs, Value::Legs(l)) => tp.legs = l,
+                (Param::Friction, Value::Friction(f)) => tp.friction = *f,
+                (Param::Legs, Value::Legs(l)) => tp.legs.clone_from(l),
                 _ => {}
             }
-            if is_extra(&p) {
-                if let Some(k) = self.extra_params.iter().position(|e| *e == p) {
+            if is_extra(p) {
+                if let Some(k) = self.extra_params.iter().position(|e| e == p) {
                     extra[k] = x;
                 }
             }

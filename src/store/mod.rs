@@ -21,6 +21,7 @@
 //! A kill at any moment leaves at worst a stray staging file (deleted at the next start) or a
 //! part without a manifest line (recomputed, and renamed over with identical content).
 
+pub mod part;
 pub mod schema;
 
 use crate::exec::{ChunkSink, CycleRecord, Records, RegionRecord, SinkError};
@@ -28,9 +29,9 @@ use crate::job::plan::Work;
 use crate::job::plan::{differences, CYCLES_TABLE, OUTPUT_SCHEMA_VERSION, REGIONS_TABLE};
 use crate::job::Plan;
 use parquet::arrow::ArrowWriter;
-use parquet::basic::Compression;
+
 use parquet::file::metadata::KeyValue;
-use parquet::file::properties::WriterProperties;
+
 use std::collections::BTreeMap;
 use std::fs::{self, File, OpenOptions};
 use std::io::Write;
@@ -81,47 +82,15 @@ pub struct Dataset {
     /// The durable write of `job.json` and `job.toml`, started by [`Dataset::open`] and
     /// awaited before the first part is committed: the fsyncs overlap the first chunks.
     job_files: Mutex<Option<std::thread::JoinHandle<Result<(), StoreError>>>>,
-    props: WriterProperties,
+    parts: part::Table,
     /// The job's fingerprint, chunk size and task count: a chunk's fingerprint is computed
     /// when needed (a plan may have millions of chunks).
     job_fingerprint: String,
     chunk_size: u64,
     n_tasks: u64,
-    schema: std::sync::Arc<arrow_schema::Schema>,
     columns: Columns,
     model_name: String,
     table: &'static str,
-}
-
-/// How the parts are encoded: LZ4 (`LZ4_RAW`), no dictionaries (the columns are mostly
-/// distinct floats), statistics per column chunk (what readers prune on; page-level ones cost
-/// more than they save on parts of a few thousand rows), and the float columns in
-/// `BYTE_STREAM_SPLIT` (the bytes of each value grouped by position, so that the compressor
-/// finds the signs and exponents shared by neighbouring rows). On the sweep benchmark this is
-/// as compact as zstd level 1 on plain floats and takes half the instructions to write
-/// (benches/README, session 11). Parts written with zstd by earlier versions still read.
-fn writer_properties(
-    schema: &arrow_schema::Schema,
-    meta: Vec<KeyValue>,
-) -> Result<WriterProperties, parquet::errors::ParquetError> {
-    let mut b = WriterProperties::builder()
-        .set_compression(Compression::LZ4_RAW)
-        .set_created_by(format!("legfeas {}", env!("CARGO_PKG_VERSION")))
-        .set_statistics_enabled(parquet::file::properties::EnabledStatistics::Chunk)
-        .set_dictionary_enabled(false)
-        .set_key_value_metadata(Some(meta));
-    for c in parquet::arrow::ArrowSchemaConverter::new()
-        .convert(schema)?
-        .columns()
-    {
-        if c.physical_type() == parquet::basic::Type::DOUBLE {
-            b = b.set_column_encoding(
-                c.path().clone(),
-                parquet::basic::Encoding::BYTE_STREAM_SPLIT,
-            );
-        }
-    }
-    Ok(b.build())
 }
 
 fn fsync_dir(p: &Path) {
@@ -598,7 +567,7 @@ impl Dataset {
             Columns::Regions(c) => schema::schema(c),
             Columns::Cycles(c) => schema::schema(c),
         };
-        let props = writer_properties(&schema, meta)
+        let parts = part::Table::new(&schema, meta)
             .map_err(|e| serr(root, format!("the output schema: {e}")))?;
         Ok(Dataset {
             root: root.to_path_buf(),
@@ -607,11 +576,10 @@ impl Dataset {
             lock,
             manifest: Mutex::new(manifest),
             job_files: Mutex::new(job_files),
-            props,
+            parts,
             job_fingerprint: plan.fingerprint.clone(),
             chunk_size: plan.chunk_size as u64,
             n_tasks: plan.n_tasks,
-            schema,
             columns,
             model_name: plan.model_name.clone(),
             table: plan.table(),
@@ -833,18 +801,46 @@ fn write_atomic_all(dir: &Path, files: &[(PathBuf, Vec<u8>)]) -> Result<(), Stor
     Ok(())
 }
 
-/// The records of a group as one list of rows, or an error if a chunk holds another table's.
-fn flatten<'a, R>(
-    group: &'a [(u64, Records)],
-    rows: impl Fn(&'a Records) -> Option<&'a [R]>,
-) -> Result<Vec<&'a R>, arrow_schema::ArrowError> {
-    let mut out = Vec::with_capacity(group.iter().map(|(_, r)| r.len()).sum());
-    for (_, r) in group {
-        out.extend(rows(r).ok_or_else(|| {
-            arrow_schema::ArrowError::InvalidArgumentError("records of another table".into())
-        })?);
+/// The rows of one table in a group's records.
+trait TableRows: Sized {
+    fn of(r: &Records) -> Option<&[Self]>;
+}
+
+impl TableRows for RegionRecord {
+    fn of(r: &Records) -> Option<&[Self]> {
+        match r {
+            Records::Regions(r) => Some(r),
+            _ => None,
+        }
     }
-    Ok(out)
+}
+
+impl TableRows for CycleRecord {
+    fn of(r: &Records) -> Option<&[Self]> {
+        match r {
+            Records::Cycles(r) => Some(r),
+            _ => None,
+        }
+    }
+}
+
+impl Dataset {
+    /// The part of a group's records (all of one table, or an error) to `file`.
+    fn encode<R: TableRows>(
+        &self,
+        file: File,
+        columns: &[schema::Column<R>],
+        group: &[(u64, Records)],
+        extra: &dyn Fn(&R, usize) -> f64,
+    ) -> Result<File, parquet::errors::ParquetError> {
+        let mut rows = Vec::with_capacity(group.iter().map(|(_, r)| r.len()).sum());
+        for (_, r) in group {
+            rows.extend(R::of(r).ok_or_else(|| {
+                parquet::errors::ParquetError::General("records of another table".into())
+            })?);
+        }
+        part::write(file, &self.parts, columns, &self.model_name, extra, &rows)
+    }
 }
 
 impl ChunkSink for Dataset {
@@ -855,54 +851,21 @@ impl ChunkSink for Dataset {
         let (Some(first), Some(last)) = (group.first(), group.last()) else {
             return Ok(());
         };
-        let model = &self.model_name;
-        // One batch for the whole part: a write per chunk costs each column a pass through
-        // the Parquet encoder (~20 k instructions a column) for a handful of rows.
-        let batch = match &self.columns {
-            Columns::Regions(c) => {
-                let rows = flatten(group, |r| match r {
-                    Records::Regions(r) => Some(r.as_slice()),
-                    _ => None,
-                });
-                rows.and_then(|rows| {
-                    schema::batch(
-                        &self.schema,
-                        c,
-                        model,
-                        &|x: &RegionRecord, k| x.extra[k],
-                        &rows,
-                    )
-                })
-            }
-            Columns::Cycles(c) => {
-                let rows = flatten(group, |r| match r {
-                    Records::Cycles(r) => Some(r.as_slice()),
-                    _ => None,
-                });
-                rows.and_then(|rows| {
-                    schema::batch(
-                        &self.schema,
-                        c,
-                        model,
-                        &|_: &CycleRecord, _| f64::NAN,
-                        &rows,
-                    )
-                })
-            }
-        }
-        .map_err(|e| {
-            serr(
-                &self.root,
-                format!("building the batch of chunks {}–{}: {e}", first.0, last.0),
-            )
-        })?;
         let name = part_name(first.0, last.0);
         let tmp = self.staging.join(format!("{name}.tmp"));
         let file = File::create(&tmp).map_err(|e| serr(&tmp, format!("cannot write: {e}")))?;
-        let mut w = ArrowWriter::try_new(file, self.schema.clone(), Some(self.props.clone()))
-            .map_err(|e| serr(&tmp, e.to_string()))?;
-        w.write(&batch).map_err(|e| serr(&tmp, e.to_string()))?;
-        let file = w.into_inner().map_err(|e| serr(&tmp, e.to_string()))?;
+        // One part (and one row group) for the whole group: a write per chunk costs each
+        // column a pass through the Parquet encoder (~20 k instructions) for a few rows.
+        let written = match &self.columns {
+            Columns::Regions(c) => self.encode(file, c, group, &|x: &RegionRecord, k| x.extra[k]),
+            Columns::Cycles(c) => self.encode(file, c, group, &|_: &CycleRecord, _| f64::NAN),
+        };
+        let file = written.map_err(|e| {
+            serr(
+                &tmp,
+                format!("writing the part of chunks {}–{}: {e}", first.0, last.0),
+            )
+        })?;
         file.sync_all()
             .map_err(|e| serr(&tmp, format!("cannot sync: {e}")))?;
         // No part is visible before the job it belongs to is durable.

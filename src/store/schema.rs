@@ -2,8 +2,8 @@
 //! (output schema version [`crate::job::plan::OUTPUT_SCHEMA_VERSION`]): one column table per
 //! table — [`regions_columns`] and [`cycles_columns`] — each column with its name (units in
 //! the name), type, nullability, meaning and the accessor that reads it from a record. The
-//! Arrow schema and every record batch are built from that table and nothing else, so a
-//! column cannot be mislabelled by its position; the README's column lists are
+//! Arrow schema and every part ([`super::part`]) are built from that table and nothing else,
+//! so a column cannot be mislabelled by its position; the README's column lists are
 //! [`markdown`] of these tables (a test keeps them equal).
 //!
 //! Nullable `f64` columns hold null for a missing or non-finite value; non-nullable ones hold
@@ -11,12 +11,7 @@
 
 use crate::exec::{CycleRecord, RegionRecord};
 use crate::job::plan::{CYCLE_COLUMNS, TERRAIN_COLUMNS, TRUNK_COLUMNS};
-use arrow_array::{
-    ArrayRef, BooleanArray, Float64Array, ListArray, RecordBatch, StringArray, StructArray,
-    UInt32Array, UInt64Array,
-};
-use arrow_buffer::{BooleanBufferBuilder, NullBuffer, OffsetBuffer};
-use arrow_schema::{ArrowError, DataType, Field, Fields, Schema};
+use arrow_schema::{DataType, Field, Fields, Schema};
 use std::borrow::Cow;
 use std::sync::Arc;
 
@@ -120,7 +115,7 @@ pub fn regions_columns(extra: &[String]) -> Vec<Column<RegionRecord>> {
         col("chunk_id", false, "the chunk of the task (the unit of resume; a part holds one or more)", Get::U32(|r: &R| Some(r.chunk_id))),
         col(names::ANALYSIS, false, "`friction`, `actuation`, `feasible`; `global_feasible`, `global_actuation` (one row per task); `volume_feasible`, `volume_actuation` (one row per height, `trunk_z_m` the height); `wrench_polytope`", Get::Str(|r: &R| Some(r.analysis))),
         col("model", false, "model name", Get::Model),
-        col("stance_legs", false, "stance limbs, e.g. `lf,rf,lh`", Get::Str(|r: &R| Some(r.stance_legs.as_str()))),
+        col("stance_legs", false, "stance limbs, e.g. `lf,rf,lh`", Get::Str(|r: &R| Some(&r.stance_legs))),
         col("friction_model", false, "`pyramid_outer`, `pyramid_inner`, `cone`", Get::Str(|r: &R| Some(r.friction_model))),
         col("mu", false, "friction coefficient", Get::F64(|r: &R| Some(r.mu))),
         col("payload_kg", false, "payload mass", Get::F64(|r: &R| Some(r.payload_kg))),
@@ -206,7 +201,7 @@ pub fn regions_columns(extra: &[String]) -> Vec<Column<RegionRecord>> {
         col(names::VERTICES, false, "the region, counter-clockwise (global and volume rows: the region itself, a simple polygon that need not be convex)", Get::Pairs(|r: &R| Cow::Borrowed(&r.row.vertices), names::VERTEX_FIELDS)),
         col("inner_vertices", false, "global and volume rows: the inner bound, counter-clockwise (grid, plain Voronoi: its cells traced from the centre, for plots; refined Voronoi, trace: the crossings' feasible ends); empty otherwise", Get::Pairs(|r: &R| Cow::Borrowed(&r.row.inner_vertices), names::VERTEX_FIELDS)),
         col("outer_vertices", false, "global and volume rows: the outer bound, counter-clockwise (grid, plain Voronoi: traced, for plots; refined Voronoi, trace: the crossings' infeasible ends); empty otherwise", Get::Pairs(|r: &R| Cow::Borrowed(&r.row.outer_vertices), names::VERTEX_FIELDS)),
-        col("compute_time_us", false, "computation time of the row (the stance build counts in the task's first row)", Get::F64(|r: &R| Some(r.compute_time_us))),
+        col("compute_time_us", false, "computation time of the row (the stance's build and release count in the task's first row)", Get::F64(|r: &R| Some(r.compute_time_us))),
     ]);
     c
 }
@@ -376,68 +371,6 @@ pub fn schema<R>(columns: &[Column<R>]) -> Arc<Schema> {
     Arc::new(Schema::new(
         columns.iter().map(Column::field).collect::<Vec<_>>(),
     ))
-}
-
-/// Records → one Arrow batch of `schema` (built from the same `columns`), `model` the
-/// dataset's model and `extra` each record's job-specific values (pure: no files).
-pub fn batch<R>(
-    schema: &Arc<Schema>,
-    columns: &[Column<R>],
-    model: &str,
-    extra: &dyn Fn(&R, usize) -> f64,
-    records: &[&R],
-) -> Result<RecordBatch, ArrowError> {
-    // Straight into the array's buffers: the float columns are most of a part's values.
-    let f64s = |nullable: bool, get: &dyn Fn(&R) -> Option<f64>| -> ArrayRef {
-        let mut v = Vec::with_capacity(records.len());
-        if !nullable {
-            v.extend(records.iter().map(|r| get(r).unwrap_or(f64::NAN)));
-            return Arc::new(Float64Array::from(v));
-        }
-        let mut valid = BooleanBufferBuilder::new(records.len());
-        for r in records {
-            let x = get(r).filter(|x| x.is_finite());
-            valid.append(x.is_some());
-            v.push(x.unwrap_or(0.0));
-        }
-        Arc::new(Float64Array::new(
-            v.into(),
-            Some(NullBuffer::new(valid.finish())),
-        ))
-    };
-    let mut arrays: Vec<ArrayRef> = Vec::with_capacity(columns.len());
-    for c in columns {
-        let a: ArrayRef = match &c.get {
-            Get::U64(g) => Arc::new(records.iter().map(|r| g(r)).collect::<UInt64Array>()),
-            Get::U32(g) => Arc::new(records.iter().map(|r| g(r)).collect::<UInt32Array>()),
-            Get::Str(g) => Arc::new(records.iter().map(|r| g(r)).collect::<StringArray>()),
-            Get::Model => Arc::new(records.iter().map(|_| Some(model)).collect::<StringArray>()),
-            Get::F64(g) => f64s(c.nullable, g),
-            Get::Extra(k) => f64s(c.nullable, &|r| Some(extra(r, *k))),
-            Get::Bool(g) => Arc::new(records.iter().map(|r| Some(g(r))).collect::<BooleanArray>()),
-            Get::Pairs(g, names) => {
-                let lists: Vec<Cow<[[f64; 2]]>> = records.iter().map(|r| g(r)).collect();
-                let n = lists.iter().map(|l| l.len()).sum();
-                let (mut a, mut b) = (Vec::with_capacity(n), Vec::with_capacity(n));
-                for p in lists.iter().flat_map(|l| l.iter()) {
-                    a.push(p[0]);
-                    b.push(p[1]);
-                }
-                let (a, b) = (Float64Array::from(a), Float64Array::from(b));
-                let pairs =
-                    StructArray::try_new(pair_fields(names), vec![Arc::new(a), Arc::new(b)], None)?;
-                let offsets = OffsetBuffer::<i32>::from_lengths(lists.iter().map(|l| l.len()));
-                let item = Arc::new(Field::new(
-                    "item",
-                    DataType::Struct(pair_fields(names)),
-                    false,
-                ));
-                Arc::new(ListArray::try_new(item, offsets, Arc::new(pairs), None)?)
-            }
-        };
-        arrays.push(a);
-    }
-    RecordBatch::try_new(schema.clone(), arrays)
 }
 
 /// A column table as the README's Markdown table (`| column | type | meaning |`).
