@@ -14,7 +14,9 @@ builds and regions took. Reported per binary and thread count, as medians over t
 * regions/s: rows over wall time, start-up and Parquet included;
 * overhead by wall: (wall × threads − Σ compute) / Σ compute — what the process spends on
   anything but its rows, counting an idle thread as spent;
-* overhead by CPU: (CPU − Σ compute) / Σ compute.
+* overhead by CPU: (CPU − Σ compute) / Σ compute;
+* of which system: the kernel's CPU time (page faults, file system, fsyncs, thread and
+  process start) over Σ compute.
 
 Several binaries (e.g. a build of an earlier commit) are compared in one run; by default
 target/release/legfeas alone. Needs pyarrow (`pip install pyarrow`).
@@ -43,7 +45,8 @@ def one_run(binary, job, threads, out):
     )
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    system = after.ru_stime - before.ru_stime
+    cpu = (after.ru_utime - before.ru_utime) + system
     table = None
     for name in ("regions", "limit_cycles"):
         if os.path.isdir(os.path.join(out, name)):
@@ -53,7 +56,7 @@ def one_run(binary, job, threads, out):
     if table is None or table.num_rows == 0:
         raise SystemExit(f"{job}: the run wrote no rows to measure")
     compute = sum(table.column(0).to_pylist()) * 1e-6
-    return wall, cpu, compute, table.num_rows
+    return wall, cpu, compute, table.num_rows, system
 
 
 def main():
@@ -74,8 +77,11 @@ def main():
                 for b in order:
                     figures.setdefault((b, t), []).append(one_run(b, a.job, t, out))
     print(f"{a.job}, {a.runs} runs each (medians)")
-    print("| binary | threads | rows | wall | regions/s | Σ compute | overhead by wall | by CPU |")
-    print("|---|---|---|---|---|---|---|---|")
+    print(
+        "| binary | threads | rows | wall | regions/s | Σ compute | overhead by wall | by CPU "
+        "| of which system |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|")
     for b in a.binaries:
         for t in a.threads:
             v = figures[(b, t)]
@@ -85,7 +91,8 @@ def main():
                 f"| {b} | {t} | {rows} | {med(lambda x: x[0]) * 1e3:.1f} ms "
                 f"| {med(lambda x: x[3] / x[0]):.0f} | {med(lambda x: x[2]) * 1e3:.1f} ms "
                 f"| {med(lambda x: (x[0] * t - x[2]) / x[2]) * 100:.1f} % "
-                f"| {med(lambda x: (x[1] - x[2]) / x[2]) * 100:.1f} % |"
+                f"| {med(lambda x: (x[1] - x[2]) / x[2]) * 100:.1f} % "
+                f"| {med(lambda x: x[4] / x[2]) * 100:.1f} % |"
             )
 
 

@@ -88,7 +88,8 @@
 //!   models given by the path of their folder or sidecar, an MJCF's includes kept inside the
 //!   model's folder; and writes an imported model's folder, all or nothing.
 //! * [`store`] — the edge that writes files: the Parquet dataset (one fixed schema,
-//!   [`store::schema`]; one part per group of chunks), staging and atomic renames, the
+//!   [`store::schema`]; one part per group of chunks, encoded a column at a time straight
+//!   from the records by [`store::part`]), staging and atomic renames, the
 //!   manifest, locks (written whole by a hard link, broken when stale; a live run of another
 //!   shard layout refused), resume from any state a kill leaves (parts no manifest line
 //!   names removed); for adaptive samples, the rows' answers read back and

@@ -19,7 +19,7 @@ use crate::cycle::{self, BoundingParams, CycleSolution};
 use crate::feasibility::RegionWorkspace;
 use crate::job::plan::Work;
 use crate::job::Plan;
-use crate::robot::stance::build_stance;
+use crate::robot::stance::{build_stance, ModelStanceSpec};
 use crate::robot::{Overrides, RobotModel};
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
@@ -35,8 +35,9 @@ pub struct RegionRecord {
     pub mu: f64,
     pub payload_kg: f64,
     pub terrain: [f64; 2],
-    /// Values of the plan's job-specific parameter columns.
-    pub extra: Vec<f64>,
+    /// Values of the plan's job-specific parameter columns (shared by the rows of a thread
+    /// while they do not change).
+    pub extra: Arc<[f64]>,
     pub sample_id: Option<u32>,
     /// The sampling round of the sample (0 for `uniform` and `cvt`).
     pub sample_round: Option<u32>,
@@ -49,8 +50,8 @@ pub struct RegionRecord {
     pub friction_model: &'static str,
     /// What the analysis says ([`crate::analysis::Analysis::run`]).
     pub row: Row,
-    /// Computation time (µs): the stance build (IK, Jacobians) is counted in the task's
-    /// first analysis row.
+    /// Computation time (µs): the stance (its build: IK, Jacobians; and its release) is
+    /// counted in the task's first analysis row.
     pub compute_time_us: f64,
 }
 
@@ -159,6 +160,7 @@ pub struct Worker {
     region: RegionWorkspace,
     model: Option<(Overrides, Variant)>,
     legs: Option<(Vec<usize>, Arc<str>)>,
+    extra: Option<Arc<[f64]>>,
 }
 
 impl Worker {
@@ -167,6 +169,18 @@ impl Worker {
             self.model = Some((o.clone(), cache.get(plan, o)));
         }
         self.model.as_ref().unwrap().1.clone()
+    }
+
+    /// The job-specific values `v`, shared with the rows before while they are the same
+    /// (bit for bit: a NaN is the value not set).
+    fn extra(&mut self, v: &[f64]) -> Arc<[f64]> {
+        let same = |a: &[f64]| {
+            a.len() == v.len() && a.iter().zip(v).all(|(x, y)| x.to_bits() == y.to_bits())
+        };
+        if self.extra.as_deref().is_none_or(|a| !same(a)) {
+            self.extra = Some(v.into());
+        }
+        self.extra.clone().unwrap()
     }
 
     fn legs_text(&mut self, plan: &Plan, legs: &[usize]) -> Arc<str> {
@@ -239,9 +253,13 @@ pub fn run_chunk(plan: &Plan, c: u64, w: &mut Worker, cache: &ModelCache) -> Rec
 fn region_chunk(plan: &Plan, c: u64, w: &mut Worker, cache: &ModelCache) -> Vec<RegionRecord> {
     let analyses = &plan.regions().analyses;
     let mut out = Vec::with_capacity(plan.chunk_range(c).count() * analyses.len());
+    // One task's inputs and stance, decoded into the same buffers task after task.
+    let mut tp = crate::job::plan::TaskParams::default();
+    let mut spec = ModelStanceSpec::flat([0.0; 3], [], 0.0);
     for t in plan.chunk_range(c).filter(|&t| plan.has_task(t)) {
-        let tp = plan.task(t);
+        plan.task_into(t, &mut tp);
         let stance_legs = w.legs_text(plan, &tp.legs);
+        let extra = w.extra(&tp.extra);
         let record = |analysis: &'static str, row: Row, time: f64| {
             let mut trunk = tp.trunk;
             if let Some(h) = row.height {
@@ -255,7 +273,7 @@ fn region_chunk(plan: &Plan, c: u64, w: &mut Worker, cache: &ModelCache) -> Vec<
                 mu: tp.mu,
                 payload_kg: tp.payload_kg,
                 terrain: tp.terrain,
-                extra: tp.extra.clone(),
+                extra: extra.clone(),
                 sample_id: tp.sample_id,
                 sample_round: tp.sample_round,
                 refines_sample: tp.refines,
@@ -276,7 +294,7 @@ fn region_chunk(plan: &Plan, c: u64, w: &mut Worker, cache: &ModelCache) -> Vec<
                 continue;
             }
         };
-        let spec = plan.stance_spec(&tp);
+        plan.stance_spec_into(&tp, &mut spec);
         let built = build_stance(&model, &spec);
         // The stance (its build: IK, Jacobians; and its release) counts in the task's first
         // row; each analysis' time is shared by its rows.
@@ -292,7 +310,7 @@ fn region_chunk(plan: &Plan, c: u64, w: &mut Worker, cache: &ModelCache) -> Vec<
             }
         }
         let t2 = Instant::now();
-        drop((built, spec));
+        drop(built);
         if let Some(r) = out.get_mut(first) {
             r.compute_time_us += t2.elapsed().as_secs_f64() * 1e6;
         }

@@ -411,7 +411,7 @@ pub struct CycleTask {
 }
 
 /// A task's resolved inputs.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct TaskParams {
     pub task_id: u64,
     pub trunk: [f64; 6],
@@ -1987,6 +1987,14 @@ impl Plan {
     /// The inputs of task `t` (for an id that holds no task, [`Plan::has_task`], those of
     /// its grid task without a sample).
     pub fn task(&self, t: u64) -> TaskParams {
+        let mut tp = TaskParams::default();
+        self.task_into(t, &mut tp);
+        tp
+    }
+
+    /// [`Plan::task`] into `tp`, reusing its buffers (a thread decodes every task of its
+    /// chunks into one).
+    pub fn task_into(&self, t: u64, tp: &mut TaskParams) {
         let r = self.regions();
         let (p_idx, idx, s_idx) = match self.round_of(t) {
             // Adaptive: round-major, the grid innermost within a sample.
@@ -2002,32 +2010,36 @@ impl Plan {
             }
         };
         let b = &r.base;
-        let mut tp = TaskParams {
-            task_id: t,
-            trunk: b.trunk,
-            legs: b.legs.clone(),
-            mu: b.mu,
-            friction: b.friction,
-            payload_kg: b.payload_kg,
-            payload_position: b.payload_position,
-            terrain: b.terrain,
-            feet_offset: vec![[0.0; 3]; r.base_model.limbs.len()],
-            overrides: r.base_overrides.clone(),
-            extra: Vec::new(),
-            sample_id: None,
-            sample_round: None,
-            refines: None,
-            cell_volume: None,
-        };
-        let mut extra: Vec<f64> = self
-            .extra_params
-            .iter()
-            .map(|p| match p {
-                Param::Override(k, n) => override_value(&r.base_overrides, *k, n),
-                _ => None,
-            })
-            .map(|v| v.unwrap_or(f64::NAN))
-            .collect();
+        tp.task_id = t;
+        tp.trunk = b.trunk;
+        tp.legs.clone_from(&b.legs);
+        tp.mu = b.mu;
+        tp.friction = b.friction;
+        tp.payload_kg = b.payload_kg;
+        tp.payload_position = b.payload_position;
+        tp.terrain = b.terrain;
+        tp.feet_offset.clear();
+        tp.feet_offset.resize(r.base_model.limbs.len(), [0.0; 3]);
+        // (Compared before cloned: most jobs have no override axis, and the maps hold
+        // strings.)
+        if tp.overrides != r.base_overrides {
+            tp.overrides.clone_from(&r.base_overrides);
+        }
+        tp.sample_id = None;
+        tp.sample_round = None;
+        tp.refines = None;
+        tp.cell_volume = None;
+        let mut extra = std::mem::take(&mut tp.extra);
+        extra.clear();
+        extra.extend(
+            self.extra_params
+                .iter()
+                .map(|p| match p {
+                    Param::Override(k, n) => override_value(&r.base_overrides, *k, n),
+                    _ => None,
+                })
+                .map(|v| v.unwrap_or(f64::NAN)),
+        );
         let sets = self.points[p_idx].iter().map(|(p, v)| (p, v)).chain(
             self.axes
                 .iter()
@@ -2096,44 +2108,45 @@ impl Plan {
             tp.cell_volume = s.cell_volume(i);
         }
         tp.extra = extra;
-        tp
     }
 
     /// The model-based stance of a task (footholds offset, normals tilted by the terrain).
     pub fn stance_spec(&self, tp: &TaskParams) -> ModelStanceSpec {
+        let mut spec = ModelStanceSpec::flat([0.0; 3], [], 0.0);
+        self.stance_spec_into(tp, &mut spec);
+        spec
+    }
+
+    /// [`Plan::stance_spec`] into `spec`, reusing its contact list.
+    pub fn stance_spec_into(&self, tp: &TaskParams, spec: &mut ModelStanceSpec) {
         let r = self.regions();
         let tilt = Rotation3::from_euler_angles(tp.terrain[0], tp.terrain[1], 0.0);
         let n = tilt * nalgebra::Vector3::z();
-        ModelStanceSpec {
-            trunk: TrunkPose {
-                position: [tp.trunk[0], tp.trunk[1], tp.trunk[2]],
-                rpy: [tp.trunk[3], tp.trunk[4], tp.trunk[5]],
-            },
-            contacts: tp
-                .legs
-                .iter()
-                .map(|&l| {
-                    let f = r.base.feet[l].expect("validated: stance legs have footholds");
-                    let o = tp.feet_offset[l];
-                    LimbContact {
-                        limb: l,
-                        position: [f[0] + o[0], f[1] + o[1], f[2] + o[2]],
-                        normal: [n.x, n.y, n.z],
-                        mu: tp.mu,
-                        kind: ContactKind::Unilateral,
-                        max_normal_force: None,
-                    }
-                })
-                .collect(),
-            payload: (tp.payload_kg > 0.0).then_some(Payload {
-                mass: tp.payload_kg,
-                position: tp.payload_position,
-            }),
-            gravity: [0.0, 0.0, -STANDARD_GRAVITY],
-            external_force: [0.0; 3],
-            external_torque: [0.0; 3],
-            friction: tp.friction,
-        }
+        spec.trunk = TrunkPose {
+            position: [tp.trunk[0], tp.trunk[1], tp.trunk[2]],
+            rpy: [tp.trunk[3], tp.trunk[4], tp.trunk[5]],
+        };
+        spec.contacts.clear();
+        spec.contacts.extend(tp.legs.iter().map(|&l| {
+            let f = r.base.feet[l].expect("validated: stance legs have footholds");
+            let o = tp.feet_offset[l];
+            LimbContact {
+                limb: l,
+                position: [f[0] + o[0], f[1] + o[1], f[2] + o[2]],
+                normal: [n.x, n.y, n.z],
+                mu: tp.mu,
+                kind: ContactKind::Unilateral,
+                max_normal_force: None,
+            }
+        }));
+        spec.payload = (tp.payload_kg > 0.0).then_some(Payload {
+            mass: tp.payload_kg,
+            position: tp.payload_position,
+        });
+        spec.gravity = [0.0, 0.0, -STANDARD_GRAVITY];
+        spec.external_force = [0.0; 3];
+        spec.external_torque = [0.0; 3];
+        spec.friction = tp.friction;
     }
 
     /// Stance legs as text, e.g. `"lf,rf,lh"`.

@@ -100,12 +100,7 @@ pub fn read_description(
     file: &str,
     include: Include,
 ) -> Result<Described, ModelError> {
-    let root = xml::parse_xml(text, desc_file)?
-        .root_element()
-        .tag_name()
-        .name()
-        .to_string();
-    if root == "mujoco" {
+    if root_name(text) == "mujoco" {
         let m = mjcf::parse(text, desc_file, include)?;
         Ok(Described {
             keyframe: m.keyframe(desc_file)?,
@@ -122,6 +117,32 @@ pub fn read_description(
             notes: Vec::new(),
         })
     }
+}
+
+/// The local name of the document's root element, read without parsing the document (the
+/// parser it selects parses it in full and reports its errors): the first tag that is not a
+/// declaration, a processing instruction, a document type or a comment.
+fn root_name(text: &str) -> &str {
+    let mut rest = text;
+    while let Some(i) = rest.find('<') {
+        rest = &rest[i + 1..];
+        if let Some(comment) = rest.strip_prefix("!--") {
+            let Some(end) = comment.find("-->") else {
+                return "";
+            };
+            rest = &comment[end + 3..];
+            continue;
+        }
+        if rest.starts_with(['?', '!']) {
+            continue;
+        }
+        let end = rest
+            .find(|c: char| c.is_whitespace() || c == '>' || c == '/')
+            .unwrap_or(rest.len());
+        let name = &rest[..end];
+        return name.rsplit(':').next().unwrap_or(name);
+    }
+    ""
 }
 
 impl ModelDescription {
@@ -181,4 +202,22 @@ pub fn load_model(
     file: &str,
 ) -> Result<RobotModel, ModelError> {
     ModelDescription::parse(sidecar, urdf, file)?.build(overrides)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::root_name;
+
+    #[test]
+    fn the_root_element_is_found_past_declarations_and_comments() {
+        assert_eq!(root_name("<robot name=\"a\"/>"), "robot");
+        assert_eq!(
+            root_name("\u{feff}<?xml version=\"1.0\"?>\n<!-- <robot> --><!DOCTYPE m>\n<mujoco model=\"x\">"),
+            "mujoco"
+        );
+        assert_eq!(root_name("<x:mujoco xmlns:x=\"u\">"), "mujoco");
+        assert_eq!(root_name("<mujoco>"), "mujoco");
+        assert_eq!(root_name("<!-- unterminated <mujoco>"), "");
+        assert_eq!(root_name("no tags"), "");
+    }
 }

@@ -6,8 +6,8 @@
 //! <output>/job.json                      the canonical job, its fingerprint (what resume compares)
 //! <output>/job.toml                      the job file as given
 //! <output>/<table>/part-<first>[-<last>].parquet  one part per group of chunks, one fixed
-//!                                        schema ([`schema`]); the table is `regions` or
-//!                                        `limit_cycles`
+//!                                        schema ([`schema`]), written by [`part`]; the table
+//!                                        is `regions` or `limit_cycles`
 //! <output>/manifest/shard-<i>-of-<n>.jsonl  one line per written group, per shard
 //! <output>/.staging/shard-<i>-of-<n>/     part files being written (outside the scanned tree)
 //! <output>/.lock/shard-<i>-of-<n>         "pid host" of the run holding the shard

@@ -1165,3 +1165,45 @@ fn claim_schedule() {
     assert!(group_full(GROUP_MAX_ROWS, 0.0));
     assert!(!group_full(GROUP_MAX_ROWS - 1, 0.0));
 }
+
+/// A thread decodes the tasks of its chunks into one `TaskParams` (`Plan::task_into`) and
+/// their stances into one `ModelStanceSpec` (`Plan::stance_spec_into`): each comes out as
+/// decoded afresh (`Plan::task`, `Plan::stance_spec`), whatever the task before it, on every
+/// example job (grid axes, points, design overrides, adaptive samples, three-leg stances).
+#[test]
+fn tasks_decoded_into_reused_buffers_equal_fresh_ones() {
+    let mut checked = 0;
+    for entry in std::fs::read_dir(repo().join("jobs")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_none_or(|e| e != "toml") {
+            continue;
+        }
+        let plan = legfeas::app::plan_job(&path).unwrap();
+        if !matches!(plan.work, legfeas::job::plan::Work::Regions(_)) {
+            continue;
+        }
+        let mut reused = legfeas::job::plan::TaskParams::default();
+        let mut spec = plan.stance_spec(&plan.task(0));
+        // Forward, then backward: the buffers hold another task's values each time.
+        let n = plan.n_tasks.min(400);
+        for t in (0..n).chain((0..n).rev()) {
+            plan.task_into(t, &mut reused);
+            // (As text: the values not set are NaN, which no `==` holds equal.)
+            assert_eq!(
+                format!("{reused:?}"),
+                format!("{:?}", plan.task(t)),
+                "{}: task {t}",
+                path.display()
+            );
+            plan.stance_spec_into(&reused, &mut spec);
+            assert_eq!(
+                format!("{spec:?}"),
+                format!("{:?}", plan.stance_spec(&plan.task(t))),
+                "{}: the stance of task {t}",
+                path.display()
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked > 1000, "{checked} tasks checked");
+}

@@ -217,7 +217,7 @@ fn varied_region_records(n: usize) -> Vec<legfeas::exec::RegionRecord> {
                 mu: if i == 3 { f64::NAN } else { 0.7 },
                 payload_kg: (i % 10) as f64 * 5.0,
                 terrain: [0.0, x()],
-                extra: vec![if i % 6 == 0 { f64::NAN } else { x() }],
+                extra: vec![if i % 6 == 0 { f64::NAN } else { x() }].into(),
                 sample_id: (i % 2 == 1).then_some(i as u32),
                 sample_round: (i % 2 == 1).then_some(0),
                 refines_sample: (i % 8 == 3).then_some(i as u32 / 2),
