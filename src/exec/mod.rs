@@ -154,7 +154,8 @@ impl ModelCache {
     }
 }
 
-/// Per-thread state: scratch, the last model variant used and the last stance legs' text.
+/// Per-thread state: scratch, the last model variant used, and the last stance legs' text
+/// and job-specific values (shared by the rows that have them).
 #[derive(Default)]
 pub struct Worker {
     region: RegionWorkspace,

@@ -29,9 +29,7 @@ use crate::job::plan::Work;
 use crate::job::plan::{differences, CYCLES_TABLE, OUTPUT_SCHEMA_VERSION, REGIONS_TABLE};
 use crate::job::Plan;
 use parquet::arrow::ArrowWriter;
-
 use parquet::file::metadata::KeyValue;
-
 use std::collections::BTreeMap;
 use std::fs::{self, File, OpenOptions};
 use std::io::Write;

@@ -4,9 +4,9 @@
 //! The schema (the Parquet schema converted from [`super::schema::schema`], with the Arrow
 //! schema in the footer as `ArrowWriter` stores it) and the encodings are the dataset's, so a
 //! part reads back exactly as if `ArrowWriter` had written the records as Arrow arrays (a test
-//! builds those arrays independently and compares the two files). Each column's values and levels go to scratch buffers that are reused by the
-//! next column, and each column's pages go to the file as they are produced: the write holds
-//! one column at a time, not the whole part twice.
+//! builds those arrays independently and compares the two files). Each column's values and
+//! levels go to scratch buffers that the next column reuses, and its pages go to the file as
+//! they are produced: the write holds one column at a time, not the whole part twice.
 
 use super::schema::{Column, Get};
 use parquet::basic::{Compression, Encoding, Type as Physical};
@@ -20,7 +20,7 @@ use parquet::schema::types::TypePtr;
 use std::io::Write;
 use std::sync::Arc;
 
-/// A table's schemas and encoding, computed once per dataset.
+/// A table's Parquet schema and encoding, computed once per dataset.
 pub struct Table {
     /// The Parquet schema of the table's Arrow schema.
     root: TypePtr,
@@ -62,9 +62,7 @@ impl Table {
             props: Arc::new(props),
         })
     }
-}
 
-impl Table {
     /// The writer properties of the table's parts (the metadata and encodings).
     pub fn props(&self) -> &WriterProperties {
         &self.props
