@@ -7,8 +7,8 @@
 //! ([`crate::analysis::Analysis::run`]), or the limit cycle is solved; the rows get the
 //! task's inputs and timings. What a thread computed goes into a [`ChunkSink`] as one write
 //! per ~0.5 s of work and at the end ([`group_full`]: so that the fixed cost of a durable
-//! write cannot cost throughput), counted for [`Progress`]. The engine never names Parquet or the terminal: the sink
-//! and the progress are the edges' traits.
+//! write cannot cost throughput), counted for [`Progress`]. The engine never names Parquet
+//! or the terminal: the sink and the progress are the edges' traits.
 //!
 //! Determinism: a chunk's records depend only on the plan and the chunk, never on the thread
 //! that ran it or on what ran before (the workspace holds scratch, not state that changes
