@@ -45,7 +45,7 @@ enum Command {
     Run {
         /// The job file (TOML).
         job: std::path::PathBuf,
-        /// Worker threads (default: all cores).
+        /// Threads, for the rows and for planning adaptive samples (default: all cores).
         #[arg(long, default_value_t = 0)]
         threads: usize,
         /// Output directory (default: the job's `output`).
@@ -584,6 +584,12 @@ fn command(cmd: Command) -> Result<ExitCode, Error> {
                 output,
                 restart,
             };
+            // The plan's own parallel work (the CVT and the rounds of adaptive samples) keeps
+            // to `--threads` too: rayon's global pool, started when first used, is otherwise
+            // one thread a core. (No other thread runs yet.)
+            if (1..=legfeas::bounds::MAX_THREADS).contains(&threads) {
+                std::env::set_var("RAYON_NUM_THREADS", threads.to_string());
+            }
             // The job is parsed once: the plan gives the shard's task count and runs.
             let plan = plan_job(&job)?;
             if !quiet {

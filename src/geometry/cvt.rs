@@ -103,134 +103,279 @@ pub fn uniform(n: usize, d: usize, seed: u64) -> Vec<f64> {
     (0..n * d).map(|_| rng.uniform(0.0, 1.0)).collect()
 }
 
-/// A k-d tree over points of `d` dimensions (row-major), for nearest-neighbour queries.
-pub struct KdTree<'a> {
+/// Points a leaf of [`KdTree`] holds at most: its points are scanned in one tight loop.
+const LEAF: usize = 12;
+
+/// Relative slack of [`KdTree`]'s pruning: a subtree is skipped only if its lower bound
+/// exceeds the best distance by more than rounding can account for (the incremental bound
+/// carries at most a few ulps per level), so the search stays exact.
+const PRUNE_SLACK: f64 = 1e-12;
+
+/// A k-d tree over points of `d ≤` [`MAX_DIMENSIONS`] dimensions (row-major), for exact
+/// nearest-neighbour queries: the answers (ties to the lower index, and the squared
+/// distance summed over the coordinates in order) are those of a brute-force scan.
+///
+/// Leaves hold up to [`LEAF`] points, stored contiguously in tree order; an inner node
+/// splits its range at the median of its widest coordinate. A query descends to the
+/// nearer child first and visits the farther one only if the distance from the query to
+/// the child's cell (kept incrementally, one coordinate per split: Arya and Mount's
+/// scheme) can still beat the best distance so far.
+pub struct KdTree {
     d: usize,
-    points: &'a [f64],
-    /// Point indices, arranged so that each node's subtree is a contiguous range with the
-    /// node (the median along its axis) in the middle.
-    idx: Vec<usize>,
+    /// The points in tree order, leaf by leaf, each leaf's block coordinate-major (its
+    /// points' first coordinates, then their second, ...): a leaf's distances are one
+    /// vectorisable loop a coordinate.
+    pts: Vec<f64>,
+    /// The caller's index of each point in tree order.
+    ids: Vec<usize>,
+    /// Per inner node, in heap order (node `i`'s children are `2i + 1` and `2i + 2`): the
+    /// split coordinate and value. The left child's points have a coordinate ≤ the value,
+    /// the right child's ≥ it.
+    axis: Vec<usize>,
+    split: Vec<f64>,
 }
 
-impl<'a> KdTree<'a> {
-    pub fn new(points: &'a [f64], d: usize) -> Self {
+impl KdTree {
+    pub fn new(points: &[f64], d: usize) -> Self {
+        assert!((1..=MAX_DIMENSIONS).contains(&d) && points.len().is_multiple_of(d));
         let n = points.len() / d;
         let mut idx: Vec<usize> = (0..n).collect();
-        Self::build(points, d, &mut idx, 0);
-        KdTree { d, points, idx }
+        // A heap big enough for the ranges' halving: depth ⌈log₂(n / LEAF)⌉ + 1.
+        let mut nodes = 1;
+        while n.div_ceil(nodes) > LEAF {
+            nodes *= 2;
+        }
+        let mut axis = vec![0; 2 * nodes];
+        let mut split = vec![0.0; 2 * nodes];
+        Self::build(points, d, &mut idx, 0, &mut axis, &mut split);
+        // Each leaf's block of coordinates, coordinate-major within the leaf.
+        let mut pts = vec![0.0; n * d];
+        Self::leaves(0, n, &mut |lo, hi| {
+            for (j, &i) in idx[lo..hi].iter().enumerate() {
+                for k in 0..d {
+                    pts[lo * d + k * (hi - lo) + j] = points[i * d + k];
+                }
+            }
+        });
+        KdTree {
+            d,
+            pts,
+            ids: idx,
+            axis,
+            split,
+        }
     }
 
-    fn build(points: &[f64], d: usize, idx: &mut [usize], depth: usize) {
-        if idx.len() <= 1 {
+    fn build(
+        points: &[f64],
+        d: usize,
+        idx: &mut [usize],
+        node: usize,
+        axis: &mut [usize],
+        split: &mut [f64],
+    ) {
+        if idx.len() <= LEAF {
             return;
         }
-        let axis = depth % d;
+        let widest = (0..d)
+            .map(|k| {
+                let (lo, hi) = idx
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |m, &i| {
+                        let x = points[i * d + k];
+                        (m.0.min(x), m.1.max(x))
+                    });
+                hi - lo
+            })
+            .enumerate()
+            .fold(
+                (0, f64::NEG_INFINITY),
+                |m, (k, w)| if w > m.1 { (k, w) } else { m },
+            )
+            .0;
         let mid = idx.len() / 2;
         idx.select_nth_unstable_by(mid, |&a, &b| {
-            points[a * d + axis]
-                .total_cmp(&points[b * d + axis])
+            points[a * d + widest]
+                .total_cmp(&points[b * d + widest])
                 .then(a.cmp(&b))
         });
+        axis[node] = widest;
+        split[node] = points[idx[mid] * d + widest];
         let (lo, hi) = idx.split_at_mut(mid);
-        Self::build(points, d, lo, depth + 1);
-        Self::build(points, d, &mut hi[1..], depth + 1);
+        Self::build(points, d, lo, 2 * node + 1, axis, split);
+        Self::build(points, d, hi, 2 * node + 2, axis, split);
     }
 
-    fn dist2(&self, i: usize, q: &[f64]) -> f64 {
-        let p = &self.points[i * self.d..(i + 1) * self.d];
-        p.iter().zip(q).map(|(a, b)| (a - b) * (a - b)).sum()
+    /// Calls `f` with each leaf's range of tree positions, in order.
+    fn leaves(lo: usize, hi: usize, f: &mut impl FnMut(usize, usize)) {
+        if hi - lo <= LEAF {
+            f(lo, hi);
+        } else {
+            let mid = lo + (hi - lo) / 2;
+            Self::leaves(lo, mid, f);
+            Self::leaves(mid, hi, f);
+        }
+    }
+
+    /// The squared distances from the points of the leaf `lo..hi` to `q`, each summed in
+    /// coordinate order (as a brute-force scan sums them), into `out[..hi - lo]`.
+    fn leaf_dist2(&self, lo: usize, hi: usize, q: &[f64], out: &mut [f64; LEAF]) {
+        let len = hi - lo;
+        if len == 0 {
+            return; // an empty tree
+        }
+        let out = &mut out[..len];
+        let block = &self.pts[lo * self.d..hi * self.d];
+        let (first, rest) = block.split_at(len);
+        for (o, &xj) in out.iter_mut().zip(first) {
+            *o = (xj - q[0]) * (xj - q[0]);
+        }
+        for (k, x) in rest.chunks_exact(len).enumerate() {
+            let qk = q[k + 1];
+            for (o, &xj) in out.iter_mut().zip(x) {
+                *o += (xj - qk) * (xj - qk);
+            }
+        }
     }
 
     /// The nearest point to `q` (the lower index on a tie) and its squared distance,
     /// skipping the point `skip` (e.g. the query itself); `None` if there is none.
     pub fn nearest(&self, q: &[f64], skip: Option<usize>) -> Option<(usize, f64)> {
-        let mut best = (usize::MAX, f64::INFINITY);
-        self.search(&self.idx, 0, q, skip, &mut best);
-        (best.0 != usize::MAX).then_some(best)
+        let mut best = Best {
+            skip,
+            found: (usize::MAX, f64::INFINITY),
+        };
+        self.descend(
+            0,
+            0,
+            self.ids.len(),
+            0.0,
+            &mut [0.0; MAX_DIMENSIONS],
+            q,
+            &mut best,
+        );
+        (best.found.0 != usize::MAX).then_some(best.found)
     }
 
     /// The `k` nearest points to `q` (skipping `skip`), nearest first, ties to the lower
     /// index, with their squared distances.
     pub fn k_nearest(&self, q: &[f64], k: usize, skip: Option<usize>) -> Vec<(usize, f64)> {
-        let mut best: Vec<(usize, f64)> = Vec::with_capacity(k + 1);
+        let mut best = KBest {
+            k,
+            skip,
+            found: Vec::with_capacity(k + 1),
+        };
         if k > 0 {
-            self.search_k(&self.idx, 0, q, k, skip, &mut best);
+            self.descend(
+                0,
+                0,
+                self.ids.len(),
+                0.0,
+                &mut [0.0; MAX_DIMENSIONS],
+                q,
+                &mut best,
+            );
         }
-        best
+        best.found
     }
 
-    /// A node's signed offset from `q` along its axis, and its two subtrees, the one on
-    /// `q`'s side first.
-    fn split<'s>(
+    /// Visits node `node` (tree positions `lo..hi`), whose cell is at squared distance `rd`
+    /// from `q` (`off`: the per-coordinate offsets that make it up): a leaf offers each of
+    /// its points to `best`; an inner node visits its nearer child, then the farther one if
+    /// that child's cell may still hold a point as near as `best`'s bound.
+    #[allow(clippy::too_many_arguments)]
+    fn descend<B: Candidates>(
         &self,
-        idx: &'s [usize],
-        depth: usize,
+        node: usize,
+        lo: usize,
+        hi: usize,
+        rd: f64,
+        off: &mut [f64; MAX_DIMENSIONS],
         q: &[f64],
-    ) -> (f64, &'s [usize], &'s [usize]) {
-        let mid = idx.len() / 2;
-        let axis = depth % self.d;
-        let delta = q[axis] - self.points[idx[mid] * self.d + axis];
-        if delta < 0.0 {
-            (delta, &idx[..mid], &idx[mid + 1..])
+        best: &mut B,
+    ) {
+        if hi - lo <= LEAF {
+            let mut d2s = [0.0; LEAF];
+            self.leaf_dist2(lo, hi, q, &mut d2s);
+            for (&i, &d2) in self.ids[lo..hi].iter().zip(&d2s) {
+                best.offer(i, d2);
+            }
+            return;
+        }
+        let mid = lo + (hi - lo) / 2;
+        let a = self.axis[node];
+        let diff = q[a] - self.split[node];
+        let ((n1, l1, h1), (n2, l2, h2)) = if diff < 0.0 {
+            ((2 * node + 1, lo, mid), (2 * node + 2, mid, hi))
         } else {
-            (delta, &idx[mid + 1..], &idx[..mid])
+            ((2 * node + 2, mid, hi), (2 * node + 1, lo, mid))
+        };
+        self.descend(n1, l1, h1, rd, off, q, best);
+        let old = off[a];
+        let far = rd - old * old + diff * diff;
+        // Ties matter: a point as far as the bound may have a lower index.
+        if far * (1.0 - PRUNE_SLACK) <= best.bound() {
+            off[a] = diff;
+            self.descend(n2, l2, h2, far, off, q, best);
+            off[a] = old;
         }
     }
+}
 
-    fn search_k(
-        &self,
-        idx: &[usize],
-        depth: usize,
-        q: &[f64],
-        k: usize,
-        skip: Option<usize>,
-        best: &mut Vec<(usize, f64)>,
-    ) {
-        if idx.is_empty() {
-            return;
-        }
-        let mid = idx.len() / 2;
-        let i = idx[mid];
-        if Some(i) != skip {
-            let d2 = self.dist2(i, q);
-            let worse = |a: &(usize, f64)| a.1 > d2 || (a.1 == d2 && a.0 > i);
-            if best.len() < k || best.last().is_some_and(worse) {
-                let at = best.iter().position(worse).unwrap_or(best.len());
-                best.insert(at, (i, d2));
-                best.truncate(k);
-            }
-        }
-        let (delta, near, far) = self.split(idx, depth, q);
-        self.search_k(near, depth + 1, q, k, skip, best);
-        if best.len() < k || best.last().is_some_and(|b| delta * delta <= b.1) {
-            self.search_k(far, depth + 1, q, k, skip, best);
+/// What a [`KdTree`] search keeps of the points it is offered.
+trait Candidates {
+    /// Offers the point of index `i` at squared distance `d2`.
+    fn offer(&mut self, i: usize, d2: f64);
+    /// The squared distance a point must not exceed to be kept.
+    fn bound(&self) -> f64;
+}
+
+/// The nearest point (ties to the lower index), skipping `skip`.
+struct Best {
+    skip: Option<usize>,
+    found: (usize, f64),
+}
+
+impl Candidates for Best {
+    fn offer(&mut self, i: usize, d2: f64) {
+        let f = &mut self.found;
+        if (d2 < f.1 || (d2 == f.1 && i < f.0)) && Some(i) != self.skip {
+            *f = (i, d2);
         }
     }
+    fn bound(&self) -> f64 {
+        self.found.1
+    }
+}
 
-    fn search(
-        &self,
-        idx: &[usize],
-        depth: usize,
-        q: &[f64],
-        skip: Option<usize>,
-        best: &mut (usize, f64),
-    ) {
-        if idx.is_empty() {
+/// The `k` nearest points, nearest first (ties to the lower index), skipping `skip`.
+struct KBest {
+    k: usize,
+    skip: Option<usize>,
+    found: Vec<(usize, f64)>,
+}
+
+impl Candidates for KBest {
+    fn offer(&mut self, i: usize, d2: f64) {
+        if Some(i) == self.skip {
             return;
         }
-        let mid = idx.len() / 2;
-        let i = idx[mid];
-        if Some(i) != skip {
-            let d2 = self.dist2(i, q);
-            if d2 < best.1 || (d2 == best.1 && i < best.0) {
-                *best = (i, d2);
-            }
+        let worse = |a: &(usize, f64)| a.1 > d2 || (a.1 == d2 && a.0 > i);
+        if self.found.len() < self.k || self.found.last().is_some_and(worse) {
+            let at = self
+                .found
+                .iter()
+                .position(worse)
+                .unwrap_or(self.found.len());
+            self.found.insert(at, (i, d2));
+            self.found.truncate(self.k);
         }
-        let (delta, near, far) = self.split(idx, depth, q);
-        self.search(near, depth + 1, q, skip, best);
-        // `<=`: a point at exactly the best distance may have a lower index.
-        if delta * delta <= best.1 {
-            self.search(far, depth + 1, q, skip, best);
+    }
+    fn bound(&self) -> f64 {
+        if self.found.len() < self.k {
+            f64::INFINITY
+        } else {
+            self.found[self.k - 1].1
         }
     }
 }
@@ -530,26 +675,68 @@ pub fn spread(points: &[f64], d: usize, probes: usize, seed: u64) -> Spread {
 mod tests {
     use super::*;
 
-    /// The k-d tree's nearest neighbour is the brute-force one (ties to the lower index).
+    /// The brute-force `k` nearest points of `pts` to `q` (skipping `skip`), nearest
+    /// first, ties to the lower index: the reference of the k-d tree's answers.
+    fn brute(pts: &[f64], d: usize, q: &[f64], k: usize, skip: Option<usize>) -> Vec<(usize, f64)> {
+        let mut all: Vec<(usize, f64)> = (0..pts.len() / d)
+            .filter(|&j| Some(j) != skip)
+            .map(|j| {
+                let p = &pts[j * d..(j + 1) * d];
+                (
+                    j,
+                    p.iter().zip(q).map(|(a, b)| (a - b) * (a - b)).sum::<f64>(),
+                )
+            })
+            .collect();
+        all.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+        all.truncate(k);
+        all
+    }
+
+    /// The k-d tree's nearest neighbour is the brute-force one (ties to the lower index),
+    /// for uniform points, for lattices (many exact ties, points on the splitting planes)
+    /// and for repeated points, from the empty set up to several levels of leaves.
     #[test]
     fn kd_tree_matches_brute_force() {
-        for d in [1, 2, 3, 5, 8] {
-            let pts = uniform(300, d, 7 + d as u64);
-            let tree = KdTree::new(&pts, d);
-            let qs = uniform(200, d, 99);
-            for q in qs.chunks(d) {
-                let (i, d2) = tree.nearest(q, None).unwrap();
-                let brute = (0..300)
-                    .map(|j| {
-                        let p = &pts[j * d..(j + 1) * d];
-                        (
-                            j,
-                            p.iter().zip(q).map(|(a, b)| (a - b) * (a - b)).sum::<f64>(),
-                        )
-                    })
-                    .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)))
-                    .unwrap();
-                assert_eq!((i, d2), brute);
+        let mut cases: Vec<(usize, Vec<f64>)> = Vec::new();
+        for d in [1, 2, 3, 5, 8, 16] {
+            for n in [0, 1, 2, LEAF, LEAF + 1, 300] {
+                cases.push((d, uniform(n, d, 7 + d as u64)));
+            }
+        }
+        // Lattices of 0.25 spacing, queried on the lattice and between its points.
+        for (d, k) in [(2usize, 9usize), (3, 5), (4, 4)] {
+            let mut g = Vec::new();
+            for i in 0..k.pow(d as u32) {
+                let mut r = i;
+                for _ in 0..d {
+                    g.push((r % k) as f64 * 0.25);
+                    r /= k;
+                }
+            }
+            cases.push((d, g));
+        }
+        // Every point five times over.
+        let base = uniform(40, 3, 5);
+        cases.push((3, (0..5).flat_map(|_| base.iter().copied()).collect()));
+        for (d, pts) in &cases {
+            let d = *d;
+            let tree = KdTree::new(pts, d);
+            let mut qs = uniform(100, d, 99);
+            qs.extend(pts.iter().take(50 * d));
+            // Queries on the lattice's half-steps: equidistant from 2^d points.
+            qs.extend((0..20 * d).map(|i| (i % 5) as f64 * 0.125));
+            for (t, q) in qs.chunks(d).enumerate() {
+                let skip = (t % 3 == 0 && !pts.is_empty()).then(|| t % (pts.len() / d));
+                let want = brute(pts, d, q, 1, skip);
+                assert_eq!(
+                    tree.nearest(q, skip),
+                    want.first().copied(),
+                    "d {d}, query {q:?}"
+                );
+                for k in [1, 2, 2 * d, 4 * d + 3] {
+                    assert_eq!(tree.k_nearest(q, k, skip), brute(pts, d, q, k, skip));
+                }
             }
         }
         // A tie: two points equally far; the lower index wins.
@@ -651,32 +838,6 @@ mod tests {
                 s_cvt.dispersion < s_uni.dispersion,
                 "{d}: {s_cvt:?} {s_uni:?}"
             );
-        }
-    }
-
-    /// The k nearest neighbours are the brute-force ones, in order.
-    #[test]
-    fn k_nearest_matches_brute_force() {
-        for d in [2, 4, 8] {
-            let pts = uniform(200, d, 3);
-            let tree = KdTree::new(&pts, d);
-            for i in [0, 17, 199] {
-                let q = &pts[i * d..(i + 1) * d];
-                let got = tree.k_nearest(q, 2 * d, Some(i));
-                let mut brute: Vec<(usize, f64)> = (0..200)
-                    .filter(|&j| j != i)
-                    .map(|j| {
-                        let p = &pts[j * d..(j + 1) * d];
-                        (
-                            j,
-                            p.iter().zip(q).map(|(a, b)| (a - b) * (a - b)).sum::<f64>(),
-                        )
-                    })
-                    .collect();
-                brute.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
-                brute.truncate(2 * d);
-                assert_eq!(got, brute);
-            }
         }
     }
 
