@@ -18,6 +18,11 @@ builds and regions took. Reported per binary and thread count, as medians over t
 * of which system: the kernel's CPU time (page faults, file system, fsyncs, thread and
   process start) over Σ compute.
 
+With `--fixed-job` (e.g. benches/jobs/sweep_1.toml, one task of the sweep), that job runs
+interleaved too, and a second table splits the overhead: the fixed cost of a process (the
+small job's wall and CPU time) and the overhead beyond it, ((time − fixed time) − (Σ compute
+− its Σ compute)) / (Σ compute − its Σ compute): what the engine adds per row and per chunk.
+
 Several binaries (e.g. a build of an earlier commit) are compared in one run; by default
 target/release/legfeas alone. Needs pyarrow (`pip install pyarrow`).
 """
@@ -64,11 +69,12 @@ def main():
     p.add_argument("--job", default="benches/jobs/sweep_2000.toml")
     p.add_argument("--runs", type=int, default=10)
     p.add_argument("--threads", type=int, nargs="+", default=[1, 2])
+    p.add_argument("--fixed-job", help="a one-task job whose cost is the process's fixed cost")
     p.add_argument("binaries", nargs="*", default=["target/release/legfeas"])
     a = p.parse_args()
     if a.runs < 1 or any(t < 1 for t in a.threads):
         p.error("--runs and --threads take positive counts")
-    figures = {}
+    figures, fixed = {}, {}
     with tempfile.TemporaryDirectory(prefix="legfeas-overhead-") as tmp:
         out = os.path.join(tmp, "out")
         for r in range(a.runs):
@@ -76,6 +82,8 @@ def main():
                 order = a.binaries if r % 2 == 0 else a.binaries[::-1]
                 for b in order:
                     figures.setdefault((b, t), []).append(one_run(b, a.job, t, out))
+                    if a.fixed_job:
+                        fixed.setdefault((b, t), []).append(one_run(b, a.fixed_job, t, out))
     print(f"{a.job}, {a.runs} runs each (medians)")
     print(
         "| binary | threads | rows | wall | regions/s | Σ compute | overhead by wall | by CPU "
@@ -93,6 +101,22 @@ def main():
                 f"| {med(lambda x: (x[0] * t - x[2]) / x[2]) * 100:.1f} % "
                 f"| {med(lambda x: (x[1] - x[2]) / x[2]) * 100:.1f} % "
                 f"| {med(lambda x: x[4] / x[2]) * 100:.1f} % |"
+            )
+    if not a.fixed_job:
+        return
+    print(f"\nthe fixed cost ({a.fixed_job}) and the overhead beyond it (medians over run pairs)")
+    print("| binary | threads | fixed wall | fixed CPU | beyond it: by wall | by CPU |")
+    print("|---|---|---|---|---|---|")
+    for b in a.binaries:
+        for t in a.threads:
+            pairs = list(zip(figures[(b, t)], fixed[(b, t)]))
+            med = lambda f: statistics.median(f(x, y) for x, y in pairs)
+            net = lambda x, y: x[2] - y[2]
+            print(
+                f"| {b} | {t} | {med(lambda x, y: y[0]) * 1e3:.1f} ms "
+                f"| {med(lambda x, y: y[1]) * 1e3:.1f} ms "
+                f"| {med(lambda x, y: ((x[0] - y[0]) * t - net(x, y)) / net(x, y)) * 100:.1f} % "
+                f"| {med(lambda x, y: ((x[1] - y[1]) - net(x, y)) / net(x, y)) * 100:.1f} % |"
             )
 
 

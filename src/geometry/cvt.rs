@@ -104,7 +104,7 @@ pub fn uniform(n: usize, d: usize, seed: u64) -> Vec<f64> {
 }
 
 /// Points a leaf of [`KdTree`] holds at most: its points are scanned in one tight loop.
-const LEAF: usize = 12;
+const LEAF: usize = 16;
 
 /// Relative slack of [`KdTree`]'s pruning: a subtree is skipped only if its lower bound
 /// exceeds the best distance by more than rounding can account for (the incremental bound
