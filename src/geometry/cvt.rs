@@ -122,10 +122,12 @@ const PRUNE_SLACK: f64 = 1e-12;
 /// scheme) can still beat the best distance so far.
 pub struct KdTree {
     d: usize,
-    /// The points in tree order, leaf by leaf, each leaf's block coordinate-major (its
-    /// points' first coordinates, then their second, ...): a leaf's distances are one
-    /// vectorisable loop a coordinate.
+    /// The points leaf by leaf, in blocks of `LEAF × d`, coordinate-major (the leaf's first
+    /// coordinates, then its second, ...; slots past the leaf's points hold +∞): a leaf's
+    /// distances are a fixed-length, vectorisable loop a coordinate.
     pts: Vec<f64>,
+    /// The block of the leaf that starts at each tree position (at a leaf's start only).
+    block: Vec<u32>,
     /// The caller's index of each point in tree order.
     ids: Vec<usize>,
     /// Per inner node, in heap order (node `i`'s children are `2i + 1` and `2i + 2`): the
@@ -148,18 +150,24 @@ impl KdTree {
         let mut axis = vec![0; 2 * nodes];
         let mut split = vec![0.0; 2 * nodes];
         Self::build(points, d, &mut idx, 0, &mut axis, &mut split);
-        // Each leaf's block of coordinates, coordinate-major within the leaf.
-        let mut pts = vec![0.0; n * d];
+        // Each leaf's block of coordinates: LEAF slots a coordinate, its points first and
+        // +∞ after them (padding at an infinite distance from any query).
+        let mut pts = Vec::new();
+        let mut block = vec![0u32; n.max(1)];
         Self::leaves(0, n, &mut |lo, hi| {
+            let start = pts.len();
+            block[lo] = (start / (LEAF * d)) as u32;
+            pts.resize(start + LEAF * d, f64::INFINITY);
             for (j, &i) in idx[lo..hi].iter().enumerate() {
                 for k in 0..d {
-                    pts[lo * d + k * (hi - lo) + j] = points[i * d + k];
+                    pts[start + k * LEAF + j] = points[i * d + k];
                 }
             }
         });
         KdTree {
             d,
             pts,
+            block,
             ids: idx,
             axis,
             split,
@@ -217,25 +225,29 @@ impl KdTree {
         }
     }
 
-    /// The squared distances from the points of the leaf `lo..hi` to `q`, each summed in
-    /// coordinate order (as a brute-force scan sums them), into `out[..hi - lo]`.
-    fn leaf_dist2(&self, lo: usize, hi: usize, q: &[f64], out: &mut [f64; LEAF]) {
-        let len = hi - lo;
-        if len == 0 {
-            return; // an empty tree
-        }
-        let out = &mut out[..len];
-        let block = &self.pts[lo * self.d..hi * self.d];
-        let (first, rest) = block.split_at(len);
+    /// The squared distances from the points of the leaf that starts at tree position
+    /// `lo` to `q`, each summed in coordinate order (as a brute-force scan sums them), into
+    /// `out` (+∞ past the leaf's points); returns the smallest.
+    fn leaf_dist2(&self, lo: usize, q: &[f64], out: &mut [f64; LEAF]) -> f64 {
+        let at = self.block[lo] as usize * LEAF * self.d;
+        let (first, rest) = self.pts[at..at + LEAF * self.d].split_at(LEAF);
         for (o, &xj) in out.iter_mut().zip(first) {
             *o = (xj - q[0]) * (xj - q[0]);
         }
-        for (k, x) in rest.chunks_exact(len).enumerate() {
-            let qk = q[k + 1];
+        for (x, &qk) in rest.chunks_exact(LEAF).zip(&q[1..]) {
             for (o, &xj) in out.iter_mut().zip(x) {
                 *o += (xj - qk) * (xj - qk);
             }
         }
+        // Four lanes of `if a < m { a } else { m }` (a vector minimum), then across them.
+        let mut m = [f64::INFINITY; 4];
+        for c in out.chunks_exact(4) {
+            for (ml, &a) in m.iter_mut().zip(c) {
+                *ml = if a < *ml { a } else { *ml };
+            }
+        }
+        m.iter()
+            .fold(f64::INFINITY, |a, &b| if b < a { b } else { a })
     }
 
     /// The nearest point to `q` (the lower index on a tie) and its squared distance,
@@ -296,9 +308,11 @@ impl KdTree {
     ) {
         if hi - lo <= LEAF {
             let mut d2s = [0.0; LEAF];
-            self.leaf_dist2(lo, hi, q, &mut d2s);
-            for (&i, &d2) in self.ids[lo..hi].iter().zip(&d2s) {
-                best.offer(i, d2);
+            // Most leaves hold nothing as near as the best so far: their minimum says so.
+            if self.leaf_dist2(lo, q, &mut d2s) <= best.bound() {
+                for (&i, &d2) in self.ids[lo..hi].iter().zip(&d2s) {
+                    best.offer(i, d2);
+                }
             }
             return;
         }
