@@ -128,6 +128,9 @@ pub struct KdTree {
     pts: Vec<f64>,
     /// The block of the leaf that starts at each tree position (at a leaf's start only).
     block: Vec<u32>,
+    /// Whether the CPU has AVX2 (for the leaves' distances).
+    #[cfg(target_arch = "x86_64")]
+    avx2: bool,
     /// The caller's index of each point in tree order.
     ids: Vec<usize>,
     /// Per inner node, in heap order (node `i`'s children are `2i + 1` and `2i + 2`): the
@@ -168,6 +171,8 @@ impl KdTree {
             d,
             pts,
             block,
+            #[cfg(target_arch = "x86_64")]
+            avx2: std::arch::is_x86_feature_detected!("avx2"),
             ids: idx,
             axis,
             split,
@@ -227,27 +232,17 @@ impl KdTree {
 
     /// The squared distances from the points of the leaf that starts at tree position
     /// `lo` to `q`, each summed in coordinate order (as a brute-force scan sums them), into
-    /// `out` (+∞ past the leaf's points); returns the smallest.
+    /// `out` (+∞ past the leaf's points); returns the smallest. With AVX2 where the CPU has
+    /// it: the same operations in wider registers (no fused multiply-add), so the same bits.
     fn leaf_dist2(&self, lo: usize, q: &[f64], out: &mut [f64; LEAF]) -> f64 {
         let at = self.block[lo] as usize * LEAF * self.d;
-        let (first, rest) = self.pts[at..at + LEAF * self.d].split_at(LEAF);
-        for (o, &xj) in out.iter_mut().zip(first) {
-            *o = (xj - q[0]) * (xj - q[0]);
+        let block = &self.pts[at..at + LEAF * self.d];
+        #[cfg(target_arch = "x86_64")]
+        if self.avx2 {
+            // SAFETY: `avx2` is set only where the CPU reports AVX2 (`KdTree::new`).
+            return unsafe { leaf_dist2_avx2(block, q, out) };
         }
-        for (x, &qk) in rest.chunks_exact(LEAF).zip(&q[1..]) {
-            for (o, &xj) in out.iter_mut().zip(x) {
-                *o += (xj - qk) * (xj - qk);
-            }
-        }
-        // Four lanes of `if a < m { a } else { m }` (a vector minimum), then across them.
-        let mut m = [f64::INFINITY; 4];
-        for c in out.chunks_exact(4) {
-            for (ml, &a) in m.iter_mut().zip(c) {
-                *ml = if a < *ml { a } else { *ml };
-            }
-        }
-        m.iter()
-            .fold(f64::INFINITY, |a, &b| if b < a { b } else { a })
+        leaf_dist2_generic(block, q, out)
     }
 
     /// The nearest point to `q` (the lower index on a tie) and its squared distance,
@@ -334,6 +329,39 @@ impl KdTree {
             off[a] = old;
         }
     }
+}
+
+/// [`KdTree::leaf_dist2`] over one leaf's block.
+#[inline(always)]
+fn leaf_dist2_generic(block: &[f64], q: &[f64], out: &mut [f64; LEAF]) -> f64 {
+    let (first, rest) = block.split_at(LEAF);
+    let mut acc = [0.0; LEAF];
+    for j in 0..LEAF {
+        acc[j] = (first[j] - q[0]) * (first[j] - q[0]);
+    }
+    for (x, &qk) in rest.chunks_exact(LEAF).zip(&q[1..]) {
+        let x: &[f64; LEAF] = x.try_into().expect("a block row");
+        for j in 0..LEAF {
+            acc[j] += (x[j] - qk) * (x[j] - qk);
+        }
+    }
+    *out = acc;
+    // Four lanes of `if a < m { a } else { m }` (a vector minimum), then across them.
+    let mut m = [f64::INFINITY; 4];
+    for c in acc.chunks_exact(4) {
+        for (ml, &a) in m.iter_mut().zip(c) {
+            *ml = if a < *ml { a } else { *ml };
+        }
+    }
+    m.iter()
+        .fold(f64::INFINITY, |a, &b| if b < a { b } else { a })
+}
+
+/// [`leaf_dist2_generic`] compiled for AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn leaf_dist2_avx2(block: &[f64], q: &[f64], out: &mut [f64; LEAF]) -> f64 {
+    leaf_dist2_generic(block, q, out)
 }
 
 /// What a [`KdTree`] search keeps of the points it is offered.
@@ -756,6 +784,31 @@ mod tests {
         // A tie: two points equally far; the lower index wins.
         let pts = [0.0, 1.0];
         assert_eq!(KdTree::new(&pts, 1).nearest(&[0.5], None).unwrap().0, 0);
+    }
+
+    /// The AVX2 leaf kernel gives the portable one's bits (where the CPU has AVX2), on
+    /// every leaf of trees in 1 to 16 dimensions, padded leaves included.
+    #[test]
+    #[cfg(target_arch = "x86_64")]
+    fn leaf_kernels_agree_bit_for_bit() {
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            return;
+        }
+        for d in [1, 2, 3, 6, 16] {
+            let pts = uniform(100, d, 3);
+            let tree = KdTree::new(&pts, d);
+            for q in uniform(20, d, 4).chunks(d) {
+                for b in 0..tree.pts.len() / (LEAF * d) {
+                    let block = &tree.pts[b * LEAF * d..(b + 1) * LEAF * d];
+                    let (mut x, mut y) = ([0.0; LEAF], [0.0; LEAF]);
+                    let mx = leaf_dist2_generic(block, q, &mut x);
+                    // SAFETY: the CPU has AVX2 (checked above).
+                    let my = unsafe { leaf_dist2_avx2(block, q, &mut y) };
+                    assert_eq!(mx.to_bits(), my.to_bits());
+                    assert_eq!(x.map(f64::to_bits), y.map(f64::to_bits));
+                }
+            }
+        }
     }
 
     /// In one dimension the CVT of a uniform density is the midpoint grid, `(i + ½)/n`, with
