@@ -155,9 +155,12 @@ pub const MAX_CVT_SAMPLES: usize = 20_000;
 pub const MARGIN_TOLERANCE: Range = closed(1e-6, 10.0, "m");
 /// Most refinement rounds of adaptive samples.
 pub const MAX_SAMPLE_ROUNDS: usize = 50;
-/// Most work of a CVT and its rounds (samples × probe rounds × query cost, ~1 µs a unit on
-/// one core: a few minutes of planning).
+/// Most work of a CVT and its rounds (samples × probe rounds × query cost): under a minute
+/// of planning on one core ([`CVT_SECONDS_PER_WORK`]).
 pub const MAX_CVT_WORK: f64 = 2e8;
+/// Planning time of one unit of CVT work on one core (s): measured 0.15–0.26 µs (2 000
+/// samples in 8 and 16 dimensions, the example study; benches/README, session 13).
+pub const CVT_SECONDS_PER_WORK: f64 = 0.25e-6;
 /// Most Lloyd iterations of a CVT.
 pub const MAX_CVT_ITERATIONS: usize = 500;
 /// The most values of one axis.

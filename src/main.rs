@@ -45,7 +45,7 @@ enum Command {
     Run {
         /// The job file (TOML).
         job: std::path::PathBuf,
-        /// Threads, for the rows and for planning adaptive samples (default: all cores).
+        /// Threads, for the rows and for planning CVT and adaptive samples (default: all cores).
         #[arg(long, default_value_t = 0)]
         threads: usize,
         /// Output directory (default: the job's `output`).

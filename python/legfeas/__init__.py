@@ -560,8 +560,8 @@ def run(job: Union[str, "os.PathLike[str]"], threads: int = 0, output: Optional[
     """Run (or resume) a job file (``legfeas run``): the Parquet dataset in ``output`` (or
     the job's ``output``), the same bytes as the command line's.
 
-    ``threads``: 0 for all cores; a count bounds the rows and the planning of adaptive
-    samples alike.
+    ``threads``: 0 for all cores; a count bounds the rows and the planning of CVT and
+    adaptive samples alike.
 
     ``progress``: called on this thread with the number of tasks finished since its last
     call (tqdm-compatible: ``progress=bar.update`` with ``total=plan(job)["tasks"]``); tasks

@@ -1025,7 +1025,7 @@ fn samples_of(
     if method != SampleMethod::Uniform {
         // The tessellation's cost, planned again by every shard: (samples) × (probe rounds)
         // × (a nearest-neighbour query's cost, which a k-d tree keeps near 2^d until that
-        // exceeds the samples). ~1 µs a unit on one core.
+        // exceeds the samples), in units of `bounds::CVT_SECONDS_PER_WORK`.
         let (rounds, per_round) = adaptive
             .as_ref()
             .map_or((0, 0), |a| (a.rounds, a.per_round));
@@ -1041,8 +1041,8 @@ fn samples_of(
                     total,
                     dims.len(),
                     if rounds > 0 { format!(" and {rounds} rounds") } else { String::new() },
-                    work * 1e-6,
-                    bounds::MAX_CVT_WORK * 1e-6
+                    work * bounds::CVT_SECONDS_PER_WORK,
+                    bounds::MAX_CVT_WORK * bounds::CVT_SECONDS_PER_WORK
                 ),
             ));
         }
