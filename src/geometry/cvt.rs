@@ -252,15 +252,7 @@ impl KdTree {
             skip,
             found: (usize::MAX, f64::INFINITY),
         };
-        self.descend(
-            0,
-            0,
-            self.ids.len(),
-            0.0,
-            &mut [0.0; MAX_DIMENSIONS],
-            q,
-            &mut best,
-        );
+        self.search(q, &mut best);
         (best.found.0 != usize::MAX).then_some(best.found)
     }
 
@@ -273,17 +265,15 @@ impl KdTree {
             found: Vec::with_capacity(k + 1),
         };
         if k > 0 {
-            self.descend(
-                0,
-                0,
-                self.ids.len(),
-                0.0,
-                &mut [0.0; MAX_DIMENSIONS],
-                q,
-                &mut best,
-            );
+            self.search(q, &mut best);
         }
         best.found
+    }
+
+    /// Offers `best` the points that may beat it, from the root (a cell at distance 0).
+    fn search<B: Candidates>(&self, q: &[f64], best: &mut B) {
+        let mut off = [0.0; MAX_DIMENSIONS];
+        self.descend(0, 0, self.ids.len(), 0.0, &mut off, q, best);
     }
 
     /// Visits node `node` (tree positions `lo..hi`), whose cell is at squared distance `rd`
