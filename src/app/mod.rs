@@ -670,8 +670,9 @@ pub mod figures {
         let series = groups
             .into_iter()
             .map(|(label, (mut points, mut missing))| {
-                points.sort_by(|a, b| a.0.total_cmp(&b.0));
-                missing.sort_by(|a, b| a.0.total_cmp(&b.0));
+                // Whatever the order of the parts (their grouping follows the run's timing).
+                points.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+                missing.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
                 Series {
                     label,
                     points,
@@ -762,10 +763,14 @@ pub mod figures {
             y_label: axis_label(y),
             series: groups
                 .into_iter()
-                .map(|(label, points)| Series {
-                    label: format!("{label}: {}", points.len()),
-                    points,
-                    missing: Vec::new(),
+                .map(|(label, mut points)| {
+                    // The same figure whatever the order of the parts.
+                    points.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+                    Series {
+                        label: format!("{label}: {}", points.len()),
+                        points,
+                        missing: Vec::new(),
+                    }
                 })
                 .collect(),
             reference: None,
@@ -779,10 +784,16 @@ pub mod figures {
     /// volume row's height among them); the colours are the analyses' (as `plot regions`).
     /// The dataset does not store footholds, so no feet are drawn.
     pub fn rows(dataset: &Path, filters: &[(String, String)]) -> Result<RegionFigure, Error> {
-        /// A row found: analysis, task id, inputs, polygon.
-        type Found = (String, String, Vec<(String, String)>, Vec<[f64; 2]>);
+        /// A row found: task id, analysis, inputs, polygon, CoM, margin.
+        struct Found {
+            task: f64,
+            analysis: String,
+            inputs: Vec<(String, String)>,
+            polygon: Vec<[f64; 2]>,
+            com: Option<[f64; 2]>,
+            margin: Option<f64>,
+        }
         let mut found: Vec<Found> = Vec::new();
-        let (mut com, mut margin) = (None, None);
         for b in batches(dataset)? {
             let (ca, ct) = (col(&b, names::ANALYSIS)?, col(&b, names::TASK_ID)?);
             let (cx, cy, cm) = (
@@ -810,36 +821,41 @@ pub mod figures {
                     .as_any()
                     .downcast_ref::<Float64Array>()
                     .ok_or_else(|| fig(names::VERTEX_FIELDS[1].into()))?;
-                let analysis = ca.text(i).unwrap_or_default();
-                if com.is_none() {
-                    com = cx.num(i).zip(cy.num(i)).map(|(x, y)| [x, y]);
-                }
-                if analysis == "feasible" && margin.is_none() {
-                    margin = cm.num(i).map(|m| {
-                        (
-                            m,
-                            format!("feasible (task {})", ct.text(i).unwrap_or_default()),
-                        )
-                    });
-                }
-                found.push((
-                    analysis,
-                    ct.text(i).unwrap_or_default(),
-                    inputs(&b, i),
-                    (0..xs.len()).map(|k| [xs.value(k), ys.value(k)]).collect(),
-                ));
+                found.push(Found {
+                    task: ct.num(i).unwrap_or(f64::INFINITY),
+                    analysis: ca.text(i).unwrap_or_default(),
+                    inputs: inputs(&b, i),
+                    polygon: (0..xs.len()).map(|k| [xs.value(k), ys.value(k)]).collect(),
+                    com: cx.num(i).zip(cy.num(i)).map(|(x, y)| [x, y]),
+                    margin: cm.num(i),
+                });
             }
         }
+        // In task order, whatever parts the run wrote (their grouping follows the run's
+        // timing): the CoM of the first row, the margin of the first feasible one.
+        found.sort_by(|a, b| a.task.total_cmp(&b.task).then(a.analysis.cmp(&b.analysis)));
+        let com = found.iter().find_map(|r| r.com);
+        let margin = found
+            .iter()
+            .find(|r| r.analysis == "feasible")
+            .and_then(|r| r.margin.map(|m| (m, format!("feasible (task {})", r.task))));
         // The inputs in which the rows shown differ name them.
         let differ: Vec<usize> = match found.first() {
-            Some(first) => (0..first.2.len())
-                .filter(|&k| found.iter().any(|r| r.2.get(k) != first.2.get(k)))
+            Some(first) => (0..first.inputs.len())
+                .filter(|&k| found.iter().any(|r| r.inputs.get(k) != first.inputs.get(k)))
                 .collect(),
             None => Vec::new(),
         };
         let mut layers: Vec<RegionLayer> = found
             .into_iter()
-            .map(|(analysis, task, inputs, polygon)| {
+            .map(|r| {
+                let Found {
+                    task,
+                    analysis,
+                    inputs,
+                    polygon,
+                    ..
+                } = r;
                 let what: Vec<String> = differ
                     .iter()
                     .filter_map(|&k| inputs.get(k))

@@ -765,6 +765,75 @@ fn figures_read_at_a_glance() {
     assert!(help.contains("A region problem file"), "{help}");
 }
 
+/// A figure is the same whatever parts hold its rows: a run on two threads groups chunks into
+/// parts as they finish, so the parts' order need not be the tasks' (CI once drew the margin
+/// of task 47 instead of 17). Two shards write tasks 0–31 and 32–59 in separate parts; renamed
+/// so that the later tasks sort first, they must draw the same `plot rows` and `plot study`.
+#[test]
+fn figures_do_not_depend_on_the_order_of_the_parts() {
+    let dir = crate::common::TempDir::new("partorder");
+    let (fwd, rev) = (dir.join("fwd").join("data"), dir.join("rev").join("data"));
+    for out in [&fwd, &rev] {
+        for shard in ["0", "1"] {
+            let (code, _, err) = run(&[
+                "run",
+                "jobs/hyq_payload_knee.toml",
+                "--quiet",
+                "--output",
+                out.to_str().unwrap(),
+                "--shard-count",
+                "2",
+                "--shard-index",
+                shard,
+            ]);
+            assert_eq!(code, 0, "{err}");
+        }
+    }
+    let mut parts: Vec<_> = std::fs::read_dir(rev.join("regions"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    parts.sort();
+    assert!(parts.len() >= 2, "{parts:?}");
+    for (k, p) in parts.iter().rev().enumerate() {
+        std::fs::rename(p, p.with_file_name(format!("{k}.parquet"))).unwrap();
+    }
+    let figure = |data: &std::path::Path, args: &[&str]| -> String {
+        let out = data.with_file_name("f.svg");
+        let mut a = vec!["plot", args[0], data.to_str().unwrap()];
+        a.extend_from_slice(&args[1..]);
+        a.extend(["--out", out.to_str().unwrap(), "--force"]);
+        let (code, _, err) = run(&a);
+        assert_eq!(code, 0, "{args:?}: {err}");
+        std::fs::read_to_string(&out).unwrap()
+    };
+    let rows = [
+        "rows",
+        "--where",
+        "payload_kg=30",
+        "--where",
+        "torque_scale_kfe=0.6",
+    ];
+    let study = [
+        "study",
+        "--x",
+        "payload_kg",
+        "--y",
+        "margin_m",
+        "--lines",
+        "torque_scale_kfe",
+        "--allow-mixed",
+    ];
+    for args in [&rows[..], &study[..]] {
+        let (a, b) = (figure(&fwd, args), figure(&rev, args));
+        assert!(
+            a == b,
+            "{args:?}: the figure follows the order of the parts"
+        );
+    }
+    assert!(figure(&fwd, &rows).contains("the feasible (task 17) region"));
+}
+
 /// A model path that does not exist is shown as resolved, with what it is relative to.
 #[test]
 fn a_missing_model_path_is_shown_resolved() {
