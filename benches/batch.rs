@@ -4,7 +4,9 @@
 //!   centroid, Chebyshev disc) computed in a plain loop, task inputs and model variants
 //!   prepared beforehand: the numerical work alone;
 //! * `engine_memory`: the engine (task decoding, model variants, records) into memory;
-//! * `engine_parquet`: `app::run_job` end to end — planning, Parquet parts, manifest, locks.
+//! * `engine_parquet`: `app::run_job` end to end — planning, Parquet parts, manifest, locks;
+//! * `encode_part`: the Parquet encoding alone — the job's rows (from `engine_memory`)
+//!   written as one part into memory.
 //!
 //! `cargo bench --bench batch`; the overhead is the difference to `compute_only`.
 
@@ -59,6 +61,28 @@ fn benches(c: &mut Criterion) {
         b.iter(|| {
             let sink = MemorySink::default();
             exec::run(&plan, &chunks, 1, &sink, &NoProgress).unwrap()
+        })
+    });
+    let sink = MemorySink::default();
+    exec::run(&plan, &chunks, 1, &sink, &NoProgress).unwrap();
+    let records: Vec<exec::RegionRecord> = sink
+        .0
+        .into_inner()
+        .unwrap()
+        .into_iter()
+        .flat_map(|(_, r)| match r {
+            exec::Records::Regions(r) => r,
+            exec::Records::Cycles(_) => unreachable!("a region job"),
+        })
+        .collect();
+    let columns = legfeas::store::schema::regions_columns(&plan.extra_columns);
+    let table = legfeas::store::part::Table::new(&legfeas::store::schema::schema(&columns), vec![])
+        .unwrap();
+    g.bench_function("encode_part", |b| {
+        b.iter(|| {
+            let extra = |r: &exec::RegionRecord, k: usize| r.extra[k];
+            let out = Vec::with_capacity(4 << 20);
+            legfeas::store::part::write(out, &table, &columns, "hyq", &extra, &records).unwrap()
         })
     });
     let dir = std::env::temp_dir().join(format!("legfeas-bench-{}", std::process::id()));

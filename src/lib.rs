@@ -82,14 +82,14 @@
 //! * [`exec`] — runs a plan, scheduling only: one worker (solver workspace, model variants)
 //!   per thread of a rayon pool, claiming a few chunks at a time by measured work
 //!   ([`exec::Claims`]), each analysis' rows from `analysis`, what a thread computed pushed
-//!   into a [`exec::ChunkSink`] as one write per ~0.5 s of work and at the end; never names
-//!   Parquet or the terminal.
+//!   into a thread's group of an [`exec::ChunkSink`] chunk by chunk, the group written as one
+//!   durable unit per ~0.5 s of work and at the end; never names Parquet or the terminal.
 //! * [`io`] — the edge that reads files: bounded UTF-8 text (a byte-order mark dropped),
 //!   models given by the path of their folder or sidecar, an MJCF's includes kept inside the
 //!   model's folder; and writes an imported model's folder, all or nothing.
 //! * [`store`] — the edge that writes files: the Parquet dataset (one fixed schema,
-//!   [`store::schema`]; one part per group of chunks, encoded a column at a time straight
-//!   from the records by [`store::part`]), staging and atomic renames, the
+//!   [`store::schema`]; one part per group of chunks, its rows gathered into column
+//!   buffers as each chunk finishes and encoded a column at a time by [`store::part`]), staging and atomic renames, the
 //!   manifest, locks (written whole by a hard link, broken when stale; a live run of another
 //!   shard layout refused), resume from any state a kill leaves (parts no manifest line
 //!   names removed); for adaptive samples, the rows' answers read back and

@@ -5,9 +5,11 @@
 //! ([`Claims`]: sized by measured work) and runs every task of each chunk in order: the
 //! task's model variant and stance are built once, each analysis computes its rows
 //! ([`crate::analysis::Analysis::run`]), or the limit cycle is solved; the rows get the
-//! task's inputs and timings. What a thread computed goes into a [`ChunkSink`] as one write
-//! per ~0.5 s of work and at the end ([`group_full`]: so that the fixed cost of a durable
-//! write cannot cost throughput), counted for [`Progress`]. The engine never names Parquet
+//! task's inputs and timings. Each finished chunk's records go into the thread's group of a
+//! [`ChunkSink`] (which may turn them into its own form at once, while they are in cache),
+//! and the group is written as one durable unit per ~0.5 s of work and at the end
+//! ([`group_full`]: so that the fixed cost of a durable write cannot cost throughput),
+//! counted for [`Progress`]. The engine never names Parquet
 //! or the terminal: the sink and the progress are the edges' traits.
 //!
 //! Determinism: a chunk's records depend only on the plan and the chunk, never on the thread
@@ -80,11 +82,21 @@ impl Counts {
 /// Why a sink could not take a chunk (the sink's own error, e.g. the store's).
 pub type SinkError = Box<dyn std::error::Error + Send + Sync>;
 
-/// Where the records of finished chunks go (the Parquet dataset, or memory in tests).
+/// Where the records of finished chunks go (the Parquet dataset, or memory in tests). A
+/// thread fills a group of chunks ([`ChunkSink::Group`]: the sink may turn each chunk's
+/// records into its own form as they come, while they are in cache) and has it written as
+/// one durable unit.
 pub trait ChunkSink: Sync {
-    /// Writes a group of finished chunks (in the order run) as one durable unit: after it
-    /// returns, every chunk of the group is finished, or, on a crash before, none is.
-    fn write_chunks(&self, group: &[(u64, Records)]) -> Result<(), SinkError>;
+    /// What a thread holds of the chunks it has computed and not yet written.
+    type Group: Send;
+    /// An empty group (one per thread, refilled after each write).
+    fn new_group(&self) -> Self::Group;
+    /// Adds the records of finished chunk `chunk` to `group` (a group's chunks come in the
+    /// order run). After an error the group is not written.
+    fn push(&self, group: &mut Self::Group, chunk: u64, records: Records) -> Result<(), SinkError>;
+    /// Writes `group` as one durable unit: after it returns, every chunk of the group is
+    /// finished, or, on a crash before, none is. The group is left empty.
+    fn write_group(&self, group: &mut Self::Group) -> Result<(), SinkError>;
 }
 
 /// Why a run stopped early (chunks already written stay valid).
@@ -117,8 +129,16 @@ impl Progress for NoProgress {}
 #[derive(Default)]
 pub struct MemorySink(pub Mutex<Vec<(u64, Records)>>);
 impl ChunkSink for MemorySink {
-    fn write_chunks(&self, group: &[(u64, Records)]) -> Result<(), SinkError> {
-        self.0.lock().unwrap().extend(group.iter().cloned());
+    type Group = Vec<(u64, Records)>;
+    fn new_group(&self) -> Self::Group {
+        Vec::new()
+    }
+    fn push(&self, g: &mut Self::Group, chunk: u64, records: Records) -> Result<(), SinkError> {
+        g.push((chunk, records));
+        Ok(())
+    }
+    fn write_group(&self, g: &mut Self::Group) -> Result<(), SinkError> {
+        self.0.lock().unwrap().append(g);
         Ok(())
     }
 }
@@ -410,11 +430,11 @@ pub fn group_full(rows: usize, seconds: f64) -> bool {
 /// it holds enough ([`group_full`]). Stops at the first sink error, or after the chunk in
 /// progress when `progress` says so (the chunks computed are written as a group); groups
 /// written stay valid.
-pub fn run(
+pub fn run<S: ChunkSink>(
     plan: &Plan,
     chunks: &[u64],
     threads: usize,
-    sink: &dyn ChunkSink,
+    sink: &S,
     progress: &dyn Progress,
 ) -> Result<Counts, ExecError> {
     let pool = rayon::ThreadPoolBuilder::new()
@@ -436,10 +456,10 @@ pub fn run(
 
 /// [`run`] on the calling thread alone, without a thread pool (`legfeas bench` runs one
 /// job per thread this way).
-pub fn run_on_current_thread(
+pub fn run_on_current_thread<S: ChunkSink>(
     plan: &Plan,
     chunks: &[u64],
-    sink: &dyn ChunkSink,
+    sink: &S,
     progress: &dyn Progress,
 ) -> Result<Counts, ExecError> {
     let run = Run::new(plan, chunks, 1, sink, progress);
@@ -448,10 +468,10 @@ pub fn run_on_current_thread(
 }
 
 /// The state a run's threads share.
-struct Run<'a> {
+struct Run<'a, S> {
     plan: &'a Plan,
     chunks: &'a [u64],
-    sink: &'a dyn ChunkSink,
+    sink: &'a S,
     progress: &'a dyn Progress,
     claims: Mutex<Claims>,
     total: Mutex<Counts>,
@@ -460,12 +480,12 @@ struct Run<'a> {
     cache: ModelCache,
 }
 
-impl<'a> Run<'a> {
+impl<'a, S: ChunkSink> Run<'a, S> {
     fn new(
         plan: &'a Plan,
         chunks: &'a [u64],
         threads: usize,
-        sink: &'a dyn ChunkSink,
+        sink: &'a S,
         progress: &'a dyn Progress,
     ) -> Self {
         Run {
@@ -486,8 +506,17 @@ impl<'a> Run<'a> {
     fn work(&self) {
         use std::sync::atomic::Ordering::Relaxed;
         let mut w = Worker::default();
-        let mut group: Vec<(u64, Records)> = Vec::new();
+        let mut group = self.sink.new_group();
+        // The chunks of the group and their counts, reported once it is written.
+        let mut held: Vec<(u64, Counts)> = Vec::new();
         let (mut rows, mut seconds) = (0usize, 0.0f64);
+        let fail = |e| {
+            self.failed
+                .lock()
+                .unwrap()
+                .get_or_insert(ExecError::Sink(e));
+            self.stop.store(true, Relaxed);
+        };
         loop {
             let mut stopping = self.stop.load(Relaxed);
             if !stopping && self.progress.cancelled() {
@@ -515,7 +544,11 @@ impl<'a> Run<'a> {
                     }
                     let recs = run_chunk(self.plan, c, &mut w, &self.cache);
                     rows += recs.len();
-                    group.push((c, recs));
+                    held.push((c, count(&recs, self.plan.tasks_in(c))));
+                    if let Err(e) = self.sink.push(&mut group, c, recs) {
+                        fail(e);
+                        return;
+                    }
                     n += 1;
                 }
                 // Claims and groups are sized by compute time: the write's fixed cost (the
@@ -527,17 +560,12 @@ impl<'a> Run<'a> {
                     continue;
                 }
             }
-            if !group.is_empty() {
-                if let Err(e) = self.sink.write_chunks(&group) {
-                    self.failed
-                        .lock()
-                        .unwrap()
-                        .get_or_insert(ExecError::Sink(e));
-                    self.stop.store(true, Relaxed);
+            if !held.is_empty() {
+                if let Err(e) = self.sink.write_group(&mut group) {
+                    fail(e);
                     break;
                 }
-                for (c, recs) in group.drain(..) {
-                    let cnt = count(&recs, self.plan.tasks_in(c));
+                for (c, cnt) in held.drain(..) {
                     self.progress.chunk_done(c, &cnt);
                     self.total.lock().unwrap().add(&cnt);
                 }

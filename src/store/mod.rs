@@ -799,54 +799,51 @@ fn write_atomic_all(dir: &Path, files: &[(PathBuf, Vec<u8>)]) -> Result<(), Stor
     Ok(())
 }
 
-/// The rows of one table in a group's records.
-trait TableRows: Sized {
-    fn of(r: &Records) -> Option<&[Self]>;
-}
-
-impl TableRows for RegionRecord {
-    fn of(r: &Records) -> Option<&[Self]> {
-        match r {
-            Records::Regions(r) => Some(r),
-            _ => None,
-        }
-    }
-}
-
-impl TableRows for CycleRecord {
-    fn of(r: &Records) -> Option<&[Self]> {
-        match r {
-            Records::Cycles(r) => Some(r),
-            _ => None,
-        }
-    }
-}
-
-impl Dataset {
-    /// The part of a group's records (all of one table, or an error) to `file`.
-    fn encode<R: TableRows>(
-        &self,
-        file: File,
-        columns: &[schema::Column<R>],
-        group: &[(u64, Records)],
-        extra: &dyn Fn(&R, usize) -> f64,
-    ) -> Result<File, parquet::errors::ParquetError> {
-        let mut rows = Vec::with_capacity(group.iter().map(|(_, r)| r.len()).sum());
-        for (_, r) in group {
-            rows.extend(R::of(r).ok_or_else(|| {
-                parquet::errors::ParquetError::General("records of another table".into())
-            })?);
-        }
-        part::write(file, &self.parts, columns, &self.model_name, extra, &rows)
-    }
+/// What a thread holds of a part: its chunks (with their rows) and the rows' columns,
+/// gathered as each chunk finished.
+pub struct PartGroup {
+    chunks: Vec<(u64, usize)>,
+    columns: part::Gathered,
 }
 
 impl ChunkSink for Dataset {
+    type Group = PartGroup;
+
+    fn new_group(&self) -> PartGroup {
+        PartGroup {
+            chunks: Vec::new(),
+            columns: match &self.columns {
+                Columns::Regions(c) => part::Gathered::new(c),
+                Columns::Cycles(c) => part::Gathered::new(c),
+            },
+        }
+    }
+
+    fn push(&self, group: &mut PartGroup, chunk: u64, records: Records) -> Result<(), SinkError> {
+        let rows = records.len();
+        let g = &mut group.columns;
+        match (&self.columns, &records) {
+            (Columns::Regions(c), Records::Regions(r)) => {
+                g.push(c, &|x: &RegionRecord, k| x.extra[k], r)
+            }
+            (Columns::Cycles(c), Records::Cycles(r)) => {
+                g.push(c, &|_: &CycleRecord, _| f64::NAN, r)
+            }
+            _ => Err(parquet::errors::ParquetError::General(
+                "records of another table".into(),
+            )),
+        }
+        .map_err(|e| serr(&self.root, format!("the rows of chunk {chunk}: {e}")))?;
+        group.chunks.push((chunk, rows));
+        Ok(())
+    }
+
     /// One part file for the group (staged, synced, renamed into place, the folder synced),
     /// then one manifest line naming every chunk of it (appended, synced): a kill before the
     /// line leaves a part that no line names, removed when the shard next opens.
-    fn write_chunks(&self, group: &[(u64, Records)]) -> Result<(), SinkError> {
-        let (Some(first), Some(last)) = (group.first(), group.last()) else {
+    fn write_group(&self, group: &mut PartGroup) -> Result<(), SinkError> {
+        let chunks = std::mem::take(&mut group.chunks);
+        let (Some(first), Some(last)) = (chunks.first(), chunks.last()) else {
             return Ok(());
         };
         let name = part_name(first.0, last.0);
@@ -854,9 +851,10 @@ impl ChunkSink for Dataset {
         let file = File::create(&tmp).map_err(|e| serr(&tmp, format!("cannot write: {e}")))?;
         // One part (and one row group) for the whole group: a write per chunk costs each
         // column a pass through the Parquet encoder (~20 k instructions) for a few rows.
+        let g = &mut group.columns;
         let written = match &self.columns {
-            Columns::Regions(c) => self.encode(file, c, group, &|x: &RegionRecord, k| x.extra[k]),
-            Columns::Cycles(c) => self.encode(file, c, group, &|_: &CycleRecord, _| f64::NAN),
+            Columns::Regions(c) => g.write(file, &self.parts, c, &self.model_name),
+            Columns::Cycles(c) => g.write(file, &self.parts, c, &self.model_name),
         };
         let file = written.map_err(|e| {
             serr(
@@ -872,11 +870,11 @@ impl ChunkSink for Dataset {
         fs::rename(&tmp, &dest)
             .map_err(|e| serr(&dest, format!("cannot rename into place: {e}")))?;
         fsync_dir(&self.root.join(self.table));
-        let rows: usize = group.iter().map(|(_, r)| r.len()).sum();
-        let line = if group.len() == 1 {
+        let rows: usize = chunks.iter().map(|(_, r)| r).sum();
+        let line = if chunks.len() == 1 {
             serde_json::json!({"chunk": first.0, "fingerprint": self.chunk_fingerprint(first.0), "rows": rows})
         } else {
-            let chunks: Vec<u64> = group.iter().map(|(c, _)| *c).collect();
+            let chunks: Vec<u64> = chunks.iter().map(|(c, _)| *c).collect();
             let fps: Vec<String> = chunks.iter().map(|c| self.chunk_fingerprint(*c)).collect();
             serde_json::json!({"chunks": chunks, "fingerprints": fps, "part": name, "rows": rows})
         };

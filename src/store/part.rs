@@ -1,12 +1,15 @@
-//! One part file: a table's records encoded column by column with the Parquet crate's typed
-//! column writers, straight from the records (no Arrow arrays in between).
+//! One part file: a table's records gathered into column buffers as each chunk finishes
+//! ([`Gathered`]), then encoded column by column with the Parquet crate's typed column
+//! writers (no Arrow arrays in between).
 //!
 //! The schema (the Parquet schema converted from [`super::schema::schema`], with the Arrow
 //! schema in the footer as `ArrowWriter` stores it) and the encodings are the dataset's, so a
 //! part reads back exactly as if `ArrowWriter` had written the records as Arrow arrays (a test
-//! builds those arrays independently and compares the two files). Each column's values and
-//! levels go to scratch buffers that the next column reuses, and its pages go to the file as
-//! they are produced: the write holds one column at a time, not the whole part twice.
+//! builds those arrays independently and compares the two files). Gathering a chunk's rows
+//! while they are in cache, and dropping the records then, is what makes a part cheap: the
+//! encoder's gather from records written at the end used to be a pass through all of them
+//! per column. The buffers are a thread's, kept from part to part; a column's pages go to
+//! the file as they are produced.
 
 use super::schema::{Column, Get};
 use parquet::basic::{Compression, Encoding, Type as Physical};
@@ -69,60 +72,282 @@ impl Table {
     }
 }
 
-/// Scratch of one column: its values (one of the typed buffers) and levels.
-#[derive(Default)]
-struct Scratch<'r> {
-    f64s: Vec<f64>,
-    f64s_b: Vec<f64>,
-    i64s: Vec<i64>,
-    i32s: Vec<i32>,
-    bools: Vec<bool>,
-    bytes: Vec<ByteArray>,
-    /// The last string made a `ByteArray`: repeated values (an analysis, a status) share one
+/// The values of one column, gathered.
+enum Buf {
+    I64(Vec<i64>),
+    I32(Vec<i32>),
+    F64(Vec<f64>),
+    Bool(Vec<bool>),
+    /// With the last string's buffer: repeated values (an analysis, a status) share one
     /// buffer rather than each copying it.
-    last: Option<(&'r str, ByteArray)>,
+    Bytes(Vec<ByteArray>, Option<ByteArray>),
+    /// The model name, the same on every row: filled at the write.
+    Model(Vec<ByteArray>),
+    /// The two leaves of a list of pairs (their levels are the column's).
+    Pairs(Vec<f64>, Vec<f64>),
+}
+
+/// One column: its values and levels.
+struct Gather {
+    buf: Buf,
     def: Vec<i16>,
     rep: Vec<i16>,
 }
 
-impl<'r> Scratch<'r> {
-    fn clear(&mut self) {
-        self.f64s.clear();
-        self.f64s_b.clear();
-        self.i64s.clear();
-        self.i32s.clear();
-        self.bools.clear();
-        self.bytes.clear();
-        self.def.clear();
-        self.rep.clear();
+/// A part's rows as columns: the values and levels of every column, gathered chunk by chunk
+/// as the chunks finish (while their records are in cache, and so that the records are
+/// freed at once), then written as one row group. Cleared by the write, its buffers kept
+/// for the next part.
+pub struct Gathered {
+    columns: Vec<Gather>,
+    rows: usize,
+}
+
+impl Gathered {
+    /// Empty buffers for `columns`.
+    pub fn new<R>(columns: &[Column<R>]) -> Gathered {
+        let columns = columns
+            .iter()
+            .map(|c| Gather {
+                buf: match &c.get {
+                    Get::U64(_) => Buf::I64(Vec::new()),
+                    Get::U32(_) => Buf::I32(Vec::new()),
+                    Get::F64(_) | Get::Extra(_) => Buf::F64(Vec::new()),
+                    Get::Bool(_) => Buf::Bool(Vec::new()),
+                    Get::Str(_) => Buf::Bytes(Vec::new(), None),
+                    Get::Model => Buf::Model(Vec::new()),
+                    Get::Pairs(..) => Buf::Pairs(Vec::new(), Vec::new()),
+                },
+                def: Vec::new(),
+                rep: Vec::new(),
+            })
+            .collect();
+        Gathered { columns, rows: 0 }
     }
 
-    /// One definition level for a value that is present (or not): nothing for a required
-    /// column.
-    fn present(&mut self, nullable: bool, yes: bool) {
-        if nullable {
-            self.def.push(yes as i16);
-        }
+    /// Rows gathered since the last write.
+    pub fn rows(&self) -> usize {
+        self.rows
     }
 
-    /// The level of an optional value, or an error for a null in a required column.
-    fn optional(&mut self, column: &str, nullable: bool, yes: bool) -> Result<(), ParquetError> {
-        if !(yes || nullable) {
-            return Err(general(column, "a null in a column that holds none"));
+    /// Appends `rows` (the columns must be those of [`Gathered::new`]). An error (a null in
+    /// a required column: a getter's bug) leaves the buffers part-filled: the caller drops
+    /// the part.
+    pub fn push<R>(
+        &mut self,
+        columns: &[Column<R>],
+        extra: &dyn Fn(&R, usize) -> f64,
+        rows: &[R],
+    ) -> Result<(), ParquetError> {
+        if columns.len() != self.columns.len() {
+            return Err(general("(all)", "not the columns of the gathered part"));
         }
-        self.present(nullable, yes);
+        for (c, g) in columns.iter().zip(&mut self.columns) {
+            let (name, nullable) = (c.name.as_str(), c.nullable);
+            match (&c.get, &mut g.buf) {
+                (Get::U64(f), Buf::I64(v)) => {
+                    v.extend(rows.iter().map(|r| f(r) as i64));
+                    if nullable {
+                        g.def.resize(g.def.len() + rows.len(), 1);
+                    }
+                }
+                (Get::U32(f), Buf::I32(v)) => {
+                    for r in rows {
+                        let x = f(r);
+                        v.extend(x.map(|x| x as i32));
+                        if !(x.is_some() || nullable) {
+                            return Err(general(name, "a null in a column that holds none"));
+                        }
+                        if nullable {
+                            g.def.push(x.is_some() as i16);
+                        }
+                    }
+                }
+                (Get::F64(f), Buf::F64(v)) => {
+                    for r in rows {
+                        f64_value(v, &mut g.def, nullable, f(r));
+                    }
+                }
+                (Get::Extra(k), Buf::F64(v)) => {
+                    for r in rows {
+                        f64_value(v, &mut g.def, nullable, Some(extra(r, *k)));
+                    }
+                }
+                (Get::Bool(f), Buf::Bool(v)) => {
+                    v.extend(rows.iter().map(f));
+                    if nullable {
+                        g.def.resize(g.def.len() + rows.len(), 1);
+                    }
+                }
+                (Get::Str(f), Buf::Bytes(v, last)) => {
+                    for r in rows {
+                        let x = f(r);
+                        if !(x.is_some() || nullable) {
+                            return Err(general(name, "a null in a column that holds none"));
+                        }
+                        if nullable {
+                            g.def.push(x.is_some() as i16);
+                        }
+                        if let Some(x) = x {
+                            let b = match last {
+                                Some(b) if b.data() == x.as_bytes() => b.clone(),
+                                _ => last.insert(ByteArray::from(x.as_bytes().to_vec())).clone(),
+                            };
+                            v.push(b);
+                        }
+                    }
+                }
+                (Get::Model, Buf::Model(_)) => {
+                    if nullable {
+                        g.def.resize(g.def.len() + rows.len(), 1);
+                    }
+                }
+                (Get::Pairs(f, _), Buf::Pairs(a, b)) => {
+                    // A list of required pairs: an empty list is one level below its
+                    // elements.
+                    let max_def = nullable as i16 + 1;
+                    for r in rows {
+                        let list = f(r);
+                        if list.is_empty() {
+                            g.def.push(max_def - 1);
+                            g.rep.push(0);
+                        }
+                        for (j, p) in list.iter().enumerate() {
+                            g.def.push(max_def);
+                            g.rep.push((j > 0) as i16);
+                            a.push(p[0]);
+                            b.push(p[1]);
+                        }
+                    }
+                }
+                _ => return Err(general(name, "not the column of the gathered part")),
+            }
+        }
+        self.rows += rows.len();
         Ok(())
     }
 
-    fn string(&mut self, s: &'r str) -> ByteArray {
-        match &self.last {
-            Some((l, b)) if *l == s => b.clone(),
-            _ => {
-                let b = ByteArray::from(s.as_bytes().to_vec());
-                self.last = Some((s, b.clone()));
-                b
+    /// Empties every buffer, keeping its memory.
+    pub fn clear(&mut self) {
+        for g in &mut self.columns {
+            match &mut g.buf {
+                Buf::I64(v) => v.clear(),
+                Buf::I32(v) => v.clear(),
+                Buf::F64(v) => v.clear(),
+                Buf::Bool(v) => v.clear(),
+                Buf::Bytes(v, _) => v.clear(),
+                Buf::Model(v) => v.clear(),
+                Buf::Pairs(a, b) => {
+                    a.clear();
+                    b.clear();
+                }
             }
+            g.def.clear();
+            g.rep.clear();
         }
+        self.rows = 0;
+    }
+
+    /// Writes the rows gathered as the part (one row group) to `out` and returns it
+    /// (flushed, not synced); the buffers are cleared.
+    pub fn write<R, W: Write + Send>(
+        &mut self,
+        out: W,
+        table: &Table,
+        columns: &[Column<R>],
+        model: &str,
+    ) -> Result<W, ParquetError> {
+        let r = self.write_all(out, table, columns, model);
+        self.clear();
+        r
+    }
+
+    fn write_all<R, W: Write + Send>(
+        &mut self,
+        out: W,
+        table: &Table,
+        columns: &[Column<R>],
+        model: &str,
+    ) -> Result<W, ParquetError> {
+        let mut file = SerializedFileWriter::new(out, table.root.clone(), table.props.clone())?;
+        if self.rows == 0 {
+            // As `ArrowWriter`: a part without rows has no row group.
+            return file.into_inner();
+        }
+        if columns.len() != self.columns.len() {
+            return Err(general("(all)", "not the columns of the gathered part"));
+        }
+        let mut group = file.next_row_group()?;
+        for (c, g) in columns.iter().zip(&mut self.columns) {
+            let name = c.name.as_str();
+            let mut col = group
+                .next_column()?
+                .ok_or_else(|| general(name, "not in the Parquet schema"))?;
+            let (max_def, max_rep) = {
+                let d = descriptor(&mut col);
+                (d.max_def_level(), d.max_rep_level())
+            };
+            let is_list = matches!(c.get, Get::Pairs(..));
+            if (max_def, max_rep) != (c.nullable as i16 + is_list as i16, is_list as i16) {
+                return Err(general(
+                    name,
+                    format!("levels ({max_def}, {max_rep}) in the Parquet schema, not the table's"),
+                ));
+            }
+            let values = match &mut g.buf {
+                Buf::I64(v) => Values::I64(v),
+                Buf::I32(v) => Values::I32(v),
+                Buf::F64(v) => Values::F64(v),
+                Buf::Bool(v) => Values::Bool(v),
+                Buf::Bytes(v, _) => Values::Bytes(v),
+                Buf::Model(v) => {
+                    v.resize(self.rows, ByteArray::from(model.as_bytes().to_vec()));
+                    Values::Bytes(v)
+                }
+                Buf::Pairs(a, b) => {
+                    put(&mut col, name, Values::F64(a), &g.def, &g.rep)?;
+                    col.close()?;
+                    col = group
+                        .next_column()?
+                        .ok_or_else(|| general(name, "no second leaf in the Parquet schema"))?;
+                    Values::F64(b)
+                }
+            };
+            put(&mut col, name, values, &g.def, &g.rep)?;
+            col.close()?;
+        }
+        if group.next_column()?.is_some() {
+            return Err(ParquetError::General(
+                "the Parquet schema has more columns than the table".into(),
+            ));
+        }
+        group.close()?;
+        file.into_inner()
+    }
+}
+
+/// Writes the part of `rows` to `out` and returns it (flushed, not synced): [`Gathered`] in
+/// one go.
+pub fn write<R, W: Write + Send>(
+    out: W,
+    table: &Table,
+    columns: &[Column<R>],
+    model: &str,
+    extra: &dyn Fn(&R, usize) -> f64,
+    rows: &[R],
+) -> Result<W, ParquetError> {
+    let mut g = Gathered::new(columns);
+    g.push(columns, extra, rows)?;
+    g.write(out, table, columns, model)
+}
+
+fn f64_value(v: &mut Vec<f64>, def: &mut Vec<i16>, nullable: bool, x: Option<f64>) {
+    if nullable {
+        let x = x.filter(|x| x.is_finite());
+        def.push(x.is_some() as i16);
+        v.extend(x);
+    } else {
+        v.push(x.unwrap_or(f64::NAN));
     }
 }
 
@@ -137,148 +362,6 @@ enum Values<'a> {
 
 fn general(column: &str, what: impl std::fmt::Display) -> ParquetError {
     ParquetError::General(format!("column {column}: {what}"))
-}
-
-/// Writes the part of `rows` to `out` and returns it (flushed, not synced).
-pub fn write<'r, R, W: Write + Send>(
-    out: W,
-    table: &Table,
-    columns: &[Column<R>],
-    model: &str,
-    extra: &dyn Fn(&R, usize) -> f64,
-    rows: &[&'r R],
-) -> Result<W, ParquetError> {
-    let mut file = SerializedFileWriter::new(out, table.root.clone(), table.props.clone())?;
-    if rows.is_empty() {
-        // As `ArrowWriter`: a part without rows has no row group.
-        return file.into_inner();
-    }
-    let mut group = file.next_row_group()?;
-    let n = rows.len();
-    let mut s = Scratch {
-        f64s: Vec::with_capacity(n),
-        i64s: Vec::with_capacity(n),
-        i32s: Vec::with_capacity(n),
-        bools: Vec::with_capacity(n),
-        bytes: Vec::with_capacity(n),
-        def: Vec::with_capacity(n),
-        ..Scratch::default()
-    };
-    for c in columns {
-        s.clear();
-        let name = c.name.as_str();
-        let mut col = group
-            .next_column()?
-            .ok_or_else(|| general(name, "not in the Parquet schema"))?;
-        let (max_def, max_rep) = {
-            let d = descriptor(&mut col);
-            (d.max_def_level(), d.max_rep_level())
-        };
-        let is_list = matches!(c.get, Get::Pairs(..));
-        if (max_def, max_rep) != (c.nullable as i16 + is_list as i16, is_list as i16) {
-            return Err(general(
-                name,
-                format!("levels ({max_def}, {max_rep}) in the Parquet schema, not the table's"),
-            ));
-        }
-        let nullable = c.nullable;
-        let values = match &c.get {
-            Get::U64(g) => {
-                for &r in rows {
-                    s.i64s.push(g(r) as i64);
-                    s.present(nullable, true);
-                }
-                Values::I64(&s.i64s)
-            }
-            Get::U32(g) => {
-                for &r in rows {
-                    let v = g(r);
-                    s.optional(name, nullable, v.is_some())?;
-                    s.i32s.extend(v.map(|v| v as i32));
-                }
-                Values::I32(&s.i32s)
-            }
-            Get::F64(g) => {
-                for &r in rows {
-                    f64_value(&mut s, nullable, g(r));
-                }
-                Values::F64(&s.f64s)
-            }
-            Get::Extra(k) => {
-                for &r in rows {
-                    f64_value(&mut s, nullable, Some(extra(r, *k)));
-                }
-                Values::F64(&s.f64s)
-            }
-            Get::Bool(g) => {
-                for &r in rows {
-                    s.bools.push(g(r));
-                    s.present(nullable, true);
-                }
-                Values::Bool(&s.bools)
-            }
-            Get::Str(g) => {
-                for &r in rows {
-                    let v = g(r);
-                    s.optional(name, nullable, v.is_some())?;
-                    if let Some(v) = v {
-                        let b = s.string(v);
-                        s.bytes.push(b);
-                    }
-                }
-                Values::Bytes(&s.bytes)
-            }
-            Get::Model => {
-                let b = ByteArray::from(model.as_bytes().to_vec());
-                s.bytes.resize(n, b);
-                if nullable {
-                    s.def.resize(n, 1);
-                }
-                Values::Bytes(&s.bytes)
-            }
-            Get::Pairs(g, _) => {
-                // A list of required pairs: an empty list is one level below its elements.
-                for &r in rows {
-                    let list = g(r);
-                    if list.is_empty() {
-                        s.def.push(max_def - 1);
-                        s.rep.push(0);
-                    }
-                    for (j, p) in list.iter().enumerate() {
-                        s.def.push(max_def);
-                        s.rep.push((j > 0) as i16);
-                        s.f64s.push(p[0]);
-                        s.f64s_b.push(p[1]);
-                    }
-                }
-                put(&mut col, name, Values::F64(&s.f64s), &s.def, &s.rep)?;
-                col.close()?;
-                col = group
-                    .next_column()?
-                    .ok_or_else(|| general(name, "no second leaf in the Parquet schema"))?;
-                Values::F64(&s.f64s_b)
-            }
-        };
-        put(&mut col, name, values, &s.def, &s.rep)?;
-        col.close()?;
-    }
-    if group.next_column()?.is_some() {
-        return Err(ParquetError::General(
-            "the Parquet schema has more columns than the table".into(),
-        ));
-    }
-    group.close()?;
-    file.into_inner()
-}
-
-fn f64_value(s: &mut Scratch, nullable: bool, v: Option<f64>) {
-    if nullable {
-        let v = v.filter(|x| x.is_finite());
-        s.present(true, v.is_some());
-        s.f64s.extend(v);
-    } else {
-        s.f64s.push(v.unwrap_or(f64::NAN));
-    }
 }
 
 fn descriptor<'c>(

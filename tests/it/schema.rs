@@ -237,7 +237,7 @@ fn varied_region_records(n: usize) -> Vec<legfeas::exec::RegionRecord> {
 /// compared: Arrow's equality of float arrays holding NaN is not reliable.)
 #[test]
 fn parts_are_the_files_arrow_writer_writes() {
-    use legfeas::store::part::{write, Table};
+    use legfeas::store::part::{write, Gathered, Table};
     use legfeas::store::schema::schema;
     let meta = vec![parquet::file::metadata::KeyValue::new(
         "legfeas.model".into(),
@@ -251,8 +251,19 @@ fn parts_are_the_files_arrow_writer_writes() {
         let records = varied_region_records(n);
         let rows: Vec<_> = records.iter().collect();
         let extra = |r: &legfeas::exec::RegionRecord, k: usize| r.extra[k];
-        let ours = write(Vec::new(), &table, &columns, "hyq", &extra, &rows).unwrap();
+        let ours = write(Vec::new(), &table, &columns, "hyq", &extra, &records).unwrap();
         let theirs = reference::part(&s, table.props(), &columns, "hyq", &extra, &rows);
+        // Gathered chunk by chunk (7 rows at a time, as a run's chunks finish), into buffers
+        // that held another part before: the same bytes.
+        let mut g = Gathered::new(&columns);
+        g.push(&columns, &extra, &varied_region_records(5)).unwrap();
+        g.write(Vec::new(), &table, &columns, "other").unwrap();
+        for piece in records.chunks(7) {
+            g.push(&columns, &extra, piece).unwrap();
+        }
+        assert_eq!(g.rows(), n);
+        let pieces = g.write(Vec::new(), &table, &columns, "hyq").unwrap();
+        assert!(pieces == ours, "{n} rows: gathered in pieces, other bytes");
         let (a, b) = (read_part(&ours), read_part(&theirs));
         assert_eq!(a.0, b.0, "{n} rows: the schemas");
         // (Not `assert_eq!` on the bytes: a failure would print a megabyte.)
@@ -284,7 +295,7 @@ fn parts_are_the_files_arrow_writer_writes() {
         .collect();
     let rows: Vec<_> = records.iter().collect();
     let nan = |_: &legfeas::exec::CycleRecord, _: usize| f64::NAN;
-    let ours = write(Vec::new(), &table, &columns, "hyq_bounding", &nan, &rows).unwrap();
+    let ours = write(Vec::new(), &table, &columns, "hyq_bounding", &nan, &records).unwrap();
     let theirs = reference::part(&s, table.props(), &columns, "hyq_bounding", &nan, &rows);
     let (a, b) = (read_part(&ours), read_part(&theirs));
     assert_eq!(a.0, b.0, "limit cycles: the schemas");
