@@ -318,25 +318,32 @@ fn region_chunk(plan: &Plan, c: u64, w: &mut Worker, cache: &ModelCache) -> Vec<
         plan.stance_spec_into(&tp, &mut spec);
         let built = build_stance(&model, &spec);
         // The stance (its build: IK, Jacobians; and its release) counts in the task's first
-        // row; each analysis' time is shared by its rows.
-        let mut stance_time = t0.elapsed().as_secs_f64() * 1e6;
+        // row; each analysis' time is shared by its rows. One clock reading ends a step and
+        // starts the next (so the rows' pushes, a few ns, fall in the next step's time).
+        let mut t1 = Instant::now();
+        let mut stance_time = us(t1 - t0);
         let first = out.len();
         for a in analyses {
-            let t1 = Instant::now();
             let rows = a.run(&model, &spec, &built, &mut w.region);
-            let time = t1.elapsed().as_secs_f64() * 1e6 / rows.len().max(1) as f64;
+            let t = Instant::now();
+            let time = us(t - t1) / rows.len().max(1) as f64;
+            t1 = t;
             for row in rows {
                 out.push(record(a.name(), row, time + stance_time));
                 stance_time = 0.0;
             }
         }
-        let t2 = Instant::now();
         drop(built);
         if let Some(r) = out.get_mut(first) {
-            r.compute_time_us += t2.elapsed().as_secs_f64() * 1e6;
+            r.compute_time_us += us(t1.elapsed());
         }
     }
     out
+}
+
+/// A duration in µs.
+fn us(d: std::time::Duration) -> f64 {
+    d.as_secs_f64() * 1e6
 }
 
 fn count(records: &Records, tasks: u64) -> Counts {
