@@ -804,6 +804,9 @@ fn write_atomic_all(dir: &Path, files: &[(PathBuf, Vec<u8>)]) -> Result<(), Stor
 pub struct PartGroup {
     chunks: Vec<(u64, usize)>,
     columns: part::Gathered,
+    /// The encoded part, written to its file in one call (the Parquet writer flushes each
+    /// column chunk by itself: ~60 small writes a part otherwise); kept from part to part.
+    bytes: Vec<u8>,
 }
 
 impl ChunkSink for Dataset {
@@ -816,6 +819,7 @@ impl ChunkSink for Dataset {
                 Columns::Regions(c) => part::Gathered::new(c),
                 Columns::Cycles(c) => part::Gathered::new(c),
             },
+            bytes: Vec::new(),
         }
     }
 
@@ -848,20 +852,23 @@ impl ChunkSink for Dataset {
         };
         let name = part_name(first.0, last.0);
         let tmp = self.staging.join(format!("{name}.tmp"));
-        let file = File::create(&tmp).map_err(|e| serr(&tmp, format!("cannot write: {e}")))?;
         // One part (and one row group) for the whole group: a write per chunk costs each
         // column a pass through the Parquet encoder (~20 k instructions) for a few rows.
-        let g = &mut group.columns;
+        let (g, bytes) = (&mut group.columns, &mut group.bytes);
+        bytes.clear();
         let written = match &self.columns {
-            Columns::Regions(c) => g.write(file, &self.parts, c, &self.model_name),
-            Columns::Cycles(c) => g.write(file, &self.parts, c, &self.model_name),
+            Columns::Regions(c) => g.write(&mut *bytes, &self.parts, c, &self.model_name),
+            Columns::Cycles(c) => g.write(&mut *bytes, &self.parts, c, &self.model_name),
         };
-        let file = written.map_err(|e| {
+        written.map_err(|e| {
             serr(
                 &tmp,
-                format!("writing the part of chunks {}–{}: {e}", first.0, last.0),
+                format!("encoding the part of chunks {}–{}: {e}", first.0, last.0),
             )
         })?;
+        let mut file = File::create(&tmp).map_err(|e| serr(&tmp, format!("cannot write: {e}")))?;
+        file.write_all(bytes)
+            .map_err(|e| serr(&tmp, format!("cannot write: {e}")))?;
         file.sync_all()
             .map_err(|e| serr(&tmp, format!("cannot sync: {e}")))?;
         // No part is visible before the job it belongs to is durable.

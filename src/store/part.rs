@@ -8,8 +8,8 @@
 //! builds those arrays independently and compares the two files). Gathering a chunk's rows
 //! while they are in cache, and dropping the records then, is what makes a part cheap: the
 //! encoder's gather from records written at the end used to be a pass through all of them
-//! per column. The buffers are a thread's, kept from part to part; a column's pages go to
-//! the file as they are produced.
+//! per column. The buffers are a thread's, kept from part to part, and so is the buffer the
+//! dataset encodes a part into before its one write to the file.
 
 use super::schema::{Column, Get};
 use parquet::basic::{Compression, Encoding, Type as Physical};
