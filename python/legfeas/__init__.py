@@ -578,9 +578,10 @@ def run(job: Union[str, "os.PathLike[str]"], threads: int = 0, output: Optional[
 def open_dataset(path: Union[str, "os.PathLike[str]"], table: Optional[str] = None,
                  as_polars: bool = False) -> Any:
     """A dataset written by :func:`run` as one pyarrow Table (or a polars DataFrame):
-    ``table`` 'regions' or 'limit_cycles' (default: the one present). The footer metadata
-    (the job, its fingerprint, the engine and schema versions) is the table's
-    ``schema.metadata``. Needs pyarrow (``pip install pyarrow``)."""
+    ``table`` 'regions' or 'limit_cycles' (default: the one present), its rows in task order
+    (``task_id``; a task's rows as the engine wrote them), whatever the order of the parts
+    the threads wrote. The footer metadata (the job, its fingerprint, the engine and schema
+    versions) is the table's ``schema.metadata``. Needs pyarrow (``pip install pyarrow``)."""
     try:
         import pyarrow.parquet as pq
         import pyarrow as pa
@@ -601,7 +602,8 @@ def open_dataset(path: Union[str, "os.PathLike[str]"], table: Optional[str] = No
     parts = [pq.read_table(os.path.join(folder, f)) for f in files]
     meta = {k: v for k, v in (pq.read_metadata(os.path.join(folder, files[0])).metadata or {}).items()
             if k != b"ARROW:schema"}
-    t = pa.concat_tables(parts).replace_schema_metadata(meta)
+    # A stable sort: a task's rows (one chunk, one part) keep their order.
+    t = pa.concat_tables(parts).sort_by([("task_id", "ascending")]).replace_schema_metadata(meta)
     if as_polars:
         import polars as pl
         return pl.from_arrow(t)

@@ -268,6 +268,21 @@ def test_open_dataset(tmp):
     assert t.num_rows == s["rows"]
     meta = {k.decode(): v.decode() for k, v in t.schema.metadata.items()}
     assert any(p["fingerprint"] in v for v in meta.values())
+    # In task order whatever the order of the parts: two shards' parts, renamed so that
+    # the later tasks' part sorts first, read back as the same table.
+    sharded = os.path.join(tmp, "s")
+    for i in (0, 1):
+        legfeas.run(job, output=sharded, shard=(i, 2))
+    folder = os.path.join(sharded, "regions")
+    names = sorted(os.listdir(folder))
+    assert len(names) >= 2
+    for k, n in enumerate(reversed(names)):
+        os.rename(os.path.join(folder, n), os.path.join(folder, f"{k}.parquet"))
+    r = legfeas.open_dataset(sharded)
+    ids = r.column("task_id").to_pylist()
+    assert ids == sorted(ids) and r.num_rows == t.num_rows
+    keys = [c for c in t.column_names if c != "compute_time_us"]
+    assert r.select(keys).equals(t.select(keys))
     with pytest.raises(legfeas.InputError, match="limit_cycles"):
         legfeas.open_dataset(out, table="limit_cycles")
     with pytest.raises(legfeas.InputError, match="not a legfeas dataset"):
