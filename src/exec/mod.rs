@@ -9,8 +9,8 @@
 //! [`ChunkSink`] (which may turn them into its own form at once, while they are in cache),
 //! and the group is written as one durable unit per ~0.5 s of work and at the end
 //! ([`group_full`]: so that the fixed cost of a durable write cannot cost throughput),
-//! counted for [`Progress`]. The engine never names Parquet
-//! or the terminal: the sink and the progress are the edges' traits.
+//! counted for [`Progress`]. The engine never names Parquet or the terminal: the sink and
+//! the progress are the edges' traits.
 //!
 //! Determinism: a chunk's records depend only on the plan and the chunk, never on the thread
 //! that ran it or on what ran before (the workspace holds scratch, not state that changes

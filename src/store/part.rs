@@ -5,11 +5,11 @@
 //! The schema (the Parquet schema converted from [`super::schema::schema`], with the Arrow
 //! schema in the footer as `ArrowWriter` stores it) and the encodings are the dataset's, so a
 //! part reads back exactly as if `ArrowWriter` had written the records as Arrow arrays (a test
-//! builds those arrays independently and compares the two files). Gathering a chunk's rows
-//! while they are in cache, and dropping the records then, is what makes a part cheap: the
-//! encoder's gather from records written at the end used to be a pass through all of them
-//! per column. The buffers are a thread's, kept from part to part, and so is the buffer the
-//! dataset encodes a part into before its one write to the file.
+//! builds those arrays independently and compares the two files). A chunk's rows are
+//! gathered while they are in cache and its records dropped then, so the write makes no
+//! pass through a group's records per column and a thread holds no records beyond its
+//! chunk (benches/README, session 14). The buffers are a thread's, kept from part to part,
+//! and so is the buffer the dataset encodes a part into before its one write to the file.
 
 use super::schema::{Column, Get};
 use parquet::basic::{Compression, Encoding, Type as Physical};
