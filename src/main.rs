@@ -585,13 +585,11 @@ fn command(cmd: Command) -> Result<ExitCode, Error> {
                 restart,
             };
             // The plan's own parallel work (the CVT and the rounds of adaptive samples) keeps
-            // to `--threads` too: rayon's global pool, started when first used, is otherwise
-            // one thread a core. (No other thread runs yet.)
-            if (1..=legfeas::bounds::MAX_THREADS).contains(&threads) {
-                std::env::set_var("RAYON_NUM_THREADS", threads.to_string());
-            }
+            // to `--threads` too.
+            let pool = legfeas::app::planning_pool(threads)?;
+            let pool = pool.as_ref();
             // The job is parsed once: the plan gives the shard's task count and runs.
-            let plan = plan_job(&job)?;
+            let plan = legfeas::app::within(pool, || plan_job(&job))?;
             if !quiet {
                 notes(&plan);
             }
@@ -612,7 +610,7 @@ fn command(cmd: Command) -> Result<ExitCode, Error> {
                 total_tasks: total,
                 state: Mutex::new((Counts::default(), Instant::now())),
             };
-            let result = run_plan(&plan, &opts, &printer);
+            let result = legfeas::app::within(pool, || run_plan(&plan, &opts, &printer));
             if printer.tty && !quiet {
                 eprintln!();
             }

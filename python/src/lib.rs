@@ -1044,14 +1044,6 @@ fn regions(
     })
 }
 
-/// Runs `f` in `pool` (its rayon work on the pool's threads), or as it is.
-fn within<T: Send>(pool: Option<&rayon::ThreadPool>, f: impl FnOnce() -> T + Send) -> T {
-    match pool {
-        Some(p) => p.install(f),
-        None => f(),
-    }
-}
-
 /// Runs `f` with the GIL released on `threads` threads (0: all cores).
 fn in_pool<T: Send>(py: Python<'_>, threads: usize, f: impl FnOnce() -> T + Send) -> PyResult<T> {
     if threads > bounds::MAX_THREADS {
@@ -1331,20 +1323,10 @@ fn run<'py>(
     progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     // The plan's own parallel work (the CVT and the rounds of adaptive samples) keeps to
-    // `threads` too (0: rayon's global pool, one thread a core; a count beyond the bound is
-    // refused by the run, before any pool is built).
-    let pool = if (1..=bounds::MAX_THREADS).contains(&threads) {
-        Some(
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .map_err(|e| run_error(py, format!("threads: {e}")))?,
-        )
-    } else {
-        None
-    };
+    // `threads` too.
+    let pool = app::planning_pool(threads).map_err(|e| app_error(py, e))?;
     let pool = pool.as_ref();
-    let plan = within(pool, || app::plan_job(&job)).map_err(|e| app_error(py, e))?;
+    let plan = app::within(pool, || app::plan_job(&job)).map_err(|e| app_error(py, e))?;
     let opts = RunOptions {
         threads,
         shard: Shard {
@@ -1361,7 +1343,7 @@ fn run<'py>(
     // Raised after the run has stopped cleanly: Ctrl-C, or the progress callback's own.
     let raised: Mutex<Option<PyErr>> = Mutex::new(None);
     let result = std::thread::scope(|s| {
-        let handle = s.spawn(|| within(pool, || app::run_plan(&plan, &opts, &tally)));
+        let handle = s.spawn(|| app::within(pool, || app::run_plan(&plan, &opts, &tally)));
         loop {
             let done = py.detach(|| {
                 for _ in 0..10 {

@@ -39,6 +39,34 @@ pub enum Error {
     Figure(String),
 }
 
+/// A pool of `threads` threads for a run's own rayon work (a plan's CVT and the rounds of
+/// adaptive samples; the rows have their own pool of the same size), or `None` for rayon's
+/// global pool (one thread a core): `threads` 0, or beyond the bound (which `run_plan`
+/// refuses before any work). Use it with [`within`].
+pub fn planning_pool(threads: usize) -> Result<Option<rayon::ThreadPool>, Error> {
+    if !(1..=crate::bounds::MAX_THREADS).contains(&threads) {
+        return Ok(None);
+    }
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map(Some)
+        .map_err(|e| {
+            Error::Exec(crate::exec::ExecError::Threads {
+                threads,
+                message: e.to_string(),
+            })
+        })
+}
+
+/// Runs `f` with its rayon work in `pool` ([`planning_pool`]), or as it is.
+pub fn within<T: Send>(pool: Option<&rayon::ThreadPool>, f: impl FnOnce() -> T + Send) -> T {
+    match pool {
+        Some(p) => p.install(f),
+        None => f(),
+    }
+}
+
 /// Reads and validates a job file.
 pub fn plan_job(path: &Path) -> Result<Plan, Error> {
     let shown = path.display().to_string();
