@@ -81,8 +81,7 @@ fn benches(c: &mut Criterion) {
     g.bench_function("encode_part", |b| {
         b.iter(|| {
             let extra = |r: &exec::RegionRecord, k: usize| r.extra[k];
-            let out = Vec::with_capacity(4 << 20);
-            legfeas::store::part::write(out, &table, &columns, "hyq", &extra, &records).unwrap()
+            legfeas::store::part::write(&table, &columns, "hyq", &extra, &records, 8).unwrap()
         })
     });
     let dir = std::env::temp_dir().join(format!("legfeas-bench-{}", std::process::id()));

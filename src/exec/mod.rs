@@ -179,6 +179,8 @@ impl ModelCache {
 #[derive(Default)]
 pub struct Worker {
     region: RegionWorkspace,
+    /// One task's inputs and stance, decoded into the same buffers task after task.
+    task: Option<(crate::job::plan::TaskParams, ModelStanceSpec)>,
     model: Option<(Overrides, Variant)>,
     legs: Option<(Vec<usize>, Arc<str>)>,
     extra: Option<Arc<[f64]>>,
@@ -274,9 +276,10 @@ pub fn run_chunk(plan: &Plan, c: u64, w: &mut Worker, cache: &ModelCache) -> Rec
 fn region_chunk(plan: &Plan, c: u64, w: &mut Worker, cache: &ModelCache) -> Vec<RegionRecord> {
     let analyses = &plan.regions().analyses;
     let mut out = Vec::with_capacity(plan.chunk_range(c).count() * analyses.len());
-    // One task's inputs and stance, decoded into the same buffers task after task.
-    let mut tp = crate::job::plan::TaskParams::default();
-    let mut spec = ModelStanceSpec::flat([0.0; 3], [], 0.0);
+    let (mut tp, mut spec) = w.task.take().unwrap_or_else(|| {
+        let spec = ModelStanceSpec::flat([0.0; 3], [], 0.0);
+        (crate::job::plan::TaskParams::default(), spec)
+    });
     for t in plan.chunk_range(c).filter(|&t| plan.has_task(t)) {
         plan.task_into(t, &mut tp);
         let stance_legs = w.legs_text(plan, &tp.legs);
@@ -338,6 +341,7 @@ fn region_chunk(plan: &Plan, c: u64, w: &mut Worker, cache: &ModelCache) -> Vec<
             r.compute_time_us += us(t1.elapsed());
         }
     }
+    w.task = Some((tp, spec));
     out
 }
 
@@ -352,8 +356,16 @@ fn count(records: &Records, tasks: u64) -> Counts {
         rows: records.len() as u64,
         ..Default::default()
     };
+    // Counted by text first: a chunk's rows share a few statuses.
+    let mut seen: Vec<(&str, u64)> = Vec::new();
     for st in records.statuses() {
-        *c.by_status.entry(st.to_string()).or_default() += 1;
+        match seen.iter_mut().find(|(s, _)| *s == st) {
+            Some((_, n)) => *n += 1,
+            None => seen.push((st, 1)),
+        }
+    }
+    for (st, n) in seen {
+        *c.by_status.entry(st.to_string()).or_default() += n;
     }
     c
 }

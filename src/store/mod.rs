@@ -800,13 +800,12 @@ fn write_atomic_all(dir: &Path, files: &[(PathBuf, Vec<u8>)]) -> Result<(), Stor
 }
 
 /// What a thread holds of a part: its chunks (with their rows) and the rows' columns,
-/// gathered as each chunk finished.
+/// gathered as each chunk finished and encoded a row group at a time, into a buffer written
+/// to the part's file in one call (the Parquet writer flushes each column chunk by itself:
+/// ~60 small writes a part otherwise).
 pub struct PartGroup {
     chunks: Vec<(u64, usize)>,
     columns: part::Gathered,
-    /// The encoded part, written to its file in one call (the Parquet writer flushes each
-    /// column chunk by itself: ~60 small writes a part otherwise); kept from part to part.
-    bytes: Vec<u8>,
 }
 
 impl ChunkSink for Dataset {
@@ -819,25 +818,36 @@ impl ChunkSink for Dataset {
                 Columns::Regions(c) => part::Gathered::new(c),
                 Columns::Cycles(c) => part::Gathered::new(c),
             },
-            bytes: Vec::new(),
         }
     }
 
     fn push(&self, group: &mut PartGroup, chunk: u64, records: Records) -> Result<(), SinkError> {
         let rows = records.len();
         let g = &mut group.columns;
+        let (parts, model) = (&self.parts, self.model_name.as_str());
         match (&self.columns, &records) {
-            (Columns::Regions(c), Records::Regions(r)) => {
-                g.push(c, &|x: &RegionRecord, k| x.extra[k], r)
-            }
+            (Columns::Regions(c), Records::Regions(r)) => g
+                .push(c, &|x: &RegionRecord, k| x.extra[k], r)
+                .and_then(|_| {
+                    g.full()
+                        .then(|| g.end_row_group(parts, c, model))
+                        .transpose()
+                }),
             (Columns::Cycles(c), Records::Cycles(r)) => {
-                g.push(c, &|_: &CycleRecord, _| f64::NAN, r)
+                g.push(c, &|_: &CycleRecord, _| f64::NAN, r).and_then(|_| {
+                    g.full()
+                        .then(|| g.end_row_group(parts, c, model))
+                        .transpose()
+                })
             }
             _ => Err(parquet::errors::ParquetError::General(
                 "records of another table".into(),
             )),
         }
-        .map_err(|e| serr(&self.root, format!("the rows of chunk {chunk}: {e}")))?;
+        .map_err(|e| {
+            g.clear();
+            serr(&self.root, format!("the rows of chunk {chunk}: {e}"))
+        })?;
         group.chunks.push((chunk, rows));
         Ok(())
     }
@@ -852,15 +862,14 @@ impl ChunkSink for Dataset {
         };
         let name = part_name(first.0, last.0);
         let tmp = self.staging.join(format!("{name}.tmp"));
-        // One part (and one row group) for the whole group: a write per chunk costs each
-        // column a pass through the Parquet encoder (~20 k instructions) for a few rows.
-        let (g, bytes) = (&mut group.columns, &mut group.bytes);
-        bytes.clear();
-        let written = match &self.columns {
-            Columns::Regions(c) => g.write(&mut *bytes, &self.parts, c, &self.model_name),
-            Columns::Cycles(c) => g.write(&mut *bytes, &self.parts, c, &self.model_name),
+        // One part for the whole group, in row groups of a few MB: a write per chunk costs
+        // each column a pass through the Parquet encoder (~20 k instructions) for a few rows.
+        let g = &mut group.columns;
+        let bytes = match &self.columns {
+            Columns::Regions(c) => g.finish(&self.parts, c, &self.model_name),
+            Columns::Cycles(c) => g.finish(&self.parts, c, &self.model_name),
         };
-        written.map_err(|e| {
+        let bytes = bytes.map_err(|e| {
             serr(
                 &tmp,
                 format!("encoding the part of chunks {}–{}: {e}", first.0, last.0),

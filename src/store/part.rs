@@ -1,15 +1,18 @@
 //! One part file: a table's records gathered into column buffers as each chunk finishes
 //! ([`Gathered`]), then encoded column by column with the Parquet crate's typed column
-//! writers (no Arrow arrays in between).
+//! writers (no Arrow arrays in between), a row group whenever the buffers hold
+//! [`ROW_GROUP_BYTES`].
 //!
 //! The schema (the Parquet schema converted from [`super::schema::schema`], with the Arrow
 //! schema in the footer as `ArrowWriter` stores it) and the encodings are the dataset's, so a
-//! part reads back exactly as if `ArrowWriter` had written the records as Arrow arrays (a test
-//! builds those arrays independently and compares the two files). A chunk's rows are
-//! gathered while they are in cache and its records dropped then, so the write makes no
-//! pass through a group's records per column and a thread holds no records beyond its
-//! chunk (benches/README, session 14). The buffers are a thread's, kept from part to part,
-//! and so is the buffer the dataset encodes a part into before its one write to the file.
+//! part reads back exactly as if `ArrowWriter` had written the records as Arrow arrays, a
+//! row group at the same rows (a test builds those arrays independently and compares the
+//! two files). A chunk's rows are gathered while they are in cache and its records dropped
+//! then, so the write makes no pass through a group's records per column and a thread holds
+//! no records beyond its chunk; the row groups bound the buffers, so that a long part reuses
+//! the same memory rather than touching fresh pages (benches/README, sessions 14 and 15).
+//! The buffers are a thread's, kept from part to part, and so is the buffer a part is
+//! encoded into before its one write to the file.
 
 use super::schema::{Column, Get};
 use parquet::basic::{Compression, Encoding, Type as Physical};
@@ -20,7 +23,6 @@ use parquet::file::metadata::KeyValue;
 use parquet::file::properties::{EnabledStatistics, WriterProperties};
 use parquet::file::writer::{SerializedColumnWriter, SerializedFileWriter};
 use parquet::schema::types::TypePtr;
-use std::io::Write;
 use std::sync::Arc;
 
 /// A table's Parquet schema and encoding, computed once per dataset.
@@ -94,13 +96,27 @@ struct Gather {
     rep: Vec<i16>,
 }
 
+/// Values gathered before they are encoded as a row group (bytes of the buffers' values and
+/// levels): enough rows (a few thousand of a feasible region's) that a row group's fixed cost (its
+/// column chunks' headers and statistics in the footer) is a few tenths of a percent of its
+/// bytes, and few enough that the buffers stay a few MB however long the part.
+pub const ROW_GROUP_BYTES: usize = 4 << 20;
+
 /// A part's rows as columns: the values and levels of every column, gathered chunk by chunk
 /// as the chunks finish (while their records are in cache, and so that the records are
-/// freed at once), then written as one row group. Cleared by the write, its buffers kept
-/// for the next part.
+/// freed at once), encoded as a row group of the part when [`Gathered::full`], and the part
+/// finished by [`Gathered::finish`]. The buffers are kept from row group to row group and
+/// from part to part.
 pub struct Gathered {
     columns: Vec<Gather>,
+    /// Rows in the buffers.
     rows: usize,
+    /// Rows in the row groups encoded so far.
+    encoded: usize,
+    /// The part, while it has row groups.
+    file: Option<SerializedFileWriter<Vec<u8>>>,
+    /// The last part's bytes (or an empty buffer with their capacity).
+    out: Vec<u8>,
 }
 
 impl Gathered {
@@ -122,17 +138,45 @@ impl Gathered {
                 rep: Vec::new(),
             })
             .collect();
-        Gathered { columns, rows: 0 }
+        Gathered {
+            columns,
+            rows: 0,
+            encoded: 0,
+            file: None,
+            out: Vec::new(),
+        }
     }
 
-    /// Rows gathered since the last write.
+    /// Rows of the part so far: encoded and in the buffers.
     pub fn rows(&self) -> usize {
-        self.rows
+        self.encoded + self.rows
+    }
+
+    /// The buffers hold a row group's worth ([`ROW_GROUP_BYTES`]).
+    pub fn full(&self) -> bool {
+        let bytes: usize = self
+            .columns
+            .iter()
+            .map(|g| {
+                let values = match &g.buf {
+                    Buf::I64(v) => 8 * v.len(),
+                    Buf::I32(v) => 4 * v.len(),
+                    Buf::F64(v) => 8 * v.len(),
+                    Buf::Bool(v) => v.len(),
+                    // (The strings' buffers are shared by their repeats.)
+                    Buf::Bytes(v, _) => std::mem::size_of::<ByteArray>() * v.len(),
+                    Buf::Model(_) => 0,
+                    Buf::Pairs(a, b) => 8 * (a.len() + b.len()),
+                };
+                values + 2 * (g.def.len() + g.rep.len())
+            })
+            .sum();
+        bytes >= ROW_GROUP_BYTES
     }
 
     /// Appends `rows` (the columns must be those of [`Gathered::new`]). An error (a null in
     /// a required column: a getter's bug) leaves the buffers part-filled: the caller drops
-    /// the part.
+    /// the part ([`Gathered::clear`]).
     pub fn push<R>(
         &mut self,
         columns: &[Column<R>],
@@ -211,13 +255,13 @@ impl Gathered {
                         if list.is_empty() {
                             g.def.push(max_def - 1);
                             g.rep.push(0);
+                            continue;
                         }
-                        for (j, p) in list.iter().enumerate() {
-                            g.def.push(max_def);
-                            g.rep.push((j > 0) as i16);
-                            a.push(p[0]);
-                            b.push(p[1]);
-                        }
+                        g.def.resize(g.def.len() + list.len(), max_def);
+                        g.rep.push(0);
+                        g.rep.resize(g.rep.len() + list.len() - 1, 1);
+                        a.extend(list.iter().map(|p| p[0]));
+                        b.extend(list.iter().map(|p| p[1]));
                     }
                 }
                 _ => return Err(general(name, "not the column of the gathered part")),
@@ -228,7 +272,7 @@ impl Gathered {
     }
 
     /// Empties every buffer, keeping its memory.
-    pub fn clear(&mut self) {
+    fn clear_buffers(&mut self) {
         for g in &mut self.columns {
             match &mut g.buf {
                 Buf::I64(v) => v.clear(),
@@ -248,35 +292,76 @@ impl Gathered {
         self.rows = 0;
     }
 
-    /// Writes the rows gathered as the part (one row group) to `out` and returns it
-    /// (flushed, not synced); the buffers are cleared.
-    pub fn write<R, W: Write + Send>(
+    /// Drops the part in progress (its row groups and the rows gathered), keeping the
+    /// buffers' memory.
+    pub fn clear(&mut self) {
+        self.clear_buffers();
+        if let Some(f) = self.file.take() {
+            // (Not finished: its bytes, without a footer, are only a buffer to reuse.)
+            if let Ok(mut v) = f.into_inner() {
+                v.clear();
+                self.out = v;
+            }
+        }
+        self.encoded = 0;
+    }
+
+    /// Encodes the rows gathered as a row group of the part (none if no row is gathered).
+    /// An error drops the part.
+    pub fn end_row_group<R>(
         &mut self,
-        out: W,
         table: &Table,
         columns: &[Column<R>],
         model: &str,
-    ) -> Result<W, ParquetError> {
-        let r = self.write_all(out, table, columns, model);
-        self.clear();
+    ) -> Result<(), ParquetError> {
+        let r = self.encode_row_group(table, columns, model);
+        if r.is_err() {
+            self.clear();
+        }
         r
     }
 
-    fn write_all<R, W: Write + Send>(
+    /// The part's bytes: the rows gathered as its last row group and the footer. The part
+    /// is done (the next push starts another); an error drops it.
+    pub fn finish<R>(
         &mut self,
-        out: W,
         table: &Table,
         columns: &[Column<R>],
         model: &str,
-    ) -> Result<W, ParquetError> {
-        let mut file = SerializedFileWriter::new(out, table.root.clone(), table.props.clone())?;
-        if self.rows == 0 {
+    ) -> Result<&[u8], ParquetError> {
+        self.end_row_group(table, columns, model)?;
+        let file = match self.file.take() {
+            Some(f) => f,
             // As `ArrowWriter`: a part without rows has no row group.
-            return file.into_inner();
+            None => self.open(table)?,
+        };
+        self.encoded = 0;
+        self.out = file.into_inner()?;
+        Ok(&self.out)
+    }
+
+    fn open(&mut self, table: &Table) -> Result<SerializedFileWriter<Vec<u8>>, ParquetError> {
+        let mut buf = std::mem::take(&mut self.out);
+        buf.clear();
+        SerializedFileWriter::new(buf, table.root.clone(), table.props.clone())
+    }
+
+    fn encode_row_group<R>(
+        &mut self,
+        table: &Table,
+        columns: &[Column<R>],
+        model: &str,
+    ) -> Result<(), ParquetError> {
+        if self.rows == 0 {
+            return Ok(());
         }
         if columns.len() != self.columns.len() {
             return Err(general("(all)", "not the columns of the gathered part"));
         }
+        if self.file.is_none() {
+            self.file = Some(self.open(table)?);
+        }
+        let file = self.file.as_mut().expect("opened above");
         let mut group = file.next_row_group()?;
         for (c, g) in columns.iter().zip(&mut self.columns) {
             let name = c.name.as_str();
@@ -322,23 +407,31 @@ impl Gathered {
             ));
         }
         group.close()?;
-        file.into_inner()
+        self.encoded += self.rows;
+        self.clear_buffers();
+        Ok(())
     }
 }
 
-/// Writes the part of `rows` to `out` and returns it (flushed, not synced): [`Gathered`] in
-/// one go.
-pub fn write<R, W: Write + Send>(
-    out: W,
+/// The part of `rows`, gathered and cut into row groups as a run's chunks of
+/// `chunk` rows would be: [`Gathered`] in one go.
+pub fn write<R>(
     table: &Table,
     columns: &[Column<R>],
     model: &str,
     extra: &dyn Fn(&R, usize) -> f64,
     rows: &[R],
-) -> Result<W, ParquetError> {
+    chunk: usize,
+) -> Result<Vec<u8>, ParquetError> {
     let mut g = Gathered::new(columns);
-    g.push(columns, extra, rows)?;
-    g.write(out, table, columns, model)
+    for piece in rows.chunks(chunk.max(1)) {
+        g.push(columns, extra, piece)?;
+        if g.full() {
+            g.end_row_group(table, columns, model)?;
+        }
+    }
+    g.finish(table, columns, model)?;
+    Ok(std::mem::take(&mut g.out))
 }
 
 fn f64_value(v: &mut Vec<f64>, def: &mut Vec<i16>, nullable: bool, x: Option<f64>) {

@@ -135,17 +135,25 @@ mod reference {
         model: &str,
         extra: &dyn Fn(&R, usize) -> f64,
         rows: &[&R],
+        row_groups: &[usize],
     ) -> Vec<u8> {
-        let arrays = columns
-            .iter()
-            .zip(schema.fields())
-            .map(|(c, f)| array(c, f, model, extra, rows))
-            .collect();
-        let batch = RecordBatch::try_new(schema.clone(), arrays).unwrap();
         let mut w =
             parquet::arrow::ArrowWriter::try_new(Vec::new(), schema.clone(), Some(props.clone()))
                 .unwrap();
-        w.write(&batch).unwrap();
+        let mut at = 0;
+        for &n in row_groups {
+            let rows = &rows[at..at + n];
+            at += n;
+            let arrays = columns
+                .iter()
+                .zip(schema.fields())
+                .map(|(c, f)| array(c, f, model, extra, rows))
+                .collect();
+            let batch = RecordBatch::try_new(schema.clone(), arrays).unwrap();
+            w.write(&batch).unwrap();
+            w.flush().unwrap();
+        }
+        assert_eq!(at, rows.len(), "the row groups hold every row");
         w.into_inner().unwrap()
     }
 }
@@ -231,10 +239,25 @@ fn varied_region_records(n: usize) -> Vec<legfeas::exec::RegionRecord> {
         .collect()
 }
 
+/// A part's row groups: their rows.
+fn row_groups(bytes: &[u8]) -> Vec<usize> {
+    let dir = crate::common::TempDir::new("part-groups");
+    let path = dir.join("part.parquet");
+    std::fs::write(&path, bytes).unwrap();
+    let r = parquet::file::reader::SerializedFileReader::new(std::fs::File::open(&path).unwrap())
+        .unwrap();
+    let meta = parquet::file::reader::FileReader::metadata(&r);
+    meta.row_groups()
+        .iter()
+        .map(|g| g.num_rows() as usize)
+        .collect()
+}
+
 /// `store::part::write` (the typed column writers) writes the file `ArrowWriter` writes of
-/// the same records as Arrow arrays: the same bytes, so the same schema, metadata,
-/// statistics and values for every reader. (The bytes, not the batches read back, are
-/// compared: Arrow's equality of float arrays holding NaN is not reliable.)
+/// the same records as Arrow arrays, a row group at the same rows: the same bytes, so the
+/// same schema, metadata, statistics and values for every reader. (The bytes, not the
+/// batches read back, are compared: Arrow's equality of float arrays holding NaN is not
+/// reliable.)
 #[test]
 fn parts_are_the_files_arrow_writer_writes() {
     use legfeas::store::part::{write, Gathered, Table};
@@ -243,38 +266,64 @@ fn parts_are_the_files_arrow_writer_writes() {
         "legfeas.model".into(),
         "hyq".to_string(),
     )];
-    // Regions: one job parameter column; the sizes of a small and of a multi-page part.
+    // Regions: one job parameter column; the sizes of a small part, of a multi-page one and
+    // of one of several row groups.
     let columns = regions_columns(&["torque_scale_hfe".to_string()]);
     let s = schema(&columns);
     let table = Table::new(&s, meta.clone()).unwrap();
-    for n in [0, 1, 7, 3000] {
-        let records = varied_region_records(n);
-        let rows: Vec<_> = records.iter().collect();
-        let extra = |r: &legfeas::exec::RegionRecord, k: usize| r.extra[k];
-        let ours = write(Vec::new(), &table, &columns, "hyq", &extra, &records).unwrap();
-        let theirs = reference::part(&s, table.props(), &columns, "hyq", &extra, &rows);
-        // Gathered chunk by chunk (7 rows at a time, as a run's chunks finish), into buffers
-        // that held another part before: the same bytes.
-        let mut g = Gathered::new(&columns);
-        g.push(&columns, &extra, &varied_region_records(5)).unwrap();
-        g.write(Vec::new(), &table, &columns, "other").unwrap();
-        for piece in records.chunks(7) {
-            g.push(&columns, &extra, piece).unwrap();
-        }
-        assert_eq!(g.rows(), n);
-        let pieces = g.write(Vec::new(), &table, &columns, "hyq").unwrap();
-        assert!(pieces == ours, "{n} rows: gathered in pieces, other bytes");
-        let (a, b) = (read_part(&ours), read_part(&theirs));
-        assert_eq!(a.0, b.0, "{n} rows: the schemas");
-        // (Not `assert_eq!` on the bytes: a failure would print a megabyte.)
-        let first = ours.iter().zip(&theirs).position(|(a, b)| a != b);
+    let same = |ours: &[u8], theirs: &[u8], what: &str| {
+        // (Not `assert_eq!` on the bytes: a failure would print megabytes.)
+        let first = ours.iter().zip(theirs).position(|(a, b)| a != b);
         assert!(
             ours.len() == theirs.len() && first.is_none(),
-            "{n} rows: {} bytes against {}, the first difference at {first:?}",
+            "{what}: {} bytes against {}, the first difference at {first:?}",
             ours.len(),
             theirs.len()
         );
+    };
+    for n in [0, 1, 7, 3000, 12_000] {
+        let records = varied_region_records(n);
+        let rows: Vec<_> = records.iter().collect();
+        let extra = |r: &legfeas::exec::RegionRecord, k: usize| r.extra[k];
+        let ours = write(&table, &columns, "hyq", &extra, &records, 8).unwrap();
+        let groups = row_groups(&ours);
+        assert_eq!(groups.iter().sum::<usize>(), n);
+        // Cut where the buffers reach ROW_GROUP_BYTES (4 MiB): one row group up to a few
+        // thousand of these rows (~1 kB each), several beyond.
+        match n {
+            0 => assert!(groups.is_empty()),
+            1..=3000 => assert_eq!(groups.len(), 1),
+            _ => assert!(groups.len() >= 2, "{groups:?}"),
+        }
+        let theirs = reference::part(&s, table.props(), &columns, "hyq", &extra, &rows, &groups);
+        same(&ours, &theirs, &format!("{n} rows"));
+        let (a, b) = (read_part(&ours), read_part(&theirs));
+        assert_eq!(a.0, b.0, "{n} rows: the schemas");
         assert_eq!(a.1.iter().map(|b| b.num_rows()).sum::<usize>(), n);
+        // Gathered chunk by chunk (7 rows at a time, as a run's chunks finish), row groups
+        // ended where a test chooses, into buffers that held a part and a part dropped
+        // half-way: the file of those row groups.
+        let mut g = Gathered::new(&columns);
+        g.push(&columns, &extra, &varied_region_records(5)).unwrap();
+        g.finish(&table, &columns, "other").unwrap();
+        g.push(&columns, &extra, &varied_region_records(9)).unwrap();
+        g.end_row_group(&table, &columns, "other").unwrap();
+        g.push(&columns, &extra, &varied_region_records(3)).unwrap();
+        g.clear();
+        for (i, piece) in records.chunks(7).enumerate() {
+            g.push(&columns, &extra, piece).unwrap();
+            if i % 150 == 149 {
+                g.end_row_group(&table, &columns, "hyq").unwrap();
+            }
+        }
+        assert_eq!(g.rows(), n);
+        let pieces = g.finish(&table, &columns, "hyq").unwrap().to_vec();
+        let cut: Vec<usize> = (0..n.div_ceil(1050))
+            .map(|i| (n - 1050 * i).min(1050))
+            .collect();
+        assert_eq!(row_groups(&pieces), cut);
+        let theirs = reference::part(&s, table.props(), &columns, "hyq", &extra, &rows, &cut);
+        same(&pieces, &theirs, &format!("{n} rows in pieces"));
     }
     // Limit cycles: solved orbits and their stability.
     let columns = cycles_columns();
@@ -295,8 +344,16 @@ fn parts_are_the_files_arrow_writer_writes() {
         .collect();
     let rows: Vec<_> = records.iter().collect();
     let nan = |_: &legfeas::exec::CycleRecord, _: usize| f64::NAN;
-    let ours = write(Vec::new(), &table, &columns, "hyq_bounding", &nan, &records).unwrap();
-    let theirs = reference::part(&s, table.props(), &columns, "hyq_bounding", &nan, &rows);
+    let ours = write(&table, &columns, "hyq_bounding", &nan, &records, 3).unwrap();
+    let theirs = reference::part(
+        &s,
+        table.props(),
+        &columns,
+        "hyq_bounding",
+        &nan,
+        &rows,
+        &[22],
+    );
     let (a, b) = (read_part(&ours), read_part(&theirs));
     assert_eq!(a.0, b.0, "limit cycles: the schemas");
     assert_eq!(
