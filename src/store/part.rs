@@ -208,14 +208,11 @@ impl Gathered {
                     }
                 }
                 (Get::F64(f), Buf::F64(v)) => {
-                    for r in rows {
-                        f64_value(v, &mut g.def, nullable, f(r));
-                    }
+                    f64_values(v, &mut g.def, nullable, rows.iter().map(f))
                 }
                 (Get::Extra(k), Buf::F64(v)) => {
-                    for r in rows {
-                        f64_value(v, &mut g.def, nullable, Some(extra(r, *k)));
-                    }
+                    let xs = rows.iter().map(|r| Some(extra(r, *k)));
+                    f64_values(v, &mut g.def, nullable, xs)
                 }
                 (Get::Bool(f), Buf::Bool(v)) => {
                     v.extend(rows.iter().map(f));
@@ -434,13 +431,26 @@ pub fn write<R>(
     Ok(std::mem::take(&mut g.out))
 }
 
-fn f64_value(v: &mut Vec<f64>, def: &mut Vec<i16>, nullable: bool, x: Option<f64>) {
+/// A float column's values: a nullable column holds its finite values (a non-finite one is
+/// a null), a required one every value (a missing one as NaN).
+fn f64_values(
+    v: &mut Vec<f64>,
+    def: &mut Vec<i16>,
+    nullable: bool,
+    xs: impl ExactSizeIterator<Item = Option<f64>>,
+) {
     if nullable {
-        let x = x.filter(|x| x.is_finite());
-        def.push(x.is_some() as i16);
-        v.extend(x);
+        def.reserve(xs.len());
+        v.reserve(xs.len());
+        for x in xs {
+            let x = x.filter(|x| x.is_finite());
+            def.push(x.is_some() as i16);
+            if let Some(x) = x {
+                v.push(x);
+            }
+        }
     } else {
-        v.push(x.unwrap_or(f64::NAN));
+        v.extend(xs.map(|x| x.unwrap_or(f64::NAN)));
     }
 }
 
