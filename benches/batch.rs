@@ -6,7 +6,8 @@
 //! * `engine_memory`: the engine (task decoding, model variants, records) into memory;
 //! * `engine_parquet`: `app::run_job` end to end — planning, Parquet parts, manifest, locks;
 //! * `encode_part`: the Parquet encoding alone — the job's rows (from `engine_memory`)
-//!   written as one part into memory.
+//!   gathered chunk by chunk and written as one part into memory, into buffers kept from
+//!   one part to the next as a run's thread keeps them.
 //!
 //! `cargo bench --bench batch`; the overhead is the difference to `compute_only`.
 
@@ -78,10 +79,19 @@ fn benches(c: &mut Criterion) {
     let columns = legfeas::store::schema::regions_columns(&plan.extra_columns);
     let table = legfeas::store::part::Table::new(&legfeas::store::schema::schema(&columns), vec![])
         .unwrap();
+    // As a run's thread does: chunks of 8 rows gathered into buffers kept from part to part,
+    // a row group whenever they are full.
+    let mut gathered = legfeas::store::part::Gathered::new(&columns);
     g.bench_function("encode_part", |b| {
         b.iter(|| {
             let extra = |r: &exec::RegionRecord, k: usize| r.extra[k];
-            legfeas::store::part::write(&table, &columns, "hyq", &extra, &records, 8).unwrap()
+            for piece in records.chunks(8) {
+                gathered.push(&columns, &extra, piece).unwrap();
+                if gathered.full() {
+                    gathered.end_row_group(&table, &columns, "hyq").unwrap();
+                }
+            }
+            gathered.finish(&table, &columns, "hyq").unwrap().len()
         })
     });
     let dir = std::env::temp_dir().join(format!("legfeas-bench-{}", std::process::id()));
