@@ -89,7 +89,8 @@
 //!   model's folder; and writes an imported model's folder, all or nothing.
 //! * [`store`] — the edge that writes files: the Parquet dataset (one fixed schema,
 //!   [`store::schema`]; one part per group of chunks, its rows gathered into column
-//!   buffers as each chunk finishes and encoded a column at a time by [`store::part`]), staging and atomic renames, the
+//!   buffers as each chunk finishes and encoded a row group of 4 MiB at a time by
+//!   [`store::part`]), staging and atomic renames, the
 //!   manifest, locks (written whole by a hard link, broken when stale; a live run of another
 //!   shard layout refused), resume from any state a kill leaves (parts no manifest line
 //!   names removed); for adaptive samples, the rows' answers read back and

@@ -115,7 +115,7 @@ const PRUNE_SLACK: f64 = 1e-12;
 /// nearest-neighbour queries: the answers (ties to the lower index, and the squared
 /// distance summed over the coordinates in order) are those of a brute-force scan.
 ///
-/// Leaves hold up to [`LEAF`] points, stored contiguously in tree order; an inner node
+/// Leaves hold up to `LEAF` (16) points, stored contiguously in tree order; an inner node
 /// splits its range at the median of its widest coordinate. A query descends to the
 /// nearer child first and visits the farther one only if the distance from the query to
 /// the child's cell (kept incrementally, one coordinate per split: Arya and Mount's
