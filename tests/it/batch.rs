@@ -1066,6 +1066,42 @@ fn a_cancelled_run_resumes_to_the_uninterrupted_dataset() {
 /// Small chunks are written in groups sized by measured work: far fewer part files than
 /// chunks, every chunk named once in the manifest, the rows those of one part per chunk
 /// (the in-memory sink of the engine, which keeps chunks apart).
+/// A part of more than a row group's values (`store::part::ROW_GROUP_BYTES`) is written in
+/// row groups, and its rows are those of runs that cut their parts and row groups at other
+/// rows (two threads, three shards).
+#[test]
+fn long_parts_are_written_in_row_groups() {
+    let dir = tmp("row-groups");
+    let job = write_job(&dir, &JOB.replace("n = 32", "n = 160"));
+    let (one, two, shards) = (dir.join("one"), dir.join("two"), dir.join("shards"));
+    for (out, threads) in [(&one, "1"), (&two, "2")] {
+        let (code, err) = run_job(job.to_str().unwrap(), threads, out);
+        assert_eq!(code, 0, "{err}");
+    }
+    run_shards(job.to_str().unwrap(), 3, &shards);
+    let mut groups = Vec::new();
+    for e in std::fs::read_dir(one.join("regions")).unwrap() {
+        let f = std::fs::File::open(e.unwrap().path()).unwrap();
+        let r = ParquetRecordBatchReaderBuilder::try_new(f).unwrap();
+        let g: Vec<i64> = r
+            .metadata()
+            .row_groups()
+            .iter()
+            .map(|g| g.num_rows())
+            .collect();
+        groups.push(g);
+    }
+    assert!(
+        groups.iter().any(|g| g.len() >= 2),
+        "row groups per part: {groups:?}"
+    );
+    let a = rows(&one);
+    assert_eq!(a.len(), 10_240);
+    assert_eq!(groups.iter().flatten().sum::<i64>(), 10_240);
+    assert!(a == rows(&two), "two threads: other rows");
+    assert!(a == rows(&shards), "three shards: other rows");
+}
+
 #[test]
 fn small_chunks_are_written_in_groups() {
     let dir = tmp("groups");
