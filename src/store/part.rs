@@ -97,9 +97,9 @@ struct Gather {
 }
 
 /// Values gathered before they are encoded as a row group (bytes of the buffers' values and
-/// levels): enough rows (a few thousand of a feasible region's) that a row group's fixed cost (its
-/// column chunks' headers and statistics in the footer) is a few tenths of a percent of its
-/// bytes, and few enough that the buffers stay a few MB however long the part.
+/// levels): enough rows (a few thousand feasible regions) that a row group's fixed cost (its
+/// column chunks' entries in the footer, ~4 kB) is a few tenths of a percent of its bytes,
+/// and few enough that the buffers stay a few MB however long the part.
 pub const ROW_GROUP_BYTES: usize = 4 << 20;
 
 /// A part's rows as columns: the values and levels of every column, gathered chunk by chunk
