@@ -86,10 +86,9 @@ fn benches(c: &mut Criterion) {
         b.iter(|| {
             let extra = |r: &exec::RegionRecord, k: usize| r.extra[k];
             for piece in records.chunks(8) {
-                gathered.push(&columns, &extra, piece).unwrap();
-                if gathered.full() {
-                    gathered.end_row_group(&table, &columns, "hyq").unwrap();
-                }
+                gathered
+                    .append(&table, &columns, "hyq", &extra, piece)
+                    .unwrap();
             }
             gathered.finish(&table, &columns, "hyq").unwrap().len()
         })

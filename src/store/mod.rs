@@ -826,19 +826,11 @@ impl ChunkSink for Dataset {
         let g = &mut group.columns;
         let (parts, model) = (&self.parts, self.model_name.as_str());
         match (&self.columns, &records) {
-            (Columns::Regions(c), Records::Regions(r)) => g
-                .push(c, &|x: &RegionRecord, k| x.extra[k], r)
-                .and_then(|_| {
-                    g.full()
-                        .then(|| g.end_row_group(parts, c, model))
-                        .transpose()
-                }),
+            (Columns::Regions(c), Records::Regions(r)) => {
+                g.append(parts, c, model, &|x: &RegionRecord, k| x.extra[k], r)
+            }
             (Columns::Cycles(c), Records::Cycles(r)) => {
-                g.push(c, &|_: &CycleRecord, _| f64::NAN, r).and_then(|_| {
-                    g.full()
-                        .then(|| g.end_row_group(parts, c, model))
-                        .transpose()
-                })
+                g.append(parts, c, model, &|_: &CycleRecord, _| f64::NAN, r)
             }
             _ => Err(parquet::errors::ParquetError::General(
                 "records of another table".into(),

@@ -268,6 +268,23 @@ impl Gathered {
         Ok(())
     }
 
+    /// Appends `rows` ([`Gathered::push`]) and encodes the buffers as a row group once
+    /// they are [`Gathered::full`]: what a run does with each chunk.
+    pub fn append<R>(
+        &mut self,
+        table: &Table,
+        columns: &[Column<R>],
+        model: &str,
+        extra: &dyn Fn(&R, usize) -> f64,
+        rows: &[R],
+    ) -> Result<(), ParquetError> {
+        self.push(columns, extra, rows)?;
+        if self.full() {
+            self.end_row_group(table, columns, model)?;
+        }
+        Ok(())
+    }
+
     /// Empties every buffer, keeping its memory.
     fn clear_buffers(&mut self) {
         for g in &mut self.columns {
@@ -422,10 +439,7 @@ pub fn write<R>(
 ) -> Result<Vec<u8>, ParquetError> {
     let mut g = Gathered::new(columns);
     for piece in rows.chunks(chunk.max(1)) {
-        g.push(columns, extra, piece)?;
-        if g.full() {
-            g.end_row_group(table, columns, model)?;
-        }
+        g.append(table, columns, model, extra, piece)?;
     }
     g.finish(table, columns, model)?;
     Ok(std::mem::take(&mut g.out))
