@@ -96,6 +96,23 @@ struct Gather {
     rep: Vec<i16>,
 }
 
+impl Gather {
+    /// Bytes of the values and levels gathered.
+    fn bytes(&self) -> usize {
+        let values = match &self.buf {
+            Buf::I64(v) => 8 * v.len(),
+            Buf::I32(v) => 4 * v.len(),
+            Buf::F64(v) => 8 * v.len(),
+            Buf::Bool(v) => v.len(),
+            // (The strings' buffers are shared by their repeats.)
+            Buf::Bytes(v, _) => std::mem::size_of::<ByteArray>() * v.len(),
+            Buf::Model(_) => 0,
+            Buf::Pairs(a, b) => 8 * (a.len() + b.len()),
+        };
+        values + 2 * (self.def.len() + self.rep.len())
+    }
+}
+
 /// Values gathered before they are encoded as a row group (bytes of the buffers' values and
 /// levels): enough rows (a few thousand feasible regions) that a row group's fixed cost (its
 /// column chunks' entries in the footer, ~4 kB) is a few tenths of a percent of its bytes,
@@ -154,24 +171,43 @@ impl Gathered {
 
     /// The buffers hold a row group's worth ([`ROW_GROUP_BYTES`]).
     pub fn full(&self) -> bool {
-        let bytes: usize = self
-            .columns
-            .iter()
-            .map(|g| {
-                let values = match &g.buf {
-                    Buf::I64(v) => 8 * v.len(),
-                    Buf::I32(v) => 4 * v.len(),
-                    Buf::F64(v) => 8 * v.len(),
-                    Buf::Bool(v) => v.len(),
-                    // (The strings' buffers are shared by their repeats.)
-                    Buf::Bytes(v, _) => std::mem::size_of::<ByteArray>() * v.len(),
-                    Buf::Model(_) => 0,
-                    Buf::Pairs(a, b) => 8 * (a.len() + b.len()),
-                };
-                values + 2 * (g.def.len() + g.rep.len())
-            })
-            .sum();
-        bytes >= ROW_GROUP_BYTES
+        self.columns.iter().map(Gather::bytes).sum::<usize>() >= ROW_GROUP_BYTES
+    }
+
+    /// After a row group's first chunk: room in each buffer for a row group's worth of
+    /// rows like the chunk's, so that the buffers do not grow by doubling, each doubling a
+    /// copy of what the buffer holds. The room is address space until it is written. On the
+    /// 2 000-region sweep this took 2.0 M of the gather's 7.3 M instructions, and 200 of
+    /// its 650 page faults (the Parquet writer, no longer handed the blocks the copies
+    /// freed, takes most of those back: benches/README, session 16). Buffers kept from an
+    /// earlier row group have the room already.
+    fn reserve_row_group(&mut self) {
+        let bytes: usize = self.columns.iter().map(Gather::bytes).sum();
+        if bytes == 0 {
+            return;
+        }
+        // A quarter over the row group: the chunk that fills it lands in the room too.
+        let scale = (ROW_GROUP_BYTES + ROW_GROUP_BYTES / 4) / bytes;
+        if scale < 2 {
+            return;
+        }
+        for g in &mut self.columns {
+            let extra = |len: usize| len * (scale - 1);
+            match &mut g.buf {
+                Buf::I64(v) => v.reserve(extra(v.len())),
+                Buf::I32(v) => v.reserve(extra(v.len())),
+                Buf::F64(v) => v.reserve(extra(v.len())),
+                Buf::Bool(v) => v.reserve(extra(v.len())),
+                Buf::Bytes(v, _) => v.reserve(extra(v.len())),
+                Buf::Model(_) => {}
+                Buf::Pairs(a, b) => {
+                    a.reserve(extra(a.len()));
+                    b.reserve(extra(b.len()));
+                }
+            }
+            g.def.reserve(extra(g.def.len()));
+            g.rep.reserve(extra(g.rep.len()));
+        }
     }
 
     /// Appends `rows` (the columns must be those of [`Gathered::new`]). An error (a null in
@@ -264,7 +300,11 @@ impl Gathered {
                 _ => return Err(general(name, "not the column of the gathered part")),
             }
         }
+        let first = self.rows == 0;
         self.rows += rows.len();
+        if first {
+            self.reserve_row_group();
+        }
         Ok(())
     }
 
@@ -535,5 +575,79 @@ fn physical(w: &ColumnWriter<'_>) -> Physical {
         ColumnWriter::DoubleColumnWriter(_) => Physical::DOUBLE,
         ColumnWriter::ByteArrayColumnWriter(_) => Physical::BYTE_ARRAY,
         ColumnWriter::FixedLenByteArrayColumnWriter(_) => Physical::FIXED_LEN_BYTE_ARRAY,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::borrow::Cow;
+
+    struct Rec {
+        id: u64,
+        x: Option<f64>,
+        pts: Vec<[f64; 2]>,
+    }
+
+    fn columns() -> Vec<Column<Rec>> {
+        let c = |name: &str, nullable, get| Column {
+            name: name.to_string(),
+            nullable,
+            doc: "",
+            get,
+        };
+        vec![
+            c("id", false, Get::U64(|r: &Rec| r.id)),
+            c("x", true, Get::F64(|r: &Rec| r.x)),
+            c(
+                "pts",
+                false,
+                Get::Pairs(|r: &Rec| Cow::Borrowed(&r.pts), ["a", "b"]),
+            ),
+        ]
+    }
+
+    fn recs(from: u64, n: u64) -> Vec<Rec> {
+        (from..from + n)
+            .map(|i| Rec {
+                id: i,
+                x: (i % 3 != 0).then_some(i as f64),
+                pts: vec![[i as f64, 1.0]; (i % 5) as usize + 10],
+            })
+            .collect()
+    }
+
+    /// Where each buffer's values and levels are.
+    fn addresses(g: &Gathered) -> Vec<usize> {
+        let mut a = Vec::new();
+        for c in &g.columns {
+            match &c.buf {
+                Buf::I64(v) => a.push(v.as_ptr() as usize),
+                Buf::F64(v) => a.push(v.as_ptr() as usize),
+                Buf::Pairs(x, y) => a.extend([x.as_ptr() as usize, y.as_ptr() as usize]),
+                _ => unreachable!("not among the test's columns"),
+            }
+            a.extend([c.def.as_ptr() as usize, c.rep.as_ptr() as usize]);
+        }
+        a
+    }
+
+    /// The room made after a row group's first chunk holds the rest of the row group, the
+    /// chunk that fills it included: no buffer moves (grows by copying) on the way.
+    #[test]
+    fn a_row_group_fills_its_buffers_without_moving_them() {
+        let columns = columns();
+        let mut g = Gathered::new(&columns);
+        let extra = |_: &Rec, _: usize| f64::NAN;
+        g.push(&columns, &extra, &recs(0, 8)).unwrap();
+        let at = addresses(&g);
+        let mut pushed = 8;
+        while !g.full() {
+            g.push(&columns, &extra, &recs(pushed, 8)).unwrap();
+            pushed += 8;
+            assert_eq!(addresses(&g), at, "after {pushed} rows");
+        }
+        // (About 4 MiB of rows of a few hundred bytes.)
+        assert!(pushed > 10_000, "{pushed} rows");
     }
 }
