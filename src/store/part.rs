@@ -397,6 +397,8 @@ impl Gathered {
     fn open(&mut self, table: &Table) -> Result<SerializedFileWriter<Vec<u8>>, ParquetError> {
         let mut buf = std::mem::take(&mut self.out);
         buf.clear();
+        // Room for the first row group's encoding, which is smaller than its values.
+        buf.reserve(self.columns.iter().map(Gather::bytes).sum::<usize>() + (64 << 10));
         SerializedFileWriter::new(buf, table.root.clone(), table.props.clone())
     }
 
