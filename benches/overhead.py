@@ -16,7 +16,9 @@ builds and regions took. Reported per binary and thread count, as medians over t
   anything but its rows, counting an idle thread as spent;
 * overhead by CPU: (CPU − Σ compute) / Σ compute;
 * of which system: the kernel's CPU time (page faults, file system, fsyncs, thread and
-  process start) over Σ compute.
+  process start) over Σ compute;
+* page faults: the process's minor faults, each a fresh page the kernel allocates and zeroes
+  (~2.5 µs in this VM: benches/README, session 16).
 
 With `--fixed-job` (e.g. benches/jobs/sweep_1.toml, one task of the sweep), that job runs
 interleaved too, and a second table splits the overhead: the fixed cost of a process (the
@@ -51,6 +53,7 @@ def one_run(binary, job, threads, out):
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     system = after.ru_stime - before.ru_stime
+    faults = after.ru_minflt - before.ru_minflt
     cpu = (after.ru_utime - before.ru_utime) + system
     table = None
     for name in ("regions", "limit_cycles"):
@@ -61,7 +64,7 @@ def one_run(binary, job, threads, out):
     if table is None or table.num_rows == 0:
         raise SystemExit(f"{job}: the run wrote no rows to measure")
     compute = sum(table.column(0).to_pylist()) * 1e-6
-    return wall, cpu, compute, table.num_rows, system
+    return wall, cpu, compute, table.num_rows, system, faults
 
 
 def main():
@@ -87,9 +90,9 @@ def main():
     print(f"{a.job}, {a.runs} runs each (medians)")
     print(
         "| binary | threads | rows | wall | regions/s | Σ compute | overhead by wall | by CPU "
-        "| of which system |"
+        "| of which system | page faults |"
     )
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for b in a.binaries:
         for t in a.threads:
             v = figures[(b, t)]
@@ -100,13 +103,16 @@ def main():
                 f"| {med(lambda x: x[3] / x[0]):.0f} | {med(lambda x: x[2]) * 1e3:.1f} ms "
                 f"| {med(lambda x: (x[0] * t - x[2]) / x[2]) * 100:.1f} % "
                 f"| {med(lambda x: (x[1] - x[2]) / x[2]) * 100:.1f} % "
-                f"| {med(lambda x: x[4] / x[2]) * 100:.1f} % |"
+                f"| {med(lambda x: x[4] / x[2]) * 100:.1f} % | {med(lambda x: x[5]):.0f} |"
             )
     if not a.fixed_job:
         return
     print(f"\nthe fixed cost ({a.fixed_job}) and the overhead beyond it (medians over run pairs)")
-    print("| binary | threads | fixed wall | fixed CPU | beyond it: by wall | by CPU |")
-    print("|---|---|---|---|---|---|")
+    print(
+        "| binary | threads | fixed wall | fixed CPU | fixed page faults | beyond it: by wall "
+        "| by CPU | page faults |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
     for b in a.binaries:
         for t in a.threads:
             pairs = list(zip(figures[(b, t)], fixed[(b, t)]))
@@ -114,9 +120,10 @@ def main():
             net = lambda x, y: x[2] - y[2]
             print(
                 f"| {b} | {t} | {med(lambda x, y: y[0]) * 1e3:.1f} ms "
-                f"| {med(lambda x, y: y[1]) * 1e3:.1f} ms "
+                f"| {med(lambda x, y: y[1]) * 1e3:.1f} ms | {med(lambda x, y: y[5]):.0f} "
                 f"| {med(lambda x, y: ((x[0] - y[0]) * t - net(x, y)) / net(x, y)) * 100:.1f} % "
-                f"| {med(lambda x, y: ((x[1] - y[1]) - net(x, y)) / net(x, y)) * 100:.1f} % |"
+                f"| {med(lambda x, y: ((x[1] - y[1]) - net(x, y)) / net(x, y)) * 100:.1f} % "
+                f"| {med(lambda x, y: x[5] - y[5]):.0f} |"
             )
 
 
