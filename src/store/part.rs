@@ -169,9 +169,14 @@ impl Gathered {
         self.encoded + self.rows
     }
 
+    /// Bytes of the values and levels in the buffers.
+    fn bytes(&self) -> usize {
+        self.columns.iter().map(Gather::bytes).sum()
+    }
+
     /// The buffers hold a row group's worth ([`ROW_GROUP_BYTES`]).
     pub fn full(&self) -> bool {
-        self.columns.iter().map(Gather::bytes).sum::<usize>() >= ROW_GROUP_BYTES
+        self.bytes() >= ROW_GROUP_BYTES
     }
 
     /// After a row group's first chunk: room in each buffer for a row group's worth of
@@ -182,7 +187,7 @@ impl Gathered {
     /// freed, takes most of those back: benches/README, session 16). Buffers kept from an
     /// earlier row group have the room already.
     fn reserve_row_group(&mut self) {
-        let bytes: usize = self.columns.iter().map(Gather::bytes).sum();
+        let bytes = self.bytes();
         if bytes == 0 {
             return;
         }
@@ -398,7 +403,7 @@ impl Gathered {
         let mut buf = std::mem::take(&mut self.out);
         buf.clear();
         // Room for the first row group's encoding, which is smaller than its values.
-        buf.reserve(self.columns.iter().map(Gather::bytes).sum::<usize>() + (64 << 10));
+        buf.reserve(self.bytes() + (64 << 10));
         SerializedFileWriter::new(buf, table.root.clone(), table.props.clone())
     }
 

@@ -1063,9 +1063,6 @@ fn a_cancelled_run_resumes_to_the_uninterrupted_dataset() {
     );
 }
 
-/// Small chunks are written in groups sized by measured work: far fewer part files than
-/// chunks, every chunk named once in the manifest, the rows those of one part per chunk
-/// (the in-memory sink of the engine, which keeps chunks apart).
 /// A part of more than a row group's values (`store::part::ROW_GROUP_BYTES`) is written in
 /// row groups, and its rows are those of runs that cut their parts and row groups at other
 /// rows (two threads, three shards).
@@ -1102,6 +1099,9 @@ fn long_parts_are_written_in_row_groups() {
     assert!(a == rows(&shards), "three shards: other rows");
 }
 
+/// Small chunks are written in groups sized by measured work: far fewer part files than
+/// chunks, every chunk named once in the manifest, the rows those of one part per chunk
+/// (the in-memory sink of the engine, which keeps chunks apart).
 #[test]
 fn small_chunks_are_written_in_groups() {
     let dir = tmp("groups");
