@@ -110,9 +110,9 @@ def main():
     print(f"\nthe fixed cost ({a.fixed_job}) and the overhead beyond it (medians over run pairs)")
     print(
         "| binary | threads | fixed wall | fixed CPU | fixed page faults | beyond it: by wall "
-        "| by CPU | page faults |"
+        "| by CPU | of which system | page faults |"
     )
-    print("|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|")
     for b in a.binaries:
         for t in a.threads:
             pairs = list(zip(figures[(b, t)], fixed[(b, t)]))
@@ -123,6 +123,7 @@ def main():
                 f"| {med(lambda x, y: y[1]) * 1e3:.1f} ms | {med(lambda x, y: y[5]):.0f} "
                 f"| {med(lambda x, y: ((x[0] - y[0]) * t - net(x, y)) / net(x, y)) * 100:.1f} % "
                 f"| {med(lambda x, y: ((x[1] - y[1]) - net(x, y)) / net(x, y)) * 100:.1f} % "
+                f"| {med(lambda x, y: (x[4] - y[4]) / net(x, y)) * 100:.1f} % "
                 f"| {med(lambda x, y: x[5] - y[5]):.0f} |"
             )
 

@@ -21,6 +21,7 @@
 //! A kill at any moment leaves at worst a stray staging file (deleted at the next start) or a
 //! part without a manifest line (recomputed, and renamed over with identical content).
 
+mod leaf;
 pub mod part;
 pub mod schema;
 

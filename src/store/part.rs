@@ -1,7 +1,8 @@
 //! One part file: a table's records gathered into column buffers as each chunk finishes
 //! ([`Gathered`]), then encoded column by column with the Parquet crate's typed column
 //! writers (no Arrow arrays in between), a row group whenever the buffers hold
-//! [`ROW_GROUP_BYTES`].
+//! [`ROW_GROUP_BYTES`]. The lists of vertices, three quarters of a part's bytes, are encoded
+//! by `store::leaf` into the same bytes without the column writer's copies.
 //!
 //! The schema (the Parquet schema converted from [`super::schema::schema`], with the Arrow
 //! schema in the footer as `ArrowWriter` stores it) and the encodings are the dataset's, so a
@@ -14,6 +15,7 @@
 //! The buffers are a thread's, kept from part to part, and so is the buffer a part is
 //! encoded into before its one write to the file.
 
+use super::leaf;
 use super::schema::{Column, Get};
 use parquet::basic::{Compression, Encoding, Type as Physical};
 use parquet::column::writer::ColumnWriter;
@@ -22,13 +24,15 @@ use parquet::errors::ParquetError;
 use parquet::file::metadata::KeyValue;
 use parquet::file::properties::{EnabledStatistics, WriterProperties};
 use parquet::file::writer::{SerializedColumnWriter, SerializedFileWriter};
-use parquet::schema::types::TypePtr;
+use parquet::schema::types::{ColumnDescPtr, SchemaDescPtr, SchemaDescriptor, TypePtr};
 use std::sync::Arc;
 
 /// A table's Parquet schema and encoding, computed once per dataset.
 pub struct Table {
     /// The Parquet schema of the table's Arrow schema.
     root: TypePtr,
+    /// Its leaves.
+    leaves: SchemaDescPtr,
     /// With the dataset's key-value metadata and the encoded Arrow schema.
     props: Arc<WriterProperties>,
 }
@@ -64,8 +68,23 @@ impl Table {
         parquet::arrow::add_encoded_arrow_schema_to_metadata(schema, &mut props);
         Ok(Table {
             root: parquet_schema.root_schema_ptr(),
+            leaves: Arc::new(SchemaDescriptor::new(parquet_schema.root_schema_ptr())),
             props: Arc::new(props),
         })
+    }
+
+    /// The two leaves of a list of pairs whose first leaf is `first`, if they have a list's
+    /// levels and [`leaf::fits`] writes them.
+    fn list_leaves(&self, first: usize, nullable: bool) -> Option<[ColumnDescPtr; 2]> {
+        if first + 2 > self.leaves.num_columns() {
+            return None;
+        }
+        let leaves = [first, first + 1].map(|i| self.leaves.column(i));
+        let levels = (nullable as i16 + 1, 1);
+        let listed = leaves
+            .iter()
+            .all(|d| (d.max_def_level(), d.max_rep_level()) == levels);
+        (listed && leaf::fits(&self.props, &leaves)).then_some(leaves)
     }
 
     /// The writer properties of the table's parts (the metadata and encodings).
@@ -134,6 +153,8 @@ pub struct Gathered {
     file: Option<SerializedFileWriter<Vec<u8>>>,
     /// The last part's bytes (or an empty buffer with their capacity).
     out: Vec<u8>,
+    /// The vertex lists' encoder's buffers.
+    leaf: leaf::Scratch,
 }
 
 impl Gathered {
@@ -161,6 +182,7 @@ impl Gathered {
             encoded: 0,
             file: None,
             out: Vec::new(),
+            leaf: leaf::Scratch::default(),
         }
     }
 
@@ -424,8 +446,35 @@ impl Gathered {
         }
         let file = self.file.as_mut().expect("opened above");
         let mut group = file.next_row_group()?;
+        // The Parquet leaf of the column's (first) values.
+        let mut leaf_at = 0;
         for (c, g) in columns.iter().zip(&mut self.columns) {
             let name = c.name.as_str();
+            let first_leaf = leaf_at;
+            leaf_at += if matches!(g.buf, Buf::Pairs(..)) {
+                2
+            } else {
+                1
+            };
+            if let Buf::Pairs(a, b) = &g.buf {
+                // The vertex lists, most of a part's bytes, by the leaf encoder when the
+                // table's properties for them are the ones it writes.
+                if let Some(leaves) = table.list_leaves(first_leaf, c.nullable) {
+                    let (values, rows) = ([&a[..], &b[..]], self.rows);
+                    let s = &mut self.leaf;
+                    leaf::write_list(
+                        &mut group,
+                        &leaves,
+                        &table.props,
+                        &values,
+                        &g.def,
+                        &g.rep,
+                        rows,
+                        s,
+                    )?;
+                    continue;
+                }
+            }
             let mut col = group
                 .next_column()?
                 .ok_or_else(|| general(name, "not in the Parquet schema"))?;

@@ -1,0 +1,792 @@
+//! A list column's float leaf (a polygon's vertex coordinates: most of a part's bytes) as a
+//! column chunk, encoded straight from the gathered values and levels.
+//!
+//! The bytes are the ones the parquet crate's column writer (60.x, data pages v1) writes for
+//! the leaf under the table's properties (`LZ4_RAW`, `BYTE_STREAM_SPLIT`, no dictionary, no
+//! statistics): the same page cuts (mini-batches of `write_batch_size` levels, ended at a
+//! row, a page ended after the mini-batch that reaches the page's byte or row limit), the
+//! same levels (the RLE/bit-packing hybrid, run for run as the crate's encoder decides its
+//! runs), the same value streams and LZ4 blocks, and the page headers, column metadata and
+//! offset index as the crate's own types build them. What it saves is the crate's copies
+//! (the values into the encoder's growing buffer, that buffer into the split streams,
+//! levels and streams into the page, the page into a zeroed LZ4 output, the output into the
+//! page, each in fresh memory) and the second encoding of the levels that the two leaves of
+//! a list share: here the levels are encoded once, and the page and the column chunk (which
+//! the LZ4 blocks are written into) are two buffers kept from part to part. The tests
+//! `leaves_are_the_bytes_the_crates_column_writer_writes` (pages cut by bytes and by rows,
+//! null and empty lists) and `schema::parts_are_the_files_arrow_writer_writes` hold the bytes
+//! to the crate's.
+//!
+//! [`fits`] says whether the table's properties for a list's leaves are the ones encoded
+//! here; any other leaf goes through the crate's column writer.
+
+use bytes::Bytes;
+use parquet::basic::{Compression, Encoding, EncodingMask, PageType, Type as Physical};
+use parquet::column::writer::ColumnCloseResult;
+use parquet::errors::ParquetError;
+use parquet::file::metadata::{ColumnChunkMetaData, OffsetIndexBuilder, PageEncodingStats};
+use parquet::file::properties::{EnabledStatistics, WriterProperties, WriterVersion};
+use parquet::file::reader::{ChunkReader, Length};
+use parquet::file::writer::SerializedRowGroupWriter;
+use parquet::schema::types::ColumnDescPtr;
+use std::io::Write;
+
+/// The buffers kept from leaf to leaf: the pages' cuts and encoded levels (the two leaves of
+/// a list share them), the page being built, and the column chunk (page headers and LZ4
+/// blocks) before it is spliced into the row group.
+#[derive(Default)]
+pub struct Scratch {
+    cuts: Vec<Cut>,
+    levels: Vec<u8>,
+    page: Vec<u8>,
+    chunk: Vec<u8>,
+}
+
+/// One page of a list's leaves.
+struct Cut {
+    /// Its levels (`Scratch::levels`, the repetition and the definition levels encoded).
+    levels: std::ops::Range<usize>,
+    level_count: usize,
+    /// Its values: the first one's index and their count.
+    first_value: usize,
+    values: usize,
+    rows: usize,
+}
+
+/// Whether the leaves of a list are written here under `props`: required doubles in the
+/// list (repetition level 1, the same definition level), in pages v1 of `BYTE_STREAM_SPLIT`
+/// values compressed with `LZ4_RAW`, with no dictionary, no statistics, an offset index, no
+/// encryption, and the same page limits (their pages are cut alike).
+pub fn fits(props: &WriterProperties, leaves: &[ColumnDescPtr]) -> bool {
+    let Some(first) = leaves.first() else {
+        return false;
+    };
+    let limits = |d: &ColumnDescPtr| {
+        (
+            props.column_data_page_size_limit(d.path()),
+            props.column_data_page_row_count_limit(d.path()),
+        )
+    };
+    props.writer_version() == WriterVersion::PARQUET_1_0
+        && !props.offset_index_disabled()
+        && props.write_batch_size() > 0
+        && leaves.iter().all(|d| {
+            let path = d.path();
+            d.physical_type() == Physical::DOUBLE
+                && d.max_rep_level() == 1
+                && d.max_def_level() == first.max_def_level()
+                && d.max_def_level() >= 1
+                && props.compression(path) == Compression::LZ4_RAW
+                && props.encoding(path) == Some(Encoding::BYTE_STREAM_SPLIT)
+                && !props.dictionary_enabled(path)
+                && props.statistics_enabled(path) == EnabledStatistics::None
+                && limits(d) == limits(first)
+        })
+}
+
+/// The leaves of one list column (`leaves`, which [`fits`], with their values `values`: the
+/// values of the levels `def` at the leaves' maximum definition level; `rep` their
+/// repetition levels; `rows` rows) written into `group` as its next columns.
+#[allow(clippy::too_many_arguments)]
+pub fn write_list<W: Write + Send>(
+    group: &mut SerializedRowGroupWriter<'_, W>,
+    leaves: &[ColumnDescPtr],
+    props: &WriterProperties,
+    values: &[&[f64]],
+    def: &[i16],
+    rep: &[i16],
+    rows: usize,
+    s: &mut Scratch,
+) -> Result<(), ParquetError> {
+    let Some(first) = leaves.first() else {
+        return Ok(());
+    };
+    let bad = |what: String| ParquetError::General(format!("column {}: {what}", first.path()));
+    let n = def.len();
+    if rep.len() != n || n == 0 || rep[0] != 0 || leaves.len() != values.len() {
+        return Err(bad(format!(
+            "{} definition and {} repetition levels, not a list's",
+            n,
+            rep.len()
+        )));
+    }
+    let max_def = first.max_def_level();
+    if def.iter().any(|&d| !(0..=max_def).contains(&d)) || rep.iter().any(|&r| r != 0 && r != 1) {
+        return Err(bad(format!("levels outside 0..={max_def} and 0..=1")));
+    }
+    cut_pages(s, props, first, def, rep, max_def);
+    let counted = s.cuts.last().map_or(0, |c| c.first_value + c.values);
+    let counted_rows: usize = s.cuts.iter().map(|c| c.rows).sum();
+    if counted_rows != rows || values.iter().any(|v| v.len() != counted) {
+        return Err(bad(format!(
+            "{rows} rows and {:?} values, for levels of {counted_rows} rows and {counted} values",
+            values.iter().map(|v| v.len()).collect::<Vec<_>>(),
+        )));
+    }
+    if s.cuts
+        .iter()
+        .any(|c| c.levels.len() + 8 * c.values > i32::MAX as usize / 2)
+    {
+        return Err(bad("a page of over 1 GiB".into()));
+    }
+    for (d, v) in leaves.iter().zip(values) {
+        write_leaf(group, d, v, rows, s)?;
+    }
+    Ok(())
+}
+
+/// The pages of a list's leaves, as the crate's column writer cuts them: mini-batches of
+/// `write_batch_size` levels, each ended at a row; a page ends after the mini-batch that
+/// brings its values to the page's byte limit or its rows to the row limit, and at the end.
+/// Each page's levels are encoded once, for all the leaves.
+fn cut_pages(
+    s: &mut Scratch,
+    props: &WriterProperties,
+    descr: &ColumnDescPtr,
+    def: &[i16],
+    rep: &[i16],
+    max_def: i16,
+) {
+    let path = descr.path();
+    let byte_limit = props.column_data_page_size_limit(path);
+    let row_limit = props.column_data_page_row_count_limit(path);
+    let batch = props.write_batch_size();
+    let n = def.len();
+    s.cuts.clear();
+    s.levels.clear();
+    let (mut start, mut first_value) = (0, 0);
+    let (mut values, mut rows) = (0, 0);
+    let mut at = 0;
+    while at < n {
+        let mut end = (at + batch).min(n);
+        while end < n && rep[end] != 0 {
+            end += 1;
+        }
+        values += def[at..end].iter().filter(|&&d| d == max_def).count();
+        rows += rep[at..end].iter().filter(|&&r| r == 0).count();
+        at = end;
+        if at < n && rows < row_limit && 8 * values < byte_limit {
+            continue;
+        }
+        let from = s.levels.len();
+        encode_levels(&mut s.levels, &rep[start..at], 1);
+        encode_levels(&mut s.levels, &def[start..at], max_def);
+        s.cuts.push(Cut {
+            levels: from..s.levels.len(),
+            level_count: at - start,
+            first_value,
+            values,
+            rows,
+        });
+        first_value += values;
+        start = at;
+        (values, rows) = (0, 0);
+    }
+}
+
+/// Room for a data page's header before its LZ4 block: the header is written after the
+/// block (its size is the block's) and moved next to it.
+const HEADER_ROOM: usize = 64;
+
+/// One leaf's column chunk, its pages cut as `s.cuts`, into `group`.
+fn write_leaf<W: Write + Send>(
+    group: &mut SerializedRowGroupWriter<'_, W>,
+    descr: &ColumnDescPtr,
+    values: &[f64],
+    rows: usize,
+    s: &mut Scratch,
+) -> Result<(), ParquetError> {
+    s.chunk.clear();
+    let mut offsets = OffsetIndexBuilder::new();
+    let mut uncompressed = 0u64;
+    for c in &s.cuts {
+        s.page.clear();
+        s.page.extend_from_slice(&s.levels[c.levels.clone()]);
+        split_streams(
+            &mut s.page,
+            &values[c.first_value..c.first_value + c.values],
+        );
+        // The block after room for the header, then the header, then the block moved to it.
+        let at = s.chunk.len();
+        let bound = lz4_flex::block::get_maximum_output_size(s.page.len());
+        s.chunk.resize(at + HEADER_ROOM + bound, 0);
+        let size = lz4_flex::block::compress_into(&s.page, &mut s.chunk[at + HEADER_ROOM..])
+            .map_err(|e| ParquetError::External(Box::new(e)))?;
+        let mut header = [0u8; HEADER_ROOM];
+        let h = page_header(&mut header, s.page.len(), size, c.level_count);
+        s.chunk
+            .copy_within(at + HEADER_ROOM..at + HEADER_ROOM + size, at + h);
+        s.chunk[at..at + h].copy_from_slice(&header[..h]);
+        s.chunk.truncate(at + h + size);
+        offsets.append_row_count(c.rows as i64);
+        offsets.append_offset_and_size(at as i64, (h + size) as i32);
+        uncompressed += (h + s.page.len()) as u64;
+    }
+    let metadata = ColumnChunkMetaData::builder(descr.clone())
+        .set_compression(Compression::LZ4_RAW)
+        .set_encodings_mask(EncodingMask::new_from_encodings(
+            [Encoding::RLE, Encoding::BYTE_STREAM_SPLIT].iter(),
+        ))
+        .set_page_encoding_stats(vec![PageEncodingStats {
+            page_type: PageType::DATA_PAGE,
+            encoding: Encoding::BYTE_STREAM_SPLIT,
+            count: s.cuts.len() as i32,
+        }])
+        .set_total_compressed_size(s.chunk.len() as i64)
+        .set_total_uncompressed_size(uncompressed as i64)
+        .set_num_values(s.cuts.iter().map(|c| c.level_count).sum::<usize>() as i64)
+        .set_data_page_offset(0)
+        .set_dictionary_page_offset(None)
+        .build()?;
+    let close = ColumnCloseResult {
+        bytes_written: s.chunk.len() as u64,
+        rows_written: rows as u64,
+        metadata,
+        bloom_filter: None,
+        column_index: None,
+        offset_index: Some(offsets.build()),
+    };
+    group.append_column(&Chunk(&s.chunk), close)
+}
+
+/// A v1 data page's header (Thrift compact protocol, as the crate writes it: the page type,
+/// the sizes, then the data page header's value count and encodings, no statistics) into
+/// `out`; its length.
+fn page_header(
+    out: &mut [u8; HEADER_ROOM],
+    uncompressed: usize,
+    compressed: usize,
+    values: usize,
+) -> usize {
+    // Thrift's values (parquet.thrift), not the crate's enums' discriminants.
+    const DATA_PAGE: i64 = 0;
+    const RLE: i64 = 3;
+    const BYTE_STREAM_SPLIT: i64 = 9;
+    // Compact protocol field types.
+    const I32: u8 = 5;
+    const STRUCT: u8 = 12;
+    let mut w = Thrift { out, at: 0 };
+    // PageHeader: fields 1 (type), 2 and 3 (sizes), 5 (the data page header).
+    for v in [DATA_PAGE, uncompressed as i64, compressed as i64] {
+        w.field(1, I32);
+        w.int(v);
+    }
+    w.field(2, STRUCT);
+    // DataPageHeader: fields 1 (values), 2, 3 and 4 (encodings of values, definition and
+    // repetition levels).
+    for v in [values as i64, BYTE_STREAM_SPLIT, RLE, RLE] {
+        w.field(1, I32);
+        w.int(v);
+    }
+    w.byte(0);
+    w.byte(0);
+    w.at
+}
+
+/// A Thrift compact protocol writer of a page header.
+struct Thrift<'a> {
+    out: &'a mut [u8; HEADER_ROOM],
+    at: usize,
+}
+
+impl Thrift<'_> {
+    fn byte(&mut self, b: u8) {
+        self.out[self.at] = b;
+        self.at += 1;
+    }
+
+    /// A field's header: its id's delta from the last field's, and its type.
+    fn field(&mut self, delta: u8, kind: u8) {
+        self.byte((delta << 4) | kind);
+    }
+
+    /// An integer: zigzag, then ULEB128.
+    fn int(&mut self, v: i64) {
+        let mut z = ((v << 1) ^ (v >> 63)) as u64;
+        while z >= 0x80 {
+            self.byte((z as u8 & 0x7f) | 0x80);
+            z >>= 7;
+        }
+        self.byte(z as u8);
+    }
+}
+
+/// The values' byte streams (`BYTE_STREAM_SPLIT`: byte `j` of every value, for `j` in 0..8)
+/// appended to `out`: eight values at a time as an 8 × 8 byte transpose.
+fn split_streams(out: &mut Vec<u8>, values: &[f64]) {
+    let m = values.len();
+    let base = out.len();
+    out.resize(base + 8 * m, 0);
+    if m == 0 {
+        return;
+    }
+    let mut s: [&mut [u8]; 8] = Default::default();
+    for (slot, stream) in s.iter_mut().zip(out[base..].chunks_exact_mut(m)) {
+        *slot = stream;
+    }
+    let blocks = values.chunks_exact(8);
+    let tail = blocks.remainder();
+    for (k, block) in blocks.enumerate() {
+        let mut x = [0u64; 8];
+        for (x, v) in x.iter_mut().zip(block) {
+            *x = v.to_bits();
+        }
+        transpose(&mut x);
+        for (stream, x) in s.iter_mut().zip(x) {
+            stream[8 * k..8 * k + 8].copy_from_slice(&x.to_le_bytes());
+        }
+    }
+    let at = m - tail.len();
+    for (i, v) in tail.iter().enumerate() {
+        for (stream, b) in s.iter_mut().zip(v.to_le_bytes()) {
+            stream[at + i] = b;
+        }
+    }
+}
+
+/// The 8 × 8 bytes `x` (byte `j` of `x[i]`, least significant first) transposed: byte `i` of
+/// `x[j]` afterwards. Three rounds, each swapping the off-diagonal halves of 2 × 2 blocks
+/// (of 4, 2, then 1 bytes).
+fn transpose(x: &mut [u64; 8]) {
+    for i in 0..4 {
+        let (a, b) = (x[i], x[i + 4]);
+        x[i] = (a & 0x0000_0000_FFFF_FFFF) | (b << 32);
+        x[i + 4] = (a >> 32) | (b & 0xFFFF_FFFF_0000_0000);
+    }
+    const M16: u64 = 0x0000_FFFF_0000_FFFF;
+    for i in [0, 1, 4, 5] {
+        let (a, b) = (x[i], x[i + 2]);
+        x[i] = (a & M16) | ((b & M16) << 16);
+        x[i + 2] = ((a >> 16) & M16) | (b & !M16);
+    }
+    const M8: u64 = 0x00FF_00FF_00FF_00FF;
+    for i in [0, 2, 4, 6] {
+        let (a, b) = (x[i], x[i + 1]);
+        x[i] = (a & M8) | ((b & M8) << 8);
+        x[i + 1] = ((a >> 8) & M8) | (b & !M8);
+    }
+}
+
+/// `levels` as a v1 page holds them: their encoded length (4 bytes, little-endian) and the
+/// RLE/bit-packing hybrid of bit width `max`'s.
+fn encode_levels(out: &mut Vec<u8>, levels: &[i16], max: i16) {
+    let at = out.len();
+    out.extend_from_slice(&[0; 4]);
+    let mut e = Rle::new(16 - (max as u16).leading_zeros() as u8, std::mem::take(out));
+    e.put_all(levels);
+    *out = e.finish();
+    let len = (out.len() - at - 4) as i32;
+    out[at..at + 4].copy_from_slice(&len.to_le_bytes());
+}
+
+/// Values in a bit-packed group.
+const GROUP: usize = 8;
+/// Groups in a bit-packed run at most (its header's 6 bits).
+const MAX_GROUPS: usize = 64;
+
+/// The RLE/bit-packing hybrid encoder, deciding its runs as the parquet crate's
+/// `RleEncoder` does (so that its bytes are the crate's): values are taken in groups of 8
+/// from the start of a run; a group of one repeated value starts a repeat run, which goes
+/// on while the value does; other groups accumulate into a bit-packed run of at most 63
+/// groups. At the end, a tail of one repeated value (with no bit-packed run before it) is a
+/// repeat run; any other tail pads its last group with zeros.
+struct Rle {
+    width: u8,
+    out: Vec<u8>,
+    /// The bit-packed run's values, its last group partial.
+    pending: Vec<u16>,
+    current: u16,
+    repeats: usize,
+}
+
+impl Rle {
+    fn new(width: u8, out: Vec<u8>) -> Rle {
+        Rle {
+            width,
+            out,
+            pending: Vec::with_capacity(GROUP * MAX_GROUPS),
+            current: 0,
+            repeats: 0,
+        }
+    }
+
+    fn put(&mut self, v: u16) {
+        if self.current == v {
+            self.repeats += 1;
+            if self.repeats > GROUP {
+                return;
+            }
+        } else {
+            if self.repeats >= GROUP {
+                self.repeat_run();
+            }
+            self.repeats = 1;
+            self.current = v;
+        }
+        self.pending.push(v);
+        if self.pending.len().is_multiple_of(GROUP) {
+            if self.repeats >= GROUP {
+                self.pending.truncate(self.pending.len() - GROUP);
+                if !self.pending.is_empty() {
+                    self.packed_run();
+                }
+                return;
+            }
+            if self.pending.len() / GROUP + 1 >= MAX_GROUPS {
+                self.packed_run();
+            }
+            self.repeats = 0;
+        }
+    }
+
+    /// [`Rle::put`] of each of `levels`, a group at a time where the run state allows: the
+    /// rest of a repeat run at once, and whole groups while no run is pending mid-group.
+    fn put_all(&mut self, levels: &[i16]) {
+        let mut i = 0;
+        while i < levels.len() {
+            if self.repeats >= GROUP && levels[i] as u16 == self.current {
+                let c = self.current;
+                let run = levels[i..].iter().take_while(|&&l| l as u16 == c).count();
+                self.repeats += run;
+                i += run;
+                continue;
+            }
+            // (At a group's start outside a repeat run, `repeats` is 0.)
+            if self.repeats < GROUP
+                && self.pending.len().is_multiple_of(GROUP)
+                && levels.len() - i >= GROUP
+            {
+                let group = &levels[i..i + GROUP];
+                i += GROUP;
+                if group.iter().all(|&l| l == group[0]) {
+                    if !self.pending.is_empty() {
+                        self.packed_run();
+                    }
+                    self.current = group[0] as u16;
+                    self.repeats = GROUP;
+                } else {
+                    self.pending.extend(group.iter().map(|&l| l as u16));
+                    self.current = group[GROUP - 1] as u16;
+                    if self.pending.len() / GROUP + 1 >= MAX_GROUPS {
+                        self.packed_run();
+                    }
+                }
+                continue;
+            }
+            self.put(levels[i] as u16);
+            i += 1;
+        }
+    }
+
+    fn finish(mut self) -> Vec<u8> {
+        if !self.pending.is_empty() || self.repeats > 0 {
+            let tail = self.pending.len() % GROUP;
+            let all_repeat = self.pending.len() == tail && (self.repeats == tail || tail == 0);
+            if self.repeats > 0 && all_repeat {
+                self.repeat_run();
+            } else {
+                if tail > 0 {
+                    self.pending.resize(self.pending.len() + GROUP - tail, 0);
+                }
+                if !self.pending.is_empty() {
+                    self.packed_run();
+                }
+            }
+        }
+        self.out
+    }
+
+    fn repeat_run(&mut self) {
+        let mut header = (self.repeats as u64) << 1;
+        while header >= 0x80 {
+            self.out.push((header as u8 & 0x7f) | 0x80);
+            header >>= 7;
+        }
+        self.out.push(header as u8);
+        let bytes = (self.width as usize).div_ceil(8);
+        self.out
+            .extend_from_slice(&(self.current as u64).to_le_bytes()[..bytes]);
+        self.pending.clear();
+        self.repeats = 0;
+    }
+
+    /// The pending groups as a bit-packed run: a header byte, then each group's values in
+    /// `width` bits each, least significant bit first.
+    fn packed_run(&mut self) {
+        let groups = self.pending.len() / GROUP;
+        self.out.push(((groups << 1) | 1) as u8);
+        let w = self.width as u32;
+        for g in self.pending.chunks_exact(GROUP) {
+            let mut bits = 0u128;
+            for (k, &v) in g.iter().enumerate() {
+                bits |= (v as u128) << (k as u32 * w);
+            }
+            self.out
+                .extend_from_slice(&bits.to_le_bytes()[..self.width as usize]);
+        }
+        self.pending.clear();
+    }
+}
+
+/// A column chunk's bytes, for [`SerializedRowGroupWriter::append_column`].
+struct Chunk<'a>(&'a [u8]);
+
+impl Length for Chunk<'_> {
+    fn len(&self) -> u64 {
+        self.0.len() as u64
+    }
+}
+
+impl<'a> ChunkReader for Chunk<'a> {
+    type T = &'a [u8];
+
+    fn get_read(&self, start: u64) -> Result<&'a [u8], ParquetError> {
+        self.0
+            .get(start as usize..)
+            .ok_or_else(|| ParquetError::EOF(format!("no byte {start} in the column chunk")))
+    }
+
+    fn get_bytes(&self, start: u64, length: usize) -> Result<Bytes, ParquetError> {
+        let s = start as usize;
+        self.0
+            .get(s..s.saturating_add(length))
+            .map(Bytes::copy_from_slice)
+            .ok_or_else(|| {
+                ParquetError::EOF(format!("no bytes {start}+{length} in the column chunk"))
+            })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use parquet::data_type::DoubleType;
+    use parquet::file::writer::SerializedFileWriter;
+    use parquet::schema::parser::parse_message_type;
+    use std::sync::Arc;
+
+    /// A list of (x, y) in `rows` rows of up to 40 vertices, with empty lists and (if
+    /// `nullable`) null ones: the leaves' values and the levels.
+    fn lists(rows: usize, nullable: bool, seed: u64) -> (Vec<f64>, Vec<f64>, Vec<i16>, Vec<i16>) {
+        let (mut x, mut y, mut def, mut rep) = (vec![], vec![], vec![], vec![]);
+        let mut s = seed;
+        let mut next = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            s >> 33
+        };
+        let top = nullable as i16 + 1;
+        for _ in 0..rows {
+            let len = match next() % 10 {
+                0 => 0,
+                1 if nullable => usize::MAX,
+                _ => (next() % 41) as usize,
+            };
+            if len == 0 || len == usize::MAX {
+                def.push(if len == 0 { top - 1 } else { 0 });
+                rep.push(0);
+                continue;
+            }
+            for k in 0..len {
+                def.push(top);
+                rep.push((k > 0) as i16);
+                x.push(0.25 * (next() % 64) as f64 - 3.0);
+                y.push((next() as f64).sqrt() * 1e-3);
+            }
+        }
+        (x, y, def, rep)
+    }
+
+    /// The part of one row group of the list `(x, y, def, rep)`, each leaf written by the
+    /// crate's column writer or by [`write`].
+    fn part(
+        props: &Arc<WriterProperties>,
+        nullable: bool,
+        ours: bool,
+        l: &(Vec<f64>, Vec<f64>, Vec<i16>, Vec<i16>),
+        rows: usize,
+    ) -> Vec<u8> {
+        let schema = Arc::new(
+            parse_message_type(&format!(
+                "message m {{ {} group v (LIST) {{ repeated group list {{ required group item {{ \
+                 required double x; required double y; }} }} }} }}",
+                if nullable { "optional" } else { "required" }
+            ))
+            .unwrap(),
+        );
+        let mut file = SerializedFileWriter::new(Vec::new(), schema, props.clone()).unwrap();
+        let leaves = [file.schema_descr().column(0), file.schema_descr().column(1)];
+        let mut group = file.next_row_group().unwrap();
+        if ours {
+            assert!(fits(props, &leaves));
+            let values = [&l.0[..], &l.1[..]];
+            let mut s = Scratch::default();
+            write_list(
+                &mut group, &leaves, props, &values, &l.2, &l.3, rows, &mut s,
+            )
+            .unwrap();
+        } else {
+            for v in [&l.0, &l.1] {
+                let mut col = group.next_column().unwrap().unwrap();
+                col.typed::<DoubleType>()
+                    .write_batch(v, Some(&l.2), Some(&l.3))
+                    .unwrap();
+                col.close().unwrap();
+            }
+        }
+        group.close().unwrap();
+        file.into_inner().unwrap()
+    }
+
+    #[test]
+    fn leaves_are_the_bytes_the_crates_column_writer_writes() {
+        // (page byte limit, mini-batch levels, page row limit): one page per leaf, pages cut
+        // by bytes at several batch sizes, and by rows.
+        for (limit, batch, row_limit) in [
+            (1 << 20, 1024, 20_000),
+            (4096, 64, 20_000),
+            (1000, 7, 20_000),
+            (1 << 20, 1024, 50),
+            (64, 3, 5),
+        ] {
+            for nullable in [false, true] {
+                let mut b = WriterProperties::builder()
+                    .set_compression(Compression::LZ4_RAW)
+                    .set_dictionary_enabled(false)
+                    .set_statistics_enabled(EnabledStatistics::None)
+                    .set_encoding(Encoding::BYTE_STREAM_SPLIT)
+                    .set_data_page_size_limit(limit)
+                    .set_write_batch_size(batch)
+                    .set_data_page_row_count_limit(row_limit);
+                b = b.set_created_by("test".into());
+                let props = Arc::new(b.build());
+                let rows = 3000;
+                let l = lists(rows, nullable, limit as u64 + batch as u64);
+                let theirs = part(&props, nullable, false, &l, rows);
+                let ours = part(&props, nullable, true, &l, rows);
+                assert_eq!(
+                    ours, theirs,
+                    "limit {limit}, batch {batch}, rows {row_limit}, nullable {nullable}"
+                );
+            }
+        }
+    }
+
+    /// The hybrid encoding decoded by the spec (repeat runs: a ULEB128 header `count << 1`
+    /// and the value in whole bytes; bit-packed runs: a header `groups << 1 | 1` and groups
+    /// of 8 values, least significant bit first), to check the encoder against.
+    fn decode(bytes: &[u8], width: u8, n: usize) -> Vec<u16> {
+        let mut out = Vec::new();
+        let mut i = 0;
+        while out.len() < n {
+            let mut header = 0u64;
+            let mut shift = 0;
+            loop {
+                let b = bytes[i];
+                i += 1;
+                header |= ((b & 0x7f) as u64) << shift;
+                shift += 7;
+                if b & 0x80 == 0 {
+                    break;
+                }
+            }
+            if header & 1 == 0 {
+                let nb = (width as usize).div_ceil(8);
+                let mut v = [0u8; 8];
+                v[..nb].copy_from_slice(&bytes[i..i + nb]);
+                i += nb;
+                out.extend(std::iter::repeat_n(
+                    u64::from_le_bytes(v) as u16,
+                    (header >> 1) as usize,
+                ));
+            } else {
+                let count = (header >> 1) as usize * GROUP;
+                for k in 0..count {
+                    let bit = k * width as usize;
+                    let mut v = 0u16;
+                    for b in 0..width as usize {
+                        let at = bit + b;
+                        v |= (((bytes[i + at / 8] >> (at % 8)) & 1) as u16) << b;
+                    }
+                    out.push(v);
+                }
+                i += count * width as usize / 8;
+            }
+        }
+        assert_eq!(i, bytes.len(), "bytes after the encoded values");
+        out.truncate(n);
+        out
+    }
+
+    #[test]
+    fn byte_streams_are_the_bytes_by_position() {
+        for m in [0usize, 1, 7, 8, 9, 16, 61] {
+            let values: Vec<f64> = (0..m)
+                .map(|i| (i as f64 - 20.5) * 1.37e-3 + 1e3 * (i % 3) as f64)
+                .collect();
+            let mut out = vec![0xee];
+            split_streams(&mut out, &values);
+            assert_eq!(out.len(), 1 + 8 * m);
+            for (i, v) in values.iter().enumerate() {
+                for (j, b) in v.to_le_bytes().into_iter().enumerate() {
+                    assert_eq!(out[1 + j * m + i], b, "value {i} of {m}, byte {j}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn levels_decode_to_themselves() {
+        // Runs of every length around the group size, at every phase, in widths 1 and 2.
+        let mut seed = 7u64;
+        for width in [1u8, 2] {
+            for case in 0..400 {
+                let mut v = Vec::new();
+                while v.len() < case {
+                    seed = seed
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
+                    let value = ((seed >> 33) % (1 << width)) as u16;
+                    let run = 1 + ((seed >> 45) % 20) as usize;
+                    v.extend(std::iter::repeat_n(value, run));
+                }
+                v.truncate(case);
+                let mut e = Rle::new(width, Vec::new());
+                for &x in &v {
+                    e.put(x);
+                }
+                let bytes = e.finish();
+                assert_eq!(
+                    decode(&bytes, width, v.len()),
+                    v,
+                    "width {width}, case {case}"
+                );
+                // A group at a time: the same runs.
+                let mut e = Rle::new(width, Vec::new());
+                e.put_all(&v.iter().map(|&x| x as i16).collect::<Vec<_>>());
+                assert_eq!(e.finish(), bytes, "put_all, width {width}, case {case}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_long_repeat_is_one_run_and_a_packed_run_holds_63_groups() {
+        let mut e = Rle::new(1, Vec::new());
+        for _ in 0..1000 {
+            e.put(1);
+        }
+        // 1000 << 1 = 2000 in ULEB128 (0xd0 0x0f), then the value.
+        assert_eq!(e.finish(), vec![0xd0, 0x0f, 0x01]);
+        let alternating: Vec<u16> = (0..GROUP * 64).map(|k| (k % 2) as u16).collect();
+        let mut e = Rle::new(1, Vec::new());
+        for &x in &alternating {
+            e.put(x);
+        }
+        let bytes = e.finish();
+        // A run of 63 groups (header 127, 63 bytes of 0b10101010), then one of a group.
+        assert_eq!(bytes.len(), 1 + 63 + 1 + 1);
+        assert_eq!((bytes[0], bytes[1], bytes[64]), (127, 0xaa, 3));
+        assert_eq!(decode(&bytes, 1, alternating.len()), alternating);
+    }
+}
