@@ -1,32 +1,39 @@
-//! A list column's float leaf (a polygon's vertex coordinates: most of a part's bytes) as a
-//! column chunk, encoded straight from the gathered values and levels.
+//! The float columns of a part (the polygons' vertex coordinates, three quarters of its
+//! bytes, and the scalar floats) as column chunks, encoded straight from the gathered values
+//! and levels.
 //!
 //! The bytes are the ones the parquet crate's column writer (60.x, data pages v1) writes for
-//! the leaf under the table's properties (`LZ4_RAW`, `BYTE_STREAM_SPLIT`, no dictionary, no
-//! statistics): the same page cuts (mini-batches of `write_batch_size` levels, ended at a
-//! row, a page ended after the mini-batch that reaches the page's byte or row limit), the
-//! same levels (the RLE/bit-packing hybrid, run for run as the crate's encoder decides its
-//! runs), the same value streams and LZ4 blocks, and the page headers, column metadata and
-//! offset index as the crate's own types build them. What it saves is the crate's copies
-//! (the values into the encoder's growing buffer, that buffer into the split streams,
-//! levels and streams into the page, the page into a zeroed LZ4 output, the output into the
-//! page, each in fresh memory) and the second encoding of the levels that the two leaves of
-//! a list share: here the levels are encoded once, and the page and the column chunk (which
-//! the LZ4 blocks are written into) are two buffers kept from part to part. The tests
-//! `leaves_are_the_bytes_the_crates_column_writer_writes` (pages cut by bytes and by rows,
-//! null and empty lists) and `schema::parts_are_the_files_arrow_writer_writes` hold the bytes
+//! a double leaf under the table's properties (`LZ4_RAW`, `BYTE_STREAM_SPLIT`, no
+//! dictionary, statistics per column chunk or none): the same page cuts (mini-batches of
+//! `write_batch_size` levels, ended at a row in a list, a page ended after the mini-batch
+//! that reaches the page's byte or row limit), the same levels (the RLE/bit-packing hybrid,
+//! run for run as the crate's encoder decides its runs), the same value streams and LZ4
+//! blocks, the same statistics (extremes in total order without NaNs, null and NaN counts,
+//! level histograms), and the page headers, column metadata and offset index as the crate's
+//! own types build them. What it saves is the crate's copies (the values into the encoder's
+//! growing buffer, that buffer into the split streams, levels and streams into the page,
+//! the page into a zeroed LZ4 output, the output into the page, each in fresh memory) and
+//! the second encoding of the levels that the two leaves of a list share: here the levels
+//! are encoded once, and the page and the column chunk (which the LZ4 blocks are written
+//! into) are two buffers kept from part to part. The tests
+//! `leaves_are_the_bytes_the_crates_column_writer_writes` (pages cut by bytes and by rows;
+//! null and empty lists; nulls, signed zeros, infinities and NaNs of both signs; columns of
+//! nulls or NaNs only) and `schema::parts_are_the_files_arrow_writer_writes` hold the bytes
 //! to the crate's.
 //!
-//! [`fits`] says whether the table's properties for a list's leaves are the ones encoded
-//! here; any other leaf goes through the crate's column writer.
+//! [`fits`] says whether the table's properties for a column's leaves are the ones encoded
+//! here; any other column goes through the crate's column writer.
 
 use bytes::Bytes;
 use parquet::basic::{Compression, Encoding, EncodingMask, PageType, Type as Physical};
 use parquet::column::writer::ColumnCloseResult;
 use parquet::errors::ParquetError;
-use parquet::file::metadata::{ColumnChunkMetaData, OffsetIndexBuilder, PageEncodingStats};
+use parquet::file::metadata::{
+    ColumnChunkMetaData, LevelHistogram, OffsetIndexBuilder, PageEncodingStats,
+};
 use parquet::file::properties::{EnabledStatistics, WriterProperties, WriterVersion};
 use parquet::file::reader::{ChunkReader, Length};
+use parquet::file::statistics::{Statistics, ValueStatistics};
 use parquet::file::writer::SerializedRowGroupWriter;
 use parquet::schema::types::ColumnDescPtr;
 use std::io::Write;
@@ -53,10 +60,11 @@ struct Cut {
     rows: usize,
 }
 
-/// Whether the leaves of a list are written here under `props`: required doubles in the
-/// list (repetition level 1, the same definition level), in pages v1 of `BYTE_STREAM_SPLIT`
-/// values compressed with `LZ4_RAW`, with no dictionary, no statistics, an offset index, no
-/// encryption, and the same page limits (their pages are cut alike).
+/// Whether `leaves` (a column's: a list's leaves or one scalar column) are written here
+/// under `props`: doubles with the same levels, at most one of them repeated (a list), in
+/// pages v1 of `BYTE_STREAM_SPLIT` values compressed with `LZ4_RAW`, with no dictionary,
+/// statistics per column chunk or none, an offset index, no encryption, and the same page
+/// limits (their pages are cut alike).
 pub fn fits(props: &WriterProperties, leaves: &[ColumnDescPtr]) -> bool {
     let Some(first) = leaves.first() else {
         return false;
@@ -73,22 +81,26 @@ pub fn fits(props: &WriterProperties, leaves: &[ColumnDescPtr]) -> bool {
         && leaves.iter().all(|d| {
             let path = d.path();
             d.physical_type() == Physical::DOUBLE
-                && d.max_rep_level() == 1
-                && d.max_def_level() == first.max_def_level()
-                && d.max_def_level() >= 1
+                && d.max_rep_level() <= 1
+                && (d.max_def_level(), d.max_rep_level())
+                    == (first.max_def_level(), first.max_rep_level())
                 && props.compression(path) == Compression::LZ4_RAW
                 && props.encoding(path) == Some(Encoding::BYTE_STREAM_SPLIT)
                 && !props.dictionary_enabled(path)
-                && props.statistics_enabled(path) == EnabledStatistics::None
+                && matches!(
+                    props.statistics_enabled(path),
+                    EnabledStatistics::None | EnabledStatistics::Chunk
+                )
                 && limits(d) == limits(first)
         })
 }
 
-/// The leaves of one list column (`leaves`, which [`fits`], with their values `values`: the
-/// values of the levels `def` at the leaves' maximum definition level; `rep` their
-/// repetition levels; `rows` rows) written into `group` as its next columns.
+/// The leaves of one column (`leaves`, which [`fits`]) written into `group` as its next
+/// columns: `values[k]` the values of leaf `k` (those of the levels `def` at the maximum
+/// definition level), `def` and `rep` the levels (empty where the maximum level is 0), `rows`
+/// rows.
 #[allow(clippy::too_many_arguments)]
-pub fn write_list<W: Write + Send>(
+pub fn write_leaves<W: Write + Send>(
     group: &mut SerializedRowGroupWriter<'_, W>,
     leaves: &[ColumnDescPtr],
     props: &WriterProperties,
@@ -102,19 +114,29 @@ pub fn write_list<W: Write + Send>(
         return Ok(());
     };
     let bad = |what: String| ParquetError::General(format!("column {}: {what}", first.path()));
-    let n = def.len();
-    if rep.len() != n || n == 0 || rep[0] != 0 || leaves.len() != values.len() {
+    let (max_def, max_rep) = (first.max_def_level(), first.max_rep_level());
+    let n = match (max_def, max_rep) {
+        (0, 0) => values.first().map_or(0, |v| v.len()),
+        (0, _) => rep.len(),
+        _ => def.len(),
+    };
+    let levels_given = (def.len() == n) == (max_def > 0) && (rep.len() == n) == (max_rep > 0);
+    if n == 0 || !levels_given || rep.first().is_some_and(|&r| r != 0) {
         return Err(bad(format!(
-            "{} definition and {} repetition levels, not a list's",
-            n,
+            "{} definition and {} repetition levels, for maximum levels {max_def} and {max_rep}",
+            def.len(),
             rep.len()
         )));
     }
-    let max_def = first.max_def_level();
-    if def.iter().any(|&d| !(0..=max_def).contains(&d)) || rep.iter().any(|&r| r != 0 && r != 1) {
-        return Err(bad(format!("levels outside 0..={max_def} and 0..=1")));
+    if leaves.len() != values.len()
+        || def.iter().any(|&d| !(0..=max_def).contains(&d))
+        || rep.iter().any(|&r| !(0..=max_rep).contains(&r))
+    {
+        return Err(bad(format!(
+            "levels outside 0..={max_def} and 0..={max_rep}"
+        )));
     }
-    cut_pages(s, props, first, def, rep, max_def);
+    cut_pages(s, props, first, n, def, rep);
     let counted = s.cuts.last().map_or(0, |c| c.first_value + c.values);
     let counted_rows: usize = s.cuts.iter().map(|c| c.rows).sum();
     if counted_rows != rows || values.iter().any(|v| v.len() != counted) {
@@ -129,29 +151,85 @@ pub fn write_list<W: Write + Send>(
     {
         return Err(bad("a page of over 1 GiB".into()));
     }
+    // A level histogram: at maximum level 1, the levels at 1 are the values (definition) or
+    // the levels after a row's first (repetition).
+    let histogram = |levels: &[i16], max: i16, at_1: usize| {
+        LevelHistogram::try_new(max).map(|_| {
+            let mut h = vec![0i64; max as usize + 1];
+            if max == 1 {
+                h[1] = at_1 as i64;
+                h[0] = (n - at_1) as i64;
+            } else {
+                for &l in levels {
+                    h[l as usize] += 1;
+                }
+            }
+            LevelHistogram::from(h)
+        })
+    };
     for (d, v) in leaves.iter().zip(values) {
-        write_leaf(group, d, v, rows, s)?;
+        let statistics =
+            (props.statistics_enabled(d.path()) == EnabledStatistics::Chunk).then(|| {
+                let (min, max, nans) = min_max(v);
+                let stats = ValueStatistics::new(min, max, None, Some((n - v.len()) as u64), false)
+                    .with_nan_count((!v.is_empty()).then_some(nans))
+                    .with_backwards_compatible_min_max(d.sort_order().is_signed());
+                (
+                    Statistics::Double(stats),
+                    histogram(rep, max_rep, n - rows),
+                    histogram(def, max_def, v.len()),
+                )
+            });
+        write_leaf(group, d, v, n, rows, statistics, s)?;
     }
     Ok(())
 }
 
-/// The pages of a list's leaves, as the crate's column writer cuts them: mini-batches of
-/// `write_batch_size` levels, each ended at a row; a page ends after the mini-batch that
-/// brings its values to the page's byte limit or its rows to the row limit, and at the end.
-/// Each page's levels are encoded once, for all the leaves.
+/// The chunk statistics' minimum, maximum and NaN count of `values`, as the crate's column
+/// writer finds them: the extremes in IEEE 754 total order of the values that are not NaN,
+/// or of the NaNs if every value is one; none of no values.
+fn min_max(values: &[f64]) -> (Option<f64>, Option<f64>, u64) {
+    // The bits as an integer of the same order as `f64::total_cmp` (a map that is its own
+    // inverse).
+    let key = |b: i64| b ^ ((((b >> 63) as u64) >> 1) as i64);
+    let value = |k: i64| f64::from_bits(key(k) as u64);
+    if values.is_empty() {
+        return (None, None, 0);
+    }
+    // NaNs skipped without a branch: they take the identity of each extreme.
+    let (mut lo, mut hi, mut nans) = (i64::MAX, i64::MIN, 0u64);
+    for &v in values {
+        let (k, nan) = (key(v.to_bits() as i64), v.is_nan());
+        lo = lo.min(if nan { i64::MAX } else { k });
+        hi = hi.max(if nan { i64::MIN } else { k });
+        nans += nan as u64;
+    }
+    if nans == values.len() as u64 {
+        // Only NaNs: their own extremes.
+        let keys = values.iter().map(|v| key(v.to_bits() as i64));
+        let (lo, hi) = keys.fold((i64::MAX, i64::MIN), |(l, h), k| (l.min(k), h.max(k)));
+        return (Some(value(lo)), Some(value(hi)), nans);
+    }
+    (Some(value(lo)), Some(value(hi)), nans)
+}
+
+/// The pages of a column's leaves, as the crate's column writer cuts them: mini-batches of
+/// `write_batch_size` levels (`n` of them; each ended at a row in a list); a page ends after
+/// the mini-batch that brings its values to the page's byte limit or its rows to the row
+/// limit, and at the end. Each page's levels are encoded once, for all the leaves.
 fn cut_pages(
     s: &mut Scratch,
     props: &WriterProperties,
     descr: &ColumnDescPtr,
+    n: usize,
     def: &[i16],
     rep: &[i16],
-    max_def: i16,
 ) {
+    let (max_def, max_rep) = (descr.max_def_level(), descr.max_rep_level());
     let path = descr.path();
     let byte_limit = props.column_data_page_size_limit(path);
     let row_limit = props.column_data_page_row_count_limit(path);
     let batch = props.write_batch_size();
-    let n = def.len();
     s.cuts.clear();
     s.levels.clear();
     let (mut start, mut first_value) = (0, 0);
@@ -159,18 +237,30 @@ fn cut_pages(
     let mut at = 0;
     while at < n {
         let mut end = (at + batch).min(n);
-        while end < n && rep[end] != 0 {
-            end += 1;
+        if max_rep > 0 {
+            while end < n && rep[end] != 0 {
+                end += 1;
+            }
+            rows += rep[at..end].iter().filter(|&&r| r == 0).count();
+        } else {
+            rows += end - at;
         }
-        values += def[at..end].iter().filter(|&&d| d == max_def).count();
-        rows += rep[at..end].iter().filter(|&&r| r == 0).count();
+        values += if max_def > 0 {
+            def[at..end].iter().filter(|&&d| d == max_def).count()
+        } else {
+            end - at
+        };
         at = end;
         if at < n && rows < row_limit && 8 * values < byte_limit {
             continue;
         }
         let from = s.levels.len();
-        encode_levels(&mut s.levels, &rep[start..at], 1);
-        encode_levels(&mut s.levels, &def[start..at], max_def);
+        if max_rep > 0 {
+            encode_levels(&mut s.levels, &rep[start..at], max_rep);
+        }
+        if max_def > 0 {
+            encode_levels(&mut s.levels, &def[start..at], max_def);
+        }
         s.cuts.push(Cut {
             levels: from..s.levels.len(),
             level_count: at - start,
@@ -188,65 +278,77 @@ fn cut_pages(
 /// block (its size is the block's) and moved next to it.
 const HEADER_ROOM: usize = 64;
 
-/// One leaf's column chunk, its pages cut as `s.cuts`, into `group`.
+/// One leaf's column chunk (`n` levels, `rows` rows), its pages cut as `s.cuts`, into
+/// `group`, with its statistics and level histograms if given.
 fn write_leaf<W: Write + Send>(
     group: &mut SerializedRowGroupWriter<'_, W>,
     descr: &ColumnDescPtr,
     values: &[f64],
+    n: usize,
     rows: usize,
+    statistics: Option<(Statistics, Option<LevelHistogram>, Option<LevelHistogram>)>,
     s: &mut Scratch,
 ) -> Result<(), ParquetError> {
-    s.chunk.clear();
+    // The chunk's bytes so far: `s.chunk[..at]` (the buffers only grow, so that their bytes
+    // are zeroed once, not for every page).
+    let mut at = 0;
     let mut offsets = OffsetIndexBuilder::new();
     let mut uncompressed = 0u64;
     for c in &s.cuts {
-        s.page.clear();
-        s.page.extend_from_slice(&s.levels[c.levels.clone()]);
-        split_streams(
-            &mut s.page,
-            &values[c.first_value..c.first_value + c.values],
-        );
+        let levels = &s.levels[c.levels.clone()];
+        let len = levels.len() + 8 * c.values;
+        let page = room(&mut s.page, len);
+        page[..levels.len()].copy_from_slice(levels);
+        let values = &values[c.first_value..c.first_value + c.values];
+        split_streams(&mut page[levels.len()..], values);
         // The block after room for the header, then the header, then the block moved to it.
-        let at = s.chunk.len();
-        let bound = lz4_flex::block::get_maximum_output_size(s.page.len());
-        s.chunk.resize(at + HEADER_ROOM + bound, 0);
-        let size = lz4_flex::block::compress_into(&s.page, &mut s.chunk[at + HEADER_ROOM..])
+        let bound = lz4_flex::block::get_maximum_output_size(len);
+        let chunk = room(&mut s.chunk, at + HEADER_ROOM + bound);
+        let block = &mut chunk[at + HEADER_ROOM..];
+        let size = lz4_flex::block::compress_into(page, block)
             .map_err(|e| ParquetError::External(Box::new(e)))?;
         let mut header = [0u8; HEADER_ROOM];
-        let h = page_header(&mut header, s.page.len(), size, c.level_count);
-        s.chunk
-            .copy_within(at + HEADER_ROOM..at + HEADER_ROOM + size, at + h);
-        s.chunk[at..at + h].copy_from_slice(&header[..h]);
-        s.chunk.truncate(at + h + size);
+        let h = page_header(&mut header, len, size, c.level_count);
+        chunk.copy_within(at + HEADER_ROOM..at + HEADER_ROOM + size, at + h);
+        chunk[at..at + h].copy_from_slice(&header[..h]);
         offsets.append_row_count(c.rows as i64);
         offsets.append_offset_and_size(at as i64, (h + size) as i32);
-        uncompressed += (h + s.page.len()) as u64;
+        uncompressed += (h + len) as u64;
+        at += h + size;
     }
-    let metadata = ColumnChunkMetaData::builder(descr.clone())
+    let encodings: &[Encoding] = match descr.max_def_level().max(descr.max_rep_level()) {
+        0 => &[Encoding::BYTE_STREAM_SPLIT],
+        _ => &[Encoding::RLE, Encoding::BYTE_STREAM_SPLIT],
+    };
+    let mut metadata = ColumnChunkMetaData::builder(descr.clone())
         .set_compression(Compression::LZ4_RAW)
-        .set_encodings_mask(EncodingMask::new_from_encodings(
-            [Encoding::RLE, Encoding::BYTE_STREAM_SPLIT].iter(),
-        ))
+        .set_encodings_mask(EncodingMask::new_from_encodings(encodings.iter()))
         .set_page_encoding_stats(vec![PageEncodingStats {
             page_type: PageType::DATA_PAGE,
             encoding: Encoding::BYTE_STREAM_SPLIT,
             count: s.cuts.len() as i32,
         }])
-        .set_total_compressed_size(s.chunk.len() as i64)
+        .set_total_compressed_size(at as i64)
         .set_total_uncompressed_size(uncompressed as i64)
-        .set_num_values(s.cuts.iter().map(|c| c.level_count).sum::<usize>() as i64)
+        .set_num_values(n as i64)
         .set_data_page_offset(0)
-        .set_dictionary_page_offset(None)
-        .build()?;
+        .set_dictionary_page_offset(None);
+    if let Some((stats, rep, def)) = statistics {
+        metadata = metadata
+            .set_statistics(stats)
+            .set_repetition_level_histogram(rep)
+            .set_definition_level_histogram(def);
+    }
+    let metadata = metadata.build()?;
     let close = ColumnCloseResult {
-        bytes_written: s.chunk.len() as u64,
+        bytes_written: at as u64,
         rows_written: rows as u64,
         metadata,
         bloom_filter: None,
         column_index: None,
         offset_index: Some(offsets.build()),
     };
-    group.append_column(&Chunk(&s.chunk), close)
+    group.append_column(&Chunk(&s.chunk[..at]), close)
 }
 
 /// A v1 data page's header (Thrift compact protocol, as the crate writes it: the page type,
@@ -311,17 +413,23 @@ impl Thrift<'_> {
     }
 }
 
+/// `buf`'s first `len` bytes, the buffer grown (zeroed) if it is shorter.
+fn room(buf: &mut Vec<u8>, len: usize) -> &mut [u8] {
+    if buf.len() < len {
+        buf.resize(len, 0);
+    }
+    &mut buf[..len]
+}
+
 /// The values' byte streams (`BYTE_STREAM_SPLIT`: byte `j` of every value, for `j` in 0..8)
-/// appended to `out`: eight values at a time as an 8 × 8 byte transpose.
-fn split_streams(out: &mut Vec<u8>, values: &[f64]) {
+/// into `out` (8 bytes a value): eight values at a time as an 8 × 8 byte transpose.
+fn split_streams(out: &mut [u8], values: &[f64]) {
     let m = values.len();
-    let base = out.len();
-    out.resize(base + 8 * m, 0);
     if m == 0 {
         return;
     }
     let mut s: [&mut [u8]; 8] = Default::default();
-    for (slot, stream) in s.iter_mut().zip(out[base..].chunks_exact_mut(m)) {
+    for (slot, stream) in s.iter_mut().zip(out.chunks_exact_mut(m)) {
         *slot = stream;
     }
     let blocks = values.chunks_exact(8);
@@ -563,6 +671,7 @@ mod tests {
     use parquet::data_type::DoubleType;
     use parquet::file::writer::SerializedFileWriter;
     use parquet::schema::parser::parse_message_type;
+    use parquet::schema::types::SchemaDescriptor;
     use std::sync::Arc;
 
     /// A list of (x, y) in `rows` rows of up to 40 vertices, with empty lists and (if
@@ -598,45 +707,110 @@ mod tests {
         (x, y, def, rep)
     }
 
-    /// The part of one row group of the list `(x, y, def, rep)`, each leaf written by the
-    /// crate's column writer or by [`write`].
+    /// One column's leaves: their values, and the levels they share.
+    struct Leaves {
+        values: Vec<Vec<f64>>,
+        def: Vec<i16>,
+        rep: Vec<i16>,
+    }
+
+    /// The part of one row group of `columns` (of the Parquet schema `schema`), each leaf
+    /// written by the crate's column writer or by [`write_leaves`].
     fn part(
         props: &Arc<WriterProperties>,
-        nullable: bool,
-        ours: bool,
-        l: &(Vec<f64>, Vec<f64>, Vec<i16>, Vec<i16>),
+        schema: &str,
+        columns: &[Leaves],
         rows: usize,
+        ours: bool,
     ) -> Vec<u8> {
-        let schema = Arc::new(
-            parse_message_type(&format!(
-                "message m {{ {} group v (LIST) {{ repeated group list {{ required group item {{ \
-                 required double x; required double y; }} }} }} }}",
-                if nullable { "optional" } else { "required" }
-            ))
-            .unwrap(),
-        );
+        let schema = Arc::new(parse_message_type(schema).unwrap());
+        let descr = SchemaDescriptor::new(schema.clone());
         let mut file = SerializedFileWriter::new(Vec::new(), schema, props.clone()).unwrap();
-        let leaves = [file.schema_descr().column(0), file.schema_descr().column(1)];
         let mut group = file.next_row_group().unwrap();
-        if ours {
-            assert!(fits(props, &leaves));
-            let values = [&l.0[..], &l.1[..]];
-            let mut s = Scratch::default();
-            write_list(
-                &mut group, &leaves, props, &values, &l.2, &l.3, rows, &mut s,
-            )
-            .unwrap();
-        } else {
-            for v in [&l.0, &l.1] {
+        let mut s = Scratch::default();
+        let mut leaf = 0;
+        for c in columns {
+            let k = c.values.len();
+            let leaves: Vec<_> = (leaf..leaf + k).map(|i| descr.column(i)).collect();
+            leaf += k;
+            if ours {
+                assert!(fits(props, &leaves));
+                let values: Vec<&[f64]> = c.values.iter().map(|v| &v[..]).collect();
+                write_leaves(
+                    &mut group, &leaves, props, &values, &c.def, &c.rep, rows, &mut s,
+                )
+                .unwrap();
+                continue;
+            }
+            let def = (!c.def.is_empty()).then_some(&c.def[..]);
+            let rep = (!c.rep.is_empty()).then_some(&c.rep[..]);
+            for v in &c.values {
                 let mut col = group.next_column().unwrap().unwrap();
-                col.typed::<DoubleType>()
-                    .write_batch(v, Some(&l.2), Some(&l.3))
-                    .unwrap();
+                col.typed::<DoubleType>().write_batch(v, def, rep).unwrap();
                 col.close().unwrap();
             }
         }
         group.close().unwrap();
         file.into_inner().unwrap()
+    }
+
+    /// A nullable column of `rows` rows (runs of nulls, signed zeros, infinities, NaNs of both
+    /// signs), a required one (with NaNs), one of nulls only and one of NaNs only.
+    fn scalars(rows: usize, seed: u64) -> Vec<Leaves> {
+        let mut s = seed;
+        let mut next = move || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            s >> 33
+        };
+        let special = [
+            0.0,
+            -0.0,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            -f64::NAN,
+        ];
+        let (mut a, mut def) = (vec![], vec![]);
+        let mut b = vec![];
+        for r in 0..rows {
+            let null = (r / 37) % 3 == 0 && next() % 4 != 0;
+            def.push(!null as i16);
+            if !null {
+                a.push(match next() % 8 {
+                    0 => special[(next() % 6) as usize],
+                    _ => (next() % 1000) as f64 * 0.01 - 5.0,
+                });
+            }
+            b.push(if next() % 50 == 0 {
+                f64::NAN
+            } else {
+                (next() % 7) as f64
+            });
+        }
+        vec![
+            Leaves {
+                values: vec![a],
+                def: def.clone(),
+                rep: vec![],
+            },
+            Leaves {
+                values: vec![b],
+                def: vec![],
+                rep: vec![],
+            },
+            Leaves {
+                values: vec![vec![]],
+                def: vec![0; rows],
+                rep: vec![],
+            },
+            Leaves {
+                values: vec![vec![-f64::NAN; rows]],
+                def: vec![],
+                rep: vec![],
+            },
+        ]
     }
 
     #[test]
@@ -650,25 +824,50 @@ mod tests {
             (1 << 20, 1024, 50),
             (64, 3, 5),
         ] {
-            for nullable in [false, true] {
-                let mut b = WriterProperties::builder()
-                    .set_compression(Compression::LZ4_RAW)
-                    .set_dictionary_enabled(false)
-                    .set_statistics_enabled(EnabledStatistics::None)
-                    .set_encoding(Encoding::BYTE_STREAM_SPLIT)
-                    .set_data_page_size_limit(limit)
-                    .set_write_batch_size(batch)
-                    .set_data_page_row_count_limit(row_limit);
-                b = b.set_created_by("test".into());
-                let props = Arc::new(b.build());
-                let rows = 3000;
-                let l = lists(rows, nullable, limit as u64 + batch as u64);
-                let theirs = part(&props, nullable, false, &l, rows);
-                let ours = part(&props, nullable, true, &l, rows);
-                assert_eq!(
-                    ours, theirs,
-                    "limit {limit}, batch {batch}, rows {row_limit}, nullable {nullable}"
-                );
+            let rows = 3000;
+            let props = |statistics| {
+                Arc::new(
+                    WriterProperties::builder()
+                        .set_compression(Compression::LZ4_RAW)
+                        .set_dictionary_enabled(false)
+                        .set_statistics_enabled(statistics)
+                        .set_encoding(Encoding::BYTE_STREAM_SPLIT)
+                        .set_data_page_size_limit(limit)
+                        .set_write_batch_size(batch)
+                        .set_data_page_row_count_limit(row_limit)
+                        .set_created_by("test".into())
+                        .build(),
+                )
+            };
+            let what = format!("limit {limit}, batch {batch}, rows {row_limit}");
+            for statistics in [EnabledStatistics::None, EnabledStatistics::Chunk] {
+                for nullable in [false, true] {
+                    let schema = format!(
+                        "message m {{ {} group v (LIST) {{ repeated group list {{ required group \
+                         item {{ required double x; required double y; }} }} }} }}",
+                        if nullable { "optional" } else { "required" }
+                    );
+                    let (x, y, def, rep) = lists(rows, nullable, limit as u64 + batch as u64);
+                    let list = [Leaves {
+                        values: vec![x, y],
+                        def,
+                        rep,
+                    }];
+                    let p = props(statistics);
+                    let theirs = part(&p, &schema, &list, rows, false);
+                    let ours = part(&p, &schema, &list, rows, true);
+                    assert!(
+                        ours == theirs,
+                        "{what}, {statistics:?}, nullable list {nullable}"
+                    );
+                }
+                let schema = "message m { optional double a; required double b; \
+                              optional double c; required double d; }";
+                let columns = scalars(rows, limit as u64);
+                let p = props(statistics);
+                let theirs = part(&p, schema, &columns, rows, false);
+                let ours = part(&p, schema, &columns, rows, true);
+                assert!(ours == theirs, "{what}, {statistics:?}, scalars");
             }
         }
     }
@@ -725,12 +924,11 @@ mod tests {
             let values: Vec<f64> = (0..m)
                 .map(|i| (i as f64 - 20.5) * 1.37e-3 + 1e3 * (i % 3) as f64)
                 .collect();
-            let mut out = vec![0xee];
+            let mut out = vec![0xee; 8 * m];
             split_streams(&mut out, &values);
-            assert_eq!(out.len(), 1 + 8 * m);
             for (i, v) in values.iter().enumerate() {
                 for (j, b) in v.to_le_bytes().into_iter().enumerate() {
-                    assert_eq!(out[1 + j * m + i], b, "value {i} of {m}, byte {j}");
+                    assert_eq!(out[j * m + i], b, "value {i} of {m}, byte {j}");
                 }
             }
         }

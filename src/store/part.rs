@@ -1,8 +1,9 @@
 //! One part file: a table's records gathered into column buffers as each chunk finishes
 //! ([`Gathered`]), then encoded column by column with the Parquet crate's typed column
 //! writers (no Arrow arrays in between), a row group whenever the buffers hold
-//! [`ROW_GROUP_BYTES`]. The lists of vertices, three quarters of a part's bytes, are encoded
-//! by `store::leaf` into the same bytes without the column writer's copies.
+//! [`ROW_GROUP_BYTES`]. The float columns (the lists of vertices, three quarters of a
+//! part's bytes, and the scalar floats) are encoded by `store::leaf` into the same bytes
+//! without the column writer's copies.
 //!
 //! The schema (the Parquet schema converted from [`super::schema::schema`], with the Arrow
 //! schema in the footer as `ArrowWriter` stores it) and the encodings are the dataset's, so a
@@ -73,18 +74,17 @@ impl Table {
         })
     }
 
-    /// The two leaves of a list of pairs whose first leaf is `first`, if they have a list's
-    /// levels and [`leaf::fits`] writes them.
-    fn list_leaves(&self, first: usize, nullable: bool) -> Option<[ColumnDescPtr; 2]> {
-        if first + 2 > self.leaves.num_columns() {
+    /// The `k` leaves from leaf `first`, if they have the maximum levels `levels` (definition,
+    /// repetition) and [`leaf::fits`] writes them.
+    fn own_leaves(&self, first: usize, k: usize, levels: (i16, i16)) -> Option<Vec<ColumnDescPtr>> {
+        if first + k > self.leaves.num_columns() {
             return None;
         }
-        let leaves = [first, first + 1].map(|i| self.leaves.column(i));
-        let levels = (nullable as i16 + 1, 1);
-        let listed = leaves
+        let leaves: Vec<_> = (first..first + k).map(|i| self.leaves.column(i)).collect();
+        let levelled = leaves
             .iter()
             .all(|d| (d.max_def_level(), d.max_rep_level()) == levels);
-        (listed && leaf::fits(&self.props, &leaves)).then_some(leaves)
+        (levelled && leaf::fits(&self.props, &leaves)).then_some(leaves)
     }
 
     /// The writer properties of the table's parts (the metadata and encodings).
@@ -456,17 +456,24 @@ impl Gathered {
             } else {
                 1
             };
-            if let Buf::Pairs(a, b) = &g.buf {
-                // The vertex lists, most of a part's bytes, by the leaf encoder when the
-                // table's properties for them are the ones it writes.
-                if let Some(leaves) = table.list_leaves(first_leaf, c.nullable) {
-                    let (values, rows) = ([&a[..], &b[..]], self.rows);
+            // The float columns (the vertex lists, most of a part's bytes, and the scalar
+            // ones) by the leaf encoder when the table's properties for them are the ones it
+            // writes: their values, leaves and maximum repetition level.
+            let floats = match &g.buf {
+                Buf::Pairs(a, b) => Some(([&a[..], &b[..]], 2, 1)),
+                Buf::F64(v) => Some(([&v[..], &[][..]], 1, 0)),
+                _ => None,
+            };
+            if let Some((values, k, max_rep)) = floats {
+                let levels = (c.nullable as i16 + max_rep, max_rep);
+                if let Some(leaves) = table.own_leaves(first_leaf, k, levels) {
+                    let (values, rows) = (&values[..k], self.rows);
                     let s = &mut self.leaf;
-                    leaf::write_list(
+                    leaf::write_leaves(
                         &mut group,
                         &leaves,
                         &table.props,
-                        &values,
+                        values,
                         &g.def,
                         &g.rep,
                         rows,
