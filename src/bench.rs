@@ -9,10 +9,15 @@
 //! median, min and max time per item (batch time / batch size — on 2 threads the wall time
 //! per item, so it halves when the work scales), items per second, the CPU time per item
 //! summed over the threads (the same on 1 and 2 threads when the threads do not slow each
-//! other down), and the scaling (throughput on 2 threads over 1 thread). Each thread owns its
-//! workspace and takes the next item from a shared counter; the thread counts run in
-//! interleaved rounds with the same batch, and the scaling is the median of the rounds'
-//! paired ratios, so that a drift of the machine's speed falls on both alike.
+//! other down), the hypervisor's steal time over the batches' wall time × threads (what a
+//! virtual machine takes from the threads), the threads' voluntary context switches per
+//! batch (they waited), and the scaling (throughput on 2 threads over 1 thread), by wall time
+//! and by CPU time. Each thread owns its workspace and takes the next block of items from a
+//! shared counter; the thread counts run in interleaved rounds with the same batch, and the
+//! scaling is the median of the rounds' paired ratios, so that a drift of the machine's
+//! speed falls on both alike. Where the threads neither wait nor take longer per item, the
+//! scaling by CPU time is the thread count, and what the wall-clock scaling lacks is the
+//! steal time.
 
 use crate::eval::{parse, solve, Problem, Workspace};
 use crate::exec::{self, ExecError, MemorySink, NoProgress};
@@ -62,6 +67,13 @@ pub struct Figure {
     /// Median CPU time per item summed over the threads: equal on 1 and 2 threads when the
     /// threads do not slow each other down (`None` without a per-thread clock).
     pub cpu_us_per_item: Option<f64>,
+    /// The hypervisor's steal time over the batches' wall time × threads (Linux: the `steal`
+    /// time of `/proc/stat`, all the machine's CPUs'; `None` elsewhere): what a virtual
+    /// machine takes from the threads without their knowing.
+    pub steal: Option<f64>,
+    /// The threads' voluntary context switches (they waited: a lock, the allocator, I/O)
+    /// per batch, median over the rounds (Linux; `None` elsewhere).
+    pub waits_per_batch: Option<f64>,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -72,6 +84,10 @@ pub struct WorkloadResult {
     /// Throughput on the largest thread count over one thread: the median over rounds of the
     /// paired ratio of batch times.
     pub scaling: f64,
+    /// The same by CPU time: the largest thread count over one times the ratio of their CPU
+    /// times per item, the scaling the threads give where the machine runs them all the time
+    /// (`None` without a per-thread clock).
+    pub cpu_scaling: Option<f64>,
 }
 
 enum Work {
@@ -202,7 +218,7 @@ fn workloads() -> Vec<Workload> {
 /// thread's share (at least one item), so that the counter's cache line does not pass between
 /// the cores once per sub-microsecond item. Returns the wall time and the summed CPU time of
 /// the pool's threads (`None` where the platform has no per-thread clock).
-fn run_batch(w: &Workload, n: usize, pool: &rayon::ThreadPool) -> (f64, Option<f64>) {
+fn run_batch(w: &Workload, n: usize, pool: &rayon::ThreadPool) -> Batch {
     let next = AtomicUsize::new(0);
     let block = (n / (64 * pool.current_num_threads())).max(1);
     // Items until the counter runs out, a block at a time.
@@ -215,9 +231,10 @@ fn run_batch(w: &Workload, n: usize, pool: &rayon::ThreadPool) -> (f64, Option<f
             item();
         }
     };
+    let steal0 = steal_seconds();
     let t0 = Instant::now();
-    let cpu: Vec<Option<f64>> = pool.broadcast(|_| {
-        let c0 = thread_cpu_seconds();
+    let per_thread: Vec<(Option<f64>, Option<u64>)> = pool.broadcast(|_| {
+        let (c0, w0) = (thread_cpu_seconds(), thread_waits());
         match &w.work {
             Work::Problem(p) => {
                 let mut ws = Workspace::default();
@@ -238,10 +255,61 @@ fn run_batch(w: &Workload, n: usize, pool: &rayon::ThreadPool) -> (f64, Option<f
                 });
             }
         }
-        Some(thread_cpu_seconds()? - c0?)
+        let cpu = c0.and_then(|c0| Some(thread_cpu_seconds()? - c0));
+        let waits = w0.and_then(|w0| Some(thread_waits()?.saturating_sub(w0)));
+        (cpu, waits)
     });
     let wall = t0.elapsed().as_secs_f64();
-    (wall, cpu.into_iter().sum())
+    let steal = steal0.and_then(|s0| Some((steal_seconds()? - s0).max(0.0)));
+    Batch {
+        wall,
+        cpu: per_thread.iter().map(|t| t.0).sum(),
+        waits: per_thread.iter().map(|t| t.1).sum(),
+        steal,
+    }
+}
+
+/// One batch's figures: its wall time, the threads' CPU time and voluntary context switches,
+/// and the machine's steal time meanwhile (seconds; `None` where not measured).
+struct Batch {
+    wall: f64,
+    cpu: Option<f64>,
+    waits: Option<u64>,
+    steal: Option<f64>,
+}
+
+/// The machine's steal time so far, summed over its CPUs (Linux: `/proc/stat`), in seconds.
+fn steal_seconds() -> Option<f64> {
+    #[cfg(target_os = "linux")]
+    {
+        let stat = std::fs::read_to_string("/proc/stat").ok()?;
+        let cpu = stat.lines().next()?.strip_prefix("cpu ")?;
+        // user nice system idle iowait irq softirq steal …, in clock ticks.
+        let ticks: f64 = cpu.split_whitespace().nth(7)?.parse().ok()?;
+        // SAFETY: sysconf only reads a configuration value.
+        let hz = unsafe { libc::sysconf(libc::_SC_CLK_TCK) };
+        (hz > 0).then(|| ticks / hz as f64)
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        None
+    }
+}
+
+/// This thread's voluntary context switches so far (Linux).
+fn thread_waits() -> Option<u64> {
+    #[cfg(target_os = "linux")]
+    {
+        // SAFETY: an all-zero rusage is a valid value; the call only writes into it.
+        let mut u: libc::rusage = unsafe { std::mem::zeroed() };
+        // SAFETY: `u` is a valid, writable rusage.
+        let rc = unsafe { libc::getrusage(libc::RUSAGE_THREAD, &mut u) };
+        (rc == 0).then_some(u.ru_nvcsw as u64)
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        None
+    }
 }
 
 /// This thread's CPU time (user + system), in seconds.
@@ -308,7 +376,7 @@ pub fn run(cfg: &BenchConfig, filter: Option<&str>) -> Result<Vec<WorkloadResult
         run_batch(&w, 1, &pools[0]);
         let mut probe = 1;
         let t = loop {
-            let (t, _) = run_batch(&w, probe, &pools[0]);
+            let t = run_batch(&w, probe, &pools[0]).wall;
             if t >= 0.1 * cfg.batch_seconds || probe >= 1 << 20 {
                 break t / probe as f64;
             }
@@ -324,15 +392,23 @@ pub fn run(cfg: &BenchConfig, filter: Option<&str>) -> Result<Vec<WorkloadResult
         for pool in &pools[1..] {
             run_batch(&w, pool.current_num_threads(), pool); // wake the pool's threads
         }
-        // wall[k][r], cpu[k][r]: thread count k, round r, per item.
+        // wall[k][r], cpu[k][r]: thread count k, round r, per item; waits[k][r] per batch;
+        // steal[k]: the steal time and the CPU time (wall × threads) over the rounds.
         let mut wall = vec![Vec::new(); pools.len()];
         let mut cpu = vec![Vec::new(); pools.len()];
+        let mut waits = vec![Vec::new(); pools.len()];
+        let mut steal = vec![Some((0.0, 0.0)); pools.len()];
         for r in 0..cfg.rounds {
             for i in 0..pools.len() {
                 let k = if r % 2 == 0 { i } else { pools.len() - 1 - i };
-                let (t, c) = run_batch(&w, batch, &pools[k]);
-                wall[k].push(t * 1e6 / batch as f64);
-                cpu[k].push(c.map(|c| c * 1e6 / batch as f64));
+                let b = run_batch(&w, batch, &pools[k]);
+                wall[k].push(b.wall * 1e6 / batch as f64);
+                cpu[k].push(b.cpu.map(|c| c * 1e6 / batch as f64));
+                waits[k].push(b.waits.map(|w| w as f64));
+                let threads = pools[k].current_num_threads() as f64;
+                steal[k] = steal[k]
+                    .zip(b.steal)
+                    .map(|((s, t), x)| (s + x, t + b.wall * threads));
             }
         }
         let last = pools.len() - 1;
@@ -340,7 +416,7 @@ pub fn run(cfg: &BenchConfig, filter: Option<&str>) -> Result<Vec<WorkloadResult
             .map(|r| wall[0][r] / wall[last][r])
             .collect();
         let scaling = median(&mut ratios);
-        let figures = (0..pools.len())
+        let figures: Vec<Figure> = (0..pools.len())
             .map(|k| {
                 let v = &mut wall[k];
                 let min = v.iter().copied().fold(f64::INFINITY, f64::min);
@@ -355,14 +431,26 @@ pub fn run(cfg: &BenchConfig, filter: Option<&str>) -> Result<Vec<WorkloadResult
                     max_us: max,
                     items_per_second: 1e6 / med,
                     cpu_us_per_item: cpu_us.map(|mut c| median(&mut c)),
+                    steal: steal[k].map(|(s, t)| s / t.max(1e-9)),
+                    waits_per_batch: waits[k]
+                        .iter()
+                        .copied()
+                        .collect::<Option<Vec<f64>>>()
+                        .map(|mut v| median(&mut v)),
                 }
             })
             .collect();
+        let (one, many) = (&figures[0], &figures[last]);
+        let cpu_scaling = one
+            .cpu_us_per_item
+            .zip(many.cpu_us_per_item)
+            .map(|(a, b)| many.threads as f64 / one.threads.max(1) as f64 * a / b.max(1e-12));
         out.push(WorkloadResult {
             name: w.name,
             what: w.what,
             figures,
             scaling,
+            cpu_scaling,
         });
     }
     Ok(out)
@@ -381,12 +469,13 @@ fn fmt_us(us: f64) -> String {
 /// The results as a Markdown table.
 pub fn table(results: &[WorkloadResult]) -> String {
     let mut s = String::from(
-        "| workload | threads | median / item | min | max | items/s | CPU / item | scaling |\n|---|---|---|---|---|---|---|---|\n",
+        "| workload | threads | median / item | min | max | items/s | CPU / item | steal | waits / batch | scaling | by CPU |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in results {
         for (i, f) in r.figures.iter().enumerate() {
+            let last = i + 1 == r.figures.len() && i > 0;
             s.push_str(&format!(
-                "| {} | {} | {} | {} | {} | {:.1} | {} | {} |\n",
+                "| {} | {} | {} | {} | {} | {:.1} | {} | {} | {} | {} | {} |\n",
                 if i == 0 { r.name } else { "" },
                 f.threads,
                 fmt_us(f.median_us),
@@ -394,10 +483,16 @@ pub fn table(results: &[WorkloadResult]) -> String {
                 fmt_us(f.max_us),
                 f.items_per_second,
                 f.cpu_us_per_item.map_or("".into(), fmt_us),
-                if i + 1 == r.figures.len() && i > 0 {
+                f.steal.map_or("".into(), |s| format!("{:.0} %", 100.0 * s)),
+                f.waits_per_batch.map_or("".into(), |w| format!("{w:.0}")),
+                if last {
                     format!("{:.2}×", r.scaling)
                 } else {
                     String::new()
+                },
+                match (last, r.cpu_scaling) {
+                    (true, Some(c)) => format!("{c:.2}×"),
+                    _ => String::new(),
                 },
             ));
         }
@@ -416,10 +511,12 @@ pub fn to_json(results: &[WorkloadResult], cfg: &BenchConfig, machine: Value) ->
             "name": r.name,
             "what": r.what,
             "scaling": r.scaling,
+            "cpu_scaling": r.cpu_scaling,
             "figures": r.figures.iter().map(|f| json!({
                 "threads": f.threads, "batch": f.batch, "median_us": f.median_us,
                 "min_us": f.min_us, "max_us": f.max_us, "items_per_second": f.items_per_second,
-                "cpu_us_per_item": f.cpu_us_per_item,
+                "cpu_us_per_item": f.cpu_us_per_item, "steal": f.steal,
+                "waits_per_batch": f.waits_per_batch,
             })).collect::<Vec<_>>(),
         })).collect::<Vec<_>>(),
     })

@@ -38,9 +38,9 @@ use parquet::file::writer::SerializedRowGroupWriter;
 use parquet::schema::types::ColumnDescPtr;
 use std::io::Write;
 
-/// The buffers kept from leaf to leaf: the pages' cuts and encoded levels (the two leaves of
-/// a list share them), the page being built, and the column chunk (page headers and LZ4
-/// blocks) before it is spliced into the row group.
+/// The buffers kept from column to column and part to part: the pages' cuts and encoded
+/// levels (the leaves of a list share them), the page being built, and the column chunk
+/// (page headers and LZ4 blocks) before it is spliced into the row group.
 #[derive(Default)]
 pub struct Scratch {
     cuts: Vec<Cut>,
@@ -49,7 +49,7 @@ pub struct Scratch {
     chunk: Vec<u8>,
 }
 
-/// One page of a list's leaves.
+/// One page of a column's leaves.
 struct Cut {
     /// Its levels (`Scratch::levels`, the repetition and the definition levels encoded).
     levels: std::ops::Range<usize>,
@@ -207,8 +207,7 @@ fn min_max(values: &[f64]) -> (Option<f64>, Option<f64>, u64) {
     if nans == values.len() as u64 {
         // Only NaNs: their own extremes.
         let keys = values.iter().map(|v| key(v.to_bits() as i64));
-        let (lo, hi) = keys.fold((i64::MAX, i64::MIN), |(l, h), k| (l.min(k), h.max(k)));
-        return (Some(value(lo)), Some(value(hi)), nans);
+        (lo, hi) = keys.fold((i64::MAX, i64::MIN), |(l, h), k| (l.min(k), h.max(k)));
     }
     (Some(value(lo)), Some(value(hi)), nans)
 }

@@ -499,6 +499,17 @@ fn bench_command() {
             }
         }
         assert!(x["scaling"].as_f64().unwrap() > 0.0);
+        if cfg!(target_os = "linux") {
+            // Scaling by CPU time: the threads' CPU times per item in ratio (positive).
+            assert!(x["cpu_scaling"].as_f64().unwrap() > 0.0, "{x}");
+            // The machine's steal time (all its CPUs') over wall time × threads.
+            let cores = v["machine"]["logical_cores"].as_f64().unwrap();
+            for fig in f {
+                let steal = fig["steal"].as_f64().unwrap();
+                assert!((0.0..=cores).contains(&steal), "{fig}");
+                assert!(fig["waits_per_batch"].as_f64().unwrap() >= 0.0, "{fig}");
+            }
+        }
     }
     let before = std::fs::read_to_string(&json).unwrap();
     let (code, _, err) = run(&["bench", "--quick", "--filter", "3_legs", "--json", j]);
