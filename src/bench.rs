@@ -85,8 +85,8 @@ pub struct WorkloadResult {
     /// paired ratio of batch times.
     pub scaling: f64,
     /// The same by CPU time: the largest thread count over one times the ratio of their CPU
-    /// times per item, the scaling the threads give where the machine runs them all the time
-    /// (`None` without a per-thread clock).
+    /// times per item (the median over rounds of the paired ratio), the scaling the threads
+    /// give where the machine runs them all the time (`None` without a per-thread clock).
     pub cpu_scaling: Option<f64>,
 }
 
@@ -440,11 +440,12 @@ pub fn run(cfg: &BenchConfig, filter: Option<&str>) -> Result<Vec<WorkloadResult
                 }
             })
             .collect();
-        let (one, many) = (&figures[0], &figures[last]);
-        let cpu_scaling = one
-            .cpu_us_per_item
-            .zip(many.cpu_us_per_item)
-            .map(|(a, b)| many.threads as f64 / one.threads.max(1) as f64 * a / b.max(1e-12));
+        // (The rounds' CPU times are in round order: the medians above sorted copies.)
+        let threads = figures[last].threads as f64 / figures[0].threads.max(1) as f64;
+        let cpu_scaling = (0..cfg.rounds)
+            .map(|r| Some(threads * cpu[0][r]? / cpu[last][r]?.max(1e-12)))
+            .collect::<Option<Vec<f64>>>()
+            .map(|mut v| median(&mut v));
         out.push(WorkloadResult {
             name: w.name,
             what: w.what,
