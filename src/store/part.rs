@@ -153,7 +153,7 @@ pub struct Gathered {
     file: Option<SerializedFileWriter<Vec<u8>>>,
     /// The last part's bytes (or an empty buffer with their capacity).
     out: Vec<u8>,
-    /// The vertex lists' encoder's buffers.
+    /// The float columns' encoder's buffers (`store::leaf`).
     leaf: leaf::Scratch,
 }
 
