@@ -24,7 +24,8 @@ builds and regions took. Reported per binary and thread count, as medians over t
   run with steal reads a lower overhead by CPU than it has (below zero when steal is large),
   so compare figures of runs with little of it. "by CPU, steal out" takes the steal that fell
   in the rows (its share of the run in the rows, Σ compute / (wall × threads)) out of
-  Σ compute before the same ratio.
+  Σ compute before the same ratio: an upper estimate, as it counts all of the machine's
+  steal as the run's threads'. The overhead lies between the two.
 
 With `--fixed-job` (e.g. benches/jobs/sweep_1.toml, one task of the sweep), that job runs
 interleaved too, and a second table splits the overhead: the fixed cost of a process (the
@@ -89,6 +90,7 @@ def without_steal(x, threads):
     """Σ compute with the steal that fell in the rows taken out (see the module doc)."""
     wall, compute, steal = x[0], x[2], x[6]
     return compute - steal * min(1.0, compute / (wall * threads))
+
 
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])

@@ -216,8 +216,8 @@ fn workloads() -> Vec<Workload> {
 /// Runs `n` items on `pool`, each thread taking the next block of items from a shared counter
 /// with its own workspace (one per thread, built once per batch). A block is 1/64 of a
 /// thread's share (at least one item), so that the counter's cache line does not pass between
-/// the cores once per sub-microsecond item. Returns the wall time and the summed CPU time of
-/// the pool's threads (`None` where the platform has no per-thread clock).
+/// the cores once per sub-microsecond item. Returns the batch's wall time, its threads' CPU
+/// time and waits, and the machine's steal time meanwhile ([`Batch`]).
 fn run_batch(w: &Workload, n: usize, pool: &rayon::ThreadPool) -> Batch {
     let next = AtomicUsize::new(0);
     let block = (n / (64 * pool.current_num_threads())).max(1);
