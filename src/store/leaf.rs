@@ -673,17 +673,22 @@ mod tests {
     use parquet::schema::types::SchemaDescriptor;
     use std::sync::Arc;
 
-    /// A list of (x, y) in `rows` rows of up to 40 vertices, with empty lists and (if
-    /// `nullable`) null ones: the leaves' values and the levels.
-    fn lists(rows: usize, nullable: bool, seed: u64) -> (Vec<f64>, Vec<f64>, Vec<i16>, Vec<i16>) {
-        let (mut x, mut y, mut def, mut rep) = (vec![], vec![], vec![], vec![]);
-        let mut s = seed;
-        let mut next = || {
-            s = s
+    /// A linear congruential generator's high bits, from `seed`: the tests' pseudo-random
+    /// numbers.
+    fn numbers(mut seed: u64) -> impl FnMut() -> u64 {
+        move || {
+            seed = seed
                 .wrapping_mul(6364136223846793005)
                 .wrapping_add(1442695040888963407);
-            s >> 33
-        };
+            seed >> 33
+        }
+    }
+
+    /// A list of (x, y) in `rows` rows of up to 40 vertices, with empty lists and (if
+    /// `nullable`) null ones.
+    fn lists(rows: usize, nullable: bool, seed: u64) -> Leaves {
+        let (mut x, mut y, mut def, mut rep) = (vec![], vec![], vec![], vec![]);
+        let mut next = numbers(seed);
         let top = nullable as i16 + 1;
         for _ in 0..rows {
             let len = match next() % 10 {
@@ -703,7 +708,11 @@ mod tests {
                 y.push((next() as f64).sqrt() * 1e-3);
             }
         }
-        (x, y, def, rep)
+        Leaves {
+            values: vec![x, y],
+            def,
+            rep,
+        }
     }
 
     /// One column's leaves: their values, and the levels they share.
@@ -756,13 +765,7 @@ mod tests {
     /// A nullable column of `rows` rows (runs of nulls, signed zeros, infinities, NaNs of both
     /// signs), a required one (with NaNs), one of nulls only and one of NaNs only.
     fn scalars(rows: usize, seed: u64) -> Vec<Leaves> {
-        let mut s = seed;
-        let mut next = move || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            s >> 33
-        };
+        let mut next = numbers(seed);
         let special = [
             0.0,
             -0.0,
@@ -774,7 +777,7 @@ mod tests {
         let (mut a, mut def) = (vec![], vec![]);
         let mut b = vec![];
         for r in 0..rows {
-            let null = (r / 37) % 3 == 0 && next() % 4 != 0;
+            let null = (r / 37) % 3 == 0 && !next().is_multiple_of(4);
             def.push(!null as i16);
             if !null {
                 a.push(match next() % 8 {
@@ -782,7 +785,7 @@ mod tests {
                     _ => (next() % 1000) as f64 * 0.01 - 5.0,
                 });
             }
-            b.push(if next() % 50 == 0 {
+            b.push(if next().is_multiple_of(50) {
                 f64::NAN
             } else {
                 (next() % 7) as f64
@@ -846,12 +849,7 @@ mod tests {
                          item {{ required double x; required double y; }} }} }} }}",
                         if nullable { "optional" } else { "required" }
                     );
-                    let (x, y, def, rep) = lists(rows, nullable, limit as u64 + batch as u64);
-                    let list = [Leaves {
-                        values: vec![x, y],
-                        def,
-                        rep,
-                    }];
+                    let list = [lists(rows, nullable, limit as u64 + batch as u64)];
                     let p = props(statistics);
                     let theirs = part(&p, &schema, &list, rows, false);
                     let ours = part(&p, &schema, &list, rows, true);
@@ -936,16 +934,13 @@ mod tests {
     #[test]
     fn levels_decode_to_themselves() {
         // Runs of every length around the group size, at every phase, in widths 1 and 2.
-        let mut seed = 7u64;
+        let mut next = numbers(7);
         for width in [1u8, 2] {
             for case in 0..400 {
                 let mut v = Vec::new();
                 while v.len() < case {
-                    seed = seed
-                        .wrapping_mul(6364136223846793005)
-                        .wrapping_add(1442695040888963407);
-                    let value = ((seed >> 33) % (1 << width)) as u16;
-                    let run = 1 + ((seed >> 45) % 20) as usize;
+                    let value = (next() % (1 << width)) as u16;
+                    let run = 1 + (next() % 20) as usize;
                     v.extend(std::iter::repeat_n(value, run));
                 }
                 v.truncate(case);

@@ -450,22 +450,21 @@ impl Gathered {
         let mut leaf_at = 0;
         for (c, g) in columns.iter().zip(&mut self.columns) {
             let name = c.name.as_str();
-            let first_leaf = leaf_at;
-            leaf_at += if matches!(g.buf, Buf::Pairs(..)) {
-                2
-            } else {
-                1
-            };
+            // A list of pairs is two leaves, repeated; any other column one. The maximum
+            // levels (definition, repetition) of the column's leaves.
+            let is_list = matches!(g.buf, Buf::Pairs(..));
+            let (first_leaf, k) = (leaf_at, 1 + is_list as usize);
+            leaf_at += k;
+            let levels = (c.nullable as i16 + is_list as i16, is_list as i16);
             // The float columns (the vertex lists, most of a part's bytes, and the scalar
             // ones) by the leaf encoder when the table's properties for them are the ones it
-            // writes: their values, leaves and maximum repetition level.
+            // writes.
             let floats = match &g.buf {
-                Buf::Pairs(a, b) => Some(([&a[..], &b[..]], 2, 1)),
-                Buf::F64(v) => Some(([&v[..], &[][..]], 1, 0)),
+                Buf::Pairs(a, b) => Some([&a[..], &b[..]]),
+                Buf::F64(v) => Some([&v[..], &[][..]]),
                 _ => None,
             };
-            if let Some((values, k, max_rep)) = floats {
-                let levels = (c.nullable as i16 + max_rep, max_rep);
+            if let Some(values) = floats {
                 if let Some(leaves) = table.own_leaves(first_leaf, k, levels) {
                     let (values, rows) = (&values[..k], self.rows);
                     let s = &mut self.leaf;
@@ -489,8 +488,7 @@ impl Gathered {
                 let d = descriptor(&mut col);
                 (d.max_def_level(), d.max_rep_level())
             };
-            let is_list = matches!(c.get, Get::Pairs(..));
-            if (max_def, max_rep) != (c.nullable as i16 + is_list as i16, is_list as i16) {
+            if (max_def, max_rep) != levels {
                 return Err(general(
                     name,
                     format!("levels ({max_def}, {max_rep}) in the Parquet schema, not the table's"),
