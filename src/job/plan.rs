@@ -2273,19 +2273,41 @@ impl Plan {
 
 /// The fingerprint of chunk `c` covering the tasks `r` of the job of fingerprint `job`.
 pub fn chunk_fingerprint(job: &str, c: u64, r: std::ops::Range<u64>) -> String {
-    use sha2::{Digest, Sha256};
-    let mut h = Sha256::new();
-    h.update(job.as_bytes());
-    h.update(c.to_le_bytes());
-    h.update(r.start.to_le_bytes());
-    h.update(r.end.to_le_bytes());
-    const HEX: &[u8; 16] = b"0123456789abcdef";
-    let mut out = String::with_capacity(32);
-    for b in &h.finalize()[..16] {
-        out.push(HEX[usize::from(b >> 4)] as char);
-        out.push(HEX[usize::from(b & 15)] as char);
+    ChunkFingerprints::new(job).of(c, r)
+}
+
+/// The fingerprints of a job's chunks ([`chunk_fingerprint`]): the SHA-256 of the job's
+/// fingerprint, the chunk's index and its task range, the first 16 bytes in hex. The hash
+/// of the job's part is taken once and continued for each chunk (a job's 64-character
+/// fingerprint is one block of the hash's two).
+#[derive(Clone)]
+pub struct ChunkFingerprints {
+    job: sha2::Sha256,
+}
+
+impl ChunkFingerprints {
+    pub fn new(job: &str) -> ChunkFingerprints {
+        use sha2::Digest;
+        let mut h = sha2::Sha256::new();
+        h.update(job.as_bytes());
+        ChunkFingerprints { job: h }
     }
-    out
+
+    /// The fingerprint of chunk `c` covering the tasks `r`.
+    pub fn of(&self, c: u64, r: std::ops::Range<u64>) -> String {
+        use sha2::Digest;
+        let mut h = self.job.clone();
+        h.update(c.to_le_bytes());
+        h.update(r.start.to_le_bytes());
+        h.update(r.end.to_le_bytes());
+        const HEX: &[u8; 16] = b"0123456789abcdef";
+        let mut out = String::with_capacity(32);
+        for b in &h.finalize()[..16] {
+            out.push(HEX[usize::from(b >> 4)] as char);
+            out.push(HEX[usize::from(b & 15)] as char);
+        }
+        out
+    }
 }
 
 /// The column of a limit-cycle parameter (units in the name).

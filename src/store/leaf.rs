@@ -421,17 +421,23 @@ fn room(buf: &mut Vec<u8>, len: usize) -> &mut [u8] {
 }
 
 /// The values' byte streams (`BYTE_STREAM_SPLIT`: byte `j` of every value, for `j` in 0..8)
-/// into `out` (8 bytes a value): eight values at a time as an 8 × 8 byte transpose.
+/// into `out` (8 bytes a value): sixteen values at a time in SSE2 registers on x86-64
+/// ([`split_sixteens`]), the rest eight at a time as an 8 × 8 byte transpose.
 fn split_streams(out: &mut [u8], values: &[f64]) {
     let m = values.len();
     if m == 0 {
         return;
     }
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: SSE2 is part of every x86-64 target.
+    let done = unsafe { split_sixteens(out, values) };
+    #[cfg(not(target_arch = "x86_64"))]
+    let done = 0;
     let mut s: [&mut [u8]; 8] = Default::default();
     for (slot, stream) in s.iter_mut().zip(out.chunks_exact_mut(m)) {
-        *slot = stream;
+        *slot = &mut stream[done..];
     }
-    let blocks = values.chunks_exact(8);
+    let blocks = values[done..].chunks_exact(8);
     let tail = blocks.remainder();
     for (k, block) in blocks.enumerate() {
         let mut x = [0u64; 8];
@@ -443,12 +449,69 @@ fn split_streams(out: &mut [u8], values: &[f64]) {
             stream[8 * k..8 * k + 8].copy_from_slice(&x.to_le_bytes());
         }
     }
-    let at = m - tail.len();
+    let at = m - done - tail.len();
     for (i, v) in tail.iter().enumerate() {
         for (stream, b) in s.iter_mut().zip(v.to_le_bytes()) {
             stream[at + i] = b;
         }
     }
+}
+
+/// The byte streams of `values`' first sixteens ([`split_streams`], `out` 8 bytes a value):
+/// how many values it did. Sixteen values are eight registers of two; four rounds of byte
+/// unpacks (the low or high halves of two registers interleaved) move one bit of a value's
+/// index into each lane's position and one bit of the byte's out, so that each register
+/// ends up holding one byte position of all sixteen, in order. About half an instruction a
+/// byte, a fifth of the 8 × 8 transposes' (benches/README, session 18).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "sse2")]
+fn split_sixteens(out: &mut [u8], values: &[f64]) -> usize {
+    use std::arch::x86_64::{__m128i, _mm_loadu_si128, _mm_storeu_si128};
+    use std::arch::x86_64::{_mm_setzero_si128, _mm_unpackhi_epi8, _mm_unpacklo_epi8};
+    /// Interleaves the registers `a` and `a + stride` (for `a` without the bit `stride`):
+    /// a lane's position moves up a bit and takes the register's bit `stride` in; the
+    /// position's top bit becomes the register's bit.
+    #[target_feature(enable = "sse2")]
+    fn round(r: &mut [__m128i; 8], stride: usize) {
+        for a in (0..8).filter(|a| a & stride == 0) {
+            let (x, y) = (r[a], r[a + stride]);
+            r[a] = _mm_unpacklo_epi8(x, y);
+            r[a + stride] = _mm_unpackhi_epi8(x, y);
+        }
+    }
+    // A lane starts at (value bit 0, byte bits 2..0), a register at (value bits 3..1). After
+    // the rounds on register bits 2, 1, 0, 2 the lane is (value bits 3..0) and the register
+    // (byte bits 0, 2, 1): byte j's register.
+    const REGISTER: [usize; 8] = {
+        let mut r = [0; 8];
+        let mut j = 0;
+        while j < 8 {
+            r[j] = (j & 1) << 2 | (j >> 2 & 1) << 1 | (j >> 1 & 1);
+            j += 1;
+        }
+        r
+    };
+    let m = values.len();
+    let n = m / 16 * 16;
+    assert!(out.len() >= 8 * m, "room for the byte streams");
+    for k in (0..n).step_by(16) {
+        let mut r = [_mm_setzero_si128(); 8];
+        let block = &values[k..k + 16];
+        for (i, r) in r.iter_mut().enumerate() {
+            // SAFETY: values `2i` and `2i + 1` of `block` are 16 bytes in bounds; the load
+            // is unaligned.
+            *r = unsafe { _mm_loadu_si128(block[2 * i..2 * i + 2].as_ptr().cast()) };
+        }
+        for stride in [4, 2, 1, 4] {
+            round(&mut r, stride);
+        }
+        for (j, &at) in REGISTER.iter().enumerate() {
+            let stream = &mut out[j * m + k..j * m + k + 16];
+            // SAFETY: `stream` is 16 bytes in bounds; the store is unaligned.
+            unsafe { _mm_storeu_si128(stream.as_mut_ptr().cast(), r[at]) };
+        }
+    }
+    n
 }
 
 /// The 8 × 8 bytes `x` (byte `j` of `x[i]`, least significant first) transposed: byte `i` of
@@ -917,7 +980,7 @@ mod tests {
 
     #[test]
     fn byte_streams_are_the_bytes_by_position() {
-        for m in [0usize, 1, 7, 8, 9, 16, 61] {
+        for m in [0usize, 1, 7, 8, 9, 15, 16, 17, 24, 31, 32, 33, 61, 200] {
             let values: Vec<f64> = (0..m)
                 .map(|i| (i as f64 - 20.5) * 1.37e-3 + 1e3 * (i % 3) as f64)
                 .collect();

@@ -82,9 +82,9 @@ pub struct Dataset {
     /// awaited before the first part is committed: the fsyncs overlap the first chunks.
     job_files: Mutex<Option<std::thread::JoinHandle<Result<(), StoreError>>>>,
     parts: part::Table,
-    /// The job's fingerprint, chunk size and task count: a chunk's fingerprint is computed
-    /// when needed (a plan may have millions of chunks).
-    job_fingerprint: String,
+    /// The job's chunk fingerprints, chunk size and task count: a chunk's fingerprint is
+    /// computed when needed (a plan may have millions of chunks).
+    fingerprints: crate::job::plan::ChunkFingerprints,
     chunk_size: u64,
     n_tasks: u64,
     columns: Columns,
@@ -576,7 +576,7 @@ impl Dataset {
             manifest: Mutex::new(manifest),
             job_files: Mutex::new(job_files),
             parts,
-            job_fingerprint: plan.fingerprint.clone(),
+            fingerprints: crate::job::plan::ChunkFingerprints::new(&plan.fingerprint),
             chunk_size: plan.chunk_size as u64,
             n_tasks: plan.n_tasks,
             columns,
@@ -587,11 +587,8 @@ impl Dataset {
 
     fn chunk_fingerprint(&self, c: u64) -> String {
         let lo = c * self.chunk_size;
-        crate::job::plan::chunk_fingerprint(
-            &self.job_fingerprint,
-            c,
-            lo..(lo + self.chunk_size).min(self.n_tasks),
-        )
+        self.fingerprints
+            .of(c, lo..(lo + self.chunk_size).min(self.n_tasks))
     }
 
     /// Chunks of this shard still to run: those without both a manifest line with the right

@@ -1119,6 +1119,35 @@ fn small_chunks_are_written_in_groups() {
         chunks,
         "every chunk in the manifest once"
     );
+    // Each chunk's fingerprint, against its definition: the first 16 bytes of the SHA-256
+    // of the job's fingerprint, the chunk and its task range (little-endian u64s).
+    let manifest = std::fs::read_to_string(out.join("manifest/shard-0-of-1.jsonl")).unwrap();
+    let mut checked = 0;
+    for line in manifest.lines() {
+        let v: serde_json::Value = serde_json::from_str(line).unwrap();
+        let (Some(cs), Some(fps)) = (v["chunks"].as_array(), v["fingerprints"].as_array()) else {
+            continue;
+        };
+        for (c, fp) in cs.iter().zip(fps) {
+            let c = c.as_u64().unwrap();
+            let (lo, hi) = (
+                c * plan.chunk_size as u64,
+                ((c + 1) * plan.chunk_size as u64).min(plan.n_tasks),
+            );
+            let mut bytes = plan.fingerprint.as_bytes().to_vec();
+            for x in [c, lo, hi] {
+                bytes.extend_from_slice(&x.to_le_bytes());
+            }
+            let digest = <sha2::Sha256 as sha2::Digest>::digest(&bytes);
+            let hex: String = digest[..16].iter().map(|b| format!("{b:02x}")).collect();
+            assert_eq!(fp.as_str().unwrap(), hex, "chunk {c}");
+            checked += 1;
+        }
+    }
+    assert!(
+        checked as u64 > chunks / 2,
+        "{checked} fingerprints checked"
+    );
     // The same rows as the engine's records chunk by chunk.
     let sink = legfeas::exec::MemorySink::default();
     let all: Vec<u64> = (0..chunks).collect();
