@@ -95,28 +95,196 @@ impl Table {
 
 /// The values of one column, gathered.
 enum Buf {
-    I64(Vec<i64>),
-    I32(Vec<i32>),
-    F64(Vec<f64>),
-    Bool(Vec<bool>),
+    I64(Seq<i64>),
+    I32(Seq<i32>),
+    F64(Seq<f64>),
+    Bool(Seq<bool>),
     /// With the last string's buffer: repeated values (an analysis, a status) share one
     /// buffer rather than each copying it.
-    Bytes(Vec<ByteArray>, Option<ByteArray>),
-    /// The model name, the same on every row: filled at the write.
-    Model(Vec<ByteArray>),
+    Bytes(Strings),
+    /// The model name, the same on every row: written out at the encoding.
+    Model,
     /// The two leaves of a list of pairs (their levels are the column's).
     Pairs(Vec<f64>, Vec<f64>),
+}
+
+/// A column's values or levels, gathered: while they are all the same, the one value and
+/// its count; once a second value comes, every value. Most of a sweep's columns hold one
+/// value over a row group (its fixed inputs, the nulls of the columns other analyses fill,
+/// the definition levels of lists that are never empty), and a run of one takes no memory:
+/// it is written out when the row group is encoded, into a buffer kept for that
+/// ([`Runs`]). On the 2 000-region sweep this leaves 19 of the 33 float columns and most
+/// levels unwritten until the encoding (benches/README, session 18).
+struct Seq<T> {
+    /// Every value, once there were two; empty during a run. Its memory is kept.
+    all: Vec<T>,
+    /// The run: its value and count (none: no value, or `all`).
+    run: Option<(T, usize)>,
+}
+
+/// Values compared as stored (floats by their bits: a NaN is its own run, ±0 two).
+trait Same: Copy {
+    fn same(self, other: Self) -> bool;
+}
+
+impl Same for f64 {
+    fn same(self, other: f64) -> bool {
+        self.to_bits() == other.to_bits()
+    }
+}
+
+macro_rules! same_by_eq {
+    ($($t:ty),*) => {$(
+        impl Same for $t {
+            fn same(self, other: $t) -> bool {
+                self == other
+            }
+        }
+    )*};
+}
+same_by_eq!(i16, i32, i64, bool);
+
+impl<T: Same> Seq<T> {
+    fn new() -> Seq<T> {
+        Seq {
+            all: Vec::new(),
+            run: None,
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.run.map_or(self.all.len(), |(_, n)| n)
+    }
+
+    #[inline]
+    fn push(&mut self, x: T) {
+        self.push_n(x, 1);
+    }
+
+    /// Appends `k` copies of `x`.
+    #[inline]
+    fn push_n(&mut self, x: T, k: usize) {
+        if k == 0 {
+            return;
+        }
+        match &mut self.run {
+            Some((v, n)) if v.same(x) => *n += k,
+            Some((v, n)) => {
+                let (v, n) = (*v, *n);
+                self.run = None;
+                self.all.reserve(n + k);
+                self.all.extend(std::iter::repeat_n(v, n));
+                self.all.extend(std::iter::repeat_n(x, k));
+            }
+            None if self.all.is_empty() => self.run = Some((x, k)),
+            None => self.all.extend(std::iter::repeat_n(x, k)),
+        }
+    }
+
+    /// Room for `extra` more values, if they are stored (not a run's).
+    fn reserve(&mut self, extra: usize) {
+        if self.run.is_none() {
+            self.all.reserve(extra);
+        }
+    }
+
+    /// Empties it, keeping the memory.
+    fn clear(&mut self) {
+        self.all.clear();
+        self.run = None;
+    }
+
+    /// The values: a run's written out into `out`.
+    fn values<'a>(&'a self, out: &'a mut Vec<T>) -> &'a [T] {
+        match self.run {
+            Some((v, n)) => {
+                out.clear();
+                out.resize(n, v);
+                out
+            }
+            None => &self.all,
+        }
+    }
+}
+
+/// A string column's values ([`Seq`], with the last string's buffer shared by its repeats).
+struct Strings {
+    all: Vec<ByteArray>,
+    run: Option<(ByteArray, usize)>,
+    last: Option<ByteArray>,
+}
+
+impl Strings {
+    fn len(&self) -> usize {
+        self.run.as_ref().map_or(self.all.len(), |(_, n)| *n)
+    }
+
+    fn push(&mut self, x: &str) {
+        match &mut self.run {
+            Some((b, n)) if b.data() == x.as_bytes() => *n += 1,
+            Some(_) => {
+                let (b, n) = self.run.take().expect("a run");
+                self.all.extend(std::iter::repeat_n(b.clone(), n));
+                self.last = Some(b);
+                self.push_one(x);
+            }
+            None if self.all.is_empty() => {
+                self.run = Some((ByteArray::from(x.as_bytes().to_vec()), 1));
+            }
+            None => self.push_one(x),
+        }
+    }
+
+    fn push_one(&mut self, x: &str) {
+        let b = match &self.last {
+            Some(b) if b.data() == x.as_bytes() => b.clone(),
+            _ => self
+                .last
+                .insert(ByteArray::from(x.as_bytes().to_vec()))
+                .clone(),
+        };
+        self.all.push(b);
+    }
+
+    fn clear(&mut self) {
+        self.all.clear();
+        self.run = None;
+    }
+
+    fn values<'a>(&'a self, out: &'a mut Vec<ByteArray>) -> &'a [ByteArray] {
+        match &self.run {
+            Some((b, n)) => {
+                out.clear();
+                out.resize(*n, b.clone());
+                out
+            }
+            None => &self.all,
+        }
+    }
+}
+
+/// The buffers runs are written out into at the encoding, one column at a time: a row
+/// group's rows of one column at most.
+#[derive(Default)]
+struct Runs {
+    f64: Vec<f64>,
+    i64: Vec<i64>,
+    i32: Vec<i32>,
+    bool: Vec<bool>,
+    bytes: Vec<ByteArray>,
+    def: Vec<i16>,
 }
 
 /// One column: its values and levels.
 struct Gather {
     buf: Buf,
-    def: Vec<i16>,
+    def: Seq<i16>,
     rep: Vec<i16>,
 }
 
 impl Gather {
-    /// Bytes of the values and levels gathered.
+    /// Bytes of the values and levels gathered, as if every value were stored (so that
+    /// row groups are cut at the same rows whatever the columns hold).
     fn bytes(&self) -> usize {
         let values = match &self.buf {
             Buf::I64(v) => 8 * v.len(),
@@ -124,8 +292,8 @@ impl Gather {
             Buf::F64(v) => 8 * v.len(),
             Buf::Bool(v) => v.len(),
             // (The strings' buffers are shared by their repeats.)
-            Buf::Bytes(v, _) => std::mem::size_of::<ByteArray>() * v.len(),
-            Buf::Model(_) => 0,
+            Buf::Bytes(v) => std::mem::size_of::<ByteArray>() * v.len(),
+            Buf::Model => 0,
             Buf::Pairs(a, b) => 8 * (a.len() + b.len()),
         };
         values + 2 * (self.def.len() + self.rep.len())
@@ -155,6 +323,8 @@ pub struct Gathered {
     out: Vec<u8>,
     /// The float columns' encoder's buffers (`store::leaf`).
     leaf: leaf::Scratch,
+    /// The runs written out at the encoding.
+    runs: Runs,
 }
 
 impl Gathered {
@@ -164,15 +334,19 @@ impl Gathered {
             .iter()
             .map(|c| Gather {
                 buf: match &c.get {
-                    Get::U64(_) => Buf::I64(Vec::new()),
-                    Get::U32(_) => Buf::I32(Vec::new()),
-                    Get::F64(_) | Get::Extra(_) => Buf::F64(Vec::new()),
-                    Get::Bool(_) => Buf::Bool(Vec::new()),
-                    Get::Str(_) => Buf::Bytes(Vec::new(), None),
-                    Get::Model => Buf::Model(Vec::new()),
+                    Get::U64(_) => Buf::I64(Seq::new()),
+                    Get::U32(_) => Buf::I32(Seq::new()),
+                    Get::F64(_) | Get::Extra(_) => Buf::F64(Seq::new()),
+                    Get::Bool(_) => Buf::Bool(Seq::new()),
+                    Get::Str(_) => Buf::Bytes(Strings {
+                        all: Vec::new(),
+                        run: None,
+                        last: None,
+                    }),
+                    Get::Model => Buf::Model,
                     Get::Pairs(..) => Buf::Pairs(Vec::new(), Vec::new()),
                 },
-                def: Vec::new(),
+                def: Seq::new(),
                 rep: Vec::new(),
             })
             .collect();
@@ -183,6 +357,7 @@ impl Gathered {
             file: None,
             out: Vec::new(),
             leaf: leaf::Scratch::default(),
+            runs: Runs::default(),
         }
     }
 
@@ -225,8 +400,12 @@ impl Gathered {
                 Buf::I32(v) => v.reserve(extra(v.len())),
                 Buf::F64(v) => v.reserve(extra(v.len())),
                 Buf::Bool(v) => v.reserve(extra(v.len())),
-                Buf::Bytes(v, _) => v.reserve(extra(v.len())),
-                Buf::Model(_) => {}
+                Buf::Bytes(v) => {
+                    if v.run.is_none() {
+                        v.all.reserve(extra(v.all.len()));
+                    }
+                }
+                Buf::Model => {}
                 Buf::Pairs(a, b) => {
                     a.reserve(extra(a.len()));
                     b.reserve(extra(b.len()));
@@ -253,15 +432,19 @@ impl Gathered {
             let (name, nullable) = (c.name.as_str(), c.nullable);
             match (&c.get, &mut g.buf) {
                 (Get::U64(f), Buf::I64(v)) => {
-                    v.extend(rows.iter().map(|r| f(r) as i64));
+                    for r in rows {
+                        v.push(f(r) as i64);
+                    }
                     if nullable {
-                        g.def.resize(g.def.len() + rows.len(), 1);
+                        g.def.push_n(1, rows.len());
                     }
                 }
                 (Get::U32(f), Buf::I32(v)) => {
                     for r in rows {
                         let x = f(r);
-                        v.extend(x.map(|x| x as i32));
+                        if let Some(x) = x {
+                            v.push(x as i32);
+                        }
                         if !(x.is_some() || nullable) {
                             return Err(general(name, "a null in a column that holds none"));
                         }
@@ -278,12 +461,14 @@ impl Gathered {
                     f64_values(v, &mut g.def, nullable, xs)
                 }
                 (Get::Bool(f), Buf::Bool(v)) => {
-                    v.extend(rows.iter().map(f));
+                    for r in rows {
+                        v.push(f(r));
+                    }
                     if nullable {
-                        g.def.resize(g.def.len() + rows.len(), 1);
+                        g.def.push_n(1, rows.len());
                     }
                 }
-                (Get::Str(f), Buf::Bytes(v, last)) => {
+                (Get::Str(f), Buf::Bytes(v)) => {
                     for r in rows {
                         let x = f(r);
                         if !(x.is_some() || nullable) {
@@ -293,17 +478,13 @@ impl Gathered {
                             g.def.push(x.is_some() as i16);
                         }
                         if let Some(x) = x {
-                            let b = match last {
-                                Some(b) if b.data() == x.as_bytes() => b.clone(),
-                                _ => last.insert(ByteArray::from(x.as_bytes().to_vec())).clone(),
-                            };
-                            v.push(b);
+                            v.push(x);
                         }
                     }
                 }
-                (Get::Model, Buf::Model(_)) => {
+                (Get::Model, Buf::Model) => {
                     if nullable {
-                        g.def.resize(g.def.len() + rows.len(), 1);
+                        g.def.push_n(1, rows.len());
                     }
                 }
                 (Get::Pairs(f, _), Buf::Pairs(a, b)) => {
@@ -317,7 +498,7 @@ impl Gathered {
                             g.rep.push(0);
                             continue;
                         }
-                        g.def.resize(g.def.len() + list.len(), max_def);
+                        g.def.push_n(max_def, list.len());
                         g.rep.push(0);
                         g.rep.resize(g.rep.len() + list.len() - 1, 1);
                         a.extend(list.iter().map(|p| p[0]));
@@ -360,8 +541,8 @@ impl Gathered {
                 Buf::I32(v) => v.clear(),
                 Buf::F64(v) => v.clear(),
                 Buf::Bool(v) => v.clear(),
-                Buf::Bytes(v, _) => v.clear(),
-                Buf::Model(v) => v.clear(),
+                Buf::Bytes(v) => v.clear(),
+                Buf::Model => {}
                 Buf::Pairs(a, b) => {
                     a.clear();
                     b.clear();
@@ -459,9 +640,11 @@ impl Gathered {
             // The float columns (the vertex lists, most of a part's bytes, and the scalar
             // ones) by the leaf encoder when the table's properties for them are the ones it
             // writes.
+            let runs = &mut self.runs;
+            let def = g.def.values(&mut runs.def);
             let floats = match &g.buf {
                 Buf::Pairs(a, b) => Some([&a[..], &b[..]]),
-                Buf::F64(v) => Some([&v[..], &[][..]]),
+                Buf::F64(v) => Some([v.values(&mut runs.f64), &[][..]]),
                 _ => None,
             };
             if let Some(values) = floats {
@@ -473,7 +656,7 @@ impl Gathered {
                         &leaves,
                         &table.props,
                         values,
-                        &g.def,
+                        def,
                         &g.rep,
                         rows,
                         s,
@@ -494,18 +677,20 @@ impl Gathered {
                     format!("levels ({max_def}, {max_rep}) in the Parquet schema, not the table's"),
                 ));
             }
-            let values = match &mut g.buf {
-                Buf::I64(v) => Values::I64(v),
-                Buf::I32(v) => Values::I32(v),
-                Buf::F64(v) => Values::F64(v),
-                Buf::Bool(v) => Values::Bool(v),
-                Buf::Bytes(v, _) => Values::Bytes(v),
-                Buf::Model(v) => {
-                    v.resize(self.rows, ByteArray::from(model.as_bytes().to_vec()));
-                    Values::Bytes(v)
+            let values = match &g.buf {
+                Buf::I64(v) => Values::I64(v.values(&mut runs.i64)),
+                Buf::I32(v) => Values::I32(v.values(&mut runs.i32)),
+                Buf::F64(v) => Values::F64(v.values(&mut runs.f64)),
+                Buf::Bool(v) => Values::Bool(v.values(&mut runs.bool)),
+                Buf::Bytes(v) => Values::Bytes(v.values(&mut runs.bytes)),
+                Buf::Model => {
+                    runs.bytes.clear();
+                    let b = ByteArray::from(model.as_bytes().to_vec());
+                    runs.bytes.resize(self.rows, b);
+                    Values::Bytes(&runs.bytes)
                 }
                 Buf::Pairs(a, b) => {
-                    put(&mut col, name, Values::F64(a), &g.def, &g.rep)?;
+                    put(&mut col, name, Values::F64(a), def, &g.rep)?;
                     col.close()?;
                     col = group
                         .next_column()?
@@ -513,7 +698,7 @@ impl Gathered {
                     Values::F64(b)
                 }
             };
-            put(&mut col, name, values, &g.def, &g.rep)?;
+            put(&mut col, name, values, def, &g.rep)?;
             col.close()?;
         }
         if group.next_column()?.is_some() {
@@ -549,14 +734,12 @@ pub fn write<R>(
 /// A float column's values: a nullable column holds its finite values (a non-finite one is
 /// a null), a required one every value (a missing one as NaN).
 fn f64_values(
-    v: &mut Vec<f64>,
-    def: &mut Vec<i16>,
+    v: &mut Seq<f64>,
+    def: &mut Seq<i16>,
     nullable: bool,
     xs: impl ExactSizeIterator<Item = Option<f64>>,
 ) {
     if nullable {
-        def.reserve(xs.len());
-        v.reserve(xs.len());
         for x in xs {
             let x = x.filter(|x| x.is_finite());
             def.push(x.is_some() as i16);
@@ -565,7 +748,9 @@ fn f64_values(
             }
         }
     } else {
-        v.extend(xs.map(|x| x.unwrap_or(f64::NAN)));
+        for x in xs {
+            v.push(x.unwrap_or(f64::NAN));
+        }
     }
 }
 
@@ -683,14 +868,52 @@ mod tests {
         let mut a = Vec::new();
         for c in &g.columns {
             match &c.buf {
-                Buf::I64(v) => a.push(v.as_ptr() as usize),
-                Buf::F64(v) => a.push(v.as_ptr() as usize),
+                Buf::I64(v) => a.push(v.all.as_ptr() as usize),
+                Buf::F64(v) => a.push(v.all.as_ptr() as usize),
                 Buf::Pairs(x, y) => a.extend([x.as_ptr() as usize, y.as_ptr() as usize]),
                 _ => unreachable!("not among the test's columns"),
             }
-            a.extend([c.def.as_ptr() as usize, c.rep.as_ptr() as usize]);
+            a.extend([c.def.all.as_ptr() as usize, c.rep.as_ptr() as usize]);
         }
         a
+    }
+
+    /// A column gathered as a run, then as values, is what a plain vector of the same
+    /// pushes holds: floats by their bits (NaNs and signed zeros apart), runs broken at
+    /// their first value, their last, and by pushes of several copies or none.
+    #[test]
+    fn a_seq_holds_what_was_pushed() {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move |n: u64| {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1);
+            (state >> 33) % n
+        };
+        let kinds = [0.0, -0.0, f64::NAN, -f64::NAN, 1.5];
+        let mut out = Vec::new();
+        for case in 0..300 {
+            let mut seq = Seq::new();
+            let mut plain: Vec<f64> = Vec::new();
+            let mut x = kinds[next(5) as usize];
+            for _ in 0..case % 37 {
+                if next(4) == 0 {
+                    x = kinds[next(5) as usize];
+                }
+                let k = next(4) as usize;
+                seq.push_n(x, k);
+                plain.extend(std::iter::repeat_n(x, k));
+                assert_eq!(seq.len(), plain.len());
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(seq.values(&mut out)), bits(&plain), "case {case}");
+                // One value so far: no memory written.
+                let one = plain.iter().all(|y| y.to_bits() == plain[0].to_bits());
+                assert_eq!(seq.all.is_empty(), one, "case {case}");
+            }
+            seq.clear();
+            assert_eq!(seq.len(), 0);
+            assert!(seq.values(&mut out).is_empty());
+        }
     }
 
     /// The room made after a row group's first chunk holds the rest of the row group, the
