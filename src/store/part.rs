@@ -12,8 +12,10 @@
 //! two files). A chunk's rows are gathered while they are in cache and its records dropped
 //! then, so the write makes no pass through a group's records per column and a thread holds
 //! no records beyond its chunk; the row groups bound the buffers, so that a long part reuses
-//! the same memory rather than touching fresh pages (benches/README, sessions 14 and 15).
-//! The buffers are a thread's, kept from part to part, and so is the buffer a part is
+//! the same memory rather than touching fresh pages (benches/README, sessions 14 and 15). A
+//! column that holds one value over a row group (a sweep's fixed inputs, the nulls of the
+//! columns other analyses fill) is kept as that value and its count, and written out only
+//! at the encoding (`Seq`). The buffers are a thread's, kept from part to part, and so is the buffer a part is
 //! encoded into before its one write to the file.
 
 use super::leaf;
