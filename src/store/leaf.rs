@@ -1,25 +1,28 @@
-//! The float columns of a part (the polygons' vertex coordinates, three quarters of its
-//! bytes, and the scalar floats) as column chunks, encoded straight from the gathered values
-//! and levels.
+//! The float and string columns of a part (the polygons' vertex coordinates, three quarters
+//! of its bytes, the scalar floats, the names and statuses) as column chunks, encoded
+//! straight from the gathered values and levels.
 //!
 //! The bytes are the ones the parquet crate's column writer (60.x, data pages v1) writes for
-//! a double leaf under the table's properties (`LZ4_RAW`, `BYTE_STREAM_SPLIT`, no
-//! dictionary, statistics per column chunk or none): the same page cuts (mini-batches of
-//! `write_batch_size` levels, ended at a row in a list, a page ended after the mini-batch
-//! that reaches the page's byte or row limit), the same levels (the RLE/bit-packing hybrid,
-//! run for run as the crate's encoder decides its runs), the same value streams and LZ4
-//! blocks, the same statistics (extremes in total order without NaNs, null and NaN counts,
-//! level histograms), and the page headers, column metadata and offset index as the crate's
-//! own types build them. What it saves is the crate's copies (the values into the encoder's
-//! growing buffer, that buffer into the split streams, levels and streams into the page,
-//! the page into a zeroed LZ4 output, the output into the page, each in fresh memory) and
-//! the second encoding of the levels that the two leaves of a list share: here the levels
-//! are encoded once, and the page and the column chunk (which the LZ4 blocks are written
-//! into) are two buffers kept from part to part. The tests
+//! a double leaf (`BYTE_STREAM_SPLIT`) or a string one (`PLAIN`; strings that fit one page
+//! and are not truncated in the statistics, [`takes`]) under the table's properties
+//! (`LZ4_RAW`, no dictionary, statistics per column chunk or none): the same page cuts
+//! (mini-batches of `write_batch_size` levels, ended at a row in a list, a page ended after
+//! the mini-batch that reaches the page's byte or row limit), the same levels (the
+//! RLE/bit-packing hybrid, run for run as the crate's encoder decides its runs), the same
+//! value streams and LZ4 blocks, the same statistics (extremes in total order without NaNs,
+//! null and NaN counts, level histograms, the strings' bytes), and the page headers, column
+//! metadata and offset index as the crate's own types build them. What it saves is the
+//! crate's copies (the values into the encoder's growing buffer, that buffer into the split
+//! streams, levels and streams into the page, the page into a zeroed LZ4 output, the output
+//! into the page, each in fresh memory) and the second encoding of the levels that the two
+//! leaves of a list share: here the levels are encoded once, and the page and the column
+//! chunk (which the LZ4 blocks are written into) are two buffers kept from part to part. A
+//! column of one string is written from that string and its count. The tests
 //! `leaves_are_the_bytes_the_crates_column_writer_writes` (pages cut by bytes and by rows;
 //! null and empty lists; nulls, signed zeros, infinities and NaNs of both signs; columns of
-//! nulls or NaNs only) and `schema::parts_are_the_files_arrow_writer_writes` hold the bytes
-//! to the crate's.
+//! nulls or NaNs only; strings in runs, of one value, of nulls only, distinct, empty and of
+//! the longest length taken) and `schema::parts_are_the_files_arrow_writer_writes` hold the
+//! bytes to the crate's.
 //!
 //! [`fits`] says whether the table's properties for a column's leaves are the ones encoded
 //! here; any other column goes through the crate's column writer.
@@ -27,6 +30,7 @@
 use bytes::Bytes;
 use parquet::basic::{Compression, Encoding, EncodingMask, PageType, Type as Physical};
 use parquet::column::writer::ColumnCloseResult;
+use parquet::data_type::ByteArray;
 use parquet::errors::ParquetError;
 use parquet::file::metadata::{
     ColumnChunkMetaData, LevelHistogram, OffsetIndexBuilder, PageEncodingStats,
@@ -49,6 +53,117 @@ pub struct Scratch {
     chunk: Vec<u8>,
 }
 
+/// The values of one leaf: doubles (written `BYTE_STREAM_SPLIT`) or strings (`PLAIN`): each
+/// of them, or one string `n` times (a column of one value, as gathered).
+#[derive(Clone, Copy)]
+pub enum Values<'a> {
+    F64(&'a [f64]),
+    Bytes(&'a [ByteArray]),
+    Repeated(&'a [u8], usize),
+}
+
+impl Values<'_> {
+    fn len(&self) -> usize {
+        match self {
+            Values::F64(v) => v.len(),
+            Values::Bytes(v) => v.len(),
+            Values::Repeated(_, n) => *n,
+        }
+    }
+
+    /// Bytes a page holds of values `range`.
+    fn size(&self, range: std::ops::Range<usize>) -> usize {
+        match self {
+            Values::F64(_) => 8 * range.len(),
+            Values::Bytes(v) => v[range].iter().map(|b| 4 + b.len()).sum(),
+            Values::Repeated(b, _) => (4 + b.len()) * range.len(),
+        }
+    }
+
+    /// The strings' bytes in values `range` (their lengths not counted).
+    fn string_bytes(&self, range: std::ops::Range<usize>) -> i64 {
+        match self {
+            Values::F64(_) => 0,
+            Values::Bytes(v) => v[range].iter().map(|b| b.len() as i64).sum(),
+            Values::Repeated(b, _) => (b.len() * range.len()) as i64,
+        }
+    }
+
+    fn encoding(&self) -> Encoding {
+        match self {
+            Values::F64(_) => Encoding::BYTE_STREAM_SPLIT,
+            Values::Bytes(_) | Values::Repeated(..) => Encoding::PLAIN,
+        }
+    }
+
+    /// Values `range` as a page holds them, into `out` (of their [`Values::size`]): a
+    /// string as its length (4 bytes, little-endian) and its bytes.
+    fn encode(&self, out: &mut [u8], range: std::ops::Range<usize>) {
+        let mut at = 0;
+        let mut put = |b: &[u8]| {
+            out[at..at + 4].copy_from_slice(&(b.len() as u32).to_le_bytes());
+            out[at + 4..at + 4 + b.len()].copy_from_slice(b);
+            at += 4 + b.len();
+        };
+        match self {
+            Values::F64(v) => split_streams(out, &v[range]),
+            Values::Bytes(v) => v[range].iter().for_each(|b| put(b.data())),
+            Values::Repeated(b, _) => range.for_each(|_| put(b)),
+        }
+    }
+
+    /// The strings' extremes in byte order (those of doubles are [`min_max`]'s).
+    fn string_extremes(&self) -> (Option<ByteArray>, Option<ByteArray>) {
+        match self {
+            Values::F64(_) => (None, None),
+            Values::Bytes(v) => {
+                let (mut lo, mut hi) = match v.first() {
+                    Some(b) => (b, b),
+                    None => return (None, None),
+                };
+                for b in &v[1..] {
+                    // (Repeats share their buffer: most comparisons are of a pointer.)
+                    if b.data().as_ptr() == lo.data().as_ptr() && b.len() == lo.len() {
+                        continue;
+                    }
+                    if b.data() < lo.data() {
+                        lo = b;
+                    }
+                    if b.data() > hi.data() {
+                        hi = b;
+                    }
+                }
+                (Some(lo.clone()), Some(hi.clone()))
+            }
+            Values::Repeated(b, n) => {
+                let b = (*n > 0).then(|| ByteArray::from(b.to_vec()));
+                (b.clone(), b)
+            }
+        }
+    }
+}
+
+/// Whether the leaf `descr` (which [`fits`]) is written here with `values`: doubles always;
+/// strings when they fit one page by bytes (so that the crate cuts no page, and no
+/// mini-batch, by their sizes) and none is longer than the statistics' truncation length.
+pub fn takes(props: &WriterProperties, descr: &ColumnDescPtr, values: &Values) -> bool {
+    match values {
+        Values::F64(_) => true,
+        Values::Bytes(_) | Values::Repeated(..) => {
+            let path = descr.path();
+            let longest = match values {
+                Values::Bytes(v) => v.iter().map(|b| b.len()).max().unwrap_or(0),
+                Values::Repeated(b, _) => b.len(),
+                Values::F64(_) => 0,
+            };
+            values.size(0..values.len()) < props.column_data_page_size_limit(path)
+                && props
+                    .statistics_truncate_length()
+                    .is_none_or(|t| longest <= t)
+        }
+    }
+}
+
 /// One page of a column's leaves.
 struct Cut {
     /// Its levels (`Scratch::levels`, the repetition and the definition levels encoded).
@@ -61,8 +176,9 @@ struct Cut {
 }
 
 /// Whether `leaves` (a column's: a list's leaves or one scalar column) are written here
-/// under `props`: doubles with the same levels, at most one of them repeated (a list), in
-/// pages v1 of `BYTE_STREAM_SPLIT` values compressed with `LZ4_RAW`, with no dictionary,
+/// under `props`: doubles in `BYTE_STREAM_SPLIT` or strings in `PLAIN` ([`takes`] says which
+/// strings), of one type and the same levels, at most one of them repeated (a list), in
+/// pages v1 compressed with `LZ4_RAW`, with no dictionary,
 /// statistics per column chunk or none, an offset index, no encryption, and the same page
 /// limits (their pages are cut alike).
 pub fn fits(props: &WriterProperties, leaves: &[ColumnDescPtr]) -> bool {
@@ -80,12 +196,18 @@ pub fn fits(props: &WriterProperties, leaves: &[ColumnDescPtr]) -> bool {
         && props.write_batch_size() > 0
         && leaves.iter().all(|d| {
             let path = d.path();
-            d.physical_type() == Physical::DOUBLE
+            let encoding = props.encoding(path);
+            let typed = match d.physical_type() {
+                Physical::DOUBLE => encoding == Some(Encoding::BYTE_STREAM_SPLIT),
+                Physical::BYTE_ARRAY => matches!(encoding, None | Some(Encoding::PLAIN)),
+                _ => false,
+            };
+            typed
+                && d.physical_type() == first.physical_type()
                 && d.max_rep_level() <= 1
                 && (d.max_def_level(), d.max_rep_level())
                     == (first.max_def_level(), first.max_rep_level())
                 && props.compression(path) == Compression::LZ4_RAW
-                && props.encoding(path) == Some(Encoding::BYTE_STREAM_SPLIT)
                 && !props.dictionary_enabled(path)
                 && matches!(
                     props.statistics_enabled(path),
@@ -97,14 +219,14 @@ pub fn fits(props: &WriterProperties, leaves: &[ColumnDescPtr]) -> bool {
 
 /// The leaves of one column (`leaves`, which [`fits`]) written into `group` as its next
 /// columns: `values[k]` the values of leaf `k` (those of the levels `def` at the maximum
-/// definition level), `def` and `rep` the levels (empty where the maximum level is 0), `rows`
-/// rows.
+/// definition level, of the leaf's type, which [`takes`]), `def` and `rep` the levels
+/// (empty where the maximum level is 0), `rows` rows.
 #[allow(clippy::too_many_arguments)]
 pub fn write_leaves<W: Write + Send>(
     group: &mut SerializedRowGroupWriter<'_, W>,
     leaves: &[ColumnDescPtr],
     props: &WriterProperties,
-    values: &[&[f64]],
+    values: &[Values],
     def: &[i16],
     rep: &[i16],
     rows: usize,
@@ -128,6 +250,19 @@ pub fn write_leaves<W: Write + Send>(
             rep.len()
         )));
     }
+    let typed = leaves.iter().zip(values).all(|(d, v)| {
+        matches!(
+            (d.physical_type(), v),
+            (Physical::DOUBLE, Values::F64(_))
+                | (
+                    Physical::BYTE_ARRAY,
+                    Values::Bytes(_) | Values::Repeated(..)
+                )
+        ) && takes(props, d, v)
+    });
+    if !typed {
+        return Err(bad("values not of the leaves' types, or not taken".into()));
+    }
     if leaves.len() != values.len()
         || def.iter().any(|&d| !(0..=max_def).contains(&d))
         || rep.iter().any(|&r| !(0..=max_rep).contains(&r))
@@ -136,7 +271,12 @@ pub fn write_leaves<W: Write + Send>(
             "levels outside 0..={max_def} and 0..={max_rep}"
         )));
     }
-    cut_pages(s, props, first, n, def, rep);
+    // Strings fit one page by bytes ([`takes`]): no page is cut by their sizes.
+    let width = match values.first() {
+        Some(Values::F64(_)) | None => 8,
+        Some(_) => 0,
+    };
+    cut_pages(s, props, first, width, n, def, rep);
     let counted = s.cuts.last().map_or(0, |c| c.first_value + c.values);
     let counted_rows: usize = s.cuts.iter().map(|c| c.rows).sum();
     if counted_rows != rows || values.iter().any(|v| v.len() != counted) {
@@ -145,9 +285,11 @@ pub fn write_leaves<W: Write + Send>(
             values.iter().map(|v| v.len()).collect::<Vec<_>>(),
         )));
     }
+    let biggest = values.iter().map(|v| v.size(0..v.len())).max().unwrap_or(0);
     if s.cuts
         .iter()
         .any(|c| c.levels.len() + 8 * c.values > i32::MAX as usize / 2)
+        || biggest > i32::MAX as usize / 2
     {
         return Err(bad("a page of over 1 GiB".into()));
     }
@@ -167,15 +309,30 @@ pub fn write_leaves<W: Write + Send>(
             LevelHistogram::from(h)
         })
     };
-    for (d, v) in leaves.iter().zip(values) {
+    for (d, &v) in leaves.iter().zip(values) {
         let statistics =
             (props.statistics_enabled(d.path()) == EnabledStatistics::Chunk).then(|| {
-                let (min, max, nans) = min_max(v);
-                let stats = ValueStatistics::new(min, max, None, Some((n - v.len()) as u64), false)
-                    .with_nan_count((!v.is_empty()).then_some(nans))
-                    .with_backwards_compatible_min_max(d.sort_order().is_signed());
+                let (nulls, signed) = (Some((n - v.len()) as u64), d.sort_order().is_signed());
+                let stats = match v {
+                    Values::F64(v) => {
+                        let (min, max, nans) = min_max(v);
+                        Statistics::Double(
+                            ValueStatistics::new(min, max, None, nulls, false)
+                                .with_nan_count((!v.is_empty()).then_some(nans))
+                                .with_backwards_compatible_min_max(signed),
+                        )
+                    }
+                    // (Strings not truncated: [`takes`].)
+                    Values::Bytes(_) | Values::Repeated(..) => {
+                        let (min, max) = v.string_extremes();
+                        Statistics::ByteArray(
+                            ValueStatistics::new(min, max, None, nulls, false)
+                                .with_backwards_compatible_min_max(signed),
+                        )
+                    }
+                };
                 (
-                    Statistics::Double(stats),
+                    stats,
                     histogram(rep, max_rep, n - rows),
                     histogram(def, max_def, v.len()),
                 )
@@ -220,6 +377,7 @@ fn cut_pages(
     s: &mut Scratch,
     props: &WriterProperties,
     descr: &ColumnDescPtr,
+    width: usize,
     n: usize,
     def: &[i16],
     rep: &[i16],
@@ -250,7 +408,7 @@ fn cut_pages(
             end - at
         };
         at = end;
-        if at < n && rows < row_limit && 8 * values < byte_limit {
+        if at < n && rows < row_limit && width * values < byte_limit {
             continue;
         }
         let from = s.levels.len();
@@ -282,7 +440,7 @@ const HEADER_ROOM: usize = 64;
 fn write_leaf<W: Write + Send>(
     group: &mut SerializedRowGroupWriter<'_, W>,
     descr: &ColumnDescPtr,
-    values: &[f64],
+    values: Values,
     n: usize,
     rows: usize,
     statistics: Option<(Statistics, Option<LevelHistogram>, Option<LevelHistogram>)>,
@@ -295,11 +453,11 @@ fn write_leaf<W: Write + Send>(
     let mut uncompressed = 0u64;
     for c in &s.cuts {
         let levels = &s.levels[c.levels.clone()];
-        let len = levels.len() + 8 * c.values;
+        let range = c.first_value..c.first_value + c.values;
+        let len = levels.len() + values.size(range.clone());
         let page = room(&mut s.page, len);
         page[..levels.len()].copy_from_slice(levels);
-        let values = &values[c.first_value..c.first_value + c.values];
-        split_streams(&mut page[levels.len()..], values);
+        values.encode(&mut page[levels.len()..], range.clone());
         // The block after room for the header, then the header, then the block moved to it.
         let bound = lz4_flex::block::get_maximum_output_size(len);
         let chunk = room(&mut s.chunk, at + HEADER_ROOM + bound);
@@ -307,24 +465,28 @@ fn write_leaf<W: Write + Send>(
         let size = lz4_flex::block::compress_into(page, block)
             .map_err(|e| ParquetError::External(Box::new(e)))?;
         let mut header = [0u8; HEADER_ROOM];
-        let h = page_header(&mut header, len, size, c.level_count);
+        let h = page_header(&mut header, len, size, c.level_count, values.encoding());
         chunk.copy_within(at + HEADER_ROOM..at + HEADER_ROOM + size, at + h);
         chunk[at..at + h].copy_from_slice(&header[..h]);
         offsets.append_row_count(c.rows as i64);
+        if values.encoding() == Encoding::PLAIN && statistics.is_some() {
+            offsets.append_unencoded_byte_array_data_bytes(Some(values.string_bytes(range)));
+        }
         offsets.append_offset_and_size(at as i64, (h + size) as i32);
         uncompressed += (h + len) as u64;
         at += h + size;
     }
+    let encoding = values.encoding();
     let encodings: &[Encoding] = match descr.max_def_level().max(descr.max_rep_level()) {
-        0 => &[Encoding::BYTE_STREAM_SPLIT],
-        _ => &[Encoding::RLE, Encoding::BYTE_STREAM_SPLIT],
+        0 => &[encoding],
+        _ => &[Encoding::RLE, encoding],
     };
     let mut metadata = ColumnChunkMetaData::builder(descr.clone())
         .set_compression(Compression::LZ4_RAW)
         .set_encodings_mask(EncodingMask::new_from_encodings(encodings.iter()))
         .set_page_encoding_stats(vec![PageEncodingStats {
             page_type: PageType::DATA_PAGE,
-            encoding: Encoding::BYTE_STREAM_SPLIT,
+            encoding,
             count: s.cuts.len() as i32,
         }])
         .set_total_compressed_size(at as i64)
@@ -333,6 +495,10 @@ fn write_leaf<W: Write + Send>(
         .set_data_page_offset(0)
         .set_dictionary_page_offset(None);
     if let Some((stats, rep, def)) = statistics {
+        if values.encoding() == Encoding::PLAIN {
+            let bytes = values.string_bytes(0..values.len());
+            metadata = metadata.set_unencoded_byte_array_data_bytes(Some(bytes));
+        }
         metadata = metadata
             .set_statistics(stats)
             .set_repetition_level_histogram(rep)
@@ -358,11 +524,16 @@ fn page_header(
     uncompressed: usize,
     compressed: usize,
     values: usize,
+    encoding: Encoding,
 ) -> usize {
     // Thrift's values (parquet.thrift), not the crate's enums' discriminants.
     const DATA_PAGE: i64 = 0;
     const RLE: i64 = 3;
-    const BYTE_STREAM_SPLIT: i64 = 9;
+    // (`PLAIN` is 0; [`fits`] writes no other.)
+    let encoding: i64 = match encoding {
+        Encoding::BYTE_STREAM_SPLIT => 9,
+        _ => 0,
+    };
     // Compact protocol field types.
     const I32: u8 = 5;
     const STRUCT: u8 = 12;
@@ -375,7 +546,7 @@ fn page_header(
     w.field(2, STRUCT);
     // DataPageHeader: fields 1 (values), 2, 3 and 4 (encodings of values, definition and
     // repetition levels).
-    for v in [values as i64, BYTE_STREAM_SPLIT, RLE, RLE] {
+    for v in [values as i64, encoding, RLE, RLE] {
         w.field(1, I32);
         w.int(v);
     }
@@ -730,7 +901,7 @@ impl<'a> ChunkReader for Chunk<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use parquet::data_type::DoubleType;
+    use parquet::data_type::{ByteArrayType, DoubleType};
     use parquet::file::writer::SerializedFileWriter;
     use parquet::schema::parser::parse_message_type;
     use parquet::schema::types::SchemaDescriptor;
@@ -772,7 +943,7 @@ mod tests {
             }
         }
         Leaves {
-            values: vec![x, y],
+            values: vec![Data::F64(x), Data::F64(y)],
             def,
             rep,
         }
@@ -780,9 +951,16 @@ mod tests {
 
     /// One column's leaves: their values, and the levels they share.
     struct Leaves {
-        values: Vec<Vec<f64>>,
+        values: Vec<Data>,
         def: Vec<i16>,
         rep: Vec<i16>,
+    }
+
+    /// One leaf's values.
+    enum Data {
+        F64(Vec<f64>),
+        Bytes(Vec<ByteArray>),
+        Repeated(Vec<u8>, usize),
     }
 
     /// The part of one row group of `columns` (of the Parquet schema `schema`), each leaf
@@ -806,7 +984,15 @@ mod tests {
             leaf += k;
             if ours {
                 assert!(fits(props, &leaves));
-                let values: Vec<&[f64]> = c.values.iter().map(|v| &v[..]).collect();
+                let values: Vec<Values> = c
+                    .values
+                    .iter()
+                    .map(|v| match v {
+                        Data::F64(v) => Values::F64(v),
+                        Data::Bytes(v) => Values::Bytes(v),
+                        Data::Repeated(b, n) => Values::Repeated(b, *n),
+                    })
+                    .collect();
                 write_leaves(
                     &mut group, &leaves, props, &values, &c.def, &c.rep, rows, &mut s,
                 )
@@ -817,7 +1003,16 @@ mod tests {
             let rep = (!c.rep.is_empty()).then_some(&c.rep[..]);
             for v in &c.values {
                 let mut col = group.next_column().unwrap().unwrap();
-                col.typed::<DoubleType>().write_batch(v, def, rep).unwrap();
+                match v {
+                    Data::F64(v) => col.typed::<DoubleType>().write_batch(v, def, rep),
+                    Data::Bytes(v) => col.typed::<ByteArrayType>().write_batch(v, def, rep),
+                    Data::Repeated(b, n) => col.typed::<ByteArrayType>().write_batch(
+                        &vec![ByteArray::from(b.clone()); *n],
+                        def,
+                        rep,
+                    ),
+                }
+                .unwrap();
                 col.close().unwrap();
             }
         }
@@ -856,32 +1051,89 @@ mod tests {
         }
         vec![
             Leaves {
-                values: vec![a],
+                values: vec![Data::F64(a)],
                 def: def.clone(),
                 rep: vec![],
             },
             Leaves {
-                values: vec![b],
+                values: vec![Data::F64(b)],
                 def: vec![],
                 rep: vec![],
             },
             Leaves {
-                values: vec![vec![]],
+                values: vec![Data::F64(vec![])],
                 def: vec![0; rows],
                 rep: vec![],
             },
             Leaves {
-                values: vec![vec![-f64::NAN; rows]],
+                values: vec![Data::F64(vec![-f64::NAN; rows])],
                 def: vec![],
                 rep: vec![],
             },
         ]
     }
 
+    /// String columns of `rows` rows in the schema [`STRINGS`]: a nullable one of runs of a
+    /// few names (the empty string and one of 64 bytes, the longest taken, among them), a
+    /// required one of one name, a nullable one of nulls only, and a required one of
+    /// distinct texts.
+    fn strings(rows: usize, seed: u64) -> Vec<Leaves> {
+        let mut next = numbers(seed);
+        let names: [&[u8]; 5] = [b"feasible", b"", b"friction", &[b'z'; 64], b"ok\xc3\xa9"];
+        let (mut a, mut def, mut d) = (vec![], vec![], vec![]);
+        let mut name = 0;
+        for r in 0..rows {
+            if next().is_multiple_of(40) {
+                name = (next() % 5) as usize;
+            }
+            let null = (r / 23) % 4 == 1;
+            def.push(!null as i16);
+            if !null {
+                a.push(ByteArray::from(names[name].to_vec()));
+            }
+            d.push(ByteArray::from(
+                format!("text {}", next() % 10_000).into_bytes(),
+            ));
+        }
+        let names: Vec<ByteArray> = names.iter().map(|n| ByteArray::from(n.to_vec())).collect();
+        // (Repeats sharing a buffer, as gathered.)
+        let a: Vec<ByteArray> = a
+            .into_iter()
+            .map(|b| names.iter().find(|n| **n == b).unwrap().clone())
+            .collect();
+        vec![
+            Leaves {
+                values: vec![Data::Bytes(a)],
+                def,
+                rep: vec![],
+            },
+            Leaves {
+                values: vec![Data::Repeated(b"hyq".to_vec(), rows)],
+                def: vec![],
+                rep: vec![],
+            },
+            Leaves {
+                values: vec![Data::Repeated(vec![], 0)],
+                def: vec![0; rows],
+                rep: vec![],
+            },
+            Leaves {
+                values: vec![Data::Bytes(d)],
+                def: vec![],
+                rep: vec![],
+            },
+        ]
+    }
+
+    /// The schema of [`strings`].
+    const STRINGS: &str = "message m { optional binary a (STRING); required binary b (STRING); \
+        optional binary c (STRING); required binary d (STRING); }";
+
     #[test]
     fn leaves_are_the_bytes_the_crates_column_writer_writes() {
         // (page byte limit, mini-batch levels, page row limit): one page per leaf, pages cut
         // by bytes at several batch sizes, and by rows.
+        let mut strings_checked = 0;
         for (limit, batch, row_limit) in [
             (1 << 20, 1024, 20_000),
             (4096, 64, 20_000),
@@ -890,20 +1142,25 @@ mod tests {
             (64, 3, 5),
         ] {
             let rows = 3000;
-            let props = |statistics| {
-                Arc::new(
-                    WriterProperties::builder()
-                        .set_compression(Compression::LZ4_RAW)
-                        .set_dictionary_enabled(false)
-                        .set_statistics_enabled(statistics)
-                        .set_encoding(Encoding::BYTE_STREAM_SPLIT)
-                        .set_data_page_size_limit(limit)
-                        .set_write_batch_size(batch)
-                        .set_data_page_row_count_limit(row_limit)
-                        .set_created_by("test".into())
-                        .build(),
-                )
+            // Doubles in `BYTE_STREAM_SPLIT`; strings in the default encoding (`PLAIN`), with
+            // room for a chunk's strings in one page.
+            let properties = |statistics, strings: bool| {
+                let b = WriterProperties::builder()
+                    .set_compression(Compression::LZ4_RAW)
+                    .set_dictionary_enabled(false)
+                    .set_statistics_enabled(statistics)
+                    .set_data_page_size_limit(if strings { limit.max(1 << 16) } else { limit })
+                    .set_write_batch_size(batch)
+                    .set_data_page_row_count_limit(row_limit)
+                    .set_created_by("test".into());
+                let b = match strings {
+                    true => b,
+                    false => b.set_encoding(Encoding::BYTE_STREAM_SPLIT),
+                };
+                Arc::new(b.build())
             };
+            let props = |statistics| properties(statistics, false);
+            let string_props = |statistics| properties(statistics, true);
             let what = format!("limit {limit}, batch {batch}, rows {row_limit}");
             for statistics in [EnabledStatistics::None, EnabledStatistics::Chunk] {
                 for nullable in [false, true] {
@@ -928,8 +1185,27 @@ mod tests {
                 let theirs = part(&p, schema, &columns, rows, false);
                 let ours = part(&p, schema, &columns, rows, true);
                 assert!(ours == theirs, "{what}, {statistics:?}, scalars");
+                // Strings (the default encoding, `PLAIN`), where they fit one page by bytes.
+                let columns = strings(rows, limit as u64 + 11);
+                let p = string_props(statistics);
+                let fit = |(i, c): (usize, &Leaves)| {
+                    let d = SchemaDescriptor::new(Arc::new(parse_message_type(STRINGS).unwrap()))
+                        .column(i);
+                    match &c.values[0] {
+                        Data::Bytes(v) => takes(&p, &d, &Values::Bytes(v)),
+                        Data::Repeated(b, n) => takes(&p, &d, &Values::Repeated(b, *n)),
+                        Data::F64(_) => unreachable!("strings"),
+                    }
+                };
+                if columns.iter().enumerate().all(fit) {
+                    let theirs = part(&p, STRINGS, &columns, rows, false);
+                    let ours = part(&p, STRINGS, &columns, rows, true);
+                    assert!(ours == theirs, "{what}, {statistics:?}, strings");
+                    strings_checked += 1;
+                }
             }
         }
+        assert!(strings_checked >= 4, "{strings_checked} string cases");
     }
 
     /// The hybrid encoding decoded by the spec (repeat runs: a ULEB128 header `count << 1`

@@ -1,9 +1,10 @@
 //! One part file: a table's records gathered into column buffers as each chunk finishes
 //! ([`Gathered`]), then encoded column by column with the Parquet crate's typed column
 //! writers (no Arrow arrays in between), a row group whenever the buffers hold
-//! [`ROW_GROUP_BYTES`]. The float columns (the lists of vertices, three quarters of a
-//! part's bytes, and the scalar floats) are encoded by `store::leaf` into the same bytes
-//! without the column writer's copies.
+//! [`ROW_GROUP_BYTES`]. The float and string columns (the lists of vertices, three quarters
+//! of a part's bytes, the scalar floats, the names and statuses) are encoded by
+//! `store::leaf` into the same bytes without the column writer's copies; the integers and
+//! booleans go through the crate's.
 //!
 //! The schema (the Parquet schema converted from [`super::schema::schema`], with the Arrow
 //! schema in the footer as `ArrowWriter` stores it) and the encodings are the dataset's, so a
@@ -323,7 +324,7 @@ pub struct Gathered {
     file: Option<SerializedFileWriter<Vec<u8>>>,
     /// The last part's bytes (or an empty buffer with their capacity).
     out: Vec<u8>,
-    /// The float columns' encoder's buffers (`store::leaf`).
+    /// The float and string columns' encoder's buffers (`store::leaf`).
     leaf: leaf::Scratch,
     /// The runs written out at the encoding.
     runs: Runs,
@@ -639,18 +640,34 @@ impl Gathered {
             let (first_leaf, k) = (leaf_at, 1 + is_list as usize);
             leaf_at += k;
             let levels = (c.nullable as i16 + is_list as i16, is_list as i16);
-            // The float columns (the vertex lists, most of a part's bytes, and the scalar
-            // ones) by the leaf encoder when the table's properties for them are the ones it
-            // writes.
+            // The float and string columns (the vertex lists, most of a part's bytes, the
+            // scalar floats, the names and statuses) by the leaf encoder when the table's
+            // properties for them are the ones it writes and it takes the strings; integers
+            // and booleans by the crate's column writer.
             let runs = &mut self.runs;
             let def = g.def.values(&mut runs.def);
-            let floats = match &g.buf {
-                Buf::Pairs(a, b) => Some([&a[..], &b[..]]),
-                Buf::F64(v) => Some([v.values(&mut runs.f64), &[][..]]),
+            let none = leaf::Values::F64(&[]);
+            let own = match &g.buf {
+                Buf::Pairs(a, b) => Some([leaf::Values::F64(a), leaf::Values::F64(b)]),
+                Buf::F64(v) => Some([leaf::Values::F64(v.values(&mut runs.f64)), none]),
+                Buf::Bytes(v) => Some([
+                    match &v.run {
+                        Some((b, n)) => leaf::Values::Repeated(b.data(), *n),
+                        None => leaf::Values::Bytes(&v.all),
+                    },
+                    none,
+                ]),
+                Buf::Model => Some([leaf::Values::Repeated(model.as_bytes(), self.rows), none]),
                 _ => None,
             };
-            if let Some(values) = floats {
-                if let Some(leaves) = table.own_leaves(first_leaf, k, levels) {
+            if let Some(values) = own {
+                let taken = |leaves: &[ColumnDescPtr]| {
+                    leaves
+                        .iter()
+                        .zip(&values)
+                        .all(|(d, v)| leaf::takes(&table.props, d, v))
+                };
+                if let Some(leaves) = table.own_leaves(first_leaf, k, levels).filter(|l| taken(l)) {
                     let (values, rows) = (&values[..k], self.rows);
                     let s = &mut self.leaf;
                     leaf::write_leaves(

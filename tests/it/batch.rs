@@ -1065,11 +1065,16 @@ fn a_cancelled_run_resumes_to_the_uninterrupted_dataset() {
 
 /// A part of more than a row group's values (`store::part::ROW_GROUP_BYTES`) is written in
 /// row groups, and its rows are those of runs that cut their parts and row groups at other
-/// rows (two threads, three shards).
+/// rows (two threads, three shards). (Friction regions: a part is cut after 0.5 s of work,
+/// and the job's 10 240 rows take a fraction of that, however loaded the machine, so that
+/// one thread writes them as one part.)
 #[test]
 fn long_parts_are_written_in_row_groups() {
     let dir = tmp("row-groups");
-    let job = write_job(&dir, &JOB.replace("n = 32", "n = 160"));
+    let job = JOB
+        .replace("n = 32", "n = 160")
+        .replace("kind = \"feasible\"", "kind = \"friction\"");
+    let job = write_job(&dir, &job);
     let (one, two, shards) = (dir.join("one"), dir.join("two"), dir.join("shards"));
     for (out, threads) in [(&one, "1"), (&two, "2")] {
         let (code, err) = run_job(job.to_str().unwrap(), threads, out);
