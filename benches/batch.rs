@@ -90,7 +90,11 @@ fn benches(c: &mut Criterion) {
                     .append(&table, &columns, "hyq", &extra, piece)
                     .unwrap();
             }
-            gathered.finish(&table, &columns, "hyq").unwrap().len()
+            gathered
+                .finish(&table, &columns, "hyq")
+                .unwrap()
+                .bytes()
+                .map_or(0, |b| b.len())
         })
     });
     let dir = std::env::temp_dir().join(format!("legfeas-bench-{}", std::process::id()));

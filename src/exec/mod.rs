@@ -182,14 +182,21 @@ pub struct Worker {
     /// One task's inputs and stance, decoded into the same buffers task after task.
     task: Option<(crate::job::plan::TaskParams, ModelStanceSpec)>,
     model: Option<(Overrides, Variant)>,
+    /// The fingerprint of the plan whose tasks all have its model (whose overrides do not
+    /// vary: [`Plan::overrides_vary`]), if the model is that plan's.
+    one_model: Option<String>,
     legs: Option<(Vec<usize>, Arc<str>)>,
     extra: Option<Arc<[f64]>>,
 }
 
 impl Worker {
     fn model(&mut self, plan: &Plan, cache: &ModelCache, o: &Overrides) -> Variant {
-        if self.model.as_ref().is_none_or(|(k, _)| k != o) {
+        // A job whose overrides no axis, point or sample sets has one model: its tasks'
+        // overrides are the job's, not compared task after task.
+        let one = self.one_model.as_deref() == Some(plan.fingerprint.as_str());
+        if !self.model.as_ref().is_some_and(|(k, _)| one || k == o) {
             self.model = Some((o.clone(), cache.get(plan, o)));
+            self.one_model = (!plan.overrides_vary()).then(|| plan.fingerprint.clone());
         }
         self.model.as_ref().unwrap().1.clone()
     }

@@ -1839,16 +1839,35 @@ impl Plan {
 
     /// Point, axis and innermost indices of task `t`, the innermost radix being `inner`.
     fn decode(&self, t: u64, inner: u64) -> (usize, Vec<usize>, u64) {
+        let mut idx = vec![0usize; self.axes.len()];
+        let (p, i) = self.decode_into(t, inner, &mut idx);
+        (p, idx, i)
+    }
+
+    /// [`Plan::decode`] with the axes' indices into `idx` (one per axis).
+    fn decode_into(&self, t: u64, inner: u64, idx: &mut [usize]) -> (usize, u64) {
         let mut rem = t;
         let i_idx = rem % inner;
         rem /= inner;
-        let mut idx = vec![0usize; self.axes.len()];
         for (k, a) in self.axes.iter().enumerate().rev() {
             let n = a.values.len() as u64;
             idx[k] = (rem % n) as usize;
             rem /= n;
         }
-        (rem as usize, idx, i_idx)
+        (rem as usize, i_idx)
+    }
+
+    /// Whether a task's model overrides can differ from the job's: an axis, a point or a
+    /// sampled dimension sets one. If not, every task has the job's model.
+    pub fn overrides_vary(&self) -> bool {
+        let is = |p: &Param| matches!(p, Param::Override(..));
+        self.axes.iter().any(|a| is(&a.param))
+            || self.points.iter().flatten().any(|(p, _)| is(p))
+            || self
+                .samples
+                .iter()
+                .flat_map(|s| &s.dims)
+                .any(|d| d.param.as_ref().is_some_and(is))
     }
 
     /// The inputs of task `t` of a limit-cycle job (stance times innermost).
@@ -1996,19 +2015,29 @@ impl Plan {
     /// chunks into one).
     pub fn task_into(&self, t: u64, tp: &mut TaskParams) {
         let r = self.regions();
-        let (p_idx, idx, s_idx) = match self.round_of(t) {
+        // The axes' indices, on the stack for up to 16 axes.
+        let (mut on_stack, mut on_heap) = ([0usize; 16], Vec::new());
+        let idx: &mut [usize] = match self.axes.len() {
+            n if n <= on_stack.len() => &mut on_stack[..n],
+            n => {
+                on_heap.resize(n, 0);
+                &mut on_heap
+            }
+        };
+        let (p_idx, s_idx) = match self.round_of(t) {
             // Adaptive: round-major, the grid innermost within a sample.
             Some((round, local)) => {
                 let grid = self.grid_tasks();
-                let (p, idx, _) = self.decode(local % grid, 1);
+                let (p, _) = self.decode_into(local % grid, 1, idx);
                 let base = self.samples.as_ref().map_or(0, |s| s.round_base(round));
-                (p, idx, base as u64 + local / grid)
+                (p, base as u64 + local / grid)
             }
             None => {
                 let n_s = self.samples.as_ref().map_or(1, |s| s.n as u64);
-                self.decode(t, n_s)
+                self.decode_into(t, n_s, idx)
             }
         };
+        let idx = &*idx;
         let b = &r.base;
         tp.task_id = t;
         tp.trunk = b.trunk;
@@ -2043,7 +2072,7 @@ impl Plan {
         let sets = self.points[p_idx].iter().map(|(p, v)| (p, v)).chain(
             self.axes
                 .iter()
-                .zip(&idx)
+                .zip(idx)
                 .map(|(a, &i)| (&a.param, &a.values[i])),
         );
         let mut feet_all = [0.0; 3];

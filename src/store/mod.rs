@@ -13,8 +13,9 @@
 //! <output>/.lock/shard-<i>-of-<n>         "pid host" of the run holding the shard
 //! ```
 //!
-//! A part is written under `.staging`, synced, renamed into `regions/` (the folder synced) and
-//! only then recorded in the manifest (also synced), so a reader never sees a partial file and
+//! A part is written under `.staging` as it is encoded (from its group's first chunk),
+//! synced, renamed into `regions/` (the folder synced) and only then recorded in the
+//! manifest (also synced), so a reader never sees a partial file and
 //! a chunk counts as finished only when both its part and its manifest line exist with the
 //! right fingerprint. The job files are written and synced on a thread of their own while the
 //! first chunks compute, and the first part waits for them.
@@ -798,12 +799,15 @@ fn write_atomic_all(dir: &Path, files: &[(PathBuf, Vec<u8>)]) -> Result<(), Stor
 }
 
 /// What a thread holds of a part: its chunks (with their rows) and the rows' columns,
-/// gathered as each chunk finished and encoded a row group at a time, into a buffer written
-/// to the part's file in one call (the Parquet writer flushes each column chunk by itself:
-/// ~60 small writes a part otherwise).
+/// gathered as each chunk finished and encoded a row group at a time into the part's
+/// staging file (created with the group's first chunk), through a buffer of
+/// [`part::OUT_BYTES`] (the Parquet writer flushes each column chunk by itself: ~60 small
+/// writes a part otherwise).
 pub struct PartGroup {
     chunks: Vec<(u64, usize)>,
     columns: part::Gathered,
+    /// The staging file, once the group has a chunk.
+    tmp: Option<PathBuf>,
 }
 
 impl ChunkSink for Dataset {
@@ -816,12 +820,20 @@ impl ChunkSink for Dataset {
                 Columns::Regions(c) => part::Gathered::new(c),
                 Columns::Cycles(c) => part::Gathered::new(c),
             },
+            tmp: None,
         }
     }
 
     fn push(&self, group: &mut PartGroup, chunk: u64, records: Records) -> Result<(), SinkError> {
         let rows = records.len();
         let g = &mut group.columns;
+        if group.tmp.is_none() {
+            // (Named by its first chunk: the part's name, by its last, is not known yet.)
+            let tmp = self.staging.join(format!("part-{chunk:07}.tmp"));
+            let file = File::create(&tmp).map_err(|e| serr(&tmp, format!("cannot write: {e}")))?;
+            g.write_into(file);
+            group.tmp = Some(tmp);
+        }
         let (parts, model) = (&self.parts, self.model_name.as_str());
         match (&self.columns, &records) {
             (Columns::Regions(c), Records::Regions(r)) => {
@@ -836,7 +848,9 @@ impl ChunkSink for Dataset {
         }
         .map_err(|e| {
             g.clear();
-            serr(&self.root, format!("the rows of chunk {chunk}: {e}"))
+            let tmp = group.tmp.take().expect("created above");
+            let _ = fs::remove_file(&tmp);
+            serr(&tmp, format!("the rows of chunk {chunk}: {e}"))
         })?;
         group.chunks.push((chunk, rows));
         Ok(())
@@ -847,27 +861,34 @@ impl ChunkSink for Dataset {
     /// line leaves a part that no line names, removed when the shard next opens.
     fn write_group(&self, group: &mut PartGroup) -> Result<(), SinkError> {
         let chunks = std::mem::take(&mut group.chunks);
-        let (Some(first), Some(last)) = (chunks.first(), chunks.last()) else {
+        // (A group with a chunk has its staging file.)
+        let (Some(first), Some(last), Some(tmp)) =
+            (chunks.first(), chunks.last(), group.tmp.take())
+        else {
             return Ok(());
         };
         let name = part_name(first.0, last.0);
-        let tmp = self.staging.join(format!("{name}.tmp"));
         // One part for the whole group, in row groups of a few MB: a write per chunk costs
         // each column a pass through the Parquet encoder (~20 k instructions) for a few rows.
         let g = &mut group.columns;
-        let bytes = match &self.columns {
+        let part = match &self.columns {
             Columns::Regions(c) => g.finish(&self.parts, c, &self.model_name),
             Columns::Cycles(c) => g.finish(&self.parts, c, &self.model_name),
         };
-        let bytes = bytes.map_err(|e| {
-            serr(
-                &tmp,
-                format!("encoding the part of chunks {}–{}: {e}", first.0, last.0),
-            )
-        })?;
-        let mut file = File::create(&tmp).map_err(|e| serr(&tmp, format!("cannot write: {e}")))?;
-        file.write_all(bytes)
-            .map_err(|e| serr(&tmp, format!("cannot write: {e}")))?;
+        let file = part
+            .and_then(|p| match p {
+                part::Part::File(f) => Ok(f),
+                part::Part::Bytes(_) => Err(parquet::errors::ParquetError::General(
+                    "the part is not in its staging file".into(),
+                )),
+            })
+            .map_err(|e| {
+                let _ = fs::remove_file(&tmp);
+                serr(
+                    &tmp,
+                    format!("encoding the part of chunks {}–{}: {e}", first.0, last.0),
+                )
+            })?;
         file.sync_all()
             .map_err(|e| serr(&tmp, format!("cannot sync: {e}")))?;
         // No part is visible before the job it belongs to is durable.

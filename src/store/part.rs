@@ -16,8 +16,9 @@
 //! the same memory rather than touching fresh pages (benches/README, sessions 14 and 15). A
 //! column that holds one value over a row group (a sweep's fixed inputs, the nulls of the
 //! columns other analyses fill) is kept as that value and its count, and written out only
-//! at the encoding (`Seq`). The buffers are a thread's, kept from part to part, and so is the buffer a part is
-//! encoded into before its one write to the file.
+//! at the encoding (`Seq`). The buffers are a thread's, kept from part to part. A run's part
+//! goes to its staging file as it is encoded, through a buffer of [`OUT_BYTES`]
+//! ([`Gathered::write_into`]); without a file, it is encoded into memory.
 
 use super::leaf;
 use super::schema::{Column, Get};
@@ -29,6 +30,7 @@ use parquet::file::metadata::KeyValue;
 use parquet::file::properties::{EnabledStatistics, WriterProperties};
 use parquet::file::writer::{SerializedColumnWriter, SerializedFileWriter};
 use parquet::schema::types::{ColumnDescPtr, SchemaDescPtr, SchemaDescriptor, TypePtr};
+use std::io::Write;
 use std::sync::Arc;
 
 /// A table's Parquet schema and encoding, computed once per dataset.
@@ -321,8 +323,10 @@ pub struct Gathered {
     /// Rows in the row groups encoded so far.
     encoded: usize,
     /// The part, while it has row groups.
-    file: Option<SerializedFileWriter<Vec<u8>>>,
-    /// The last part's bytes (or an empty buffer with their capacity).
+    file: Option<SerializedFileWriter<PartOut>>,
+    /// The file the next part goes to ([`Gathered::write_into`]).
+    dest: Option<std::fs::File>,
+    /// The last part's bytes in memory (or an empty buffer with their capacity).
     out: Vec<u8>,
     /// The float and string columns' encoder's buffers (`store::leaf`).
     leaf: leaf::Scratch,
@@ -358,6 +362,7 @@ impl Gathered {
             rows: 0,
             encoded: 0,
             file: None,
+            dest: None,
             out: Vec::new(),
             leaf: leaf::Scratch::default(),
             runs: Runs::default(),
@@ -557,18 +562,29 @@ impl Gathered {
         self.rows = 0;
     }
 
-    /// Drops the part in progress (its row groups and the rows gathered), keeping the
-    /// buffers' memory.
+    /// Drops the part in progress (its row groups and the rows gathered), and the file it
+    /// was to be written to (the caller removes it), keeping the buffers' memory.
     pub fn clear(&mut self) {
         self.clear_buffers();
-        if let Some(f) = self.file.take() {
-            // (Not finished: its bytes, without a footer, are only a buffer to reuse.)
-            if let Ok(mut v) = f.into_inner() {
-                v.clear();
-                self.out = v;
-            }
+        self.dest = None;
+        if let Some(mut f) = self.file.take() {
+            // (Not finished: its bytes are only a buffer to reuse.)
+            let out = f.inner_mut();
+            out.file = None;
+            self.out = std::mem::take(&mut out.buf);
+            self.out.clear();
         }
         self.encoded = 0;
+    }
+
+    /// Writes the part in progress, or the next part, to `file` as it is encoded (through
+    /// a buffer of [`OUT_BYTES`]), rather than into memory: [`Gathered::finish`] returns
+    /// the file, its bytes all written but not synced.
+    pub fn write_into(&mut self, file: std::fs::File) {
+        match &mut self.file {
+            Some(f) => f.inner_mut().file = Some(file),
+            None => self.dest = Some(file),
+        }
     }
 
     /// Encodes the rows gathered as a row group of the part (none if no row is gathered).
@@ -586,14 +602,15 @@ impl Gathered {
         r
     }
 
-    /// The part's bytes: the rows gathered as its last row group and the footer. The part
-    /// is done (the next push starts another); an error drops it.
+    /// The part: the rows gathered as its last row group and the footer, in memory or in
+    /// the file given to [`Gathered::write_into`]. The part is done (the next push starts
+    /// another); an error drops it.
     pub fn finish<R>(
         &mut self,
         table: &Table,
         columns: &[Column<R>],
         model: &str,
-    ) -> Result<&[u8], ParquetError> {
+    ) -> Result<Part<'_>, ParquetError> {
         self.end_row_group(table, columns, model)?;
         let file = match self.file.take() {
             Some(f) => f,
@@ -601,16 +618,37 @@ impl Gathered {
             None => self.open(table)?,
         };
         self.encoded = 0;
-        self.out = file.into_inner()?;
-        Ok(&self.out)
+        let r = file.into_inner().and_then(|mut out| {
+            let file = out.file.take();
+            if let Some(mut f) = file.as_ref() {
+                f.write_all(&out.buf)?;
+                out.buf.clear();
+            }
+            self.out = out.buf;
+            Ok(file)
+        });
+        match r {
+            Ok(Some(file)) => Ok(Part::File(file)),
+            Ok(None) => Ok(Part::Bytes(&self.out)),
+            Err(e) => {
+                self.clear();
+                Err(e)
+            }
+        }
     }
 
-    fn open(&mut self, table: &Table) -> Result<SerializedFileWriter<Vec<u8>>, ParquetError> {
+    fn open(&mut self, table: &Table) -> Result<SerializedFileWriter<PartOut>, ParquetError> {
         let mut buf = std::mem::take(&mut self.out);
         buf.clear();
-        // Room for the first row group's encoding, which is smaller than its values.
-        buf.reserve(self.bytes() + (64 << 10));
-        SerializedFileWriter::new(buf, table.root.clone(), table.props.clone())
+        let file = self.dest.take();
+        // Room for the first row group's encoding, which is smaller than its values (or
+        // for what is held before a write to the file).
+        buf.reserve(match file {
+            None => self.bytes() + (64 << 10),
+            Some(_) => OUT_BYTES,
+        });
+        let out = PartOut { buf, file };
+        SerializedFileWriter::new(out, table.root.clone(), table.props.clone())
     }
 
     fn encode_row_group<R>(
@@ -748,6 +786,59 @@ pub fn write<R>(
     }
     g.finish(table, columns, model)?;
     Ok(std::mem::take(&mut g.out))
+}
+
+/// A finished part ([`Gathered::finish`]).
+pub enum Part<'a> {
+    /// Its bytes.
+    Bytes(&'a [u8]),
+    /// The file it was written to ([`Gathered::write_into`]), not synced.
+    File(std::fs::File),
+}
+
+impl<'a> Part<'a> {
+    /// Its bytes, if they are in memory.
+    pub fn bytes(self) -> Option<&'a [u8]> {
+        match self {
+            Part::Bytes(b) => Some(b),
+            Part::File(_) => None,
+        }
+    }
+}
+
+/// What a part written to a file holds in memory at most: column chunks of more are
+/// written to the file as they come.
+pub const OUT_BYTES: usize = 256 << 10;
+
+/// A part's bytes as they are encoded: all of them in memory, or on to a file through a
+/// buffer of [`OUT_BYTES`], so that a part's memory is that buffer however long the part
+/// (and no fresh pages hold a copy of what the file holds: benches/README, session 19).
+struct PartOut {
+    buf: Vec<u8>,
+    file: Option<std::fs::File>,
+}
+
+impl Write for PartOut {
+    fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+        if let Some(mut f) = self.file.as_ref() {
+            if self.buf.len() + b.len() > OUT_BYTES {
+                f.write_all(&self.buf)?;
+                self.buf.clear();
+                if b.len() >= OUT_BYTES {
+                    f.write_all(b)?;
+                    return Ok(b.len());
+                }
+            }
+        }
+        self.buf.extend_from_slice(b);
+        Ok(b.len())
+    }
+
+    /// Nothing: the Parquet writer flushes after each column chunk, and the buffer is
+    /// written when full and at the part's end.
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
 }
 
 /// A float column's values: a nullable column holds its finite values (a non-finite one is

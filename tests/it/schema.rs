@@ -261,7 +261,7 @@ fn row_groups(bytes: &[u8]) -> Vec<usize> {
 /// reliable.)
 #[test]
 fn parts_are_the_files_arrow_writer_writes() {
-    use legfeas::store::part::{write, Gathered, Table};
+    use legfeas::store::part::{write, Gathered, Part, Table};
     use legfeas::store::schema::schema;
     let meta = vec![parquet::file::metadata::KeyValue::new(
         "legfeas.model".into(),
@@ -282,6 +282,7 @@ fn parts_are_the_files_arrow_writer_writes() {
             theirs.len()
         );
     };
+    let dir = crate::common::TempDir::new("parts-into-files");
     for n in [0, 1, 7, 3000, 12_000] {
         let records = varied_region_records(n);
         let rows: Vec<_> = records.iter().collect();
@@ -318,13 +319,53 @@ fn parts_are_the_files_arrow_writer_writes() {
             }
         }
         assert_eq!(g.rows(), n);
-        let pieces = g.finish(&table, &columns, "hyq").unwrap().to_vec();
+        let pieces = g.finish(&table, &columns, "hyq").unwrap();
+        let pieces = pieces.bytes().expect("in memory").to_vec();
         let cut: Vec<usize> = (0..n.div_ceil(1050))
             .map(|i| (n - 1050 * i).min(1050))
             .collect();
         assert_eq!(row_groups(&pieces), cut);
         let theirs = reference::part(&s, table.props(), &columns, "hyq", &extra, &rows, &cut);
         same(&pieces, &theirs, &format!("{n} rows in pieces"));
+        // Written to a file as it is encoded (the file given before the part, or after its
+        // first row group): the same bytes. The 12 000-row part is over `OUT_BYTES`.
+        for late in [false, true] {
+            let path = dir.join(format!("part-{n}-{late}.parquet"));
+            let mut file = Some(std::fs::File::create(&path).unwrap());
+            if !late {
+                g.write_into(file.take().unwrap());
+            }
+            for (i, piece) in records.chunks(7).enumerate() {
+                g.push(&columns, &extra, piece).unwrap();
+                if i % 150 == 149 {
+                    g.end_row_group(&table, &columns, "hyq").unwrap();
+                    if let Some(f) = file.take() {
+                        g.write_into(f);
+                    }
+                }
+            }
+            if let Some(f) = file.take() {
+                g.write_into(f);
+            }
+            let part = g.finish(&table, &columns, "hyq").unwrap();
+            assert!(matches!(part, Part::File(_)), "{n} rows: not in the file");
+            drop(part);
+            let written = std::fs::read(&path).unwrap();
+            same(
+                &written,
+                &pieces,
+                &format!("{n} rows into a file, late {late}"),
+            );
+        }
+        // A part dropped half-way lets go of its file.
+        g.write_into(std::fs::File::create(dir.join("dropped")).unwrap());
+        g.push(&columns, &extra, &records[..n.min(9)]).unwrap();
+        g.clear();
+        let part = g.finish(&table, &columns, "hyq").unwrap();
+        assert!(
+            part.bytes().is_some(),
+            "{n} rows: the next part is in memory"
+        );
     }
     // Limit cycles: solved orbits and their stability.
     let columns = cycles_columns();
