@@ -808,7 +808,7 @@ impl<'a> Part<'a> {
 
 /// What a part written to a file holds in memory at most: column chunks of more are
 /// written to the file as they come.
-pub const OUT_BYTES: usize = 256 << 10;
+pub const OUT_BYTES: usize = 64 << 10;
 
 /// A part's bytes as they are encoded: all of them in memory, or on to a file through a
 /// buffer of [`OUT_BYTES`], so that a part's memory is that buffer however long the part
