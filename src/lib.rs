@@ -91,7 +91,8 @@
 //!   [`store::schema`]; one part per group of chunks, its rows gathered into column
 //!   buffers as each chunk finishes and encoded a row group of 4 MiB at a time by
 //!   [`store::part`], the float and string columns' pages by an encoder of its own, byte
-//!   for byte the Parquet crate's), staging and atomic renames, the
+//!   for byte the Parquet crate's, into its staging file as it goes), staging and atomic
+//!   renames, the
 //!   manifest, locks (written whole by a hard link, broken when stale; a live run of another
 //!   shard layout refused), resume from any state a kill leaves (parts no manifest line
 //!   names removed); for adaptive samples, the rows' answers read back and
