@@ -847,7 +847,9 @@ impl ChunkSink for Dataset {
             )),
         }
         .map_err(|e| {
+            // The part is dropped with its chunks' rows (the run stops; they stay pending).
             g.clear();
+            group.chunks.clear();
             let tmp = group.tmp.take().expect("created above");
             let _ = fs::remove_file(&tmp);
             serr(&tmp, format!("the rows of chunk {chunk}: {e}"))
