@@ -427,9 +427,13 @@ impl Dataset {
     ) -> Result<Dataset, StoreError> {
         let job_json = root.join("job.json");
         if root.exists() {
-            let nonempty = fs::read_dir(root)
+            // Scanned before job.json is looked for: another shard starting on the same fresh
+            // output may rename its job.json into place meanwhile, and a scan that sees it
+            // must take the branch that reads it.
+            let foreign = fs::read_dir(root)
                 .map(|mut d| d.next().is_some())
-                .unwrap_or(false);
+                .unwrap_or(false)
+                && !only_scaffolding(root);
             if job_json.exists() {
                 let old: serde_json::Value = fs::read_to_string(&job_json)
                     .ok()
@@ -462,7 +466,7 @@ impl Dataset {
                     }
                     let _ = fs::remove_file(&job_json);
                 }
-            } else if nonempty && !only_scaffolding(root) {
+            } else if foreign {
                 return Err(serr(
                     root,
                     "exists and is not a legfeas output (no job.json); choose another output",
