@@ -146,7 +146,7 @@ impl Values<'_> {
 /// Whether the leaf `descr` (which [`fits`]) is written here with `values`: doubles always;
 /// strings when they fit one page by bytes (so that the crate cuts no page, and no
 /// mini-batch, by their sizes) and none is longer than the statistics' truncation length.
-pub fn takes(props: &WriterProperties, descr: &ColumnDescPtr, values: &Values) -> bool {
+fn takes(props: &WriterProperties, descr: &ColumnDescPtr, values: &Values) -> bool {
     match values {
         Values::F64(_) => true,
         Values::Bytes(_) | Values::Repeated(..) => {
@@ -219,8 +219,9 @@ pub fn fits(props: &WriterProperties, leaves: &[ColumnDescPtr]) -> bool {
 
 /// The leaves of one column (`leaves`, which [`fits`]) written into `group` as its next
 /// columns: `values[k]` the values of leaf `k` (those of the levels `def` at the maximum
-/// definition level, of the leaf's type, which [`takes`]), `def` and `rep` the levels
-/// (empty where the maximum level is 0), `rows` rows.
+/// definition level, of the leaf's type), `def` and `rep` the levels (empty where the
+/// maximum level is 0), `rows` rows. False, with nothing written, when it does not take the
+/// values ([`takes`]: strings the crate's writer must cut or truncate).
 #[allow(clippy::too_many_arguments)]
 pub fn write_leaves<W: Write + Send>(
     group: &mut SerializedRowGroupWriter<'_, W>,
@@ -231,9 +232,9 @@ pub fn write_leaves<W: Write + Send>(
     rep: &[i16],
     rows: usize,
     s: &mut Scratch,
-) -> Result<(), ParquetError> {
+) -> Result<bool, ParquetError> {
     let Some(first) = leaves.first() else {
-        return Ok(());
+        return Ok(true);
     };
     let bad = |what: String| ParquetError::General(format!("column {}: {what}", first.path()));
     let (max_def, max_rep) = (first.max_def_level(), first.max_rep_level());
@@ -258,10 +259,13 @@ pub fn write_leaves<W: Write + Send>(
                     Physical::BYTE_ARRAY,
                     Values::Bytes(_) | Values::Repeated(..)
                 )
-        ) && takes(props, d, v)
+        )
     });
     if !typed {
-        return Err(bad("values not of the leaves' types, or not taken".into()));
+        return Err(bad("values not of the leaves' types".into()));
+    }
+    if !leaves.iter().zip(values).all(|(d, v)| takes(props, d, v)) {
+        return Ok(false);
     }
     if leaves.len() != values.len()
         || def.iter().any(|&d| !(0..=max_def).contains(&d))
@@ -339,7 +343,7 @@ pub fn write_leaves<W: Write + Send>(
             });
         write_leaf(group, d, v, n, rows, statistics, s)?;
     }
-    Ok(())
+    Ok(true)
 }
 
 /// The chunk statistics' minimum, maximum and NaN count of `values`, as the crate's column
@@ -993,10 +997,11 @@ mod tests {
                         Data::Repeated(b, n) => Values::Repeated(b, *n),
                     })
                     .collect();
-                write_leaves(
+                let written = write_leaves(
                     &mut group, &leaves, props, &values, &c.def, &c.rep, rows, &mut s,
                 )
                 .unwrap();
+                assert!(written, "values the test's writer takes");
                 continue;
             }
             let def = (!c.def.is_empty()).then_some(&c.def[..]);

@@ -698,26 +698,24 @@ impl Gathered {
                 Buf::Model => Some([leaf::Values::Repeated(model.as_bytes(), self.rows), none]),
                 _ => None,
             };
-            if let Some(values) = own {
-                let taken = |leaves: &[ColumnDescPtr]| {
-                    leaves
-                        .iter()
-                        .zip(&values)
-                        .all(|(d, v)| leaf::takes(&table.props, d, v))
-                };
-                if let Some(leaves) = table.own_leaves(first_leaf, k, levels).filter(|l| taken(l)) {
-                    let (values, rows) = (&values[..k], self.rows);
-                    let s = &mut self.leaf;
-                    leaf::write_leaves(
-                        &mut group,
-                        &leaves,
-                        &table.props,
-                        values,
-                        def,
-                        &g.rep,
-                        rows,
-                        s,
-                    )?;
+            // (`write_leaves` says whether it took the strings, having written nothing if not.)
+            let leaves = own
+                .as_ref()
+                .and_then(|_| table.own_leaves(first_leaf, k, levels));
+            if let (Some(values), Some(leaves)) = (&own, leaves) {
+                let (values, rows) = (&values[..k], self.rows);
+                let s = &mut self.leaf;
+                let written = leaf::write_leaves(
+                    &mut group,
+                    &leaves,
+                    &table.props,
+                    values,
+                    def,
+                    &g.rep,
+                    rows,
+                    s,
+                )?;
+                if written {
                     continue;
                 }
             }
