@@ -1076,7 +1076,7 @@ mod tests {
 
     /// The bytes counted as rows are gathered are the buffers' bytes summed, for every
     /// kind of column, nullable or not, with nulls, non-finite floats, runs and empty lists,
-    /// gathered in chunks of 0 to 9 rows, across row groups.
+    /// gathered in chunks of 0 to 9 rows, and again after the buffers are emptied.
     #[test]
     fn the_bytes_counted_are_the_buffers_bytes() {
         struct R {
