@@ -320,9 +320,6 @@ pub struct Gathered {
     columns: Vec<Gather>,
     /// Rows in the buffers.
     rows: usize,
-    /// Bytes of the values and levels in the buffers ([`Gather::bytes`] summed), counted
-    /// as they are gathered: summing them after each chunk was a pass over every column.
-    bytes: usize,
     /// Rows in the row groups encoded so far.
     encoded: usize,
     /// The part, while it has row groups.
@@ -363,7 +360,6 @@ impl Gathered {
         Gathered {
             columns,
             rows: 0,
-            bytes: 0,
             encoded: 0,
             file: None,
             dest: None,
@@ -380,11 +376,7 @@ impl Gathered {
 
     /// Bytes of the values and levels in the buffers.
     fn bytes(&self) -> usize {
-        debug_assert_eq!(
-            self.bytes,
-            self.columns.iter().map(Gather::bytes).sum::<usize>()
-        );
-        self.bytes
+        self.columns.iter().map(Gather::bytes).sum()
     }
 
     /// The buffers hold a row group's worth ([`ROW_GROUP_BYTES`]).
@@ -444,11 +436,6 @@ impl Gathered {
         if columns.len() != self.columns.len() {
             return Err(general("(all)", "not the columns of the gathered part"));
         }
-        // Bytes of the values and levels gathered ([`Gather::bytes`]): the values' and, for a
-        // nullable column, a definition level a row.
-        let n = rows.len();
-        let levels = |nullable: bool| if nullable { 2 * n } else { 0 };
-        let mut added = 0;
         for (c, g) in columns.iter().zip(&mut self.columns) {
             let (name, nullable) = (c.name.as_str(), c.nullable);
             match (&c.get, &mut g.buf) {
@@ -459,14 +446,12 @@ impl Gathered {
                     if nullable {
                         g.def.push_n(1, rows.len());
                     }
-                    added += 8 * n + levels(nullable);
                 }
                 (Get::U32(f), Buf::I32(v)) => {
                     for r in rows {
                         let x = f(r);
                         if let Some(x) = x {
                             v.push(x as i32);
-                            added += 4;
                         }
                         if !(x.is_some() || nullable) {
                             return Err(general(name, "a null in a column that holds none"));
@@ -475,16 +460,13 @@ impl Gathered {
                             g.def.push(x.is_some() as i16);
                         }
                     }
-                    added += levels(nullable);
                 }
                 (Get::F64(f), Buf::F64(v)) => {
-                    let k = f64_values(v, &mut g.def, nullable, rows.iter().map(f));
-                    added += 8 * k + levels(nullable);
+                    f64_values(v, &mut g.def, nullable, rows.iter().map(f))
                 }
                 (Get::Extra(k), Buf::F64(v)) => {
                     let xs = rows.iter().map(|r| Some(extra(r, *k)));
-                    let k = f64_values(v, &mut g.def, nullable, xs);
-                    added += 8 * k + levels(nullable);
+                    f64_values(v, &mut g.def, nullable, xs)
                 }
                 (Get::Bool(f), Buf::Bool(v)) => {
                     for r in rows {
@@ -493,7 +475,6 @@ impl Gathered {
                     if nullable {
                         g.def.push_n(1, rows.len());
                     }
-                    added += n + levels(nullable);
                 }
                 (Get::Str(f), Buf::Bytes(v)) => {
                     for r in rows {
@@ -506,16 +487,13 @@ impl Gathered {
                         }
                         if let Some(x) = x {
                             v.push(x);
-                            added += std::mem::size_of::<ByteArray>();
                         }
                     }
-                    added += levels(nullable);
                 }
                 (Get::Model, Buf::Model) => {
                     if nullable {
                         g.def.push_n(1, rows.len());
                     }
-                    added += levels(nullable);
                 }
                 (Get::Pairs(f, _), Buf::Pairs(a, b)) => {
                     // A list of required pairs: an empty list is one level below its
@@ -526,7 +504,6 @@ impl Gathered {
                         if list.is_empty() {
                             g.def.push(max_def - 1);
                             g.rep.push(0);
-                            added += 4;
                             continue;
                         }
                         g.def.push_n(max_def, list.len());
@@ -534,8 +511,6 @@ impl Gathered {
                         g.rep.resize(g.rep.len() + list.len() - 1, 1);
                         a.extend(list.iter().map(|p| p[0]));
                         b.extend(list.iter().map(|p| p[1]));
-                        // Two values and two levels a pair.
-                        added += 20 * list.len();
                     }
                 }
                 _ => return Err(general(name, "not the column of the gathered part")),
@@ -543,7 +518,6 @@ impl Gathered {
         }
         let first = self.rows == 0;
         self.rows += rows.len();
-        self.bytes += added;
         if first {
             self.reserve_row_group();
         }
@@ -586,7 +560,6 @@ impl Gathered {
             g.rep.clear();
         }
         self.rows = 0;
-        self.bytes = 0;
     }
 
     /// Drops the part in progress (its row groups and the rows gathered), and the file it
@@ -867,30 +840,26 @@ impl Write for PartOut {
 }
 
 /// A float column's values: a nullable column holds its finite values (a non-finite one is
-/// a null), a required one every value (a missing one as NaN). Returns how many it holds.
+/// a null), a required one every value (a missing one as NaN).
 fn f64_values(
     v: &mut Seq<f64>,
     def: &mut Seq<i16>,
     nullable: bool,
     xs: impl ExactSizeIterator<Item = Option<f64>>,
-) -> usize {
-    let mut k = 0;
+) {
     if nullable {
         for x in xs {
             let x = x.filter(|x| x.is_finite());
             def.push(x.is_some() as i16);
             if let Some(x) = x {
                 v.push(x);
-                k += 1;
             }
         }
     } else {
-        k = xs.len();
         for x in xs {
             v.push(x.unwrap_or(f64::NAN));
         }
     }
-    k
 }
 
 /// The typed values of one leaf.
@@ -1072,83 +1041,5 @@ mod tests {
         }
         // (About 4 MiB of rows of a few hundred bytes.)
         assert!(pushed > 10_000, "{pushed} rows");
-    }
-
-    /// The bytes counted as rows are gathered are the buffers' bytes summed, for every
-    /// kind of column, nullable or not, with nulls, non-finite floats, runs and empty lists,
-    /// gathered in chunks of 0 to 9 rows, and again after the buffers are emptied.
-    #[test]
-    fn the_bytes_counted_are_the_buffers_bytes() {
-        struct R {
-            i: u64,
-            u: Option<u32>,
-            x: Option<f64>,
-            b: bool,
-            s: Option<&'static str>,
-            pts: Vec<[f64; 2]>,
-        }
-        let c = |name: &str, nullable, get| Column {
-            name: name.to_string(),
-            nullable,
-            doc: "",
-            get,
-        };
-        let mut columns = Vec::new();
-        for nullable in [false, true] {
-            columns.extend([
-                c("i", nullable, Get::U64(|r: &R| r.i)),
-                c("b", nullable, Get::Bool(|r: &R| r.b)),
-                c("m", nullable, Get::Model),
-                c("e", nullable, Get::Extra(0)),
-                c(
-                    "p",
-                    nullable,
-                    Get::Pairs(|r: &R| Cow::Borrowed(&r.pts), ["a", "b"]),
-                ),
-            ]);
-        }
-        // (A required column of these holds no null.)
-        columns.extend([
-            c("u", true, Get::U32(|r: &R| r.u)),
-            c("x", true, Get::F64(|r: &R| r.x)),
-            c("x1", false, Get::F64(|r: &R| r.x)),
-            c("s", true, Get::Str(|r: &R| r.s)),
-            c("s1", false, Get::Str(|r: &R| r.s.or(Some("none")))),
-        ]);
-        let mut g = Gathered::new(&columns);
-        let extra = |r: &R, _: usize| if r.i.is_multiple_of(4) { f64::NAN } else { 1.0 };
-        let (mut i, mut state) = (0u64, 0x9e37_79b9_7f4a_7c15u64);
-        let mut next = move |n: u64| {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1);
-            (state >> 33) % n
-        };
-        for round in 0..400 {
-            let k = next(10);
-            let rows: Vec<R> = (i..i + k)
-                .map(|i| R {
-                    i: if round < 50 { 7 } else { i },
-                    u: (i % 3 != 0).then_some(i as u32),
-                    x: match i % 5 {
-                        0 => None,
-                        1 => Some(f64::INFINITY),
-                        _ if round < 100 => Some(0.5),
-                        _ => Some(i as f64),
-                    },
-                    b: round >= 20 && i.is_multiple_of(2),
-                    s: ["ok", "ok", "empty"].get((i % 4) as usize).copied(),
-                    pts: vec![[i as f64, 1.0]; (i % 4) as usize],
-                })
-                .collect();
-            i += k;
-            g.push(&columns, &extra, &rows).unwrap();
-            let summed: usize = g.columns.iter().map(Gather::bytes).sum();
-            assert_eq!(g.bytes, summed, "round {round}");
-            if round % 97 == 96 {
-                g.clear_buffers();
-                assert_eq!(g.bytes, 0);
-            }
-        }
     }
 }
