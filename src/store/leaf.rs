@@ -5,24 +5,25 @@
 //! The bytes are the ones the parquet crate's column writer (60.x, data pages v1) writes for
 //! a double leaf (`BYTE_STREAM_SPLIT`) or a string one (`PLAIN`; strings that fit one page
 //! and are not truncated in the statistics, [`takes`]) under the table's properties
-//! (`LZ4_RAW`, no dictionary, statistics per column chunk or none): the same page cuts
-//! (mini-batches of `write_batch_size` levels, ended at a row in a list, a page ended after
-//! the mini-batch that reaches the page's byte or row limit), the same levels (the
-//! RLE/bit-packing hybrid, run for run as the crate's encoder decides its runs), the same
-//! value streams and LZ4 blocks, the same statistics (extremes in total order without NaNs,
-//! null and NaN counts, level histograms, the strings' bytes), and the page headers, column
-//! metadata and offset index as the crate's own types build them. What it saves is the
-//! crate's copies (the values into the encoder's growing buffer, that buffer into the split
-//! streams, levels and streams into the page, the page into a zeroed LZ4 output, the output
-//! into the page, each in fresh memory) and the second encoding of the levels that the two
-//! leaves of a list share: here the levels are encoded once, and the page and the column
-//! chunk (which the LZ4 blocks are written into) are two buffers kept from part to part. A
-//! column of one string is written from that string and its count. The tests
-//! `leaves_are_the_bytes_the_crates_column_writer_writes` (pages cut by bytes and by rows;
-//! null and empty lists; nulls, signed zeros, infinities and NaNs of both signs; columns of
-//! nulls or NaNs only; strings in runs, of one value, of nulls only, distinct, empty and of
-//! the longest length taken) and `schema::parts_are_the_files_arrow_writer_writes` hold the
-//! bytes to the crate's.
+//! (`LZ4_RAW` or no compression, no dictionary, statistics per column chunk or none): the
+//! same page cuts (mini-batches of `write_batch_size` levels, ended at a row in a list, a
+//! page ended after the mini-batch that reaches the page's byte or row limit), the same
+//! levels (the RLE/bit-packing hybrid, run for run as the crate's encoder decides its runs),
+//! the same value streams and LZ4 blocks, the same statistics (extremes in total order
+//! without NaNs, null and NaN counts, level histograms, the strings' bytes), and the page
+//! headers, column metadata and offset index as the crate's own types build them. What it
+//! saves is the crate's copies (the values into the encoder's growing buffer, that buffer
+//! into the split streams, levels and streams into the page, the page into a zeroed LZ4
+//! output, the output into the page, each in fresh memory) and the second encoding of the
+//! levels that the two leaves of a list share: here the levels are encoded once, and the
+//! page and the column chunk (which the LZ4 blocks, or the uncompressed pages themselves,
+//! are written into) are two buffers kept from part to part. A column of one string is
+//! written from that string and its count. The tests
+//! `leaves_are_the_bytes_the_crates_column_writer_writes` (pages compressed and not, cut by
+//! bytes and by rows; null and empty lists; nulls, signed zeros, infinities and NaNs of both
+//! signs; columns of nulls or NaNs only; strings in runs, of one value, of nulls only,
+//! distinct, empty and of the longest length taken) and
+//! `schema::parts_are_the_files_arrow_writer_writes` hold the bytes to the crate's.
 //!
 //! [`fits`] says whether the table's properties for a column's leaves are the ones encoded
 //! here; any other column goes through the crate's column writer.
@@ -43,8 +44,8 @@ use parquet::schema::types::ColumnDescPtr;
 use std::io::Write;
 
 /// The buffers kept from column to column and part to part: the pages' cuts and encoded
-/// levels (the leaves of a list share them), the page being built, and the column chunk
-/// (page headers and LZ4 blocks) before it is spliced into the row group.
+/// levels (the leaves of a list share them), the page being compressed, and the column
+/// chunk (page headers and LZ4 blocks or pages) before it is spliced into the row group.
 #[derive(Default)]
 pub struct Scratch {
     cuts: Vec<Cut>,
@@ -178,7 +179,7 @@ struct Cut {
 /// Whether `leaves` (a column's: a list's leaves or one scalar column) are written here
 /// under `props`: doubles in `BYTE_STREAM_SPLIT` or strings in `PLAIN` ([`takes`] says which
 /// strings), of one type and the same levels, at most one of them repeated (a list), in
-/// pages v1 compressed with `LZ4_RAW`, with no dictionary,
+/// pages v1 compressed with `LZ4_RAW` or not compressed, with no dictionary,
 /// statistics per column chunk or none, an offset index, no encryption, and the same page
 /// limits (their pages are cut alike).
 pub fn fits(props: &WriterProperties, leaves: &[ColumnDescPtr]) -> bool {
@@ -207,7 +208,10 @@ pub fn fits(props: &WriterProperties, leaves: &[ColumnDescPtr]) -> bool {
                 && d.max_rep_level() <= 1
                 && (d.max_def_level(), d.max_rep_level())
                     == (first.max_def_level(), first.max_rep_level())
-                && props.compression(path) == Compression::LZ4_RAW
+                && matches!(
+                    props.compression(path),
+                    Compression::LZ4_RAW | Compression::UNCOMPRESSED
+                )
                 && !props.dictionary_enabled(path)
                 && matches!(
                     props.statistics_enabled(path),
@@ -341,7 +345,8 @@ pub fn write_leaves<W: Write + Send>(
                     histogram(def, max_def, v.len()),
                 )
             });
-        write_leaf(group, d, v, n, rows, statistics, s)?;
+        let lz4 = props.compression(d.path()) == Compression::LZ4_RAW;
+        write_leaf(group, d, v, n, rows, lz4, statistics, s)?;
     }
     Ok(true)
 }
@@ -435,18 +440,21 @@ fn cut_pages(
     }
 }
 
-/// Room for a data page's header before its LZ4 block: the header is written after the
-/// block (its size is the block's) and moved next to it.
+/// Room for a data page's header before its body (an LZ4 block, or the page itself): the
+/// header is written after the body (its size is the body's) and moved next to it.
 const HEADER_ROOM: usize = 64;
 
-/// One leaf's column chunk (`n` levels, `rows` rows), its pages cut as `s.cuts`, into
-/// `group`, with its statistics and level histograms if given.
+/// One leaf's column chunk (`n` levels, `rows` rows), its pages cut as `s.cuts` and
+/// compressed with LZ4 (`lz4`) or not, into `group`, with its statistics and level
+/// histograms if given.
+#[allow(clippy::too_many_arguments)]
 fn write_leaf<W: Write + Send>(
     group: &mut SerializedRowGroupWriter<'_, W>,
     descr: &ColumnDescPtr,
     values: Values,
     n: usize,
     rows: usize,
+    lz4: bool,
     statistics: Option<(Statistics, Option<LevelHistogram>, Option<LevelHistogram>)>,
     s: &mut Scratch,
 ) -> Result<(), ParquetError> {
@@ -459,15 +467,26 @@ fn write_leaf<W: Write + Send>(
         let levels = &s.levels[c.levels.clone()];
         let range = c.first_value..c.first_value + c.values;
         let len = levels.len() + values.size(range.clone());
-        let page = room(&mut s.page, len);
-        page[..levels.len()].copy_from_slice(levels);
-        values.encode(&mut page[levels.len()..], range.clone());
-        // The block after room for the header, then the header, then the block moved to it.
-        let bound = lz4_flex::block::get_maximum_output_size(len);
-        let chunk = room(&mut s.chunk, at + HEADER_ROOM + bound);
-        let block = &mut chunk[at + HEADER_ROOM..];
-        let size = lz4_flex::block::compress_into(page, block)
-            .map_err(|e| ParquetError::External(Box::new(e)))?;
+        // The page's body after room for its header: the LZ4 block of the page built in
+        // `s.page`, or the page built there itself.
+        let (chunk, size) = if lz4 {
+            let page = room(&mut s.page, len);
+            fill_page(page, levels, values, range.clone());
+            let bound = lz4_flex::block::get_maximum_output_size(len);
+            let chunk = room(&mut s.chunk, at + HEADER_ROOM + bound);
+            let size = lz4_flex::block::compress_into(page, &mut chunk[at + HEADER_ROOM..])
+                .map_err(|e| ParquetError::External(Box::new(e)))?;
+            (chunk, size)
+        } else {
+            let chunk = room(&mut s.chunk, at + HEADER_ROOM + len);
+            fill_page(
+                &mut chunk[at + HEADER_ROOM..],
+                levels,
+                values,
+                range.clone(),
+            );
+            (chunk, len)
+        };
         let mut header = [0u8; HEADER_ROOM];
         let h = page_header(&mut header, len, size, c.level_count, values.encoding());
         chunk.copy_within(at + HEADER_ROOM..at + HEADER_ROOM + size, at + h);
@@ -486,7 +505,10 @@ fn write_leaf<W: Write + Send>(
         _ => &[Encoding::RLE, encoding],
     };
     let mut metadata = ColumnChunkMetaData::builder(descr.clone())
-        .set_compression(Compression::LZ4_RAW)
+        .set_compression(match lz4 {
+            true => Compression::LZ4_RAW,
+            false => Compression::UNCOMPRESSED,
+        })
         .set_encodings_mask(EncodingMask::new_from_encodings(encodings.iter()))
         .set_page_encoding_stats(vec![PageEncodingStats {
             page_type: PageType::DATA_PAGE,
@@ -518,6 +540,12 @@ fn write_leaf<W: Write + Send>(
         offset_index: Some(offsets.build()),
     };
     group.append_column(&Chunk(&s.chunk[..at]), close)
+}
+
+/// A data page's body (`page`, of its size): its encoded levels, then the values `range`.
+fn fill_page(page: &mut [u8], levels: &[u8], values: Values, range: std::ops::Range<usize>) {
+    page[..levels.len()].copy_from_slice(levels);
+    values.encode(&mut page[levels.len()..], range);
 }
 
 /// A v1 data page's header (Thrift compact protocol, as the crate writes it: the page type,
@@ -1137,21 +1165,25 @@ mod tests {
     #[test]
     fn leaves_are_the_bytes_the_crates_column_writer_writes() {
         // (page byte limit, mini-batch levels, page row limit): one page per leaf, pages cut
-        // by bytes at several batch sizes, and by rows.
+        // by bytes at several batch sizes, and by rows; each with the pages compressed by
+        // LZ4 and not compressed.
         let mut strings_checked = 0;
-        for (limit, batch, row_limit) in [
+        let cuts = [
             (1 << 20, 1024, 20_000),
             (4096, 64, 20_000),
             (1000, 7, 20_000),
             (1 << 20, 1024, 50),
             (64, 3, 5),
-        ] {
+        ];
+        let compressions = [Compression::LZ4_RAW, Compression::UNCOMPRESSED];
+        let cases = cuts.into_iter().flat_map(|c| compressions.map(|z| (c, z)));
+        for ((limit, batch, row_limit), compression) in cases {
             let rows = 3000;
             // Doubles in `BYTE_STREAM_SPLIT`; strings in the default encoding (`PLAIN`), with
             // room for a chunk's strings in one page.
             let properties = |statistics, strings: bool| {
                 let b = WriterProperties::builder()
-                    .set_compression(Compression::LZ4_RAW)
+                    .set_compression(compression)
                     .set_dictionary_enabled(false)
                     .set_statistics_enabled(statistics)
                     .set_data_page_size_limit(if strings { limit.max(1 << 16) } else { limit })
@@ -1166,7 +1198,7 @@ mod tests {
             };
             let props = |statistics| properties(statistics, false);
             let string_props = |statistics| properties(statistics, true);
-            let what = format!("limit {limit}, batch {batch}, rows {row_limit}");
+            let what = format!("limit {limit}, batch {batch}, rows {row_limit}, {compression}");
             for statistics in [EnabledStatistics::None, EnabledStatistics::Chunk] {
                 for nullable in [false, true] {
                     let schema = format!(
@@ -1210,7 +1242,7 @@ mod tests {
                 }
             }
         }
-        assert!(strings_checked >= 4, "{strings_checked} string cases");
+        assert!(strings_checked >= 8, "{strings_checked} string cases");
     }
 
     /// The hybrid encoding decoded by the spec (repeat runs: a ULEB128 header `count << 1`

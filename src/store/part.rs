@@ -44,15 +44,19 @@ pub struct Table {
 }
 
 impl Table {
-    /// The table of `schema`, its parts encoded the one way: LZ4 (`LZ4_RAW`), no
-    /// dictionaries (the columns are mostly distinct floats), statistics per column chunk
-    /// for the scalar columns (what readers prune on; page-level ones cost more than they
-    /// save on parts of a few thousand rows; none for the vertex lists), and the float
-    /// columns in `BYTE_STREAM_SPLIT` (the bytes of each value grouped by position, so that
-    /// the compressor finds the signs and exponents shared by neighbouring rows). On the
-    /// sweep benchmark this is as compact as zstd level 1 on plain floats and takes half
-    /// the instructions to write (benches/README, session 11). Parts written with zstd by
-    /// earlier versions still read.
+    /// The table of `schema`, its parts encoded the one way: the float columns in
+    /// `BYTE_STREAM_SPLIT` (the bytes of each value grouped by position, so that the
+    /// compressor finds the signs and exponents shared by neighbouring rows), compressed
+    /// with LZ4 (`LZ4_RAW`) but for the vertex lists, no dictionaries (the columns are mostly
+    /// distinct floats), statistics per column chunk for the scalar columns (what readers
+    /// prune on; page-level ones cost more than they save on parts of a few thousand rows;
+    /// none for the vertex lists). On the sweep benchmark LZ4 with the byte streams is as
+    /// compact as zstd level 1 on plain floats and takes half the instructions to write
+    /// (benches/README, session 11). The vertex lists (three quarters of a part's bytes) are
+    /// not compressed: five of their eight byte streams are the mantissas' noise, and LZ4
+    /// took a tenth of the engine's instructions (0.5 % of the compute on the 2 000-region
+    /// sweep) to save a quarter of the file (benches/README, session 21). Parts written with
+    /// zstd or with compressed vertex lists by earlier versions still read.
     pub fn new(schema: &arrow_schema::Schema, meta: Vec<KeyValue>) -> Result<Table, ParquetError> {
         let parquet_schema = parquet::arrow::ArrowSchemaConverter::new().convert(schema)?;
         let mut b = WriterProperties::builder()
@@ -66,6 +70,7 @@ impl Table {
                 b = b.set_column_encoding(c.path().clone(), Encoding::BYTE_STREAM_SPLIT);
             }
             if c.path().parts().len() > 1 {
+                b = b.set_column_compression(c.path().clone(), Compression::UNCOMPRESSED);
                 b = b.set_column_statistics_enabled(c.path().clone(), EnabledStatistics::None);
             }
         }
