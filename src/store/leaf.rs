@@ -345,8 +345,8 @@ pub fn write_leaves<W: Write + Send>(
                     histogram(def, max_def, v.len()),
                 )
             });
-        let lz4 = props.compression(d.path()) == Compression::LZ4_RAW;
-        write_leaf(group, d, v, n, rows, lz4, statistics, s)?;
+        let compression = props.compression(d.path());
+        write_leaf(group, d, v, n, rows, compression, statistics, s)?;
     }
     Ok(true)
 }
@@ -445,8 +445,8 @@ fn cut_pages(
 const HEADER_ROOM: usize = 64;
 
 /// One leaf's column chunk (`n` levels, `rows` rows), its pages cut as `s.cuts` and
-/// compressed with LZ4 (`lz4`) or not, into `group`, with its statistics and level
-/// histograms if given.
+/// compressed as `compression` says (`LZ4_RAW` or none: [`fits`]), into `group`, with its
+/// statistics and level histograms if given.
 #[allow(clippy::too_many_arguments)]
 fn write_leaf<W: Write + Send>(
     group: &mut SerializedRowGroupWriter<'_, W>,
@@ -454,7 +454,7 @@ fn write_leaf<W: Write + Send>(
     values: Values,
     n: usize,
     rows: usize,
-    lz4: bool,
+    compression: Compression,
     statistics: Option<(Statistics, Option<LevelHistogram>, Option<LevelHistogram>)>,
     s: &mut Scratch,
 ) -> Result<(), ParquetError> {
@@ -469,7 +469,7 @@ fn write_leaf<W: Write + Send>(
         let len = levels.len() + values.size(range.clone());
         // The page's body after room for its header: the LZ4 block of the page built in
         // `s.page`, or the page built there itself.
-        let (chunk, size) = if lz4 {
+        let (chunk, size) = if compression == Compression::LZ4_RAW {
             let page = room(&mut s.page, len);
             fill_page(page, levels, values, range.clone());
             let bound = lz4_flex::block::get_maximum_output_size(len);
@@ -505,10 +505,7 @@ fn write_leaf<W: Write + Send>(
         _ => &[Encoding::RLE, encoding],
     };
     let mut metadata = ColumnChunkMetaData::builder(descr.clone())
-        .set_compression(match lz4 {
-            true => Compression::LZ4_RAW,
-            false => Compression::UNCOMPRESSED,
-        })
+        .set_compression(compression)
         .set_encodings_mask(EncodingMask::new_from_encodings(encodings.iter()))
         .set_page_encoding_stats(vec![PageEncodingStats {
             page_type: PageType::DATA_PAGE,
