@@ -6,8 +6,7 @@
 //! * `engine_memory`: the engine (task decoding, model variants, records) into memory;
 //! * `engine_parquet`: `app::run_job` end to end — planning, Parquet parts, manifest, locks;
 //! * `encode_part`: the Parquet encoding alone — the job's rows (from `engine_memory`)
-//!   gathered chunk by chunk and written as one part into memory, into buffers kept from
-//!   one part to the next as a run's thread keeps them.
+//!   appended chunk by chunk and written as one part into memory.
 //!
 //! `cargo bench --bench batch`; the overhead is the difference to `compute_only`.
 
@@ -77,24 +76,15 @@ fn benches(c: &mut Criterion) {
         })
         .collect();
     let columns = legfeas::store::schema::regions_columns(&plan.extra_columns);
-    let table = legfeas::store::part::Table::new(&legfeas::store::schema::schema(&columns), vec![])
-        .unwrap();
-    // As a run's thread does: chunks of 8 rows gathered into buffers kept from part to part,
-    // a row group whenever they are full.
-    let mut gathered = legfeas::store::part::Gathered::new(&columns);
+    let table =
+        legfeas::store::part::Table::new(legfeas::store::schema::schema(&columns), vec![]).unwrap();
+    // As a run's thread does: chunks of 8 rows appended, a row group whenever they fill one.
     g.bench_function("encode_part", |b| {
         b.iter(|| {
             let extra = |r: &exec::RegionRecord, k: usize| r.extra[k];
-            for piece in records.chunks(8) {
-                gathered
-                    .append(&table, &columns, "hyq", &extra, piece)
-                    .unwrap();
-            }
-            gathered
-                .finish(&table, &columns, "hyq")
+            legfeas::store::part::write(&table, &columns, "hyq", &extra, &records, 8)
                 .unwrap()
-                .bytes()
-                .map_or(0, |b| b.len())
+                .len()
         })
     });
     let dir = std::env::temp_dir().join(format!("legfeas-bench-{}", std::process::id()));

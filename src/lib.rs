@@ -89,13 +89,11 @@
 //!   model's folder; and writes an imported model's folder, all or nothing.
 //! * [`store`] — the edge that writes files: the Parquet dataset (one fixed schema,
 //!   [`store::schema`]; one part per group of chunks, its rows gathered into column
-//!   buffers as each chunk finishes and encoded a row group of 4 MiB at a time by
-//!   [`store::part`], the float and string columns' pages by an encoder of its own, byte
-//!   for byte the Parquet crate's, into its staging file as it goes), staging and atomic
-//!   renames, the
-//!   manifest, locks (written whole by a hard link, broken when stale; a live run of another
-//!   shard layout refused), resume from any state a kill leaves (parts no manifest line
-//!   names removed); for adaptive samples, the rows' answers read back and
+//!   vectors as each chunk finishes and written by the parquet crate's `ArrowWriter` a row
+//!   group of 4 MiB at a time into its staging file, [`store::part`]), staging and atomic
+//!   renames, the manifest, locks (written whole by a hard link, broken when stale; a live
+//!   run of another shard layout refused), resume from any state a kill leaves (parts no
+//!   manifest line names removed); for adaptive samples, the rows' answers read back and
 //!   `samples.parquet`.
 //! * [`bench`](mod@bench) — `legfeas bench`: the criterion workloads from the installed binary on 1 and
 //!   2 threads (median, min, max, items per second, scaling), as a table and JSON.

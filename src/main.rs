@@ -5,6 +5,23 @@
 //! 1 — a run completed but too many rows ended in solver failures; 2 — bad input or a fatal
 //! error (nothing computed is lost: finished chunks stay, and the run resumes).
 
+/// `println!` to stdout through [`out`] (a closed pipe ends the process quietly).
+macro_rules! say {
+    ($($t:tt)*) => { out(&format!("{}\n", format_args!($($t)*))) };
+}
+/// `print!` through [`out`].
+macro_rules! say_raw {
+    ($($t:tt)*) => { out(&format!($($t)*)) };
+}
+/// `eprintln!` that never panics: a closed stderr loses the message, not the run.
+macro_rules! tell {
+    ($($t:tt)*) => {{ let _ = writeln!(std::io::stderr(), $($t)*); }};
+}
+/// `eprint!` that never panics.
+macro_rules! tell_raw {
+    ($($t:tt)*) => {{ let _ = write!(std::io::stderr(), $($t)*); }};
+}
+
 use clap::{Parser, Subcommand};
 use legfeas::app::{plan_job, run_plan, Error, RunOptions};
 use legfeas::exec::{Counts, Progress};
@@ -260,7 +277,7 @@ fn plot(
                 allow_mixed,
             )?;
             for w in warnings {
-                eprintln!("legfeas: warning: {w}");
+                tell!("legfeas: warning: {w}");
             }
             plot::line_svg(&chart)?
         }
@@ -320,14 +337,14 @@ fn bench(
         )));
     }
     let machine = legfeas::bench::machine();
-    println!(
+    say!(
         "legfeas {} ({}) on {} ({} logical cores)\n",
         env!("CARGO_PKG_VERSION"),
         option_env!("LEGFEAS_GIT_COMMIT").unwrap_or("unknown commit"),
         machine["cpu"].as_str().unwrap_or("?"),
         machine["logical_cores"]
     );
-    print!("{}", legfeas::bench::table(&results));
+    say_raw!("{}", legfeas::bench::table(&results));
     let v = legfeas::bench::to_json(&results, &cfg, machine);
     let text = serde_json::to_string_pretty(&v).expect("JSON values serialise");
     let mut f = std::fs::OpenOptions::new()
@@ -419,10 +436,10 @@ impl Progress for Printer {
             s.1 = Instant::now();
             let l = self.line(&s.0);
             if self.tty {
-                eprint!("\r\x1b[2K{l}");
+                tell_raw!("\r\x1b[2K{l}");
                 let _ = std::io::stderr().flush();
             } else {
-                eprintln!("legfeas: {l}");
+                tell!("legfeas: {l}");
             }
         }
     }
@@ -458,9 +475,9 @@ fn fail(e: &Error) -> ExitCode {
     let e = e.to_string();
     if e.chars().count() > MAX {
         let head: String = e.chars().take(MAX).collect();
-        eprintln!("legfeas: {head}… (message shortened)");
+        tell!("legfeas: {head}… (message shortened)");
     } else {
-        eprintln!("legfeas: {e}");
+        tell!("legfeas: {e}");
     }
     ExitCode::from(2)
 }
@@ -505,6 +522,20 @@ fn tune_allocator() {
     }
 }
 
+/// Writes `text` to stdout. A closed pipe (`legfeas eval … | head`) ends the process at
+/// once, quietly and with success, as ripgrep and cargo do; any other failure to write is
+/// said on stderr with exit code 2.
+fn out(text: &str) {
+    let mut o = std::io::stdout().lock();
+    if let Err(e) = o.write_all(text.as_bytes()).and_then(|_| o.flush()) {
+        if e.kind() != std::io::ErrorKind::BrokenPipe {
+            let _ = writeln!(std::io::stderr(), "legfeas: cannot write the output: {e}");
+            std::process::exit(2);
+        }
+        std::process::exit(0);
+    }
+}
+
 fn main() -> ExitCode {
     tune_allocator();
     match command(Cli::parse().command) {
@@ -516,7 +547,7 @@ fn main() -> ExitCode {
 /// The plan's notes (not errors: e.g. a former analysis name), on stderr.
 fn notes(plan: &legfeas::job::Plan) {
     for n in &plan.notes {
-        eprintln!("legfeas: note: {n}");
+        tell!("legfeas: note: {n}");
     }
 }
 
@@ -525,7 +556,7 @@ fn command(cmd: Command) -> Result<ExitCode, Error> {
     match cmd {
         Command::Eval { problem, repeat } => {
             let v = eval(&problem, repeat)?;
-            println!(
+            say!(
                 "{}",
                 serde_json::to_string_pretty(&v).expect("JSON values serialise")
             );
@@ -546,14 +577,14 @@ fn command(cmd: Command) -> Result<ExitCode, Error> {
                     name,
                     out,
                 })?;
-            println!("{report}");
+            say!("{report}");
         }
         Command::Model {
             command: ModelCommand::Show { model },
-        } => println!("{}", legfeas::app::models::show_model(&model)?),
+        } => say!("{}", legfeas::app::models::show_model(&model)?),
         Command::Plot { figure, out, force } => {
             let path = plot(figure, out, force)?;
-            eprintln!("legfeas: wrote {}", path.display());
+            tell!("legfeas: wrote {}", path.display());
         }
         Command::Bench {
             filter,
@@ -561,12 +592,12 @@ fn command(cmd: Command) -> Result<ExitCode, Error> {
             json,
         } => {
             let path = bench(filter.as_deref(), quick, json)?;
-            println!("\nwrote {}", path.display());
+            say!("\nwrote {}", path.display());
         }
         Command::Plan { job } => {
             let plan = plan_job(&job)?;
             notes(&plan);
-            print!("{}", plan.describe());
+            say_raw!("{}", plan.describe());
         }
         Command::Run {
             job,
@@ -612,11 +643,11 @@ fn command(cmd: Command) -> Result<ExitCode, Error> {
             };
             let result = legfeas::app::within(pool, || run_plan(&plan, &opts, &printer));
             if printer.tty && !quiet {
-                eprintln!();
+                tell!();
             }
             let s = result?;
             if !quiet && s.counts.tasks == 0 && s.skipped == s.chunks {
-                eprintln!(
+                tell!(
                     "legfeas: already complete: all {} chunks of this shard were finished before, nothing to run -> {}",
                     s.chunks,
                     s.output.display()
@@ -628,7 +659,7 @@ fn command(cmd: Command) -> Result<ExitCode, Error> {
                     .iter()
                     .map(|(k, v)| format!("{k} {v}"))
                     .collect();
-                eprintln!(
+                tell!(
                     "legfeas: {} chunks ({} already done), {} tasks, {} rows in {:.1} s [{}] -> {}",
                     s.chunks,
                     s.skipped,
@@ -640,15 +671,15 @@ fn command(cmd: Command) -> Result<ExitCode, Error> {
                 );
             }
             if let Some(r) = s.waiting_for_round {
-                eprintln!(
+                tell!(
                     "legfeas: round {r} of the adaptive samples is planned from the results of the rounds before it, which other shards have not finished yet: run this shard again when they have (the Slurm recipe chains the rounds as dependent job arrays)"
                 );
             }
             if let (false, Some(hint)) = (quiet, legfeas::app::uniform_failure(&s.counts)) {
-                eprintln!("legfeas: {hint}");
+                tell!("legfeas: {hint}");
             }
             if s.too_many_failures {
-                eprintln!("legfeas: too many solver failures (above run.max_failed_fraction)");
+                tell!("legfeas: too many solver failures (above run.max_failed_fraction)");
                 return Ok(ExitCode::from(1));
             }
         }

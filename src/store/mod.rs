@@ -22,7 +22,6 @@
 //! A kill at any moment leaves at worst a stray staging file (deleted at the next start) or a
 //! part without a manifest line (recomputed, and renamed over with identical content).
 
-mod leaf;
 pub mod part;
 pub mod schema;
 
@@ -34,7 +33,7 @@ use parquet::arrow::ArrowWriter;
 use parquet::file::metadata::KeyValue;
 use std::collections::BTreeMap;
 use std::fs::{self, File, OpenOptions};
-use std::io::Write;
+use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
@@ -571,7 +570,7 @@ impl Dataset {
             Columns::Regions(c) => schema::schema(c),
             Columns::Cycles(c) => schema::schema(c),
         };
-        let parts = part::Table::new(&schema, meta)
+        let parts = part::Table::new(schema, meta)
             .map_err(|e| serr(root, format!("the output schema: {e}")))?;
         Ok(Dataset {
             root: root.to_path_buf(),
@@ -802,16 +801,77 @@ fn write_atomic_all(dir: &Path, files: &[(PathBuf, Vec<u8>)]) -> Result<(), Stor
     Ok(())
 }
 
-/// What a thread holds of a part: its chunks (with their rows) and the rows' columns,
-/// gathered as each chunk finished and encoded a row group at a time into the part's
-/// staging file (created with the group's first chunk), through a buffer of
-/// [`part::OUT_BYTES`] (the Parquet writer flushes each column chunk by itself: ~60 small
-/// writes a part otherwise).
+/// What a thread holds of a part: its chunks (with their row counts) and the part's
+/// writer, into its staging file (created with the group's first chunk) through a buffer of
+/// [`OUT_BYTES`] (the Parquet writer writes each column chunk by itself: ~60 small writes a
+/// part otherwise).
 pub struct PartGroup {
     chunks: Vec<(u64, usize)>,
-    columns: part::Gathered,
-    /// The staging file, once the group has a chunk.
-    tmp: Option<PathBuf>,
+    /// The staging file and the part being written into it, once the group has a chunk.
+    part: Option<(PathBuf, part::PartWriter<BufWriter<File>>)>,
+}
+
+/// The buffer between a part's encoder and its staging file.
+const OUT_BYTES: usize = 64 << 10;
+
+impl Dataset {
+    /// Appends a chunk's records to the group's part, opening its staging file first if the
+    /// group has none.
+    fn append(
+        &self,
+        group: &mut PartGroup,
+        chunk: u64,
+        records: &Records,
+    ) -> Result<(), StoreError> {
+        let model = self.model_name.as_str();
+        if group.part.is_none() {
+            // (Named by its first chunk: the part's name, by its last, is not known yet.)
+            let tmp = self.staging.join(format!("part-{chunk:07}.tmp"));
+            let file = File::create(&tmp).map_err(|e| serr(&tmp, format!("cannot write: {e}")))?;
+            let out = BufWriter::with_capacity(OUT_BYTES, file);
+            let w = match &self.columns {
+                Columns::Regions(c) => part::PartWriter::new(&self.parts, c, out),
+                Columns::Cycles(c) => part::PartWriter::new(&self.parts, c, out),
+            };
+            let w = w.map_err(|e| {
+                let _ = fs::remove_file(&tmp);
+                serr(&tmp, parquet_message(&e))
+            })?;
+            group.part = Some((tmp, w));
+        }
+        let (tmp, w) = group.part.as_mut().expect("opened above");
+        match (&self.columns, records) {
+            (Columns::Regions(c), Records::Regions(r)) => {
+                w.append(c, model, &|x: &RegionRecord, k| x.extra[k], r)
+            }
+            (Columns::Cycles(c), Records::Cycles(r)) => {
+                w.append(c, model, &|_: &CycleRecord, _| f64::NAN, r)
+            }
+            _ => Err(parquet::errors::ParquetError::General(
+                "records of another table".into(),
+            )),
+        }
+        .map_err(|e| {
+            serr(
+                tmp,
+                format!("the rows of chunk {chunk}: {}", parquet_message(&e)),
+            )
+        })
+    }
+}
+
+/// A Parquet error as a user reads it: an I/O error's own message (`No space left on
+/// device`), not the crate's wrapping of it.
+fn parquet_message(e: &parquet::errors::ParquetError) -> String {
+    use parquet::errors::ParquetError as P;
+    match e {
+        P::External(inner) => match inner.downcast_ref::<std::io::Error>() {
+            Some(io) => format!("cannot write: {io}"),
+            None => format!("cannot write: {inner}"),
+        },
+        P::General(m) => m.clone(),
+        other => other.to_string(),
+    }
 }
 
 impl ChunkSink for Dataset {
@@ -820,44 +880,20 @@ impl ChunkSink for Dataset {
     fn new_group(&self) -> PartGroup {
         PartGroup {
             chunks: Vec::new(),
-            columns: match &self.columns {
-                Columns::Regions(c) => part::Gathered::new(c),
-                Columns::Cycles(c) => part::Gathered::new(c),
-            },
-            tmp: None,
+            part: None,
         }
     }
 
     fn push(&self, group: &mut PartGroup, chunk: u64, records: Records) -> Result<(), SinkError> {
         let rows = records.len();
-        let g = &mut group.columns;
-        if group.tmp.is_none() {
-            // (Named by its first chunk: the part's name, by its last, is not known yet.)
-            let tmp = self.staging.join(format!("part-{chunk:07}.tmp"));
-            let file = File::create(&tmp).map_err(|e| serr(&tmp, format!("cannot write: {e}")))?;
-            g.write_into(file);
-            group.tmp = Some(tmp);
-        }
-        let (parts, model) = (&self.parts, self.model_name.as_str());
-        match (&self.columns, &records) {
-            (Columns::Regions(c), Records::Regions(r)) => {
-                g.append(parts, c, model, &|x: &RegionRecord, k| x.extra[k], r)
-            }
-            (Columns::Cycles(c), Records::Cycles(r)) => {
-                g.append(parts, c, model, &|_: &CycleRecord, _| f64::NAN, r)
-            }
-            _ => Err(parquet::errors::ParquetError::General(
-                "records of another table".into(),
-            )),
-        }
-        .map_err(|e| {
+        if let Err(e) = self.append(group, chunk, &records) {
             // The part is dropped with its chunks' rows (the run stops; they stay pending).
-            g.clear();
             group.chunks.clear();
-            let tmp = group.tmp.take().expect("created above");
-            let _ = fs::remove_file(&tmp);
-            serr(&tmp, format!("the rows of chunk {chunk}: {e}"))
-        })?;
+            if let Some((tmp, _)) = group.part.take() {
+                let _ = fs::remove_file(&tmp);
+            }
+            return Err(e.into());
+        }
         group.chunks.push((chunk, rows));
         Ok(())
     }
@@ -868,31 +904,25 @@ impl ChunkSink for Dataset {
     fn write_group(&self, group: &mut PartGroup) -> Result<(), SinkError> {
         let chunks = std::mem::take(&mut group.chunks);
         // (A group with a chunk has its staging file.)
-        let (Some(first), Some(last), Some(tmp)) =
-            (chunks.first(), chunks.last(), group.tmp.take())
+        let (Some(first), Some(last), Some((tmp, w))) =
+            (chunks.first(), chunks.last(), group.part.take())
         else {
             return Ok(());
         };
         let name = part_name(first.0, last.0);
-        // One part for the whole group, in row groups of a few MB: a write per chunk costs
-        // each column a pass through the Parquet encoder (~20 k instructions) for a few rows.
-        let g = &mut group.columns;
-        let part = match &self.columns {
-            Columns::Regions(c) => g.finish(&self.parts, c, &self.model_name),
-            Columns::Cycles(c) => g.finish(&self.parts, c, &self.model_name),
-        };
-        let file = part
-            .and_then(|p| match p {
-                part::Part::File(f) => Ok(f),
-                part::Part::Bytes(_) => Err(parquet::errors::ParquetError::General(
-                    "the part is not in its staging file".into(),
-                )),
+        let model = self.model_name.as_str();
+        let file = w
+            .finish(model)
+            .map_err(|e| parquet_message(&e))
+            .and_then(|out| {
+                out.into_inner()
+                    .map_err(|e| format!("cannot write: {}", e.error()))
             })
             .map_err(|e| {
                 let _ = fs::remove_file(&tmp);
                 serr(
                     &tmp,
-                    format!("encoding the part of chunks {}–{}: {e}", first.0, last.0),
+                    format!("writing the part of chunks {}–{}: {e}", first.0, last.0),
                 )
             })?;
         file.sync_all()

@@ -914,3 +914,36 @@ fn former_analysis_names_are_read_with_a_note() {
     );
     assert!(out.contains("analysis   wrench_polytope"), "{out}");
 }
+
+/// A reader that closes the pipe early (`legfeas … | head -c 10`) ends the command quietly:
+/// exit 0 and nothing on stderr, for an answer larger than a pipe's buffer (a volume's JSON,
+/// ~600 kB) and for the short ones.
+#[test]
+fn a_closed_pipe_ends_quietly() {
+    use std::io::Read;
+    use std::process::Stdio;
+    for args in [
+        &["eval", "jobs/hyq_volume.json"][..],
+        &["eval", "jobs/hyq_reachable.json"],
+        &["plan", "jobs/hyq_payload_knee.toml"],
+        &["model", "show", "hyq"],
+    ] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_legfeas"))
+            .args(args)
+            .current_dir(repo())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut head = [0u8; 10];
+        child.stdout.take().unwrap().read_exact(&mut head).unwrap();
+        // (The read end is dropped here: the rest of the answer meets a closed pipe.)
+        let out = child.wait_with_output().unwrap();
+        assert_eq!(out.status.code(), Some(0), "{args:?}");
+        assert!(
+            out.stderr.is_empty(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+}

@@ -67,97 +67,6 @@ fn column_names_are_unique() {
     assert_eq!(n.len(), len);
 }
 
-/// The reference for `store::part::write`: each column as an Arrow array, built from the
-/// column table's accessors the straightforward way (Arrow's own builders and its list
-/// layout), then written by `ArrowWriter`.
-mod reference {
-    use arrow_array::{
-        ArrayRef, BooleanArray, Float64Array, ListArray, RecordBatch, StringArray, StructArray,
-        UInt32Array, UInt64Array,
-    };
-    use arrow_buffer::OffsetBuffer;
-    use arrow_schema::{DataType, Field, Schema};
-    use legfeas::store::schema::{Column, Get};
-    use std::sync::Arc;
-
-    fn array<R>(
-        c: &Column<R>,
-        field: &Field,
-        model: &str,
-        extra: &dyn Fn(&R, usize) -> f64,
-        rows: &[&R],
-    ) -> ArrayRef {
-        let f64s = |get: &dyn Fn(&R) -> Option<f64>| -> ArrayRef {
-            Arc::new(
-                rows.iter()
-                    .map(|r| {
-                        let v = get(r);
-                        if c.nullable {
-                            v.filter(|x| x.is_finite())
-                        } else {
-                            Some(v.unwrap_or(f64::NAN))
-                        }
-                    })
-                    .collect::<Float64Array>(),
-            )
-        };
-        match &c.get {
-            Get::U64(g) => Arc::new(rows.iter().map(|r| Some(g(r))).collect::<UInt64Array>()),
-            Get::U32(g) => Arc::new(rows.iter().map(|r| g(r)).collect::<UInt32Array>()),
-            Get::Str(g) => Arc::new(rows.iter().map(|r| g(r)).collect::<StringArray>()),
-            Get::Model => Arc::new(rows.iter().map(|_| Some(model)).collect::<StringArray>()),
-            Get::F64(g) => f64s(g),
-            Get::Extra(k) => f64s(&|r| Some(extra(r, *k))),
-            Get::Bool(g) => Arc::new(rows.iter().map(|r| Some(g(r))).collect::<BooleanArray>()),
-            Get::Pairs(g, _) => {
-                let DataType::List(item) = field.data_type() else {
-                    panic!("{}: a list column", c.name)
-                };
-                let DataType::Struct(fields) = item.data_type() else {
-                    panic!("{}: a list of structs", c.name)
-                };
-                let lists: Vec<Vec<[f64; 2]>> = rows.iter().map(|r| g(r).into_owned()).collect();
-                let a: Float64Array = lists.iter().flatten().map(|p| Some(p[0])).collect();
-                let b: Float64Array = lists.iter().flatten().map(|p| Some(p[1])).collect();
-                let pairs =
-                    StructArray::try_new(fields.clone(), vec![Arc::new(a), Arc::new(b)], None)
-                        .unwrap();
-                let offsets = OffsetBuffer::<i32>::from_lengths(lists.iter().map(|l| l.len()));
-                Arc::new(ListArray::try_new(item.clone(), offsets, Arc::new(pairs), None).unwrap())
-            }
-        }
-    }
-
-    pub fn part<R>(
-        schema: &Arc<Schema>,
-        props: &parquet::file::properties::WriterProperties,
-        columns: &[Column<R>],
-        model: &str,
-        extra: &dyn Fn(&R, usize) -> f64,
-        rows: &[&R],
-        row_groups: &[usize],
-    ) -> Vec<u8> {
-        let mut w =
-            parquet::arrow::ArrowWriter::try_new(Vec::new(), schema.clone(), Some(props.clone()))
-                .unwrap();
-        let mut at = 0;
-        for &n in row_groups {
-            let rows = &rows[at..at + n];
-            at += n;
-            let arrays = columns
-                .iter()
-                .zip(schema.fields())
-                .map(|(c, f)| array(c, f, model, extra, rows))
-                .collect();
-            let batch = RecordBatch::try_new(schema.clone(), arrays).unwrap();
-            w.write(&batch).unwrap();
-            w.flush().unwrap();
-        }
-        assert_eq!(at, rows.len(), "the row groups hold every row");
-        w.into_inner().unwrap()
-    }
-}
-
 /// A file's contents: the Arrow schema (with its metadata) and the rows.
 fn read_part(bytes: &[u8]) -> (arrow_schema::SchemaRef, Vec<arrow_array::RecordBatch>) {
     let dir = crate::common::TempDir::new("part-read");
@@ -254,123 +163,154 @@ fn row_groups(bytes: &[u8]) -> Vec<usize> {
         .collect()
 }
 
-/// `store::part::write` (the typed column writers) writes the file `ArrowWriter` writes of
-/// the same records as Arrow arrays, a row group at the same rows: the same bytes, so the
-/// same schema, metadata, statistics and values for every reader. (The bytes, not the
-/// batches read back, are compared: Arrow's equality of float arrays holding NaN is not
-/// reliable.)
+/// Checks that `batches` (a part read back) hold `rows` as the column table says: every
+/// value of every column, floats by their bits (a nullable float null where the record has
+/// none or a non-finite one), the model name on every row.
+fn assert_rows_read_back<R>(
+    columns: &[legfeas::store::schema::Column<R>],
+    model: &str,
+    extra: &dyn Fn(&R, usize) -> f64,
+    rows: &[R],
+    batches: &[arrow_array::RecordBatch],
+) {
+    use arrow_array::cast::AsArray;
+    use arrow_array::types::{Float64Type, UInt32Type, UInt64Type};
+    use arrow_array::Array;
+    use legfeas::store::schema::Get;
+    let mut at = 0;
+    for b in batches {
+        for (c, col) in columns.iter().zip(b.columns()) {
+            let name = &c.name;
+            for i in 0..b.num_rows() {
+                let r = &rows[at + i];
+                let f64_is = |want: Option<f64>| {
+                    let want = if c.nullable {
+                        want.filter(|x| x.is_finite())
+                    } else {
+                        Some(want.unwrap_or(f64::NAN))
+                    };
+                    let a = col.as_primitive::<Float64Type>();
+                    let got = (!a.is_null(i)).then(|| a.value(i));
+                    assert_eq!(
+                        got.map(f64::to_bits),
+                        want.map(f64::to_bits),
+                        "{name}, row {}",
+                        at + i
+                    );
+                };
+                match &c.get {
+                    Get::U64(g) => {
+                        assert_eq!(col.as_primitive::<UInt64Type>().value(i), g(r), "{name}")
+                    }
+                    Get::U32(g) => {
+                        let a = col.as_primitive::<UInt32Type>();
+                        assert_eq!((!a.is_null(i)).then(|| a.value(i)), g(r), "{name}")
+                    }
+                    Get::Str(g) => {
+                        let a = col.as_string::<i32>();
+                        assert_eq!((!a.is_null(i)).then(|| a.value(i)), g(r), "{name}")
+                    }
+                    Get::Model => assert_eq!(col.as_string::<i32>().value(i), model),
+                    Get::F64(g) => f64_is(g(r)),
+                    Get::Extra(k) => f64_is(Some(extra(r, *k))),
+                    Get::Bool(g) => assert_eq!(col.as_boolean().value(i), g(r), "{name}"),
+                    Get::Pairs(g, _) => {
+                        let list = col.as_list::<i32>().value(i);
+                        let s = list.as_struct();
+                        let (x, y) = (
+                            s.column(0).as_primitive::<Float64Type>(),
+                            s.column(1).as_primitive::<Float64Type>(),
+                        );
+                        let got: Vec<[u64; 2]> = (0..s.len())
+                            .map(|k| [x.value(k).to_bits(), y.value(k).to_bits()])
+                            .collect();
+                        let want: Vec<[u64; 2]> = g(r)
+                            .iter()
+                            .map(|p| [p[0].to_bits(), p[1].to_bits()])
+                            .collect();
+                        assert_eq!(got, want, "{name}, row {}", at + i);
+                    }
+                }
+            }
+        }
+        at += b.num_rows();
+    }
+    assert_eq!(at, rows.len(), "every row read back");
+}
+
+/// `store::part` (the parquet crate's `ArrowWriter` over the column table): a part gathered
+/// chunk by chunk reads back (by the crate's reader) as its records, value for value; it is
+/// cut into row groups of about `ROW_GROUP_BYTES`; its footer holds the Arrow schema, the
+/// table's metadata and the encodings the table sets.
 #[test]
-fn parts_are_the_files_arrow_writer_writes() {
-    use legfeas::store::part::{write, Gathered, Part, Table};
+fn parts_read_back_as_their_records() {
+    use legfeas::store::part::{write, PartWriter, Table};
     use legfeas::store::schema::schema;
+    use parquet::basic::{Compression, Encoding};
     let meta = vec![parquet::file::metadata::KeyValue::new(
         "legfeas.model".into(),
         "hyq".to_string(),
     )];
-    // Regions: one job parameter column; the sizes of a small part, of a multi-page one and
-    // of one of several row groups.
     let columns = regions_columns(&["torque_scale_hfe".to_string()]);
     let s = schema(&columns);
-    let table = Table::new(&s, meta.clone()).unwrap();
-    let same = |ours: &[u8], theirs: &[u8], what: &str| {
-        // (Not `assert_eq!` on the bytes: a failure would print megabytes.)
-        let first = ours.iter().zip(theirs).position(|(a, b)| a != b);
-        assert!(
-            ours.len() == theirs.len() && first.is_none(),
-            "{what}: {} bytes against {}, the first difference at {first:?}",
-            ours.len(),
-            theirs.len()
-        );
-    };
-    let dir = crate::common::TempDir::new("parts-into-files");
+    let table = Table::new(s.clone(), meta.clone()).unwrap();
+    let extra = |r: &legfeas::exec::RegionRecord, k: usize| r.extra[k];
     for n in [0, 1, 7, 3000, 12_000] {
         let records = varied_region_records(n);
-        let rows: Vec<_> = records.iter().collect();
-        let extra = |r: &legfeas::exec::RegionRecord, k: usize| r.extra[k];
-        let ours = write(&table, &columns, "hyq", &extra, &records, 8).unwrap();
-        let groups = row_groups(&ours);
+        let bytes = write(&table, &columns, "hyq", &extra, &records, 7).unwrap();
+        let groups = row_groups(&bytes);
         assert_eq!(groups.iter().sum::<usize>(), n);
-        // Cut where the buffers reach ROW_GROUP_BYTES (4 MiB): one row group up to a few
-        // thousand of these rows (~1 kB each), several beyond.
+        // (~1 kB a row: one row group up to a few thousand rows, several beyond.)
         match n {
             0 => assert!(groups.is_empty()),
-            1..=3000 => assert_eq!(groups.len(), 1),
+            1..=3000 => assert_eq!(groups.len(), 1, "{groups:?}"),
             _ => assert!(groups.len() >= 2, "{groups:?}"),
         }
-        let theirs = reference::part(&s, table.props(), &columns, "hyq", &extra, &rows, &groups);
-        same(&ours, &theirs, &format!("{n} rows"));
-        let (a, b) = (read_part(&ours), read_part(&theirs));
-        assert_eq!(a.0, b.0, "{n} rows: the schemas");
-        assert_eq!(a.1.iter().map(|b| b.num_rows()).sum::<usize>(), n);
-        // Gathered chunk by chunk (7 rows at a time, as a run's chunks finish), row groups
-        // ended where a test chooses, into buffers that held a part and a part dropped
-        // half-way: the file of those row groups.
-        let mut g = Gathered::new(&columns);
-        g.push(&columns, &extra, &varied_region_records(5)).unwrap();
-        g.finish(&table, &columns, "other").unwrap();
-        g.push(&columns, &extra, &varied_region_records(9)).unwrap();
-        g.end_row_group(&table, &columns, "other").unwrap();
-        g.push(&columns, &extra, &varied_region_records(3)).unwrap();
-        g.clear();
-        for (i, piece) in records.chunks(7).enumerate() {
-            g.push(&columns, &extra, piece).unwrap();
-            if i % 150 == 149 {
-                g.end_row_group(&table, &columns, "hyq").unwrap();
-            }
-        }
-        assert_eq!(g.rows(), n);
-        let pieces = g.finish(&table, &columns, "hyq").unwrap();
-        let pieces = pieces.bytes().expect("in memory").to_vec();
-        let cut: Vec<usize> = (0..n.div_ceil(1050))
-            .map(|i| (n - 1050 * i).min(1050))
-            .collect();
-        assert_eq!(row_groups(&pieces), cut);
-        let theirs = reference::part(&s, table.props(), &columns, "hyq", &extra, &rows, &cut);
-        same(&pieces, &theirs, &format!("{n} rows in pieces"));
-        // Written to a file as it is encoded (the file given before the part, or after its
-        // first row group): the same bytes. The 12 000-row part is over `OUT_BYTES`.
-        for late in [false, true] {
-            let path = dir.join(format!("part-{n}-{late}.parquet"));
-            let mut file = Some(std::fs::File::create(&path).unwrap());
-            if !late {
-                g.write_into(file.take().unwrap());
-            }
-            for (i, piece) in records.chunks(7).enumerate() {
-                g.push(&columns, &extra, piece).unwrap();
-                if i % 150 == 149 {
-                    g.end_row_group(&table, &columns, "hyq").unwrap();
-                    if let Some(f) = file.take() {
-                        g.write_into(f);
-                    }
+        let (schema, batches) = read_part(&bytes);
+        assert_eq!(schema.fields(), s.fields(), "{n} rows: the schema");
+        assert_rows_read_back(&columns, "hyq", &extra, &records, &batches);
+        // The encodings: floats in byte streams, the vertex lists uncompressed.
+        if n > 0 {
+            let dir = crate::common::TempDir::new("part-meta");
+            let path = dir.join("p.parquet");
+            std::fs::write(&path, &bytes).unwrap();
+            let r = parquet::file::reader::SerializedFileReader::new(
+                std::fs::File::open(&path).unwrap(),
+            )
+            .unwrap();
+            let meta = parquet::file::reader::FileReader::metadata(&r);
+            let kv = meta.file_metadata().key_value_metadata().unwrap();
+            let model = kv.iter().find(|k| k.key == "legfeas.model");
+            assert_eq!(model.and_then(|k| k.value.as_deref()), Some("hyq"));
+            assert!(kv.iter().any(|k| k.key == "ARROW:schema"));
+            for c in meta.row_group(0).columns() {
+                let path = c.column_path().string();
+                let list = path.contains('.');
+                assert_eq!(c.compression() == Compression::UNCOMPRESSED, list, "{path}");
+                if c.column_type() == parquet::basic::Type::DOUBLE {
+                    assert!(
+                        c.encodings().any(|e| e == Encoding::BYTE_STREAM_SPLIT),
+                        "{path}"
+                    );
                 }
             }
-            if let Some(f) = file.take() {
-                g.write_into(f);
-            }
-            let part = g.finish(&table, &columns, "hyq").unwrap();
-            assert!(matches!(part, Part::File(_)), "{n} rows: not in the file");
-            drop(part);
-            let written = std::fs::read(&path).unwrap();
-            same(
-                &written,
-                &pieces,
-                &format!("{n} rows into a file, late {late}"),
-            );
         }
-        // A part dropped half-way lets go of its file.
-        g.write_into(std::fs::File::create(dir.join("dropped")).unwrap());
-        g.push(&columns, &extra, &records[..n.min(9)]).unwrap();
-        g.clear();
-        let part = g.finish(&table, &columns, "hyq").unwrap();
-        assert!(
-            part.bytes().is_some(),
-            "{n} rows: the next part is in memory"
-        );
+        // Row groups ended where a caller chooses: the same rows.
+        let mut w = PartWriter::new(&table, &columns, Vec::new()).unwrap();
+        for (i, piece) in records.chunks(7).enumerate() {
+            w.append(&columns, "hyq", &extra, piece).unwrap();
+            if i % 150 == 149 {
+                w.end_row_group("hyq").unwrap();
+            }
+        }
+        assert_eq!(w.rows(), n);
+        let pieces = w.finish("hyq").unwrap();
+        assert!(row_groups(&pieces).iter().all(|g| *g <= 1050));
+        assert_rows_read_back(&columns, "hyq", &extra, &records, &read_part(&pieces).1);
     }
     // Limit cycles: solved orbits and their stability.
     let columns = cycles_columns();
-    let s = schema(&columns);
-    let table = Table::new(&s, meta).unwrap();
+    let table = Table::new(schema(&columns), meta).unwrap();
     let params = legfeas::cycle::BoundingParams {
         mass: 80.0,
         ..Default::default()
@@ -384,23 +324,13 @@ fn parts_are_the_files_arrow_writer_writes() {
             compute_time_us: 1.0,
         })
         .collect();
-    let rows: Vec<_> = records.iter().collect();
     let nan = |_: &legfeas::exec::CycleRecord, _: usize| f64::NAN;
-    let ours = write(&table, &columns, "hyq_bounding", &nan, &records, 3).unwrap();
-    let theirs = reference::part(
-        &s,
-        table.props(),
+    let bytes = write(&table, &columns, "hyq_bounding", &nan, &records, 3).unwrap();
+    assert_rows_read_back(
         &columns,
         "hyq_bounding",
         &nan,
-        &rows,
-        &[22],
+        &records,
+        &read_part(&bytes).1,
     );
-    let (a, b) = (read_part(&ours), read_part(&theirs));
-    assert_eq!(a.0, b.0, "limit cycles: the schemas");
-    assert_eq!(
-        a.1.iter().map(|b| b.num_rows()).sum::<usize>(),
-        records.len()
-    );
-    assert!(ours == theirs, "limit cycles: the bytes differ");
 }
