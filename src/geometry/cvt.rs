@@ -16,6 +16,9 @@
 //!
 //! [`spread`] measures a point set (nearest-neighbour distances and the dispersion: the
 //! radius of the largest empty ball about a point of the box), to compare samplers.
+//!
+//! The probe blocks are assigned in parallel with rayon (on the caller's pool) and summed in
+//! block order, so that a CVT is the same on any number of threads.
 
 use crate::math::SplitMix64;
 use rayon::prelude::*;

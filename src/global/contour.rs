@@ -27,6 +27,9 @@
 //! `epsilon`), so the area error is that of the chords (second order in their length), not
 //! the cells' (first order). Like the cells, the triangles bound what the samples resolve: a
 //! feature between three feasible samples escapes them.
+//!
+//! The domain's edge points and the crossings are evaluated in parallel with rayon (each an
+//! independent membership or bracket, on the caller's pool), and merged in their fixed order.
 
 use super::sip::{march, Ctx};
 use super::*;

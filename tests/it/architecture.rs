@@ -140,3 +140,64 @@ fn numerical_layers_touch_no_files_or_terminal() {
         }
     }
 }
+
+/// Every source file under `src/` with its path relative to `src/`.
+fn files() -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    let mut stack = vec![repo().join("src")];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                let rel = p.strip_prefix(repo().join("src")).unwrap();
+                out.push((
+                    rel.to_string_lossy().into_owned(),
+                    std::fs::read_to_string(&p).unwrap(),
+                ));
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// External crates per layer: Arrow and Parquet only in `store` (and the figures' read of a
+/// dataset's batches, `app/figures.rs`, which says so in its doc); rayon in `exec`, and
+/// elsewhere only in a file whose module doc says why it runs in parallel.
+#[test]
+fn external_crates_stay_in_their_layers() {
+    let uses = |text: &str, krate: &str| {
+        text.lines()
+            .filter(|l| !l.trim_start().starts_with("//"))
+            .any(|l| l.contains(&format!("{krate}::")) || l.contains(&format!("use {krate}")))
+    };
+    let doc_says = |text: &str, word: &str| {
+        text.lines()
+            .take_while(|l| l.starts_with("//!"))
+            .any(|l| l.contains(word))
+    };
+    let mut seen = (0, 0);
+    for (path, text) in files() {
+        for krate in ["arrow_array", "arrow_schema", "arrow_buffer", "parquet"] {
+            if uses(&text, krate) {
+                seen.0 += 1;
+                let allowed = path.starts_with("store/")
+                    || path == "app/figures.rs" && doc_says(&text, "Arrow");
+                assert!(
+                    allowed,
+                    "{path} uses {krate}: Arrow and Parquet belong to store"
+                );
+            }
+        }
+        if uses(&text, "rayon") {
+            seen.1 += 1;
+            assert!(
+                path.starts_with("exec/") || doc_says(&text, "rayon"),
+                "{path} uses rayon, and its module doc does not say why"
+            );
+        }
+    }
+    assert!(seen.0 > 0 && seen.1 > 0, "nothing checked: {seen:?}");
+}
