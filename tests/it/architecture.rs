@@ -32,26 +32,12 @@ fn layer(m: &str) -> Option<u32> {
     LAYERS.iter().find(|(n, _)| *n == m).map(|(_, l)| *l)
 }
 
+/// Every source file's top-level module and text.
 fn sources() -> Vec<(String, String)> {
-    let mut out = Vec::new();
-    let mut stack = vec![repo().join("src")];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                stack.push(p);
-            } else if p.extension().is_some_and(|x| x == "rs") {
-                let rel = p
-                    .strip_prefix(repo().join("src"))
-                    .unwrap()
-                    .to_string_lossy()
-                    .to_string();
-                let module = rel.split(['/', '.']).next().unwrap().to_string();
-                out.push((module, std::fs::read_to_string(&p).unwrap()));
-            }
-        }
-    }
-    out
+    files()
+        .into_iter()
+        .map(|(rel, text)| (rel.split(['/', '.']).next().unwrap().to_string(), text))
+        .collect()
 }
 
 /// The top-level modules a source names: `crate::x` anywhere, and each item of a grouped
