@@ -66,9 +66,12 @@
 //!   Voronoi the boundary bracketed on the samples' Delaunay edges), the trace (the
 //!   boundary followed by membership, for regions that are not star-shaped), and volumes
 //!   over trunk heights with the reasons a slice vanishes.
-//! * [`analysis`] — one home per analysis: the settings of each kind (the same keys in a
-//!   problem and a job), validated once into one resolved type ([`analysis::Analysis`], an
-//!   enum whose variants carry exactly their settings), the shared settings parsers
+//! * [`analysis`] — one home per analysis: the one registry of kinds
+//!   ([`analysis::registry`]: each kind's name, the keys of its settings struct and its
+//!   validation, declared in the kind's own file; jobs' `[[analysis]]` tables and `eval`
+//!   problems are both read through it, a problem's settings split from its stance keys),
+//!   the resolved type ([`analysis::Analysis`], an enum whose variants carry exactly their
+//!   settings), the shared settings parsers
 //!   (tolerance, solver, friction model, global method, heights, work bounds), what each
 //!   analysis computes on a task's stance (its rows: local regions, global regions and
 //!   volumes, the wrench polytope and its factors, the reachable region; the limit cycle's
@@ -79,7 +82,8 @@
 //! * [`job`] — job files (TOML): the spec mirror, validation into a [`job::Plan`] (the task
 //!   grid of design axes × stance variations × samples, uniform or CVT, chunks, shards,
 //!   fingerprints). Pure.
-//! * [`exec`] — runs a plan, scheduling only: one worker (solver workspace, model variants)
+//! * [`exec`] — runs a plan, scheduling only (and [`exec::batch`], the same pool and bounds
+//!   for N independent items: the Python package's batch forms): one worker (solver workspace, model variants)
 //!   per thread of a rayon pool, claiming a few chunks at a time by measured work
 //!   ([`exec::Claims`]), each analysis' rows from `analysis`, what a thread computed pushed
 //!   into a thread's group of an [`exec::ChunkSink`] chunk by chunk, the group written as one
@@ -110,8 +114,10 @@
 //!
 //! Outside this crate, `python/` (a workspace member, PyO3) is the `legfeas` Python
 //! package: thin bindings over [`eval::parse_value_with`] (the same validation as `eval`),
-//! the region, wrench and global analyses, and [`app`]'s plan and run (with
-//! [`exec::Progress::cancelled`] for Ctrl-C); the core crate has no PyO3 dependency.
+//! the region, wrench and global analyses, [`exec::batch`] for its batch forms, and
+//! [`app`]'s plan and run (the shard index from the scheduler as `legfeas run` takes it,
+//! [`app::shard_of`]; [`exec::Progress::cancelled`] for Ctrl-C); the core crate has no
+//! PyO3 dependency.
 //!
 //! Conventions are in [`math`]'s doc: SI units, world z up, contact forces applied by the
 //! environment on the robot, polygons counter-clockwise without a repeated vertex.

@@ -25,7 +25,6 @@ macro_rules! tell_raw {
 use clap::{Parser, Subcommand};
 use legfeas::app::{plan_job, run_plan, Error, RunOptions};
 use legfeas::exec::{Counts, Progress};
-use legfeas::store::Shard;
 use std::io::{IsTerminal, Write};
 use std::process::ExitCode;
 use std::sync::Mutex;
@@ -445,29 +444,6 @@ impl Progress for Printer {
     }
 }
 
-/// The shard index a cluster scheduler gives, with the variable it came from: the first of
-/// these that is set. A value that is not an index is an error naming the variable.
-fn shard_from_env() -> Result<Option<(u64, &'static str)>, Error> {
-    for v in [
-        "SLURM_ARRAY_TASK_ID",
-        "JOB_COMPLETION_INDEX",
-        "AWS_BATCH_JOB_ARRAY_INDEX",
-        "HQ_TASK_ID",
-    ] {
-        if let Some(s) = std::env::var_os(v) {
-            let s = s.to_string_lossy();
-            return match s.trim().parse() {
-                Ok(i) => Ok(Some((i, v))),
-                Err(_) => Err(Error::Usage(format!(
-                    "{v}={}: not a shard index (a non-negative integer); unset it or give --shard-index",
-                    legfeas::bounds::echo(&s)
-                ))),
-            };
-        }
-    }
-    Ok(None)
-}
-
 /// Prints an error the one way (shortened past a few lines: an error never floods the
 /// terminal with the input it quotes) and gives the exit code of bad input.
 fn fail(e: &Error) -> ExitCode {
@@ -480,29 +456,6 @@ fn fail(e: &Error) -> ExitCode {
         tell!("legfeas: {e}");
     }
     ExitCode::from(2)
-}
-
-/// The shard of a run: `--shard-index`, else the scheduler's variable when the job is split,
-/// else 0; checked against the count, naming where the index came from.
-fn shard_of(index: Option<u64>, count: u64) -> Result<Shard, Error> {
-    if count == 0 {
-        return Err(Error::Usage("--shard-count 0: give at least 1".into()));
-    }
-    let (index, from) = match index {
-        Some(i) => (i, "--shard-index".to_string()),
-        None if count > 1 => match shard_from_env()? {
-            Some((i, v)) => (i, v.to_string()),
-            None => (0, "the default shard index".into()),
-        },
-        None => (0, "the default shard index".into()),
-    };
-    if index >= count {
-        return Err(Error::Usage(format!(
-            "{from} {index} is not below --shard-count {count} (shards are numbered 0 to {})",
-            count - 1
-        )));
-    }
-    Ok(Shard { index, count })
 }
 
 /// glibc's allocator, tuned for a batch process: keep freed memory rather than give it back
@@ -608,7 +561,7 @@ fn command(cmd: Command) -> Result<ExitCode, Error> {
             restart,
             quiet,
         } => {
-            let shard = shard_of(shard_index, shard_count)?;
+            let shard = legfeas::app::shard_of(shard_index, shard_count)?;
             let opts = RunOptions {
                 threads,
                 shard,

@@ -60,6 +60,11 @@ __all__ = [
     "shipped_models",
 ]
 
+
+def __dir__() -> List[str]:
+    """The package's API (``__all__``), not the names it imports for itself."""
+    return sorted(__all__)
+
 __version__ = _n.ENGINE_VERSION
 
 Stance = _n.Stance
@@ -308,8 +313,8 @@ class Robot:
             solver=solver, bounding_box=bounding_box))
         return self._r._stance(p, limbs)
 
-    def stances(self, trunk: Union[ArrayLike, Mapping[str, Any]],
-                feet: Mapping[str, Union[ArrayLike, Mapping[str, Any]]],
+    def stances(self, trunk: Optional[Union[ArrayLike, Mapping[str, Any]]] = None,
+                feet: Optional[Mapping[str, Union[ArrayLike, Mapping[str, Any]]]] = None,
                 mu: Optional[float] = None, *, trunk_positions: Optional[ArrayLike] = None,
                 trunk_rpys: Optional[ArrayLike] = None, payloads: Optional[ArrayLike] = None,
                 **keys: Any) -> List[Stance]:
@@ -317,7 +322,10 @@ class Robot:
         the common part, and per stance any of ``trunk_positions`` (N × 3), ``trunk_rpys``
         (N × 3) and ``payloads`` (N masses, kg; give ``payload={"mass": 0, "position": ...}``
         for where they sit). Row ``i`` of each is checked under its own key
-        (``trunk_positions[i]``)."""
+        (``trunk_positions[i]``). ``trunk`` may be left out when ``trunk_positions`` gives
+        every stance's position."""
+        if feet is None:
+            raise InputError("feet: give each stance limb's foothold, e.g. {\"lf\": [x, y, z], ...}")
         unknown = set(keys) - {"payload", "gravity", "external_force", "external_torque",
                                "friction", "tolerance", "solver", "bounding_box"}
         if unknown:
@@ -328,6 +336,13 @@ class Robot:
         for k, a, nd in (("trunk_positions", pos, 2), ("trunk_rpys", rpy, 2), ("payloads", pay, 1)):
             if a is not None and a.ndim != nd:
                 raise InputError(f"{k}: give a {'N × 3' if nd == 2 else 'length-N'} array; got shape {a.shape}")
+        if trunk is None:
+            if pos is None:
+                raise InputError("trunk: give the trunk position [x, y, z], or trunk_positions (N × 3)")
+            if pos.shape[0] == 0:
+                return []
+            # (Each stance's row replaces it: the first row stands in for the common part.)
+            trunk = pos[0].tolist()
         p, limbs = _model_problem("feasible", trunk, feet, mu, keys)
         return self._r._stances(p, limbs, pos, rpy, pay)
 
@@ -556,7 +571,7 @@ def plan(job: Union[str, "os.PathLike[str]"]) -> Dict[str, Any]:
 
 def run(job: Union[str, "os.PathLike[str]"], threads: int = 0, output: Optional[str] = None,
         progress: Optional[Callable[[int], Any]] = None, restart: bool = False,
-        shard: "tuple[int, int]" = (0, 1)) -> Dict[str, Any]:
+        shard: "tuple[Optional[int], int]" = (None, 1)) -> Dict[str, Any]:
     """Run (or resume) a job file (``legfeas run``): the Parquet dataset in ``output`` (or
     the job's ``output``), the same bytes as the command line's.
 
@@ -569,10 +584,12 @@ def run(job: Union[str, "os.PathLike[str]"], threads: int = 0, output: Optional[
     Ctrl-C (KeyboardInterrupt), or an exception from ``progress``, stops the run cleanly
     after the chunk in progress on each thread (what the threads computed is written first):
     finished chunks are kept and the next ``run`` resumes. ``shard=(index, count)`` runs one
-    shard. Returns the summary: output, chunks, skipped_chunks, tasks, rows, by_status,
+    shard; with ``(None, count)`` the index comes from the scheduler, as ``legfeas run
+    --shard-count N`` takes it (``SLURM_ARRAY_TASK_ID``, ``JOB_COMPLETION_INDEX``,
+    ``AWS_BATCH_JOB_ARRAY_INDEX``, ``HQ_TASK_ID``; 0 when none is set). Returns the summary: output, chunks, skipped_chunks, tasks, rows, by_status,
     too_many_failures, hint."""
     return _n.run(os.fspath(job), threads, None if output is None else os.fspath(output),
-                  restart, int(shard[0]), int(shard[1]), progress)
+                  restart, None if shard[0] is None else int(shard[0]), int(shard[1]), progress)
 
 
 def open_dataset(path: Union[str, "os.PathLike[str]"], table: Optional[str] = None,

@@ -4,13 +4,14 @@
 //! ([`legfeas::eval::parse_value_with`], the same keys, defaults, bounds and error paths as
 //! `legfeas eval`), every number is computed by the analyses the CLI runs. What is here is
 //! conversion (Python objects ↔ JSON values, numpy arrays), the objects that keep a
-//! validated stance or a computed region for later questions, and the batch forms (rayon,
-//! with the GIL released). The friendly signatures and docstrings are in `legfeas/*.py`.
+//! validated stance or a computed region for later questions, and the batch forms (through
+//! `legfeas::exec::batch`, the engine's one batch path, with the GIL released). The friendly signatures and docstrings are in `legfeas/*.py`.
 
 use legfeas::analysis::{ik_failure, InputError, ModelSource};
 use legfeas::app::{self, models::ImportRequest, RunOptions};
 use legfeas::bounds;
 use legfeas::eval::{self, Problem, NON_FINITE};
+use legfeas::exec::batch::{self, BatchError};
 use legfeas::exec::{Counts, ExecError, Progress};
 use legfeas::feasibility::{
     compute_region, Backend, RegionConfig, RegionKind, RegionOutcome, RegionWorkspace,
@@ -19,14 +20,12 @@ use legfeas::feasibility::{
 use legfeas::io::FileModels;
 use legfeas::robot::stance::{build_stance, ModelStance, ModelStanceSpec, StanceOutcome};
 use legfeas::robot::{ModelDescription, Overrides, RobotModel};
-use legfeas::store::Shard;
 use legfeas::wrench::{factor_from_vertices, Wrench};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::{PyKeyboardInterrupt, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
-use rayon::prelude::*;
 use serde_json::{Map, Value};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -537,16 +536,8 @@ impl Robot {
                 ),
             ));
         }
-        if n > bounds::MAX_TASKS as usize {
-            return Err(input_error(
-                py,
-                format!(
-                    "{}: {n} stances; give at most {}",
-                    lens[0].1,
-                    bounds::MAX_TASKS
-                ),
-            ));
-        }
+        let what = lens.first().map_or("trunk_positions", |l| l.1);
+        batch::check(what, n, 0).map_err(|e| batch_error(py, e))?;
         let check = |k: &str, xs: &[f64], r: &bounds::Range| {
             legfeas::analysis::check(k, xs, r).map_err(|e| input_error(py, e.to_string()))
         };
@@ -564,10 +555,14 @@ impl Robot {
                 }
             }
         }
+        let items: Vec<usize> = (0..n).collect();
         let stances = py.detach(|| {
-            (0..n)
-                .into_par_iter()
-                .map(|i| {
+            batch::map(
+                what,
+                &items,
+                0,
+                || (),
+                |_, &i| {
                     let mut spec = p.spec.clone();
                     if let Some(v) = &positions {
                         spec.trunk.position = v[i];
@@ -579,10 +574,10 @@ impl Robot {
                         pl.mass = v[i];
                     }
                     Stance::of_model(p.model.clone(), spec, p.config)
-                })
-                .collect()
+                },
+            )
         });
-        Ok(stances)
+        stances.map_err(|e| batch_error(py, e))
     }
 
     /// An `eval` problem whose `model` is this robot (global regions, volumes, reachable
@@ -1023,7 +1018,7 @@ fn _polygon_region(
     })
 }
 
-/// The regions of N stances, in parallel (rayon, one workspace per thread), in order.
+/// The regions of N stances, in parallel (one workspace per thread), in order.
 #[pyfunction]
 #[pyo3(signature = (stances, kind, threads=0))]
 fn regions(
@@ -1036,33 +1031,24 @@ fn regions(
     for s in &stances {
         s.check_kind(py, kind)?;
     }
-    in_pool(py, threads, || {
-        stances
-            .par_iter()
-            .map_init(RegionWorkspace::new, |ws, s| s.region(kind, ws))
-            .collect()
-    })
+    let r = py.detach(|| {
+        batch::map(
+            "stances",
+            &stances,
+            threads,
+            RegionWorkspace::new,
+            |ws, s| s.region(kind, ws),
+        )
+    });
+    r.map_err(|e| batch_error(py, e))
 }
 
-/// Runs `f` with the GIL released on `threads` threads (0: all cores).
-fn in_pool<T: Send>(py: Python<'_>, threads: usize, f: impl FnOnce() -> T + Send) -> PyResult<T> {
-    if threads > bounds::MAX_THREADS {
-        return Err(input_error(
-            py,
-            format!(
-                "threads: {threads}; give 0 (all cores) to {}",
-                bounds::MAX_THREADS
-            ),
-        ));
+/// A batch refused (too many items or threads: bad input) or whose pool did not start.
+fn batch_error(py: Python<'_>, e: BatchError) -> PyErr {
+    match e {
+        BatchError::Pool(m) => run_error(py, m),
+        other => input_error(py, other.to_string()),
     }
-    if threads == 0 {
-        return Ok(py.detach(f));
-    }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| run_error(py, format!("threads: {e}")))?;
-    Ok(py.detach(|| pool.install(f)))
 }
 
 /// A stance from raw limb data (the `eval` §4.1 keys: mass, contacts with positions,
@@ -1178,13 +1164,17 @@ impl WrenchPolytopes {
                 .then(|| legfeas::wrench::vertex_mean(&poly.vertices)),
         };
         let b = self.backend;
-        let out: Vec<f64> = py.detach(|| match centre {
-            Some(c) => ws
-                .par_iter()
-                .map(|w| factor_from_vertices(&poly.vertices, &c, w, b).unwrap_or(f64::NAN))
-                .collect(),
-            None => vec![f64::NAN; ws.len()],
+        let out = py.detach(|| match centre {
+            Some(c) => batch::map(
+                "wrenches",
+                &ws,
+                0,
+                || (),
+                |_, w| factor_from_vertices(&poly.vertices, &c, w, b).unwrap_or(f64::NAN),
+            ),
+            None => Ok(vec![f64::NAN; ws.len()]),
         });
+        let out = out.map_err(|e| batch_error(py, e))?;
         Ok(PyArray1::from_vec(py, out))
     }
 }
@@ -1310,7 +1300,7 @@ impl Progress for Tally {
 
 /// Runs (or resumes) a job; see `legfeas.run`.
 #[pyfunction]
-#[pyo3(signature = (job, threads=0, output=None, restart=false, shard_index=0, shard_count=1, progress=None))]
+#[pyo3(signature = (job, threads=0, output=None, restart=false, shard_index=None, shard_count=1, progress=None))]
 #[allow(clippy::too_many_arguments)]
 fn run<'py>(
     py: Python<'py>,
@@ -1318,10 +1308,12 @@ fn run<'py>(
     threads: usize,
     output: Option<PathBuf>,
     restart: bool,
-    shard_index: u64,
+    shard_index: Option<u64>,
     shard_count: u64,
     progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    // The index as `legfeas run` takes it: given, else the scheduler's variable.
+    let shard = app::shard_of(shard_index, shard_count).map_err(|e| app_error(py, e))?;
     // The plan's own parallel work (the CVT and the rounds of adaptive samples) keeps to
     // `threads` too.
     let pool = app::planning_pool(threads).map_err(|e| app_error(py, e))?;
@@ -1329,10 +1321,7 @@ fn run<'py>(
     let plan = app::within(pool, || app::plan_job(&job)).map_err(|e| app_error(py, e))?;
     let opts = RunOptions {
         threads,
-        shard: Shard {
-            index: shard_index,
-            count: shard_count,
-        },
+        shard,
         output,
         restart,
     };

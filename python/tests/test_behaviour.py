@@ -301,3 +301,38 @@ def test_every_public_name_is_documented():
     stubs = os.path.join(os.path.dirname(legfeas.__file__), "_legfeas.pyi")
     assert os.path.exists(stubs) and os.path.exists(os.path.join(os.path.dirname(stubs), "py.typed"))
     assert "kind" in legfeas.region.__doc__ and "feasible" in legfeas.region.__doc__
+
+
+def test_dir_lists_the_api_only():
+    assert dir(legfeas) == sorted(legfeas.__all__)
+    for name in ("Any", "Dict", "np", "os"):
+        assert name not in dir(legfeas), name
+
+
+def test_stances_from_trunk_positions_alone(hyq):
+    pos = np.array([[0.0, 0.0, 0.58], [0.02, 0.0, 0.58], [0.0, 0.03, 0.56]])
+    alone = hyq.stances(trunk_positions=pos, feet=FEET, mu=0.6)
+    given = hyq.stances([0, 0, 0.58], FEET, 0.6, trunk_positions=pos)
+    assert len(alone) == 3
+    for a, b in zip(alone, given):
+        ra, rb = legfeas.region(a), legfeas.region(b)
+        assert ra.status == rb.status == "ok"
+        np.testing.assert_array_equal(ra.vertices, rb.vertices)
+    assert hyq.stances(trunk_positions=np.zeros((0, 3)), feet=FEET, mu=0.6) == []
+    with pytest.raises(legfeas.InputError, match="trunk"):
+        hyq.stances(feet=FEET, mu=0.6)
+
+
+def test_run_takes_the_shard_index_from_the_scheduler(tmp, monkeypatch):
+    job = copy_job(tmp, "hyq_payload_knee.toml")
+    out = os.path.join(tmp, "slurm")
+    monkeypatch.setenv("SLURM_ARRAY_TASK_ID", "1")
+    legfeas.run(job, output=out, shard=(None, 2))
+    assert os.listdir(os.path.join(out, "manifest")) == ["shard-1-of-2.jsonl"]
+    # An explicit index wins over the variable, as --shard-index does.
+    legfeas.run(job, output=out, shard=(0, 2))
+    assert sorted(os.listdir(os.path.join(out, "manifest"))) == [
+        "shard-0-of-2.jsonl", "shard-1-of-2.jsonl"]
+    monkeypatch.setenv("SLURM_ARRAY_TASK_ID", "seven")
+    with pytest.raises(legfeas.InputError, match="SLURM_ARRAY_TASK_ID"):
+        legfeas.run(job, output=os.path.join(tmp, "bad"), shard=(None, 2))

@@ -2,7 +2,9 @@
 //! of, the method and its settings, the heights of a volume, and the bound on the work they
 //! imply; validated once, for `eval` problems and job analyses alike.
 
-use super::{check, InputError, Row};
+use super::local::LocalSettings;
+use super::registry::{fields_of, typed, Kind};
+use super::{check, Analysis, InputError, Row, ToleranceSpec};
 use crate::bounds::{self, echo};
 use crate::feasibility::{RegionConfig, RegionKind, RegionWorkspace};
 
@@ -134,40 +136,23 @@ pub fn heights_of(h: &HeightsSpec) -> Result<Vec<f64>, InputError> {
 /// The default fraction of Voronoi samples placed in the boundary cells.
 pub const DEFAULT_REFINE: f64 = 0.5;
 
-/// The method keys of a global region, as written (SPEC §4.6); shared with jobs.
-pub struct MethodSettings<'a> {
-    pub method: &'a str,
-    pub directions: Option<usize>,
-    pub alpha: Option<f64>,
-    pub epsilon: Option<f64>,
-    pub max_iterations: Option<usize>,
-    pub area_rel: Option<f64>,
-    pub max_directions: Option<usize>,
-    pub resolution: Option<f64>,
-    pub samples: Option<usize>,
-    pub seed: Option<u64>,
-    pub refine: Option<f64>,
-}
-
 /// The settings of a global region (`volume` false) or a volume, as written in a problem or
 /// a job: the region, the method and its settings (`None`: no method given) and the heights.
 /// Validated into the region's kind, the method and the heights (empty for a global region),
 /// with the work they imply bounded.
 pub fn resolve_global_settings(
-    region: Option<&str>,
-    method: Option<MethodSettings>,
-    heights: Option<&HeightsSpec>,
+    s: &GlobalSettings,
     volume: bool,
 ) -> Result<(RegionKind, GlobalMethod, Vec<f64>), InputError> {
-    let kind = global_kind(region)?;
-    let Some(m) = method else {
+    let kind = global_kind(s.region.as_deref())?;
+    let Some(method) = s.method.as_deref() else {
         return Err(InputError::new(
             "method",
             "missing; give \"sip\", \"grid\", \"voronoi\" or \"trace\"",
         ));
     };
-    let method = resolve_method(&m)?;
-    let heights = match (heights, volume) {
+    let method = resolve_method(method, s)?;
+    let heights = match (s.heights.as_ref(), volume) {
         (Some(h), true) => heights_of(h)?,
         (None, true) => {
             return Err(InputError::new(
@@ -239,8 +224,9 @@ pub fn check_global_work(method: &GlobalMethod, heights: usize) -> Result<(), In
     Ok(())
 }
 
-/// Validates a method and its settings; a setting of another method is an error.
-pub fn resolve_method(m: &MethodSettings) -> Result<GlobalMethod, InputError> {
+/// Validates a method and its settings (those of `m`); a setting of another method is an
+/// error.
+pub fn resolve_method(method: &str, m: &GlobalSettings) -> Result<GlobalMethod, InputError> {
     // The keys of every method, as given; each method accepts its own.
     let given = [
         ("directions", m.directions.is_some()),
@@ -258,15 +244,12 @@ pub fn resolve_method(m: &MethodSettings) -> Result<GlobalMethod, InputError> {
         match given.iter().find(|(k, g)| *g && !own.contains(k)) {
             Some((key, _)) => Err(InputError::new(
                 *key,
-                format!(
-                    "\"{key}\" is not a setting of method \"{}\"",
-                    echo(m.method)
-                ),
+                format!("\"{key}\" is not a setting of method \"{}\"", echo(method)),
             )),
             None => Ok(()),
         }
     };
-    Ok(match m.method {
+    Ok(match method {
         "sip" => {
             only(&[
                 "directions",
@@ -532,3 +515,67 @@ pub fn volume_rows(
         })
         .collect()
 }
+
+/// The settings of a global region or a volume, as written in a problem or a job: the region
+/// it is of, the method and its settings, a volume's trunk heights, and the projection of
+/// each local region it evaluates.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GlobalSettings {
+    /// `"feasible"` (default) or `"actuation"`.
+    pub region: Option<String>,
+    pub method: Option<String>,
+    pub directions: Option<usize>,
+    pub alpha: Option<f64>,
+    pub epsilon: Option<f64>,
+    pub max_iterations: Option<usize>,
+    pub area_rel: Option<f64>,
+    pub max_directions: Option<usize>,
+    pub resolution: Option<f64>,
+    pub samples: Option<usize>,
+    pub seed: Option<u64>,
+    pub refine: Option<f64>,
+    pub heights: Option<HeightsSpec>,
+    pub tolerance: Option<ToleranceSpec>,
+    pub solver: Option<String>,
+}
+
+impl GlobalSettings {
+    /// The analysis of the settings: a global region, or a volume (`volume`).
+    pub fn resolve(&self, volume: bool) -> Result<Analysis, InputError> {
+        let (kind, method, heights) = resolve_global_settings(self, volume)?;
+        let config = LocalSettings {
+            tolerance: self.tolerance.clone(),
+            solver: self.solver.clone(),
+        }
+        .config()?;
+        Ok(if volume {
+            Analysis::Volume {
+                kind,
+                config,
+                method,
+                heights,
+            }
+        } else {
+            Analysis::Global {
+                kind,
+                config,
+                method,
+            }
+        })
+    }
+}
+
+pub const GLOBAL_REGION: Kind = Kind {
+    name: "global_region",
+    doc: "the global region over trunk positions at one height (SIP, grid, Voronoi or trace), with inner and outer bounds",
+    keys: fields_of::<GlobalSettings>,
+    resolve: |v| typed::<GlobalSettings>(v)?.resolve(false),
+};
+
+pub const VOLUME: Kind = Kind {
+    name: "volume",
+    doc: "the global regions over trunk heights and the volume they enclose",
+    keys: fields_of::<GlobalSettings>,
+    resolve: |v| typed::<GlobalSettings>(v)?.resolve(true),
+};

@@ -2,9 +2,57 @@
 //! of a task's stance: the region, its area and the whole-body CoM's margin in it, the
 //! centroid and Chebyshev disc.
 
-use super::Row;
+use super::registry::{fields_of, typed, Kind};
+use super::{backend, projection, Analysis, InputError, Row, ToleranceSpec};
 use crate::feasibility::{compute_region, RegionConfig, RegionKind, RegionStatus, RegionWorkspace};
 use crate::robot::stance::ModelStance;
+use serde::Deserialize;
+
+/// The settings of a local region: the projection's tolerances and the solver.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LocalSettings {
+    pub tolerance: Option<ToleranceSpec>,
+    /// `"auto"` (default) or `"clarabel"`.
+    pub solver: Option<String>,
+}
+
+impl LocalSettings {
+    /// The region config of the settings (the defaults where they are absent).
+    pub fn config(&self) -> Result<RegionConfig, InputError> {
+        Ok(RegionConfig {
+            projection: projection(self.tolerance.as_ref())?,
+            backend: backend(self.solver.as_deref())?,
+            ..RegionConfig::default()
+        })
+    }
+}
+
+fn local(kind: RegionKind, v: serde_json::Value) -> Result<Analysis, InputError> {
+    let config = typed::<LocalSettings>(v)?.config()?;
+    Ok(Analysis::Local { kind, config })
+}
+
+pub const FRICTION: Kind = Kind {
+    name: "friction",
+    doc: "the friction region Y_f (thesis Alg. 1): friction cones only",
+    keys: fields_of::<LocalSettings>,
+    resolve: |v| local(RegionKind::Friction, v),
+};
+
+pub const ACTUATION: Kind = Kind {
+    name: "actuation",
+    doc: "the actuation region Y_a: joint-torque limits only",
+    keys: fields_of::<LocalSettings>,
+    resolve: |v| local(RegionKind::Actuation, v),
+};
+
+pub const FEASIBLE: Kind = Kind {
+    name: "feasible",
+    doc: "the feasible region Y_fa (thesis Alg. 2): friction and torque limits",
+    keys: fields_of::<LocalSettings>,
+    resolve: |v| local(RegionKind::Feasible, v),
+};
 
 /// The row of a local region of the stance `ms`.
 pub fn row(

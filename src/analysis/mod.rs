@@ -6,9 +6,11 @@
 //! resolved type, and what the analysis computes on a task's stance. `eval` and `job` are two
 //! front ends over it, side by side (neither uses the other); `exec` schedules it.
 //!
-//! * [`Analysis`] — a job's analysis: an enum whose variants carry exactly their settings;
-//!   [`AnalysisSpec`] is its `[[analysis]]` table and [`AnalysisSpec::resolve`] its only
-//!   validation.
+//! * [`registry`] — the one list of analysis kinds: each kind's name, settings keys and
+//!   validation (declared in the kind's own module), looked up by name for `eval` problems
+//!   and job `[[analysis]]` tables alike;
+//! * [`Analysis`] — an analysis as resolved: an enum whose variants carry exactly their
+//!   settings;
 //! * the shared settings: [`ToleranceSpec`] → a projection config, the solver name, the
 //!   friction model ([`projection`], [`backend`], [`friction`]);
 //! * [`Analysis::run`] — what an analysis computes on one task's stance: its [`Row`]s (one,
@@ -24,11 +26,12 @@ pub mod cycle;
 pub mod global;
 pub mod local;
 pub mod reachable;
+pub mod registry;
 pub mod wrench;
 
 pub use global::{
     check_global_work, global_kind, heights_of, resolve_global_settings, resolve_method,
-    HeightsSpec, MethodSettings, DEFAULT_REFINE,
+    HeightsSpec, DEFAULT_REFINE,
 };
 
 use crate::bounds::{self, echo, Range};
@@ -268,18 +271,6 @@ pub fn ik_failure(model: &RobotModel, spec: &ModelStanceSpec, ik: &[IkOutcome]) 
     Row::failed(status, detail)
 }
 
-/// The canonical name of an analysis kind, and a note when `kind` is a former or alias name
-/// (accepted, the note names the canonical one). One name per kind in problems and jobs.
-pub fn canonical_kind(kind: &str) -> (&str, Option<String>) {
-    match kind {
-        "fwp" => (
-            "wrench_polytope",
-            Some("kind \"fwp\" is the former name of \"wrench_polytope\"; write kind = \"wrench_polytope\"".into()),
-        ),
-        k => (k, None),
-    }
-}
-
 /// One analysis of a job, with exactly its settings.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Analysis {
@@ -425,148 +416,6 @@ impl Analysis {
             ),
             Analysis::Reachable(s) => s.describe(),
         }
-    }
-}
-
-/// A job's `[[analysis]]` table, mirrored one to one (the keys of `eval` problems).
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct AnalysisSpec {
-    pub kind: String,
-    pub tolerance: Option<ToleranceSpec>,
-    pub solver: Option<String>,
-    /// Global regions and volumes: `"feasible"` or `"actuation"`, the method and its
-    /// settings, and the trunk heights of a volume.
-    pub region: Option<String>,
-    pub method: Option<String>,
-    pub directions: Option<usize>,
-    pub alpha: Option<f64>,
-    pub epsilon: Option<f64>,
-    pub max_iterations: Option<usize>,
-    pub area_rel: Option<f64>,
-    pub max_directions: Option<usize>,
-    pub resolution: Option<f64>,
-    pub samples: Option<usize>,
-    pub seed: Option<u64>,
-    pub refine: Option<f64>,
-    pub heights: Option<HeightsSpec>,
-}
-
-impl AnalysisSpec {
-    /// Whether any global-region or volume setting (region, method and its settings,
-    /// heights) is given.
-    pub fn has_global_settings(&self) -> bool {
-        self.region.is_some()
-            || self.method.is_some()
-            || self.directions.is_some()
-            || self.alpha.is_some()
-            || self.epsilon.is_some()
-            || self.max_iterations.is_some()
-            || self.area_rel.is_some()
-            || self.max_directions.is_some()
-            || self.resolution.is_some()
-            || self.samples.is_some()
-            || self.seed.is_some()
-            || self.refine.is_some()
-            || self.heights.is_some()
-    }
-
-    /// Validates the table into its analysis (the only place its defaults are applied);
-    /// errors are keyed relative to the table.
-    pub fn resolve(&self) -> Result<Analysis, InputError> {
-        let global_keys = self.has_global_settings();
-        let local = |kind: RegionKind| -> Result<Analysis, InputError> {
-            if global_keys {
-                return Err(InputError::new("kind", format!("region, method and its settings belong to kind = \"global_region\" or \"volume\", not \"{}\"", self.kind)));
-            }
-            Ok(Analysis::Local {
-                kind,
-                config: self.config()?,
-            })
-        };
-        match canonical_kind(&self.kind).0 {
-            "friction" => local(RegionKind::Friction),
-            "actuation" => local(RegionKind::Actuation),
-            "feasible" => local(RegionKind::Feasible),
-            "wrench_polytope" => {
-                if global_keys || self.tolerance.is_some() {
-                    return Err(InputError::new("kind", "a wrench_polytope analysis has one setting, solver: remove region, method, heights and tolerance"));
-                }
-                Ok(Analysis::WrenchPolytope {
-                    backend: backend(self.solver.as_deref())?,
-                })
-            }
-            g @ ("global_region" | "volume") => {
-                let method = self.method.as_deref().map(|method| MethodSettings {
-                    method,
-                    directions: self.directions,
-                    alpha: self.alpha,
-                    epsilon: self.epsilon,
-                    max_iterations: self.max_iterations,
-                    area_rel: self.area_rel,
-                    max_directions: self.max_directions,
-                    resolution: self.resolution,
-                    samples: self.samples,
-                    seed: self.seed,
-                    refine: self.refine,
-                });
-                let volume = g == "volume";
-                let (kind, method, heights) = resolve_global_settings(
-                    self.region.as_deref(),
-                    method,
-                    self.heights.as_ref(),
-                    volume,
-                )?;
-                let config = self.config()?;
-                Ok(if volume {
-                    Analysis::Volume {
-                        kind,
-                        config,
-                        method,
-                        heights,
-                    }
-                } else {
-                    Analysis::Global {
-                        kind,
-                        config,
-                        method,
-                    }
-                })
-            }
-            "reachable_region" => {
-                let given = [
-                    ("region", self.region.is_some()),
-                    ("method", self.method.is_some()),
-                    ("alpha", self.alpha.is_some()),
-                    ("area_rel", self.area_rel.is_some()),
-                    ("max_directions", self.max_directions.is_some()),
-                    ("resolution", self.resolution.is_some()),
-                    ("samples", self.samples.is_some()),
-                    ("seed", self.seed.is_some()),
-                    ("refine", self.refine.is_some()),
-                    ("heights", self.heights.is_some()),
-                    ("tolerance", self.tolerance.is_some()),
-                    ("solver", self.solver.is_some()),
-                ];
-                reachable::refuse_given(&given)?;
-                reachable::ReachSettings::resolve(
-                    self.directions,
-                    self.epsilon,
-                    self.max_iterations,
-                )
-                .map(Analysis::Reachable)
-            }
-            "limit_cycle" => Err(InputError::new("kind", "a limit_cycle analysis belongs to a limit-cycle job ([cycle] instead of [model] and [stance])")),
-            other => Err(InputError::new("kind", format!("unknown analysis \"{}\"; use \"friction\", \"actuation\", \"feasible\", \"global_region\", \"volume\", \"wrench_polytope\" or \"reachable_region\"", echo(other)))),
-        }
-    }
-
-    fn config(&self) -> Result<RegionConfig, InputError> {
-        Ok(RegionConfig {
-            projection: projection(self.tolerance.as_ref())?,
-            backend: backend(self.solver.as_deref())?,
-            ..RegionConfig::default()
-        })
     }
 }
 

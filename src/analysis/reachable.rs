@@ -10,8 +10,9 @@
 //! its bracket). The region reported is the convex hull of the boundary points, which — like
 //! the global regions — may claim points of a non-convex reachable set's dents.
 
-use super::{check_global_work, resolve_method, InputError, MethodSettings, Row};
-use crate::bounds::{self, echo};
+use super::global::GlobalSettings;
+use super::{check_global_work, resolve_method, InputError, Row};
+use crate::bounds;
 use crate::geometry::ConvexPolygon;
 use crate::global::{place_trunk, GlobalMethod};
 use crate::lp::Backend;
@@ -55,19 +56,13 @@ impl ReachSettings {
         max_iterations: Option<usize>,
     ) -> Result<ReachSettings, InputError> {
         // The rays take SIP's ray settings: one validation (and one work bound) for both.
-        let sip = resolve_method(&MethodSettings {
-            method: "sip",
+        let rays = GlobalSettings {
             directions: Some(directions.unwrap_or(REACH_DIRECTIONS)),
-            alpha: None,
             epsilon,
             max_iterations,
-            area_rel: None,
-            max_directions: None,
-            resolution: None,
-            samples: None,
-            seed: None,
-            refine: None,
-        })?;
+            ..GlobalSettings::default()
+        };
+        let sip = resolve_method("sip", &rays)?;
         check_global_work(&sip, 1)?;
         let GlobalMethod::Sip(c) = sip else {
             unreachable!("method \"sip\" resolves to SIP")
@@ -228,16 +223,21 @@ pub fn row(
     )
 }
 
-/// Refuses the first key given (`(key, given)`) that a reachable region does not take.
-pub fn refuse_given(keys: &[(&str, bool)]) -> Result<(), InputError> {
-    match keys.iter().find(|(_, given)| *given) {
-        None => Ok(()),
-        Some((key, _)) => Err(InputError::new(
-            *key,
-            format!(
-                "\"{}\" is not a setting of a reachable region: it takes directions, epsilon and max_iterations",
-                echo(key)
-            ),
-        )),
-    }
+/// The settings of a reachable region, as written: the rays' count, tolerance and cap.
+#[derive(Clone, Debug, Default, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReachSpec {
+    pub directions: Option<usize>,
+    pub epsilon: Option<f64>,
+    pub max_iterations: Option<usize>,
 }
+
+pub const REACHABLE_REGION: super::registry::Kind = super::registry::Kind {
+    name: "reachable_region",
+    doc: "the CoM positions where every stance foot stays reachable within joint limits (kinematics only)",
+    keys: super::registry::fields_of::<ReachSpec>,
+    resolve: |v| {
+        let s: ReachSpec = super::registry::typed(v)?;
+        ReachSettings::resolve(s.directions, s.epsilon, s.max_iterations).map(super::Analysis::Reachable)
+    },
+};

@@ -154,3 +154,23 @@ pub fn row(ms: &crate::robot::stance::ModelStance, backend: Backend) -> super::R
         ..super::Row::default()
     }
 }
+
+/// The settings of the wrench-polytope analysis of a job: the solver of its LPs.
+#[derive(Clone, Debug, Default, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WrenchSettings {
+    /// `"auto"` (default) or `"clarabel"`.
+    pub solver: Option<String>,
+}
+
+pub const WRENCH_POLYTOPE: super::registry::Kind = super::registry::Kind {
+    name: "wrench_polytope",
+    doc: "the FWP's vertices and the feasibility factor of the static gravito-inertial wrench",
+    keys: super::registry::fields_of::<WrenchSettings>,
+    resolve: |v| {
+        let s: WrenchSettings = super::registry::typed(v)?;
+        Ok(super::Analysis::WrenchPolytope {
+            backend: super::backend(s.solver.as_deref())?,
+        })
+    },
+};

@@ -237,5 +237,51 @@ fn run_rounds(
     Ok((total, skipped, None))
 }
 
+/// The shard of a run (`legfeas run` and Python's `legfeas.run` alike): the index given
+/// (`--shard-index`), else the scheduler's variable when the job is split, else 0; checked against the count, naming where the index came from.
+pub fn shard_of(index: Option<u64>, count: u64) -> Result<Shard, Error> {
+    if count == 0 {
+        return Err(Error::Usage("--shard-count 0: give at least 1".into()));
+    }
+    let (index, from) = match index {
+        Some(i) => (i, "--shard-index".to_string()),
+        None if count > 1 => match shard_from_env()? {
+            Some((i, v)) => (i, v.to_string()),
+            None => (0, "the default shard index".into()),
+        },
+        None => (0, "the default shard index".into()),
+    };
+    if index >= count {
+        return Err(Error::Usage(format!(
+            "{from} {index} is not below --shard-count {count} (shards are numbered 0 to {})",
+            count - 1
+        )));
+    }
+    Ok(Shard { index, count })
+}
+
+/// The shard index a cluster scheduler gives, with the variable it came from: the first of
+/// these that is set. A value that is not an index is an error naming the variable.
+fn shard_from_env() -> Result<Option<(u64, &'static str)>, Error> {
+    for v in [
+        "SLURM_ARRAY_TASK_ID",
+        "JOB_COMPLETION_INDEX",
+        "AWS_BATCH_JOB_ARRAY_INDEX",
+        "HQ_TASK_ID",
+    ] {
+        if let Some(s) = std::env::var_os(v) {
+            let s = s.to_string_lossy();
+            return match s.trim().parse() {
+                Ok(i) => Ok(Some((i, v))),
+                Err(_) => Err(Error::Usage(format!(
+                    "{v}={}: not a shard index (a non-negative integer); unset it or give --shard-index",
+                    crate::bounds::echo(&s)
+                ))),
+            };
+        }
+    }
+    Ok(None)
+}
+
 pub mod figures;
 pub mod models;

@@ -28,8 +28,9 @@ use nalgebra::Vector3;
 use serde_json::{json, Value};
 use std::sync::Arc;
 
+pub use crate::analysis::registry::{typed, NON_FINITE};
 pub use crate::analysis::{model_error, InputError, ModelSource, ShippedModels};
-pub use spec::{parse, parse_value_with, parse_with, typed, NON_FINITE};
+pub use spec::{parse, parse_value_with, parse_with};
 
 /// A resolved, validated problem.
 #[derive(Clone, Debug, PartialEq)]

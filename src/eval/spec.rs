@@ -8,15 +8,17 @@ use super::{
     ModelRegionProblem, ModelSource, Problem, ReachableProblem, RegionProblem, ShippedModels,
 };
 use crate::analysis::cycle::ParametersSpec;
+use crate::analysis::reachable::ReachSettings;
+use crate::analysis::registry::{self, typed, NON_FINITE};
 use crate::analysis::wrench::RateSettings;
-use crate::analysis::{
-    self, check, resolve_global_settings, HeightsSpec, MethodSettings, ToleranceSpec,
-};
+use crate::analysis::{self, check, Analysis};
 use crate::bounds::{self, echo};
 use crate::feasibility::{
     ComBox, Contact, ContactKind, FrictionModel, LegActuation, RegionConfig, RegionKind,
     SharedActuation, Stance,
 };
+use crate::global::GlobalMethod;
+use crate::lp::Backend;
 use crate::math::*;
 use crate::robot::model::did_you_mean;
 use crate::robot::stance::{LimbContact, ModelStanceSpec, Payload, TrunkPose};
@@ -29,8 +31,6 @@ use std::sync::Arc;
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RegionSpec {
-    #[serde(rename = "kind")]
-    _kind: String,
     mass: f64,
     gravity: Option<[f64; 3]>,
     external_force: Option<[f64; 3]>,
@@ -38,11 +38,8 @@ struct RegionSpec {
     com_height: Option<f64>,
     com: Option<[f64; 2]>,
     friction: Option<FrictionSpec>,
-    tolerance: Option<ToleranceSpec>,
     /// `[[x_min, y_min], [x_max, y_max]]`: the clip box of unbounded regions.
     bounding_box: Option<[[f64; 2]; 2]>,
-    /// `"auto"` (default) or `"clarabel"`.
-    solver: Option<String>,
     contacts: Vec<ContactSpec>,
 }
 
@@ -50,16 +47,12 @@ struct RegionSpec {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct FwpSpec {
-    #[serde(rename = "kind")]
-    _kind: String,
     friction: Option<FrictionSpec>,
     contacts: Vec<ContactSpec>,
     wrenches: Vec<[f64; 6]>,
     centre: Option<String>,
     with_vertices: Option<bool>,
     with_face_form: Option<bool>,
-    /// `"auto"` (default) or `"clarabel"`.
-    solver: Option<String>,
 }
 
 #[derive(Deserialize)]
@@ -109,8 +102,6 @@ struct KinematicsSpec {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct ModelRegionSpec {
-    #[serde(rename = "kind")]
-    _kind: String,
     model: String,
     overrides: Option<Overrides>,
     trunk: TrunkSpec,
@@ -119,19 +110,16 @@ struct ModelRegionSpec {
     external_force: Option<[f64; 3]>,
     external_torque: Option<[f64; 3]>,
     friction: Option<FrictionSpec>,
-    tolerance: Option<ToleranceSpec>,
     bounding_box: Option<[[f64; 2]; 2]>,
-    solver: Option<String>,
     contacts: Vec<LimbContactSpec>,
 }
 
-/// A global region or a volume (SPEC §4.6): the model-based keys with a trunk of fixed
-/// height and orientation, the method and its settings (and the heights of a volume).
+/// The stance of a global region or a volume (SPEC §4.6): the model-based keys with a trunk
+/// of fixed height and orientation (the method and its settings are the analysis's:
+/// [`analysis::global::GlobalSettings`]).
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct GlobalRegionSpec {
-    #[serde(rename = "kind")]
-    _kind: String,
     model: String,
     overrides: Option<Overrides>,
     trunk: GlobalTrunkSpec,
@@ -140,25 +128,24 @@ struct GlobalRegionSpec {
     external_force: Option<[f64; 3]>,
     external_torque: Option<[f64; 3]>,
     friction: Option<FrictionSpec>,
-    tolerance: Option<ToleranceSpec>,
     bounding_box: Option<[[f64; 2]; 2]>,
-    solver: Option<String>,
     contacts: Vec<LimbContactSpec>,
-    /// Required for global regions and volumes; a reachable region has none.
-    method: Option<String>,
-    region: Option<String>,
-    directions: Option<usize>,
-    alpha: Option<f64>,
-    epsilon: Option<f64>,
-    max_iterations: Option<usize>,
-    area_rel: Option<f64>,
-    max_directions: Option<usize>,
-    resolution: Option<f64>,
-    samples: Option<usize>,
-    seed: Option<u64>,
-    refine: Option<f64>,
-    heights: Option<HeightsSpec>,
     with_samples: Option<bool>,
+}
+
+/// The stance of a reachable region: a global region's without what concerns forces
+/// (friction, the clip box) or samples.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ReachableSpec {
+    model: String,
+    overrides: Option<Overrides>,
+    trunk: GlobalTrunkSpec,
+    payload: Option<PayloadSpec>,
+    gravity: Option<[f64; 3]>,
+    external_force: Option<[f64; 3]>,
+    external_torque: Option<[f64; 3]>,
+    contacts: Vec<LimbContactSpec>,
 }
 
 #[derive(Deserialize)]
@@ -171,68 +158,56 @@ struct GlobalTrunkSpec {
     start: Option<[f64; 2]>,
 }
 
-/// A reachable region (kinematics only): the keys of a global region without the method,
-/// the region and anything about forces.
+/// A reachable region (kinematics only): its default configuration is resolved as a global
+/// region's (trunk height, start, contacts, payload).
 fn resolve_reachable(
-    s: GlobalRegionSpec,
+    settings: ReachSettings,
+    s: ReachableSpec,
     models: &dyn ModelSource,
 ) -> Result<ReachableProblem, InputError> {
-    let given = [
-        ("method", s.method.is_some()),
-        ("region", s.region.is_some()),
-        ("alpha", s.alpha.is_some()),
-        ("area_rel", s.area_rel.is_some()),
-        ("max_directions", s.max_directions.is_some()),
-        ("resolution", s.resolution.is_some()),
-        ("samples", s.samples.is_some()),
-        ("seed", s.seed.is_some()),
-        ("refine", s.refine.is_some()),
-        ("heights", s.heights.is_some()),
-        ("with_samples", s.with_samples.is_some()),
-        ("tolerance", s.tolerance.is_some()),
-        ("solver", s.solver.is_some()),
-        ("bounding_box", s.bounding_box.is_some()),
-        ("friction", s.friction.is_some()),
-    ];
-    analysis::reachable::refuse_given(&given)?;
-    let settings = crate::analysis::reachable::ReachSettings::resolve(
-        s.directions,
-        s.epsilon,
-        s.max_iterations,
-    )?;
-    // The default configuration is resolved as a global region's (trunk height, start,
-    // contacts, payload), with SIP's defaults standing in for the method it does not use.
     let spec = GlobalRegionSpec {
-        method: Some("sip".into()),
-        directions: None,
-        epsilon: None,
-        max_iterations: None,
-        ..s
+        model: s.model,
+        overrides: s.overrides,
+        trunk: s.trunk,
+        payload: s.payload,
+        gravity: s.gravity,
+        external_force: s.external_force,
+        external_torque: s.external_torque,
+        friction: None,
+        bounding_box: None,
+        contacts: s.contacts,
+        with_samples: None,
     };
-    let base = resolve_global(spec, false, models)?.base;
+    let place = GlobalAnalysis {
+        kind: RegionKind::Feasible,
+        config: RegionConfig::default(),
+        method: GlobalMethod::Sip(Default::default()),
+        heights: Vec::new(),
+    };
+    let base = resolve_global(place, spec, models)?.base;
     Ok(ReachableProblem { base, settings })
 }
 
+/// A global region's or a volume's analysis, resolved.
+struct GlobalAnalysis {
+    kind: RegionKind,
+    config: RegionConfig,
+    method: GlobalMethod,
+    heights: Vec<f64>,
+}
+
 fn resolve_global(
+    a: GlobalAnalysis,
     s: GlobalRegionSpec,
-    volume: bool,
     models: &dyn ModelSource,
 ) -> Result<GlobalRegionProblem, InputError> {
-    let method = s.method.as_deref().map(|method| MethodSettings {
+    let GlobalAnalysis {
+        kind,
+        config,
         method,
-        directions: s.directions,
-        alpha: s.alpha,
-        epsilon: s.epsilon,
-        max_iterations: s.max_iterations,
-        area_rel: s.area_rel,
-        max_directions: s.max_directions,
-        resolution: s.resolution,
-        samples: s.samples,
-        seed: s.seed,
-        refine: s.refine,
-    });
-    let (kind, method, heights) =
-        resolve_global_settings(s.region.as_deref(), method, s.heights.as_ref(), volume)?;
+        heights,
+    } = a;
+    let volume = !heights.is_empty();
     if let Some(p) = s.trunk.start {
         check("trunk.start", &p, &bounds::POSITION)?;
     }
@@ -267,7 +242,6 @@ fn resolve_global(
         }
     };
     let local = ModelRegionSpec {
-        _kind: s._kind,
         model: s.model,
         overrides: s.overrides,
         trunk: TrunkSpec {
@@ -279,12 +253,10 @@ fn resolve_global(
         external_force: s.external_force,
         external_torque: s.external_torque,
         friction: s.friction,
-        tolerance: s.tolerance,
         bounding_box: s.bounding_box,
-        solver: s.solver,
         contacts: s.contacts,
     };
-    let base = resolve_model_region(kind, local, models)?;
+    let base = resolve_model_region(kind, config, local, models)?;
     Ok(GlobalRegionProblem {
         base,
         method,
@@ -347,8 +319,13 @@ fn resolve_limit_cycle(s: LimitCycleSpec) -> Result<LimitCycleProblem, InputErro
     })
 }
 
-const KINDS: &str =
-    "\"friction\", \"actuation\", \"feasible\", \"kinematics\", \"limit_cycle\", \"global_region\", \"volume\", \"wrench_polytope\" or \"reachable_region\"";
+/// Every kind a problem may have, as a message lists them.
+fn kinds() -> String {
+    format!(
+        "{}, \"kinematics\" or \"limit_cycle\"",
+        registry::names().replace(" or ", ", ")
+    )
+}
 
 /// JSON has no NaN or infinity, but Python's `json.dump` writes them as bare `NaN`,
 /// `Infinity` and `-Infinity`. Those tokens (outside strings) are turned into the strings
@@ -388,37 +365,9 @@ fn quote_non_finite(text: &str) -> Option<String> {
     changed.then_some(out)
 }
 
-/// The prefix that marks a non-finite number turned into a string (see [`parse_value_with`]).
-pub const NON_FINITE: &str = "legfeas:non-finite:";
-
 /// Parses and validates a problem (SPEC §4) with the shipped models only.
 pub fn parse(text: &str) -> Result<Problem, InputError> {
     parse_with(text, &ShippedModels)
-}
-
-/// A JSON value as one of the typed specs, errors named by their path (`(file)` for the
-/// whole value) with the fixes for unknown keys and non-finite numbers.
-pub fn typed<T: serde::de::DeserializeOwned>(value: serde_json::Value) -> Result<T, InputError> {
-    serde_path_to_error::deserialize(value).map_err(|e| {
-        let path = e.path().to_string();
-        let mut inner = e.into_inner().to_string();
-        let hint = if inner.starts_with("unknown field") {
-            "; remove it or fix its spelling"
-        } else if let Some(i) = inner.find(NON_FINITE) {
-            let token: String = inner[i + NON_FINITE.len()..]
-                .chars()
-                .take_while(|c| *c != '"')
-                .collect();
-            inner = format!("is {token}");
-            "; give a finite number"
-        } else {
-            ""
-        };
-        InputError::new(
-            if path == "." { "(file)".into() } else { path },
-            format!("{inner}{hint}"),
-        )
-    })
 }
 
 /// Parses and validates a problem (SPEC §4), looking models up in `models`.
@@ -452,52 +401,73 @@ pub fn parse_value_with(
             "the problem must be a JSON object with a \"kind\"",
         ));
     };
-    let kind = match obj.get("kind") {
-        Some(serde_json::Value::String(k)) => k.clone(),
-        Some(_) => {
-            return Err(InputError::new(
-                "kind",
-                format!("must be a string: {KINDS}"),
-            ))
-        }
-        None => {
-            return Err(InputError::new(
-                "kind",
-                format!("missing; add \"kind\": {KINDS}"),
-            ))
-        }
-    };
-    let has_model = obj.contains_key("model");
-    let (kind, note) = crate::analysis::canonical_kind(&kind);
-    let region_kind = match kind {
-        "friction" => RegionKind::Friction,
-        "actuation" => RegionKind::Actuation,
-        "feasible" => RegionKind::Feasible,
+    let kind = registry::kind_field(obj, &kinds(), "\"kind\": ")?;
+    // The problems that are not an analysis of a stance.
+    match kind.as_str() {
         "kinematics" => return resolve_kinematics(typed(value)?, models).map(Problem::Kinematics),
         "limit_cycle" => return resolve_limit_cycle(typed(value)?).map(Problem::LimitCycle),
-        "global_region" => {
-            return resolve_global(typed(value)?, false, models).map(Problem::GlobalRegion)
-        }
-        "volume" => return resolve_global(typed(value)?, true, models).map(Problem::Volume),
-        "reachable_region" => {
-            return resolve_reachable(typed(value)?, models).map(Problem::Reachable)
-        }
-        "wrench_polytope" => {
-            return resolve_fwp(typed(value)?).map(|p| Problem::Fwp(FwpProblem { note, ..p }))
-        }
-        other => {
-            return Err(InputError::new(
-                "kind",
-                format!("unknown kind \"{}\"; use {KINDS}", echo(other)),
-            ))
-        }
+        _ => {}
+    }
+    let (k, note) = registry::kind(&kind, EVAL_KINDS)?;
+    let has_model = obj.contains_key("model");
+    let serde_json::Value::Object(obj) = value else {
+        unreachable!("checked above")
     };
-    if has_model {
-        resolve_model_region(region_kind, typed(value)?, models).map(Problem::ModelRegion)
-    } else {
-        resolve(region_kind, typed(value)?).map(Problem::Region)
+    // The analysis's settings, then its stance: each half checked by its own struct.
+    let (settings, stance) = registry::split(k, obj);
+    match (k.resolve)(settings)? {
+        Analysis::Local { kind, config } if has_model => {
+            resolve_model_region(kind, config, stance_of(stance, k)?, models)
+                .map(Problem::ModelRegion)
+        }
+        Analysis::Local { kind, config } => {
+            resolve(kind, config, stance_of(stance, k)?).map(Problem::Region)
+        }
+        Analysis::Global {
+            kind,
+            config,
+            method,
+        } => {
+            let a = GlobalAnalysis {
+                kind,
+                config,
+                method,
+                heights: Vec::new(),
+            };
+            resolve_global(a, stance_of(stance, k)?, models).map(Problem::GlobalRegion)
+        }
+        Analysis::Volume {
+            kind,
+            config,
+            method,
+            heights,
+        } => {
+            let a = GlobalAnalysis {
+                kind,
+                config,
+                method,
+                heights,
+            };
+            resolve_global(a, stance_of(stance, k)?, models).map(Problem::Volume)
+        }
+        Analysis::Reachable(settings) => {
+            resolve_reachable(settings, stance_of(stance, k)?, models).map(Problem::Reachable)
+        }
+        Analysis::WrenchPolytope { backend } => resolve_fwp(backend, stance_of(stance, k)?)
+            .map(|p| Problem::Fwp(FwpProblem { note, ..p })),
     }
 }
+
+/// The stance half of a problem as its struct; an unknown key that another kind takes says so.
+fn stance_of<T: serde::de::DeserializeOwned>(
+    v: serde_json::Value,
+    k: &registry::Kind,
+) -> Result<T, InputError> {
+    typed(v).map_err(|e| registry::other_kinds(e, k))
+}
+
+/// The problems of `eval` that are not analyses of a stance (the registry lists the others).
+const EVAL_KINDS: &[&str] = &["kinematics", "limit_cycle"];
 
 fn resolve_kinematics(
     s: KinematicsSpec,
@@ -534,6 +504,7 @@ fn resolve_kinematics(
 
 fn resolve_model_region(
     kind: RegionKind,
+    config: RegionConfig,
     s: ModelRegionSpec,
     models: &dyn ModelSource,
 ) -> Result<ModelRegionProblem, InputError> {
@@ -544,9 +515,8 @@ fn resolve_model_region(
         s.external_force,
         s.external_torque,
         s.friction,
-        s.tolerance,
         s.bounding_box,
-        s.solver,
+        config,
     )?;
     check("trunk.position", &s.trunk.position, &bounds::POSITION)?;
     let rpy = s.trunk.rpy.unwrap_or([0.0; 3]);
@@ -642,9 +612,8 @@ fn resolve_common(
     external_force: Option<[f64; 3]>,
     external_torque: Option<[f64; 3]>,
     friction: Option<FrictionSpec>,
-    tolerance: Option<ToleranceSpec>,
     bounding_box: Option<[[f64; 2]; 2]>,
-    solver: Option<String>,
+    mut config: RegionConfig,
 ) -> Result<Common, InputError> {
     let gravity = gravity.unwrap_or([0.0, 0.0, -STANDARD_GRAVITY]);
     check("gravity", &gravity, &bounds::GRAVITY)?;
@@ -662,11 +631,6 @@ fn resolve_common(
         None => FrictionModel::default(),
         Some(f) => analysis::friction(f.model.as_deref(), f.edges)
             .map_err(|e| InputError::new(format!("friction.{}", e.path), e.message))?,
-    };
-    let mut config = RegionConfig {
-        projection: analysis::projection(tolerance.as_ref())?,
-        backend: analysis::backend(solver.as_deref())?,
-        ..RegionConfig::default()
     };
     if let Some([lo, hi]) = bounding_box {
         check(
@@ -730,7 +694,11 @@ fn resolve_contact_common(
     Ok((scale3(n, 1.0 / len), ckind))
 }
 
-fn resolve(kind: RegionKind, s: RegionSpec) -> Result<RegionProblem, InputError> {
+fn resolve(
+    kind: RegionKind,
+    config: RegionConfig,
+    s: RegionSpec,
+) -> Result<RegionProblem, InputError> {
     check("mass", &[s.mass], &bounds::MASS)?;
     let com_height = s.com_height.unwrap_or(0.0);
     check("com_height", &[com_height], &bounds::POSITION)?;
@@ -742,9 +710,8 @@ fn resolve(kind: RegionKind, s: RegionSpec) -> Result<RegionProblem, InputError>
         s.external_force,
         s.external_torque,
         s.friction,
-        s.tolerance,
         s.bounding_box,
-        s.solver,
+        config,
     )?;
     if s.contacts.is_empty() || s.contacts.len() > bounds::MAX_CONTACTS {
         return Err(InputError::new(
@@ -781,8 +748,8 @@ fn resolve(kind: RegionKind, s: RegionSpec) -> Result<RegionProblem, InputError>
     })
 }
 
-fn resolve_fwp(s: FwpSpec) -> Result<FwpProblem, InputError> {
-    let common = resolve_common(None, None, None, s.friction, None, None, None)?;
+fn resolve_fwp(backend: Backend, s: FwpSpec) -> Result<FwpProblem, InputError> {
+    let common = resolve_common(None, None, None, s.friction, None, RegionConfig::default())?;
     if common.friction == FrictionModel::Cone {
         return Err(InputError::new(
             "friction.model",
@@ -839,7 +806,7 @@ fn resolve_fwp(s: FwpSpec) -> Result<FwpProblem, InputError> {
         settings: RateSettings {
             centre,
             with_face_form: s.with_face_form.unwrap_or(false),
-            backend: crate::analysis::backend(s.solver.as_deref())?,
+            backend,
         },
         with_vertices: s.with_vertices.unwrap_or(false),
         note: None,

@@ -12,9 +12,14 @@
 //! counted for [`Progress`]. The engine never names Parquet or the terminal: the sink and
 //! the progress are the edges' traits.
 //!
+//! [`batch`] is the path beside it for N independent items (the Python package's batch
+//! forms): the same bounds and pool rules, the answers in order.
+//!
 //! Determinism: a chunk's records depend only on the plan and the chunk, never on the thread
 //! that ran it or on what ran before (the workspace holds scratch, not state that changes
 //! answers), so 1 and N threads, or any sharding, give the same rows.
+
+pub mod batch;
 
 use crate::analysis::Row;
 use crate::cycle::{self, BoundingParams, CycleSolution};

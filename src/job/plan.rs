@@ -21,7 +21,7 @@
 //! * `fingerprint` — chunk fingerprints and the differences between two canonical jobs;
 //! * `describe` — `legfeas plan`'s text.
 
-use super::spec::{AnalysisSpec, JobSpec, JOB_SCHEMA_VERSION};
+use super::spec::{JobSpec, JOB_SCHEMA_VERSION};
 use super::JobError;
 pub use crate::analysis::Analysis;
 use crate::analysis::{InputError, ModelSource};

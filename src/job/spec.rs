@@ -1,7 +1,6 @@
 //! Layer 7 (job) — the job file (TOML) mirrored one to one: `deny_unknown_fields`,
 //! `Option` for optional keys. Only [`super::plan::resolve`] applies defaults.
 
-pub use crate::analysis::AnalysisSpec;
 use crate::robot::Overrides;
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -25,8 +24,10 @@ pub struct JobSpec {
     #[serde(default)]
     pub points: Vec<BTreeMap<String, toml::Value>>,
     pub samples: Option<SamplesSpec>,
+    /// The `[[analysis]]` tables, each `kind` and the kind's settings: validated by the
+    /// registry of kinds ([`crate::analysis::registry`]).
     #[serde(rename = "analysis", default)]
-    pub analyses: Vec<AnalysisSpec>,
+    pub analyses: Vec<toml::Value>,
     pub run: Option<RunSpec>,
 }
 

@@ -395,7 +395,7 @@ fn bad_jobs_are_rejected_before_any_work() {
         (SMALL.replace("kind = \"feasible\"", "kind = \"global_region\"\nmethod = \"delaunay\""), "analysis[0].method"),
         (SMALL.replace("kind = \"feasible\"", "kind = \"global_region\"\nmethod = \"sip\"\nsamples = 30"), "analysis[0].samples"),
         (SMALL.replace("kind = \"feasible\"", "kind = \"volume\"\nmethod = \"sip\""), "analysis[0].heights"),
-        (SMALL.replace("kind = \"feasible\"", "kind = \"feasible\"\nmethod = \"sip\""), "analysis[0].kind"),
+        (SMALL.replace("kind = \"feasible\"", "kind = \"feasible\"\nmethod = \"sip\""), "analysis[0].method: unknown field `method`, expected `tolerance` or `solver`; remove it or fix its spelling; \"method\" is a setting of kind \"global_region\" or \"volume\", not of \"feasible\""),
         (SMALL.replace("kind = \"feasible\"", "kind = \"volume\"\nmethod = \"grid\"\nheights = { from = 0.6, to = 0.5, step = 0.1 }"), "analysis[0].heights"),
         (format!("{SMALL}\n[[analysis]]\nkind = \"feasible\"\n"), "a second \"feasible\" analysis"),
     ];

@@ -11,6 +11,7 @@
 //! * `batch` — `legfeas plan` / `run` on job files: crash safety, determinism, bad jobs, locks;
 //! * `sampling` — `[samples]` in jobs: uniform and CVT stance samples, their columns and values;
 //! * `cli` — `legfeas eval` as a subprocess: results, timing, bad input and exit codes;
+//! * `registry` — the one list of analysis kinds, shared by jobs and problems;
 //! * `import` — `legfeas model import`: detection against the shipped sidecars, SRDF
 //!   mistakes, hostile model files.
 
@@ -29,6 +30,7 @@ mod import;
 mod lp;
 mod reference;
 mod regions;
+mod registry;
 mod robot;
 mod sampling;
 mod schema;

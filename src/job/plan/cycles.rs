@@ -15,14 +15,18 @@ pub(super) fn resolve_cycles(
     if spec.model.is_some() || spec.stance.is_some() || spec.samples.is_some() {
         return Err(err(file, "cycle", "a limit-cycle job has no [model], [stance] or [samples]: the bounding model is planar; remove them or split the job"));
     }
-    if spec.analyses.iter().any(|a| a.kind != "limit_cycle") || spec.analyses.is_empty() {
+    if spec
+        .analyses
+        .iter()
+        .any(|a| kind_of(a) != Some("limit_cycle"))
+        || spec.analyses.is_empty()
+    {
         return Err(err(file, "analysis", "a limit-cycle job has exactly the analysis kind = \"limit_cycle\"; put region analyses in another job"));
     }
-    if spec.analyses.len() > 1
-        || spec.analyses[0].tolerance.is_some()
-        || spec.analyses[0].solver.is_some()
-        || spec.analyses[0].has_global_settings()
-    {
+    let settings = spec.analyses[0]
+        .as_table()
+        .map_or(0, |t| t.len().saturating_sub(1));
+    if spec.analyses.len() > 1 || settings > 0 {
         return Err(err(
             file,
             "analysis[0]",

@@ -303,15 +303,41 @@ pub(super) fn set_override(o: &mut Overrides, k: OverrideKind, name: &str, x: f6
     t.insert(name.to_string(), x);
 }
 
-pub(super) fn analysis_of(file: &str, i: usize, a: &AnalysisSpec) -> Result<Analysis, JobError> {
-    a.resolve()
-        .map_err(|e| err(file, &format!("analysis[{i}].{}", e.path), e.message))
+/// An `[[analysis]]` table's kind, if it names one.
+pub(super) fn kind_of(a: &toml::Value) -> Option<&str> {
+    a.get("kind").and_then(|k| k.as_str())
 }
 
+/// The `i`-th `[[analysis]]` table, through the registry of kinds, with the note of a former
+/// kind name.
+pub(super) fn analysis_of(
+    file: &str,
+    i: usize,
+    a: &toml::Value,
+) -> Result<(Analysis, Option<String>), JobError> {
+    crate::analysis::registry::resolve(toml_to_json(a)).map_err(|e| {
+        let key = if e.path.is_empty() {
+            format!("analysis[{i}]")
+        } else {
+            format!("analysis[{i}].{}", e.path)
+        };
+        err(file, &key, e.message)
+    })
+}
+
+/// A TOML value as JSON; a non-finite float (JSON has none) as the string that
+/// [`crate::analysis::registry::typed`] reports under its key (`is NaN; give a finite
+/// number`).
 pub(super) fn toml_to_json(v: &toml::Value) -> serde_json::Value {
+    use crate::analysis::registry::NON_FINITE;
     match v {
         toml::Value::String(s) => serde_json::json!(s),
         toml::Value::Integer(i) => serde_json::json!(i),
+        toml::Value::Float(f) if f.is_nan() => serde_json::json!(format!("{NON_FINITE}NaN")),
+        toml::Value::Float(f) if f.is_infinite() => {
+            let sign = if *f < 0.0 { "-" } else { "" };
+            serde_json::json!(format!("{NON_FINITE}{sign}Infinity"))
+        }
         toml::Value::Float(f) => serde_json::json!(f),
         toml::Value::Boolean(b) => serde_json::json!(b),
         toml::Value::Datetime(d) => serde_json::json!(d.to_string()),
@@ -399,16 +425,24 @@ pub(super) fn base_stance(
     Ok((base, edges))
 }
 
-/// The analyses of a region job: at least one, each validated, no two of one name.
-pub(super) fn analyses_of(file: &str, specs: &[AnalysisSpec]) -> Result<Vec<Analysis>, JobError> {
+/// The analyses of a region job (with the notes of former kind names): at least one, each
+/// validated, no two of one name.
+pub(super) fn analyses_of(
+    file: &str,
+    specs: &[toml::Value],
+) -> Result<(Vec<Analysis>, Vec<String>), JobError> {
     if specs.is_empty() {
         return Err(err(file, "analysis", "no analysis: add at least one [[analysis]] with kind = \"feasible\" (or friction, actuation)"));
     }
-    let analyses = specs
-        .iter()
-        .enumerate()
-        .map(|(i, a)| analysis_of(file, i, a))
-        .collect::<Result<Vec<_>, _>>()?;
+    let mut analyses = Vec::with_capacity(specs.len());
+    let mut notes = Vec::new();
+    for (i, a) in specs.iter().enumerate() {
+        let (a, note) = analysis_of(file, i, a)?;
+        if let Some(n) = note {
+            notes.push(format!("{file}: analysis[{i}].kind: {n}"));
+        }
+        analyses.push(a);
+    }
     for (i, a) in analyses.iter().enumerate() {
         if let Some(j) = analyses[..i].iter().position(|b| b.name() == a.name()) {
             return Err(err(
@@ -421,7 +455,7 @@ pub(super) fn analyses_of(file: &str, specs: &[AnalysisSpec]) -> Result<Vec<Anal
             ));
         }
     }
-    Ok(analyses)
+    Ok((analyses, notes))
 }
 
 /// The job-specific parameter columns, in order: the override and foot-offset parameters of
@@ -578,7 +612,12 @@ pub fn resolve(
             ),
         ));
     }
-    if spec.cycle.is_some() || spec.analyses.iter().any(|a| a.kind == "limit_cycle") {
+    if spec.cycle.is_some()
+        || spec
+            .analyses
+            .iter()
+            .any(|a| kind_of(a) == Some("limit_cycle"))
+    {
         return resolve_cycles(text, file, name, raw, spec);
     }
     let Some(model_spec) = &spec.model else {
@@ -624,7 +663,7 @@ pub fn resolve(
         &|at, k| param_of(file, at, k, &base_model),
         &|at, p, v| value_of(file, at, p, v, &base_model, &base, edges),
     )?;
-    let analyses = analyses_of(file, &spec.analyses)?;
+    let (analyses, notes) = analyses_of(file, &spec.analyses)?;
     let mut samples = samples;
     if let Some(a) = samples.as_mut().and_then(|s| s.adaptive.as_mut()) {
         a.analysis = analyses
@@ -669,16 +708,7 @@ pub fn resolve(
         extra_columns,
         extra_params,
     )?;
-    plan.notes = spec
-        .analyses
-        .iter()
-        .enumerate()
-        .filter_map(|(i, a)| {
-            crate::analysis::canonical_kind(&a.kind)
-                .1
-                .map(|n| format!("{file}: analysis[{i}].kind: {n}"))
-        })
-        .collect();
+    plan.notes = notes;
     Ok(plan)
 }
 
