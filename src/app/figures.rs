@@ -1,17 +1,13 @@
 //! Figures for `legfeas plot` (SPEC-free convenience: the numbers come from `eval` and from
 //! datasets, the drawing from [`crate::plot`]).
 //!
-//! It reads a dataset's rows as Arrow batches ([`crate::store::read_table`]) and picks their
-//! columns by name: the one use of Arrow outside `store` (moving that read into a typed
-//! `store` reader is open).
+//! A dataset's rows come from [`crate::store::rows`] (columns by name, numbers and text).
 
 use crate::eval::{solve, Problem, Solution, Workspace};
 use crate::feasibility::{compute_region, RegionKind, RegionWorkspace};
 use crate::global::{sip, SipConfig};
 use crate::plot::{LayerKind, LineChart, RegionFigure, RegionLayer, Series, Slice, SlicesFigure};
-use arrow_array::{
-    Array, Float64Array, ListArray, RecordBatch, StringArray, StructArray, UInt32Array, UInt64Array,
-};
+use crate::store::rows::{Batch, Col};
 use std::path::Path;
 
 use super::{read_problem, Error};
@@ -192,34 +188,9 @@ pub fn cycles(path: &Path) -> Result<LineChart, Error> {
     })
 }
 
-/// A column of a batch as f64 (floats and integers) or text.
-enum Col<'a> {
-    F(&'a Float64Array),
-    U32(&'a UInt32Array),
-    U64(&'a UInt64Array),
-    S(&'a StringArray),
-}
-
-impl Col<'_> {
-    fn num(&self, i: usize) -> Option<f64> {
-        match self {
-            Col::F(a) => (!a.is_null(i)).then(|| a.value(i)),
-            Col::U32(a) => (!a.is_null(i)).then(|| a.value(i) as f64),
-            Col::U64(a) => (!a.is_null(i)).then(|| a.value(i) as f64),
-            Col::S(_) => None,
-        }
-    }
-    fn text(&self, i: usize) -> Option<String> {
-        match self {
-            Col::S(a) => (!a.is_null(i)).then(|| a.value(i).to_string()),
-            _ => self.num(i).map(|x| format!("{x}")),
-        }
-    }
-}
-
 /// Every record batch of a dataset's `regions` table, part by part (read by the store).
 /// A limit-cycle dataset, or no dataset, is named as such with what reads it.
-fn batches(dataset: &Path) -> Result<Vec<RecordBatch>, Error> {
+fn batches(dataset: &Path) -> Result<Vec<Batch>, Error> {
     use crate::job::plan::CYCLES_TABLE;
     if !dataset.join(REGIONS_TABLE).is_dir() {
         return Err(fig(if dataset.join(CYCLES_TABLE).is_dir() {
@@ -234,36 +205,11 @@ fn batches(dataset: &Path) -> Result<Vec<RecordBatch>, Error> {
             )
         }));
     }
-    Ok(crate::store::read_table(dataset, REGIONS_TABLE)?)
+    Ok(crate::store::rows::read(dataset, REGIONS_TABLE)?)
 }
 
-fn col<'a>(b: &'a RecordBatch, name: &str) -> Result<Col<'a>, Error> {
-    let a = b.column_by_name(name).ok_or_else(|| {
-        let names: Vec<_> = b
-            .schema()
-            .fields()
-            .iter()
-            .map(|f| f.name().clone())
-            .collect();
-        fig(format!(
-            "no column \"{name}\"; the columns are {}",
-            names.join(", ")
-        ))
-    })?;
-    let any = a.as_any();
-    if let Some(a) = any.downcast_ref::<Float64Array>() {
-        Ok(Col::F(a))
-    } else if let Some(a) = any.downcast_ref::<UInt32Array>() {
-        Ok(Col::U32(a))
-    } else if let Some(a) = any.downcast_ref::<UInt64Array>() {
-        Ok(Col::U64(a))
-    } else if let Some(a) = any.downcast_ref::<StringArray>() {
-        Ok(Col::S(a))
-    } else {
-        Err(fig(format!(
-            "column \"{name}\" is neither a number nor text"
-        )))
-    }
+fn col<'a>(b: &'a Batch, name: &str) -> Result<Col<'a>, Error> {
+    b.column(name).map_err(fig)
 }
 
 /// For a filter that matched nothing: each filter's column and the values it has (at
@@ -315,7 +261,7 @@ fn present(dataset: &Path, filters: &[(String, String)]) -> Result<String, Error
 }
 
 /// The rows of `b` that match every `COLUMN=VALUE` (numbers compared as numbers).
-fn matching(b: &RecordBatch, filters: &[(String, String)]) -> Result<Vec<usize>, Error> {
+fn matching(b: &Batch, filters: &[(String, String)]) -> Result<Vec<usize>, Error> {
     let cf: Vec<(Col, &String)> = filters
         .iter()
         .map(|(k, v)| col(b, k).map(|c| (c, v)))
@@ -332,19 +278,18 @@ fn matching(b: &RecordBatch, filters: &[(String, String)]) -> Result<Vec<usize>,
 
 /// The task inputs of row `i`: the columns before `status` but the ids and the analysis
 /// (design axes, stance, trunk pose, overrides), as text.
-fn inputs(b: &RecordBatch, i: usize) -> Vec<(String, String)> {
-    let schema = b.schema();
+fn inputs(b: &Batch, i: usize) -> Vec<(String, String)> {
     let mut out = Vec::new();
-    for field in schema.fields().iter() {
-        let name = field.name();
+    for name in b.names() {
         if name == "status" {
             break;
         }
         if [names::TASK_ID, "chunk_id", names::ANALYSIS].contains(&name.as_str()) {
             continue;
         }
-        if let Ok(c) = col(b, name) {
-            out.push((name.clone(), c.text(i).unwrap_or_else(|| "null".into())));
+        if let Ok(c) = col(b, &name) {
+            let text = c.text(i).unwrap_or_else(|| "null".into());
+            out.push((name, text));
         }
     }
     out
@@ -593,31 +538,13 @@ pub fn rows(dataset: &Path, filters: &[(String, String)]) -> Result<RegionFigure
             col(&b, names::COM_Y)?,
             col(&b, names::MARGIN)?,
         );
-        let verts = b
-            .column_by_name(names::VERTICES)
-            .and_then(|a| a.as_any().downcast_ref::<ListArray>())
-            .ok_or_else(|| fig("no vertices column".into()))?;
         for i in matching(&b, filters)? {
-            let v = verts.value(i);
-            let st = v
-                .as_any()
-                .downcast_ref::<StructArray>()
-                .ok_or_else(|| fig(names::VERTICES.into()))?;
-            let xs = st
-                .column(0)
-                .as_any()
-                .downcast_ref::<Float64Array>()
-                .ok_or_else(|| fig(names::VERTEX_FIELDS[0].into()))?;
-            let ys = st
-                .column(1)
-                .as_any()
-                .downcast_ref::<Float64Array>()
-                .ok_or_else(|| fig(names::VERTEX_FIELDS[1].into()))?;
+            let polygon = b.pairs(names::VERTICES, i).map_err(fig)?;
             found.push(Found {
                 task: ct.num(i).unwrap_or(f64::INFINITY),
                 analysis: ca.text(i).unwrap_or_default(),
                 inputs: inputs(&b, i),
-                polygon: (0..xs.len()).map(|k| [xs.value(k), ys.value(k)]).collect(),
+                polygon,
                 com: cx.num(i).zip(cy.num(i)).map(|(x, y)| [x, y]),
                 margin: cm.num(i),
             });

@@ -23,6 +23,7 @@
 //! part without a manifest line (recomputed, and renamed over with identical content).
 
 pub mod part;
+pub mod rows;
 pub mod schema;
 
 use crate::exec::{ChunkSink, CycleRecord, Records, RegionRecord, SinkError};

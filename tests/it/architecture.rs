@@ -149,8 +149,7 @@ fn files() -> Vec<(String, String)> {
     out
 }
 
-/// External crates per layer: Arrow and Parquet only in `store` (and the figures' read of a
-/// dataset's batches, `app/figures.rs`, which says so in its doc); rayon in `exec`, and
+/// External crates per layer: Arrow and Parquet only in `store`; rayon in `exec`, and
 /// elsewhere only in a file whose module doc says why it runs in parallel.
 #[test]
 fn external_crates_stay_in_their_layers() {
