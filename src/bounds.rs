@@ -113,7 +113,7 @@ impl Range {
     }
 
     /// Checks every value; the error names the index of the first bad one.
-    pub fn check_all(&self, xs: &[f64]) -> Result<(), (usize, String)> {
+    pub(crate) fn check_all(&self, xs: &[f64]) -> Result<(), (usize, String)> {
         for (i, x) in xs.iter().enumerate() {
             self.check(*x).map_err(|m| (i, m))?;
         }
@@ -139,7 +139,7 @@ impl Range {
 /// The most bytes of a job, problem or model file read into memory.
 pub const MAX_FILE_BYTES: u64 = 64 << 20;
 /// The most worker threads of a run.
-pub const MAX_THREADS: usize = 1024;
+pub(crate) const MAX_THREADS: usize = 1024;
 /// The most tasks of one job (`run.max_tasks` may raise the default up to this).
 pub const MAX_TASKS: u64 = 1_000_000_000;
 /// The most chunks (part files) of one job.
@@ -150,23 +150,23 @@ pub const MAX_CHUNK_SIZE: usize = 100_000;
 pub const MAX_JOB_SAMPLES: usize = 10_000_000;
 /// Most samples of a CVT (`[samples] method = "cvt"`): it is computed when the job is
 /// planned, in O(n log n) per Lloyd iteration with 40 probes a sample.
-pub const MAX_CVT_SAMPLES: usize = 20_000;
+pub(crate) const MAX_CVT_SAMPLES: usize = 20_000;
 /// The margin tolerance of adaptive samples refined on the margin (m).
-pub const MARGIN_TOLERANCE: Range = closed(1e-6, 10.0, "m");
+pub(crate) const MARGIN_TOLERANCE: Range = closed(1e-6, 10.0, "m");
 /// Most refinement rounds of adaptive samples.
-pub const MAX_SAMPLE_ROUNDS: usize = 50;
+pub(crate) const MAX_SAMPLE_ROUNDS: usize = 50;
 /// Most work of a CVT and its rounds (samples × probe rounds × query cost): under a minute
 /// of planning on one core ([`CVT_SECONDS_PER_WORK`]).
-pub const MAX_CVT_WORK: f64 = 2e8;
+pub(crate) const MAX_CVT_WORK: f64 = 2e8;
 /// Planning time of one unit of CVT work on one core (s): measured 0.15–0.26 µs (2 000
 /// samples in 8 and 16 dimensions, the example study; benches/README, session 13).
-pub const CVT_SECONDS_PER_WORK: f64 = 0.25e-6;
+pub(crate) const CVT_SECONDS_PER_WORK: f64 = 0.25e-6;
 /// Most Lloyd iterations of a CVT.
-pub const MAX_CVT_ITERATIONS: usize = 500;
+pub(crate) const MAX_CVT_ITERATIONS: usize = 500;
 /// The most values of one axis.
-pub const MAX_AXIS_VALUES: usize = 1_000_000;
+pub(crate) const MAX_AXIS_VALUES: usize = 1_000_000;
 /// The most `[[points]]` of a job.
-pub const MAX_POINTS: usize = 1_000_000;
+pub(crate) const MAX_POINTS: usize = 1_000_000;
 /// The most edges of a friction pyramid.
 pub const MAX_FRICTION_EDGES: usize = 64;
 /// The most contacts of one region problem or stance.

@@ -119,6 +119,23 @@
 //! [`app::shard_of`]; [`exec::Progress::cancelled`] for Ctrl-C); the core crate has no
 //! PyO3 dependency.
 //!
+//! ## The library API
+//!
+//! What a program (the Python package, a benchmark, an integration test) is meant to call;
+//! the rest is `pub` for those callers' convenience, and `pub(crate)` where no caller
+//! outside the crate uses it.
+//!
+//! * problems: [`eval::parse`] / [`eval::parse_with`] / [`eval::parse_value_with`] →
+//!   [`eval::solve`] → [`eval::to_json`];
+//! * jobs: [`app::plan_job`], [`app::run_plan`], [`app::run_job`] (with [`app::RunOptions`],
+//!   [`app::shard_of`]), [`exec::run`] into any [`exec::ChunkSink`], [`exec::batch::map`];
+//! * models: [`robot::load_model`], [`robot::ModelDescription`], [`robot::RobotModel`],
+//!   [`robot::stance::build_stance`];
+//! * regions: [`feasibility::compute_region`] on a [`feasibility::Stance`],
+//!   [`global::global_region`], [`global::volume()`](fn@global::volume), [`wrench`]'s polytopes and factors;
+//! * analyses: [`analysis::registry`] (the kinds), [`analysis::Analysis::run`];
+//! * output: [`store::Dataset`], [`store::schema`] (the columns), [`store::rows`].
+//!
 //! Conventions are in [`math`]'s doc: SI units, world z up, contact forces applied by the
 //! environment on the robot, polygons counter-clockwise without a repeated vertex.
 //!

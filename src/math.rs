@@ -33,11 +33,11 @@ pub fn dot2(a: Vec2, b: Vec2) -> f64 {
 }
 /// z-component of the 3-D cross product of two plane vectors (positive: `b` is CCW of `a`).
 #[inline]
-pub fn cross2(a: Vec2, b: Vec2) -> f64 {
+pub(crate) fn cross2(a: Vec2, b: Vec2) -> f64 {
     a[0] * b[1] - a[1] * b[0]
 }
 #[inline]
-pub fn norm2(a: Vec2) -> f64 {
+pub(crate) fn norm2(a: Vec2) -> f64 {
     a[0].hypot(a[1])
 }
 #[inline]
@@ -46,7 +46,7 @@ pub fn dist2(a: Vec2, b: Vec2) -> f64 {
 }
 /// The vector rotated by −90°: for an edge `b − a` of a CCW polygon, its outward normal.
 #[inline]
-pub fn right_normal(a: Vec2) -> Vec2 {
+pub(crate) fn right_normal(a: Vec2) -> Vec2 {
     [a[1], -a[0]]
 }
 /// Unit vector at angle `theta` (rad) from +x, counter-clockwise.
@@ -82,7 +82,7 @@ pub fn scale3(a: Vec3, s: f64) -> Vec3 {
     [a[0] * s, a[1] * s, a[2] * s]
 }
 #[inline]
-pub fn add3(a: Vec3, b: Vec3) -> Vec3 {
+pub(crate) fn add3(a: Vec3, b: Vec3) -> Vec3 {
     [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
 }
 #[inline]
@@ -94,7 +94,7 @@ pub fn sub3(a: Vec3, b: Vec3) -> Vec3 {
 /// sequence on every platform.
 pub struct SplitMix64(pub u64);
 impl SplitMix64 {
-    pub fn next_u64(&mut self) -> u64 {
+    pub(crate) fn next_u64(&mut self) -> u64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);

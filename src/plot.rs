@@ -30,7 +30,7 @@ pub enum LayerKind {
 
 impl LayerKind {
     /// The kind of a dataset row's `analysis`.
-    pub fn of_analysis(analysis: &str) -> LayerKind {
+    pub(crate) fn of_analysis(analysis: &str) -> LayerKind {
         match analysis {
             "friction" => LayerKind::Friction,
             "actuation" => LayerKind::Actuation,

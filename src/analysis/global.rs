@@ -371,7 +371,7 @@ pub fn resolve_method(method: &str, m: &GlobalSettings) -> Result<GlobalMethod, 
 }
 
 /// The default lattice spacing (m) of method `trace`.
-pub const DEFAULT_TRACE_RESOLUTION: f64 = 0.005;
+pub(crate) const DEFAULT_TRACE_RESOLUTION: f64 = 0.005;
 
 /// A lattice spacing (`resolution`, m) of grid or trace.
 fn resolution_of(resolution: f64) -> Result<f64, InputError> {
@@ -403,7 +403,7 @@ fn epsilon_of(epsilon: f64) -> Result<f64, InputError> {
 }
 
 /// A method and its settings in words, with units (`legfeas plan`).
-pub fn describe_method(m: &GlobalMethod) -> String {
+pub(crate) fn describe_method(m: &GlobalMethod) -> String {
     match m {
         GlobalMethod::Sip(c) => format!(
             "sip: {} directions refined to area_rel {} (at most {}), alpha {}, epsilon {} m, at most {} iterations each",
@@ -452,7 +452,7 @@ fn detail(g: &GlobalRegion) -> String {
 
 /// The row of the global region of `kind` with `spec` as the default configuration; `com`
 /// is that configuration's CoM and mass when it could be built (its margin is reported).
-pub fn region_row(
+pub(crate) fn region_row(
     model: &RobotModel,
     spec: &ModelStanceSpec,
     (kind, config, method): (RegionKind, &RegionConfig, &GlobalMethod),
@@ -490,7 +490,7 @@ fn global_row(
 }
 
 /// The rows of the volume over `heights` (one per height, which replaces the trunk z).
-pub fn volume_rows(
+pub(crate) fn volume_rows(
     model: &RobotModel,
     spec: &ModelStanceSpec,
     (kind, config, method): (RegionKind, &RegionConfig, &GlobalMethod),
@@ -566,14 +566,14 @@ impl GlobalSettings {
     }
 }
 
-pub const GLOBAL_REGION: Kind = Kind {
+pub(crate) const GLOBAL_REGION: Kind = Kind {
     name: "global_region",
     doc: "the global region over trunk positions at one height (SIP, grid, Voronoi or trace), with inner and outer bounds",
     keys: fields_of::<GlobalSettings>,
     resolve: |v| typed::<GlobalSettings>(v)?.resolve(false),
 };
 
-pub const VOLUME: Kind = Kind {
+pub(crate) const VOLUME: Kind = Kind {
     name: "volume",
     doc: "the global regions over trunk heights and the volume they enclose",
     keys: fields_of::<GlobalSettings>,

@@ -205,7 +205,7 @@ impl Row {
     /// The row of a region polygon (global, volume slice, reachable): area, centroid,
     /// Chebyshev disc (an LP on `backend`) and vertices, and the CoM's margin in it when the
     /// CoM and mass are known.
-    pub fn of_polygon(
+    pub(crate) fn of_polygon(
         status: &str,
         detail: String,
         polygon: ConvexPolygon,

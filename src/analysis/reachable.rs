@@ -31,7 +31,7 @@ pub struct ReachSettings {
 }
 
 /// The rays of a reachable region without `directions`.
-pub const REACH_DIRECTIONS: usize = 32;
+pub(crate) const REACH_DIRECTIONS: usize = 32;
 
 /// 32 rays and SIP's ray defaults: 1e-4 m, 100 placements.
 impl Default for ReachSettings {
@@ -232,7 +232,7 @@ pub struct ReachSpec {
     pub max_iterations: Option<usize>,
 }
 
-pub const REACHABLE_REGION: super::registry::Kind = super::registry::Kind {
+pub(crate) const REACHABLE_REGION: super::registry::Kind = super::registry::Kind {
     name: "reachable_region",
     doc: "the CoM positions where every stance foot stays reachable within joint limits (kinematics only)",
     keys: super::registry::fields_of::<ReachSpec>,

@@ -110,7 +110,7 @@ pub fn resolve(table: Value) -> Result<(Analysis, Option<String>), InputError> {
 
 /// An unknown key's error, with the kinds whose setting it is (a Voronoi `samples` given to a
 /// `feasible` analysis: it belongs to "global_region" or "volume").
-pub fn other_kinds(e: InputError, kind: &Kind) -> InputError {
+pub(crate) fn other_kinds(e: InputError, kind: &Kind) -> InputError {
     let Some(key) = e
         .message
         .strip_prefix("unknown field `")
@@ -137,7 +137,7 @@ pub fn other_kinds(e: InputError, kind: &Kind) -> InputError {
 
 /// The `kind` of a table or problem, which must be a string; `choices` lists the kinds and
 /// `add` is how a missing one is written (`kind = ` in TOML, `"kind": ` in JSON).
-pub fn kind_field(
+pub(crate) fn kind_field(
     map: &Map<String, Value>,
     choices: &str,
     add: &str,

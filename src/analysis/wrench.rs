@@ -163,7 +163,7 @@ pub struct WrenchSettings {
     pub solver: Option<String>,
 }
 
-pub const WRENCH_POLYTOPE: super::registry::Kind = super::registry::Kind {
+pub(crate) const WRENCH_POLYTOPE: super::registry::Kind = super::registry::Kind {
     name: "wrench_polytope",
     doc: "the FWP's vertices and the feasibility factor of the static gravito-inertial wrench",
     keys: super::registry::fields_of::<WrenchSettings>,

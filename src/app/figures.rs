@@ -297,7 +297,7 @@ fn inputs(b: &Batch, i: usize) -> Vec<(String, String)> {
 
 /// An axis label from a column name: its unit suffix as a unit (`payload_kg` →
 /// `payload (kg)`, `area_m2` → `area (m²)`).
-pub fn axis_label(column: &str) -> String {
+pub(crate) fn axis_label(column: &str) -> String {
     const UNITS: [(&str, &str); 8] = [
         ("_m2", "m²"),
         ("_m3", "m³"),

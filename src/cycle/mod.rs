@@ -34,7 +34,7 @@ pub struct BoundingParams {
 }
 
 /// The shipped HyQ parameter set (TOML with sources).
-pub const HYQ_BOUNDING: &str = include_str!("../../models/hyq_bounding.toml");
+pub(crate) const HYQ_BOUNDING: &str = include_str!("../../models/hyq_bounding.toml");
 
 #[derive(Deserialize)]
 struct ParamFile {
@@ -72,7 +72,7 @@ const fn range(lo: f64, hi: f64, unit: &'static str) -> Range {
 }
 
 /// The unit of each of [`SCALAR_PARAMETERS`], as `plan` prints it after the value.
-pub const PARAMETER_UNITS: [&str; 8] = [" kg", " m/s²", " m", " m", " m", " m", " m", " s"];
+pub(crate) const PARAMETER_UNITS: [&str; 8] = [" kg", " m/s²", " m", " m", " m", " m", " m", " s"];
 
 /// The physical range of each of [`SCALAR_PARAMETERS`], in order: wide enough for any
 /// legged robot, narrow enough that a cycle is a bounded computation (with `dt` and the swing
@@ -122,7 +122,7 @@ impl BoundingParams {
 
     /// Checks every value against [`PARAMETER_RANGES`] and [`BEZIER_RANGE`]; returns the
     /// key of the first bad one (`bezier[i]` for a control point) with the reason.
-    pub fn validate(&self) -> Result<(), (String, String)> {
+    pub(crate) fn validate(&self) -> Result<(), (String, String)> {
         for (i, r) in PARAMETER_RANGES.iter().enumerate() {
             r.check(self.get(i))
                 .map_err(|m| (SCALAR_PARAMETERS[i].to_string(), m))?;
@@ -292,7 +292,7 @@ pub struct CycleRun {
 
 /// Integrates one period from `s0` with amplitudes `a` (§5), optionally with the exact
 /// Jacobian of the discrete map (the variational equations through the same stages).
-pub fn one_cycle(
+pub(crate) fn one_cycle(
     p: &BoundingParams,
     sch: &Schedule,
     a: Amplitudes,
@@ -657,7 +657,7 @@ pub fn solve(p: &BoundingParams, stance_time: f64) -> CycleSolution {
 /// them, each in [`crate::bounds::STANCE_TIME`], each cycle at most
 /// [`crate::bounds::MAX_CYCLE_STEPS`] steps and all of them together at most `max_work` steps.
 /// The error is the key (`stance_times[i]`, `stance_times` or `parameters.dt`) and the reason.
-pub fn check_stance_times(
+pub(crate) fn check_stance_times(
     p: &BoundingParams,
     stance_times: &[f64],
     max_work: f64,

@@ -237,7 +237,7 @@ fn eig_json(ev: &[nalgebra::Complex<f64>]) -> Value {
 }
 
 /// One limit-cycle result (SPEC §4.5).
-pub fn cycle_json(p: &BoundingParams, c: &CycleSolution, fd_epsilon: Option<f64>) -> Value {
+pub(crate) fn cycle_json(p: &BoundingParams, c: &CycleSolution, fd_epsilon: Option<f64>) -> Value {
     let a = c.amplitudes;
     let mut v = json!({
         "stance_time": c.stance_time,

@@ -263,7 +263,7 @@ impl Records {
 }
 
 /// Computes every task of chunk `c`.
-pub fn run_chunk(plan: &Plan, c: u64, w: &mut Worker, cache: &ModelCache) -> Records {
+pub(crate) fn run_chunk(plan: &Plan, c: u64, w: &mut Worker, cache: &ModelCache) -> Records {
     match &plan.work {
         Work::Regions(_) => Records::Regions(region_chunk(plan, c, w, cache)),
         Work::Cycles(_) => Records::Cycles(
@@ -487,7 +487,7 @@ pub fn run<S: ChunkSink>(
 
 /// [`run`] on the calling thread alone, without a thread pool (`legfeas bench` runs one
 /// job per thread this way).
-pub fn run_on_current_thread<S: ChunkSink>(
+pub(crate) fn run_on_current_thread<S: ChunkSink>(
     plan: &Plan,
     chunks: &[u64],
     sink: &S,

@@ -34,7 +34,7 @@ impl Default for FrictionModel {
 }
 
 /// The accepted friction model names, for messages.
-pub const FRICTION_MODELS: &str = "\"pyramid_outer\", \"pyramid_inner\" or \"cone\"";
+pub(crate) const FRICTION_MODELS: &str = "\"pyramid_outer\", \"pyramid_inner\" or \"cone\"";
 
 impl FrictionModel {
     /// The model of this name with `edges` pyramid edges; `None` for an unknown name.
@@ -84,7 +84,7 @@ impl Contact {
 }
 
 /// The tangent basis `(t, b)` of a unit normal (SPEC §2.1).
-pub fn tangent_basis(n: Vec3) -> (Vec3, Vec3) {
+pub(crate) fn tangent_basis(n: Vec3) -> (Vec3, Vec3) {
     let proj = |e: Vec3| sub3(e, scale3(n, dot3(e, n)));
     let mut t = proj([1.0, 0.0, 0.0]);
     if norm3(t) < 1e-6 {
@@ -132,7 +132,7 @@ pub fn pyramid_rows(normal: Vec3, mu: f64, model: FrictionModel) -> Vec<Vec3> {
 /// whose edges are the rows', so the generators are `n + R u_k` with `u_k` the tangent
 /// direction half-way between consecutive row directions and `R = μ s / cos(π/edges)`. With
 /// μ = 0 the pyramid is the ray of `n`: one generator. Empty for the cone.
-pub fn pyramid_generators(normal: Vec3, mu: f64, model: FrictionModel) -> Vec<Vec3> {
+pub(crate) fn pyramid_generators(normal: Vec3, mu: f64, model: FrictionModel) -> Vec<Vec3> {
     let Some((edges, s)) = pyramid_shape(model) else {
         return Vec::new();
     };

@@ -33,7 +33,7 @@ impl SharedActuation {
     /// stance's contacts `contacts`: point k moves with `a.columns[j] + angular[j] × (p_k −
     /// reference)` per unit rate of joint j (`angular[j]`: the joint's angular velocity, zero
     /// for a prismatic joint).
-    pub fn at_points(
+    pub(crate) fn at_points(
         a: &LegActuation,
         angular: &[Vec3],
         reference: Vec3,
@@ -62,7 +62,7 @@ impl SharedActuation {
 
     /// The rows `Σ_k r_k · f_k ≤ h` of the torque limits: per joint, `(r_k per contact, h)`
     /// (rows for infinite limits are left out).
-    pub fn h_form(&self) -> Vec<(Vec<Vec3>, f64)> {
+    pub(crate) fn h_form(&self) -> Vec<(Vec<Vec3>, f64)> {
         let n = self.gravity_torque.len();
         let mut out = Vec::with_capacity(2 * n);
         for j in 0..n {
@@ -100,7 +100,7 @@ impl LegActuation {
 
     /// The half-spaces `r · f ≤ h` of the force polytope (rows for infinite limits are left
     /// out).
-    pub fn h_form(&self) -> Vec<(Vec3, f64)> {
+    pub(crate) fn h_form(&self) -> Vec<(Vec3, f64)> {
         let mut out = Vec::with_capacity(2 * self.joints());
         for j in 0..self.joints() {
             let c = self.columns[j];
@@ -116,7 +116,7 @@ impl LegActuation {
     }
 
     /// The joints with at least one finite torque limit (the others constrain nothing).
-    pub fn limited_joints(&self) -> impl Iterator<Item = usize> + '_ {
+    pub(crate) fn limited_joints(&self) -> impl Iterator<Item = usize> + '_ {
         (0..self.joints())
             .filter(|&j| self.torque_min[j].is_finite() || self.torque_max[j].is_finite())
     }

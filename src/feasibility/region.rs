@@ -73,7 +73,7 @@ impl Default for RegionConfig {
 }
 
 impl RegionConfig {
-    pub fn com_box(&self, stance: &Stance) -> ComBox {
+    pub(crate) fn com_box(&self, stance: &Stance) -> ComBox {
         self.clip_box.unwrap_or_else(|| {
             let c = stance.contact_centroid();
             let h = self.clip_half_width;
@@ -417,7 +417,7 @@ fn recession_directions(
 /// Generators of the 2-D cone `cone(Q)` for a polygon `Q` containing the origin: the
 /// extreme directions, with the middle direction added when the cone is a half-plane and the
 /// four axes when it is the whole plane.
-pub fn cone_generators(q: &ConvexPolygon, tol: f64) -> Vec<Vec2> {
+pub(crate) fn cone_generators(q: &ConvexPolygon, tol: f64) -> Vec<Vec2> {
     if q.len() >= 3 && q.signed_distance([0.0, 0.0]).is_some_and(|d| d > tol) {
         return vec![[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]];
     }

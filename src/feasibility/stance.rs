@@ -94,7 +94,7 @@ impl Stance {
     }
 
     /// The force unit `W` (N): the weight `m‖g‖`, or the external force without gravity.
-    pub fn force_unit(&self) -> f64 {
+    pub(crate) fn force_unit(&self) -> f64 {
         let w = self.mass * norm3(self.gravity);
         if w > 0.0 {
             w
@@ -104,12 +104,12 @@ impl Stance {
     }
 
     /// Index of `c_x` in the program of [`build_program`] (`c_y` follows).
-    pub fn com_index(&self) -> usize {
+    pub(crate) fn com_index(&self) -> usize {
         0
     }
 
     /// The horizontal centroid of the contact points.
-    pub fn contact_centroid(&self) -> Vec2 {
+    pub(crate) fn contact_centroid(&self) -> Vec2 {
         let k = self.contacts.len().max(1) as f64;
         let s = self.contacts.iter().fold([0.0, 0.0], |s, c| {
             [s[0] + c.position[0], s[1] + c.position[1]]

@@ -261,7 +261,7 @@ impl KdTree {
 
     /// The `k` nearest points to `q` (skipping `skip`), nearest first, ties to the lower
     /// index, with their squared distances.
-    pub fn k_nearest(&self, q: &[f64], k: usize, skip: Option<usize>) -> Vec<(usize, f64)> {
+    pub(crate) fn k_nearest(&self, q: &[f64], k: usize, skip: Option<usize>) -> Vec<(usize, f64)> {
         let mut best = KBest {
             k,
             skip,
@@ -534,7 +534,8 @@ pub struct Refinement {
 
 impl Refinement {
     /// Points whose cell is uncertain (a neighbour of another class).
-    pub fn n_uncertain(&self) -> usize {
+    #[cfg(test)]
+    fn n_uncertain(&self) -> usize {
         self.disagreeing.iter().filter(|v| !v.is_empty()).count()
     }
 }
@@ -571,7 +572,7 @@ pub fn refine<C: PartialEq + Sync>(
 
 /// [`refine`] with any test of whether two samples disagree (e.g. their margins differ by
 /// more than a tolerance), called with the indices of two samples.
-pub fn refine_by(
+pub(crate) fn refine_by(
     points: &[f64],
     d: usize,
     disagree: &(dyn Fn(usize, usize) -> bool + Sync),

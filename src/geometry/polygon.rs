@@ -8,7 +8,7 @@ use crate::lp::{simplex::Simplex, Backend, LpSolver, LpStatus, Program};
 use crate::math::*;
 
 /// Two hull points closer than this (m) are one point, unless a caller passes its own.
-pub const DEFAULT_POINT_TOL: f64 = 1e-9;
+pub(crate) const DEFAULT_POINT_TOL: f64 = 1e-9;
 
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct ConvexPolygon {
@@ -37,7 +37,7 @@ pub struct ChebyshevScratch {
 /// the hull, where "the middle point" is the geometric one. (Applied inside the chain, it
 /// would drop whichever of three nearly collinear points comes second in x order — on a
 /// near-vertical edge with 1e-10 m of noise, possibly the true corner.)
-pub fn convex_hull(points: &[Vec2], tol: f64) -> Vec<Vec2> {
+pub(crate) fn convex_hull(points: &[Vec2], tol: f64) -> Vec<Vec2> {
     let mut p: Vec<Vec2> = points
         .iter()
         .copied()
@@ -106,7 +106,7 @@ impl ConvexPolygon {
     pub fn hull(points: &[Vec2]) -> Self {
         Self::hull_with_tol(points, DEFAULT_POINT_TOL)
     }
-    pub fn hull_with_tol(points: &[Vec2], tol: f64) -> Self {
+    pub(crate) fn hull_with_tol(points: &[Vec2], tol: f64) -> Self {
         ConvexPolygon {
             v: convex_hull(points, tol),
         }
@@ -118,7 +118,7 @@ impl ConvexPolygon {
     pub fn vertices(&self) -> &[Vec2] {
         &self.v
     }
-    pub fn into_vertices(self) -> Vec<Vec2> {
+    pub(crate) fn into_vertices(self) -> Vec<Vec2> {
         self.v
     }
     pub fn len(&self) -> usize {
@@ -150,7 +150,7 @@ impl ConvexPolygon {
         super::simple::signed_area(&self.v)
     }
 
-    pub fn perimeter(&self) -> f64 {
+    pub(crate) fn perimeter(&self) -> f64 {
         let k = self.v.len();
         match k {
             0 | 1 => 0.0,
@@ -374,7 +374,7 @@ impl ConvexPolygon {
 }
 
 /// The closest point of segment `a`–`b` to `p`.
-pub fn closest_on_segment(a: Vec2, b: Vec2, p: Vec2) -> Vec2 {
+pub(crate) fn closest_on_segment(a: Vec2, b: Vec2, p: Vec2) -> Vec2 {
     let ab = sub2(b, a);
     let l2 = dot2(ab, ab);
     if l2 == 0.0 {

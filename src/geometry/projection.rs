@@ -73,7 +73,7 @@ pub enum ProjectionMethod {
 }
 
 impl ProjectionMethod {
-    pub const NAMES: &'static str = "\"parametric\" or \"iterative\"";
+    pub(crate) const NAMES: &'static str = "\"parametric\" or \"iterative\"";
 
     pub fn parse(name: &str) -> Option<Self> {
         match name {
@@ -131,7 +131,7 @@ impl ProjectionConfig {
     /// The default configuration with the given tolerances replaced, each checked: the area
     /// and distance tolerances are finite and ≥ 0, `max_solves` ≥ 3 (the initial
     /// directions). An error names the key (`area`, `area_rel`, `distance`, `max_solves`).
-    pub fn with_tolerances(
+    pub(crate) fn with_tolerances(
         area: Option<f64>,
         area_rel: Option<f64>,
         distance: Option<f64>,

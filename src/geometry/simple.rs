@@ -33,7 +33,7 @@ impl SimplePolygon {
         &self.v
     }
 
-    pub fn into_vertices(self) -> Vec<Vec2> {
+    pub(crate) fn into_vertices(self) -> Vec<Vec2> {
         self.v
     }
 
@@ -91,7 +91,7 @@ impl SimplePolygon {
 
 /// The shoelace area of the closed polyline `v`: positive counter-clockwise, 0 below three
 /// vertices.
-pub fn signed_area(v: &[Vec2]) -> f64 {
+pub(crate) fn signed_area(v: &[Vec2]) -> f64 {
     fan_moments(v).0 * 0.5
 }
 

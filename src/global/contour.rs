@@ -274,7 +274,7 @@ pub(super) fn contour(
 /// `points` labelled `feasible`, each crossing bracketed by `cross(feasible end, infeasible
 /// end, workspace)` (in parallel, merged in edge order). Returns the loops, whether they all
 /// closed and every crossing converged, and the evaluations.
-pub fn loops_of<W: Clone + Send + Sync>(
+pub(crate) fn loops_of<W: Clone + Send + Sync>(
     points: &[Vec2],
     feasible: &[bool],
     cross: impl Fn(usize, usize, &mut RegionWorkspace) -> Crossing<W> + Sync,
@@ -356,7 +356,7 @@ pub fn loops_of<W: Clone + Send + Sync>(
 /// end with where its placement ended; the evaluations and the point, `None` for none), in
 /// parallel rounds, the points inserted in loop order. Returns whether every bracket
 /// converged, and the evaluations.
-pub fn refine_chords<W: Clone + Send + Sync>(
+pub(crate) fn refine_chords<W: Clone + Send + Sync>(
     loops: &mut Vec<Vec<LoopPoint<W>>>,
     chord: impl Fn(
             (Vec2, Option<&W>),

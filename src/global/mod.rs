@@ -326,7 +326,7 @@ pub fn start_point(
 }
 
 /// The margin (m) a start needs at most ([`start_point`]).
-pub const START_MARGIN: f64 = 0.01;
+pub(crate) const START_MARGIN: f64 = 0.01;
 
 /// Certified bounds of a global region: `inner` (every vertex feasible) and `outer` (nothing
 /// outside it feasible), with their areas, `area_inner ≤ area ≤ area_outer`. For SIP the

@@ -105,7 +105,7 @@ impl Tracer<'_> {
 /// must be feasible), `None` when the budget is spent; `beyond(n)` says that nothing east
 /// of node `n` is feasible (the walk east stops there). The loop around `(0, 0)` as directed
 /// edges, counter-clockwise; `None` when there is none or the budget is spent.
-pub fn boundary_loop(
+pub(crate) fn boundary_loop(
     mut node: impl FnMut(Node2, Node2) -> Option<bool>,
     mut beyond: impl FnMut(Node2) -> bool,
 ) -> Option<Vec<Edge>> {

@@ -58,7 +58,7 @@ pub use samples::{Adaptive, Criterion, RoundSamples, SampleDim, SampleMethod, Sa
 pub const OUTPUT_SCHEMA_VERSION: u32 = 5;
 /// Default upper bound on the number of tasks of a job (a grid larger than this is almost
 /// certainly a mistake).
-pub const DEFAULT_MAX_TASKS: u64 = 100_000_000;
+pub(crate) const DEFAULT_MAX_TASKS: u64 = 100_000_000;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum OverrideKind {
@@ -234,7 +234,7 @@ pub struct TaskParams {
 }
 
 /// Columns of the trunk pose and the terrain tilt (shared with the output schema).
-pub const TRUNK_COLUMNS: [&str; 6] = [
+pub(crate) const TRUNK_COLUMNS: [&str; 6] = [
     "trunk_x_m",
     "trunk_y_m",
     "trunk_z_m",
@@ -246,10 +246,10 @@ pub const TRUNK_COLUMNS: [&str; 6] = [
 pub const REGIONS_TABLE: &str = "regions";
 pub const CYCLES_TABLE: &str = "limit_cycles";
 
-pub const TERRAIN_COLUMNS: [&str; 2] = ["terrain_roll_rad", "terrain_pitch_rad"];
+pub(crate) const TERRAIN_COLUMNS: [&str; 2] = ["terrain_roll_rad", "terrain_pitch_rad"];
 
 /// The column name of a parameter (units in the name).
-pub fn column_of(param: &Param, model: &RobotModel) -> String {
+pub(crate) fn column_of(param: &Param, model: &RobotModel) -> String {
     let xyz = ["x", "y", "z"];
     match param {
         Param::PayloadKg => "payload_kg".into(),
@@ -284,7 +284,7 @@ fn is_extra(p: &Param) -> bool {
 }
 
 /// The column of a limit-cycle parameter (units in the name).
-pub fn column_of_cycle(p: &Param) -> String {
+pub(crate) fn column_of_cycle(p: &Param) -> String {
     match p {
         Param::Cycle(i) => CYCLE_COLUMNS[*i].to_string(),
         _ => String::new(),
@@ -292,7 +292,7 @@ pub fn column_of_cycle(p: &Param) -> String {
 }
 
 /// Columns of [`SCALAR_PARAMETERS`], units in the names.
-pub const CYCLE_COLUMNS: [&str; 8] = [
+pub(crate) const CYCLE_COLUMNS: [&str; 8] = [
     "mass_kg",
     "gravity_mps2",
     "radius_of_gyration_m",
@@ -325,7 +325,7 @@ impl Plan {
 
     /// Whether a task's model overrides can differ from the job's: an axis, a point or a
     /// sampled dimension sets one. If not, every task has the job's model.
-    pub fn overrides_vary(&self) -> bool {
+    pub(crate) fn overrides_vary(&self) -> bool {
         let is = |p: &Param| matches!(p, Param::Override(..));
         self.axes.iter().any(|a| is(&a.param))
             || self.points.iter().flatten().any(|(p, _)| is(p))
@@ -340,7 +340,7 @@ impl Plan {
         self.n_tasks.div_ceil(self.chunk_size as u64)
     }
     /// Task ids of chunk `c`.
-    pub fn chunk_range(&self, c: u64) -> std::ops::Range<u64> {
+    pub(crate) fn chunk_range(&self, c: u64) -> std::ops::Range<u64> {
         let lo = c * self.chunk_size as u64;
         lo..(lo + self.chunk_size as u64).min(self.n_tasks)
     }
@@ -362,7 +362,7 @@ impl Plan {
         }
     }
     /// The tasks of chunk `c` ([`Plan::has_task`]).
-    pub fn tasks_in(&self, c: u64) -> u64 {
+    pub(crate) fn tasks_in(&self, c: u64) -> u64 {
         if self.round_start.is_empty() {
             return self.chunk_range(c).count() as u64;
         }

@@ -6,7 +6,7 @@ use serde::Deserialize;
 use std::collections::BTreeMap;
 
 /// The schema version this engine reads.
-pub const JOB_SCHEMA_VERSION: u32 = 1;
+pub(crate) const JOB_SCHEMA_VERSION: u32 = 1;
 
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]

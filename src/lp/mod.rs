@@ -97,7 +97,7 @@ impl Program {
         }
     }
     /// Makes this the program of [`Program::new`]`(n)`, keeping its buffers.
-    pub fn reset(&mut self, n: usize) {
+    pub(crate) fn reset(&mut self, n: usize) {
         self.n = n;
         for v in [
             &mut self.eq,
@@ -113,10 +113,10 @@ impl Program {
         self.upper.clear();
         self.upper.resize(n, f64::INFINITY);
     }
-    pub fn n_eq(&self) -> usize {
+    pub(crate) fn n_eq(&self) -> usize {
         self.eq_rhs.len()
     }
-    pub fn n_le(&self) -> usize {
+    pub(crate) fn n_le(&self) -> usize {
         self.le_rhs.len()
     }
     /// Appends the equality `row · z = rhs`.
@@ -131,14 +131,14 @@ impl Program {
         self.le.extend_from_slice(row);
         self.le_rhs.push(rhs);
     }
-    pub fn eq_row(&self, i: usize) -> &[f64] {
+    pub(crate) fn eq_row(&self, i: usize) -> &[f64] {
         &self.eq[i * self.n..(i + 1) * self.n]
     }
-    pub fn le_row(&self, i: usize) -> &[f64] {
+    pub(crate) fn le_row(&self, i: usize) -> &[f64] {
         &self.le[i * self.n..(i + 1) * self.n]
     }
     /// True when the program has cones and so needs the conic backend.
-    pub fn is_conic(&self) -> bool {
+    pub(crate) fn is_conic(&self) -> bool {
         !self.socs.is_empty()
     }
 
@@ -190,7 +190,7 @@ impl Backend {
         }
     }
     /// True when `program` goes to Clarabel under this choice.
-    pub fn is_conic_for(self, program: &Program) -> bool {
+    pub(crate) fn is_conic_for(self, program: &Program) -> bool {
         self == Backend::Clarabel || program.is_conic()
     }
     /// A solver loaded with `program`, of the kind this choice gives it.

@@ -146,7 +146,7 @@ pub fn whole_body_com(
 }
 
 /// [`whole_body_com`] from each limb's `Σ m_b c_b` (`moment(i)`, limb `i` in model order).
-pub fn whole_body_com_of(
+pub(crate) fn whole_body_com_of(
     model: &RobotModel,
     mut moment: impl FnMut(usize) -> Vector3<f64>,
     extra: &[(f64, Vector3<f64>)],
@@ -202,7 +202,7 @@ pub struct IkOutcome {
 }
 
 /// `Σ m_b c_b` over the limb's bodies in the state `st`.
-pub fn limb_moment(limb: &LimbModel, st: &LimbState) -> Vector3<f64> {
+pub(crate) fn limb_moment(limb: &LimbModel, st: &LimbState) -> Vector3<f64> {
     let mut s = Vector3::zeros();
     for (k, j) in limb.joints.iter().enumerate() {
         s += j.mass * st.com[k];
@@ -229,7 +229,7 @@ fn outcome(
 }
 
 /// Contact-point error (m) at which IK has converged.
-pub const IK_TOL: f64 = 1e-11;
+pub(crate) const IK_TOL: f64 = 1e-11;
 const IK_MAX_ITERATIONS: usize = 100;
 /// A redundant limb (more joints than the point's three coordinates) always starts from the
 /// default pose, where an arm reaching far may need a few hundred steps near its singular

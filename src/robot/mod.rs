@@ -47,7 +47,7 @@ impl ModelError {
             line: None,
         }
     }
-    pub fn with_span(mut self, line: Option<usize>) -> Self {
+    pub(crate) fn with_span(mut self, line: Option<usize>) -> Self {
         self.line = line;
         self
     }

@@ -11,7 +11,6 @@
 //! and merged into their parent body. Everything is expressed in the trunk link's frame.
 
 use super::ModelError;
-use crate::math::Vec3;
 use nalgebra::{Isometry3, Vector3};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -310,7 +309,7 @@ impl RobotModel {
                 .map(|j| j.mass)
                 .sum::<f64>()
     }
-    pub fn limb_index(&self, name: &str) -> Option<usize> {
+    pub(crate) fn limb_index(&self, name: &str) -> Option<usize> {
         self.limbs.iter().position(|l| l.name == name)
     }
     /// Every limb joint name, limb by limb.
@@ -318,7 +317,7 @@ impl RobotModel {
         self.limbs.iter().flat_map(|l| l.joint_names()).collect()
     }
     /// Joint names for a joint or class name (a class expands to its joints).
-    pub fn resolve_joints(&self, key: &str) -> Option<Vec<String>> {
+    pub(crate) fn resolve_joints(&self, key: &str) -> Option<Vec<String>> {
         if let Some(c) = self.joint_classes.get(key) {
             return Some(c.clone());
         }
@@ -327,7 +326,7 @@ impl RobotModel {
             .any(|j| j == key)
             .then(|| vec![key.to_string()])
     }
-    pub fn joint_mut(&mut self, name: &str) -> Option<&mut JointModel> {
+    pub(crate) fn joint_mut(&mut self, name: &str) -> Option<&mut JointModel> {
         self.limbs
             .iter_mut()
             .flat_map(|l| l.joints.iter_mut())
@@ -368,9 +367,4 @@ pub(crate) fn did_you_mean<'a>(
         return String::new();
     }
     closest(name, candidates).map_or(String::new(), |c| format!(" (did you mean \"{c}\"?)"))
-}
-
-/// Plain arrays for output.
-pub fn v3(v: &Vector3<f64>) -> Vec3 {
-    [v.x, v.y, v.z]
 }

@@ -50,7 +50,7 @@ impl Overrides {
 
     /// Geometry and mass overrides, on the description's tree before the model is built;
     /// `classes` are the sidecar's joint classes.
-    pub fn apply_to_tree(
+    pub(crate) fn apply_to_tree(
         &self,
         tree: &mut Tree,
         classes: &BTreeMap<String, Vec<String>>,
@@ -104,7 +104,11 @@ impl Overrides {
     }
 
     /// Torque overrides, on the built model (joint or class names).
-    pub fn apply_to_model(&self, model: &mut RobotModel, file: &str) -> Result<(), ModelError> {
+    pub(crate) fn apply_to_model(
+        &self,
+        model: &mut RobotModel,
+        file: &str,
+    ) -> Result<(), ModelError> {
         let resolve = |model: &RobotModel, table: &str, k: &str| {
             model.resolve_joints(k).ok_or_else(|| {
                 let mut names = model.joint_names();

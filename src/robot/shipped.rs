@@ -5,7 +5,7 @@ use super::{load_model, ModelError, Overrides, RobotModel};
 
 /// `(name, sidecar text, description text)` of each shipped model (URDF, or MJCF for
 /// `go2_mjcf`, `anymal_c_mjcf` and `h1`).
-pub const SHIPPED: [(&str, &str, &str); 12] = [
+pub(crate) const SHIPPED: [(&str, &str, &str); 12] = [
     (
         "hyq",
         include_str!("../../models/hyq/model.toml"),

@@ -137,7 +137,7 @@ impl Srdf {
 
     /// The group state an import takes the default pose from: `standing`, else
     /// `half_sitting`, else the first.
-    pub fn default_state(&self) -> Option<&GroupState> {
+    pub(crate) fn default_state(&self) -> Option<&GroupState> {
         ["standing", "half_sitting"]
             .iter()
             .find_map(|n| self.group_states.iter().find(|g| g.name == *n))

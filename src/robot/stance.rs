@@ -154,7 +154,7 @@ fn solve_ik(
 /// The whole-body CoM (world) of `spec`'s pose, IK started from `seeds` (updated to the
 /// solution); `None` when a stance limb's IK fails. What [`build_stance_from`] would report
 /// as `com`, without building the contacts.
-pub fn pose_com(
+pub(crate) fn pose_com(
     model: &RobotModel,
     spec: &ModelStanceSpec,
     seeds: &mut Vec<Vec<f64>>,
@@ -201,7 +201,7 @@ fn pose_mass_com(
 
 /// [`build_stance`] with the IK started from `seeds` (every limb's joint positions, e.g. a
 /// nearby pose's) instead of the default pose.
-pub fn build_stance_from(
+pub(crate) fn build_stance_from(
     model: &RobotModel,
     spec: &ModelStanceSpec,
     seeds: Option<&[Vec<f64>]>,

@@ -49,12 +49,12 @@ pub struct TreeJoint {
 }
 
 impl TreeJoint {
-    pub fn is_movable(&self) -> bool {
+    pub(crate) fn is_movable(&self) -> bool {
         self.kind != TreeJointKind::Fixed
     }
 
     /// The motion of the joint at position `q` (in the child frame).
-    pub fn motion(&self, q: f64) -> Isometry3<f64> {
+    pub(crate) fn motion(&self, q: f64) -> Isometry3<f64> {
         let a = self.axis.normalize();
         if self.kind == TreeJointKind::Prismatic {
             Isometry3::translation(a.x * q, a.y * q, a.z * q)
@@ -89,7 +89,7 @@ impl Tree {
     pub fn joint(&self, name: &str) -> Option<usize> {
         self.joints.iter().position(|j| j.name == name)
     }
-    pub fn link_names(&self) -> Vec<String> {
+    pub(crate) fn link_names(&self) -> Vec<String> {
         self.links.iter().map(|l| l.name.clone()).collect()
     }
     pub fn joint_names(&self) -> Vec<String> {

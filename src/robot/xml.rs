@@ -47,7 +47,7 @@ pub fn parse_xml<'a>(text: &'a str, file: &str) -> Result<roxmltree::Document<'a
 /// A whitespace-separated list of `len` to `max` numbers, each finite and within 1e7 (the
 /// coordinates, limits and masses of a model file); `Err` says what is wrong with `v`, for
 /// the caller to name the element.
-pub fn parse_numbers(v: &str, len: usize, max: usize) -> Result<Vec<f64>, String> {
+pub(crate) fn parse_numbers(v: &str, len: usize, max: usize) -> Result<Vec<f64>, String> {
     let xs: Vec<f64> = v
         .split_whitespace()
         .map(|s| s.parse::<f64>().unwrap_or(f64::NAN))

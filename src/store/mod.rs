@@ -61,7 +61,7 @@ pub struct Shard {
 }
 
 impl Shard {
-    pub fn tag(&self) -> String {
+    pub(crate) fn tag(&self) -> String {
         format!("shard-{}-of-{}", self.index, self.count)
     }
 }
@@ -117,7 +117,7 @@ pub struct Finished {
 /// Adaptive samples: each sample's answers (the plan's criterion on the deciding
 /// analysis's rows), one per grid task, for every sample id below round `r`'s first, read
 /// back from the dataset's rows (`None` where no row answered).
-pub fn sample_answers(
+pub(crate) fn sample_answers(
     root: &Path,
     plan: &Plan,
     r: usize,
@@ -175,7 +175,7 @@ pub fn sample_answers(
 /// key), its cell volume in the final tessellation, and the samples among its neighbours
 /// that answer differently (empty: its cell is certain). Written once (staged, synced,
 /// renamed); its content is a pure function of the dataset, so any shard may write it.
-pub fn write_samples(
+pub(crate) fn write_samples(
     root: &Path,
     plan: &Plan,
     answers: &[Vec<Option<f64>>],
@@ -319,12 +319,15 @@ pub fn finished_chunks(root: &Path) -> BTreeMap<u64, Finished> {
 
 /// Every record batch of a dataset's `table`, part by part in chunk order (the parts a
 /// reader sees: staging files are not among them).
-pub fn read_table(root: &Path, table: &str) -> Result<Vec<arrow_array::RecordBatch>, StoreError> {
+pub(crate) fn read_table(
+    root: &Path,
+    table: &str,
+) -> Result<Vec<arrow_array::RecordBatch>, StoreError> {
     read_columns(root, table, None)
 }
 
 /// [`read_table`], only the top-level `columns` when given.
-pub fn read_columns(
+pub(crate) fn read_columns(
     root: &Path,
     table: &str,
     columns: Option<&[&str]>,
@@ -355,10 +358,6 @@ pub fn read_columns(
         }
     }
     Ok(out)
-}
-
-pub fn part_path(root: &Path, table: &str, chunk: u64) -> PathBuf {
-    root.join(table).join(part_name(chunk, chunk))
 }
 
 /// Refuses to write beside a live run of another shard layout (another `--shard-count`): its
@@ -598,13 +597,13 @@ impl Dataset {
 
     /// Chunks of this shard still to run: those without both a manifest line with the right
     /// fingerprint and their part file.
-    pub fn pending(&self, plan: &Plan) -> Vec<u64> {
+    pub(crate) fn pending(&self, plan: &Plan) -> Vec<u64> {
         self.pending_of(plan.shard_chunks(self.shard.index, self.shard.count).iter())
     }
 
     /// Of `chunks`, those still to run (of any shard: a finished chunk is finished whoever
     /// wrote it).
-    pub fn pending_of(&self, chunks: impl Iterator<Item = u64>) -> Vec<u64> {
+    pub(crate) fn pending_of(&self, chunks: impl Iterator<Item = u64>) -> Vec<u64> {
         let done = finished_chunks(&self.root);
         chunks
             .filter(|c| {
@@ -804,7 +803,7 @@ fn write_atomic_all(dir: &Path, files: &[(PathBuf, Vec<u8>)]) -> Result<(), Stor
 
 /// What a thread holds of a part: its chunks (with their row counts) and the part's
 /// writer, into its staging file (created with the group's first chunk) through a buffer of
-/// [`OUT_BYTES`] (the Parquet writer writes each column chunk by itself: ~60 small writes a
+/// `OUT_BYTES` (the Parquet writer writes each column chunk by itself: ~60 small writes a
 /// part otherwise).
 pub struct PartGroup {
     chunks: Vec<(u64, usize)>,

@@ -63,11 +63,6 @@ impl Table {
             props: b.build(),
         })
     }
-
-    /// The writer properties of the table's parts (the metadata and encodings).
-    pub fn props(&self) -> &WriterProperties {
-        &self.props
-    }
 }
 
 /// Values gathered before they are written as a row group (bytes of the values as Arrow

@@ -18,14 +18,14 @@ use std::sync::Arc;
 /// The names of the columns that the figures read (`legfeas plot`); the column tables below
 /// use these constants, so a rename reaches the readers.
 pub mod names {
-    pub const TASK_ID: &str = "task_id";
-    pub const ANALYSIS: &str = "analysis";
-    pub const MARGIN: &str = "margin_m";
-    pub const COM_X: &str = "com_x_m";
-    pub const COM_Y: &str = "com_y_m";
-    pub const VERTICES: &str = "vertices";
+    pub(crate) const TASK_ID: &str = "task_id";
+    pub(crate) const ANALYSIS: &str = "analysis";
+    pub(crate) const MARGIN: &str = "margin_m";
+    pub(crate) const COM_X: &str = "com_x_m";
+    pub(crate) const COM_Y: &str = "com_y_m";
+    pub(crate) const VERTICES: &str = "vertices";
     /// The fields of each vertex of [`VERTICES`].
-    pub const VERTEX_FIELDS: [&str; 2] = ["x_m", "y_m"];
+    pub(crate) const VERTEX_FIELDS: [&str; 2] = ["x_m", "y_m"];
 }
 
 /// How a column reads its value from a record of type `R`.
@@ -64,7 +64,7 @@ fn col<R>(name: &str, nullable: bool, doc: &'static str, get: Get<R>) -> Column<
 
 impl<R> Column<R> {
     /// The column's type as the README writes it.
-    pub fn type_name(&self) -> String {
+    pub(crate) fn type_name(&self) -> String {
         let t = match &self.get {
             Get::U64(_) => "u64".to_string(),
             Get::U32(_) => "u32".into(),

@@ -31,7 +31,12 @@ fn normalize(v: &mut [f64]) {
 
 /// Extreme rays of `{y | a · y ≤ 0 for every a in constraints}` in `R^d`; `None` when more
 /// than `max_rays` rays appear on the way.
-pub fn extreme_rays(d: usize, constraints: &[Vec<f64>], tol: f64, max_rays: usize) -> Option<Rays> {
+pub(crate) fn extreme_rays(
+    d: usize,
+    constraints: &[Vec<f64>],
+    tol: f64,
+    max_rays: usize,
+) -> Option<Rays> {
     let mut lin: Vec<Vec<f64>> = (0..d)
         .map(|i| {
             let mut e = vec![0.0; d];

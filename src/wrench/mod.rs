@@ -103,7 +103,11 @@ impl WrenchSet {
 
 /// The rows of a contact's set: friction (unilateral contacts, unless `set` is the AWP), the
 /// normal-force cap, and the leg's force polytope (unless `set` is the CWC).
-pub fn contact_rows(c: &Contact, friction: FrictionModel, set: WrenchSet) -> Vec<(Vec3, f64)> {
+pub(crate) fn contact_rows(
+    c: &Contact,
+    friction: FrictionModel,
+    set: WrenchSet,
+) -> Vec<(Vec3, f64)> {
     let mut rows = Vec::new();
     let actuation = set.actuation();
     if c.kind == ContactKind::Unilateral && set.friction() {
@@ -130,7 +134,7 @@ pub fn contact_rows(c: &Contact, friction: FrictionModel, set: WrenchSet) -> Vec
 
 /// The vertices of `{f | r·f ≤ b}` by enumeration of plane triples (rows of unit norm); `tol`
 /// is the absolute feasibility and merging tolerance (N).
-pub fn enumerate_vertices(rows: &[(Vec3, f64)], tol: f64) -> Vec<Vec3> {
+pub(crate) fn enumerate_vertices(rows: &[(Vec3, f64)], tol: f64) -> Vec<Vec3> {
     let m = rows.len();
     let mut out: Vec<Vec3> = Vec::new();
     for i in 0..m {
@@ -704,7 +708,7 @@ pub fn chebyshev_centre(h: &FaceForm, backend: Backend) -> Option<Wrench> {
 
 /// The CWC bounded like the FWP `fwp` of the same contacts: each contact's normal force capped
 /// at its own `max_normal_force`, else at the largest normal force of its FWP summand.
-pub fn capped_cwc(
+pub(crate) fn capped_cwc(
     contacts: &[Contact],
     friction: FrictionModel,
     fwp: &WrenchPolytope,

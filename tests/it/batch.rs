@@ -398,6 +398,9 @@ fn bad_jobs_are_rejected_before_any_work() {
         (SMALL.replace("kind = \"feasible\"", "kind = \"feasible\"\nmethod = \"sip\""), "analysis[0].method: unknown field `method`, expected `tolerance` or `solver`; remove it or fix its spelling; \"method\" is a setting of kind \"global_region\" or \"volume\", not of \"feasible\""),
         (SMALL.replace("kind = \"feasible\"", "kind = \"volume\"\nmethod = \"grid\"\nheights = { from = 0.6, to = 0.5, step = 0.1 }"), "analysis[0].heights"),
         (format!("{SMALL}\n[[analysis]]\nkind = \"feasible\"\n"), "a second \"feasible\" analysis"),
+        // Sizes past their bounds (bounds::MAX_AXIS_VALUES, MAX_POINTS), before the grid.
+        (SMALL.replace("payload_kg = [0.0, 20.0]", &format!("payload_kg = [{}0.0]", "0.0, ".repeat(1_000_000))), "axes.\"payload_kg\": 1000001 values; an axis has at most 1000000"),
+        (format!("points = [{}{{}}]\n{SMALL}", "{}, ".repeat(1_000_000)), "points: 1000001 [[points]]; a job has at most 1000000"),
     ];
     assert!(cases.len() >= 20);
     for (i, (text, needle)) in cases.iter().enumerate() {

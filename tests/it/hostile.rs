@@ -608,7 +608,11 @@ fn cases() -> Vec<Case> {
         .map(|i| format!("{}", i as f64 * 1e-6))
         .collect();
     for (k, v, needle) in [
-        ("\"feet.dx\"", format!("[{}]", long.join(", ")), "max_tasks"),
+        (
+            "\"feet.dx\"",
+            format!("[{}]", long.join(", ")),
+            "an axis has at most",
+        ),
         ("\"trunk.z\"", "[0.5, nan]".to_string(), "trunk.z"),
         ("\"feet.lf.dz\"", "[0.0, 1e300]".to_string(), "feet.lf.dz"),
         ("\"feet.xx.dz\"", "[0.0]".to_string(), "feet.xx.dz"),

@@ -896,6 +896,17 @@ pub(super) fn parse_grid(
             values,
         });
     }
+    if spec.points.len() > bounds::MAX_POINTS {
+        return Err(err(
+            file,
+            "points",
+            format!(
+                "{} [[points]]; a job has at most {} (split the sweep into jobs)",
+                spec.points.len(),
+                bounds::MAX_POINTS
+            ),
+        ));
+    }
     let mut points = Vec::new();
     for (i, pt) in spec.points.iter().enumerate() {
         let mut set = Vec::new();
@@ -927,6 +938,15 @@ pub(super) fn axis_list<'a>(
     v: &'a toml::Value,
 ) -> Result<&'a Vec<toml::Value>, JobError> {
     match v {
+        toml::Value::Array(vals) if vals.len() > bounds::MAX_AXIS_VALUES => Err(err(
+            file,
+            key,
+            format!(
+                "{} values; an axis has at most {} (split the sweep into jobs)",
+                vals.len(),
+                bounds::MAX_AXIS_VALUES
+            ),
+        )),
         toml::Value::Array(vals) if !vals.is_empty() => Ok(vals),
         toml::Value::Array(_) => Err(err(file, key, "empty axis: give at least one value")),
         other => Err(err(

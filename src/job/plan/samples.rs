@@ -158,7 +158,7 @@ impl Samples {
         self.refinement_index(i).map_or(0, |(r, _)| r as u32)
     }
     /// The sample whose uncertain cell sample `i` refines (refinement samples).
-    pub fn refines(&self, i: usize) -> Option<u32> {
+    pub(crate) fn refines(&self, i: usize) -> Option<u32> {
         let (r, j) = self.refinement_index(i)?;
         self.adaptive.as_ref().map(|a| a.planned[r - 1].refines[j])
     }
@@ -168,14 +168,14 @@ impl Samples {
         (i >= self.n).then(|| (1 + (i - self.n) / a.per_round, (i - self.n) % a.per_round))
     }
     /// The samples a round can hold (round 0: `n`; a refinement round: `per_round`).
-    pub fn round_capacity(&self, r: usize) -> usize {
+    pub(crate) fn round_capacity(&self, r: usize) -> usize {
         match (&self.adaptive, r) {
             (_, 0) | (None, _) => self.n,
             (Some(a), _) => a.per_round,
         }
     }
     /// The samples round `r` holds once planned (`None`: not planned yet).
-    pub fn round_len(&self, r: usize) -> Option<usize> {
+    pub(crate) fn round_len(&self, r: usize) -> Option<usize> {
         match (&self.adaptive, r) {
             (_, 0) | (None, _) => Some(self.n),
             (Some(a), _) => a
@@ -189,7 +189,7 @@ impl Samples {
         self.dims.iter().map(|k| k.range[1] - k.range[0]).product()
     }
     /// Samples `ids` in the box scaled to the unit cube, row-major.
-    pub fn unit_points(&self, ids: &[usize]) -> Vec<f64> {
+    pub(crate) fn unit_points(&self, ids: &[usize]) -> Vec<f64> {
         ids.iter()
             .flat_map(|&i| {
                 self.get(i)
@@ -200,7 +200,7 @@ impl Samples {
             .collect()
     }
     /// Points of the unit cube (row-major) in the box's units.
-    pub fn box_points(&self, unit: &[f64]) -> Vec<f64> {
+    pub(crate) fn box_points(&self, unit: &[f64]) -> Vec<f64> {
         unit.chunks(self.dims.len())
             .flat_map(|p| {
                 p.iter()
@@ -542,22 +542,22 @@ pub(super) fn round_starts(s: &Samples, grid: u64, chunk_size: u64) -> Vec<u64> 
 
 impl Plan {
     /// Tasks per sample (grid points × axes).
-    pub fn grid_tasks(&self) -> u64 {
+    pub(crate) fn grid_tasks(&self) -> u64 {
         self.axes
             .iter()
             .fold(self.points.len() as u64, |n, a| n * a.values.len() as u64)
     }
     /// Adaptive samples: the chunks of round `r`.
-    pub fn round_chunks(&self, r: usize) -> std::ops::Range<u64> {
+    pub(crate) fn round_chunks(&self, r: usize) -> std::ops::Range<u64> {
         let cs = self.chunk_size as u64;
         (self.round_start[r] / cs)..(self.round_start[r + 1] / cs)
     }
     /// The number of rounds (1 but for adaptive samples).
-    pub fn n_rounds(&self) -> usize {
+    pub(crate) fn n_rounds(&self) -> usize {
         self.round_start.len().saturating_sub(1).max(1)
     }
     /// Adaptive samples: the round of task `t` and its index within the round.
-    pub fn round_of(&self, t: u64) -> Option<(usize, u64)> {
+    pub(crate) fn round_of(&self, t: u64) -> Option<(usize, u64)> {
         if self.round_start.is_empty() {
             return None;
         }

@@ -225,7 +225,7 @@ impl Plan {
     }
 
     /// Stance legs as text, e.g. `"lf,rf,lh"`.
-    pub fn legs_text(&self, legs: &[usize]) -> String {
+    pub(crate) fn legs_text(&self, legs: &[usize]) -> String {
         legs.iter()
             .map(|&l| self.regions().base_model.limbs[l].name.as_str())
             .collect::<Vec<_>>()
