@@ -566,16 +566,17 @@ impl GlobalSettings {
     }
 }
 
+/// The kind: the global region over trunk positions at one height (SIP, grid, Voronoi or
+/// trace), with inner and outer bounds.
 pub(crate) const GLOBAL_REGION: Kind = Kind {
     name: "global_region",
-    doc: "the global region over trunk positions at one height (SIP, grid, Voronoi or trace), with inner and outer bounds",
     keys: fields_of::<GlobalSettings>,
     resolve: |v| typed::<GlobalSettings>(v)?.resolve(false),
 };
 
+/// The kind: the global regions over trunk heights and the volume they enclose.
 pub(crate) const VOLUME: Kind = Kind {
     name: "volume",
-    doc: "the global regions over trunk heights and the volume they enclose",
     keys: fields_of::<GlobalSettings>,
     resolve: |v| typed::<GlobalSettings>(v)?.resolve(true),
 };

@@ -33,23 +33,23 @@ fn local(kind: RegionKind, v: serde_json::Value) -> Result<Analysis, InputError>
     Ok(Analysis::Local { kind, config })
 }
 
+/// The kind: the friction region Y_f (thesis Alg. 1): friction cones only.
 pub(crate) const FRICTION: Kind = Kind {
     name: "friction",
-    doc: "the friction region Y_f (thesis Alg. 1): friction cones only",
     keys: fields_of::<LocalSettings>,
     resolve: |v| local(RegionKind::Friction, v),
 };
 
+/// The kind: the actuation region Y_a: joint-torque limits only.
 pub(crate) const ACTUATION: Kind = Kind {
     name: "actuation",
-    doc: "the actuation region Y_a: joint-torque limits only",
     keys: fields_of::<LocalSettings>,
     resolve: |v| local(RegionKind::Actuation, v),
 };
 
+/// The kind: the feasible region Y_fa (thesis Alg. 2): friction and torque limits.
 pub(crate) const FEASIBLE: Kind = Kind {
     name: "feasible",
-    doc: "the feasible region Y_fa (thesis Alg. 2): friction and torque limits",
     keys: fields_of::<LocalSettings>,
     resolve: |v| local(RegionKind::Feasible, v),
 };

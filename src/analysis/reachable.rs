@@ -232,12 +232,14 @@ pub struct ReachSpec {
     pub max_iterations: Option<usize>,
 }
 
+/// The kind: the CoM positions where every stance foot stays reachable within joint limits
+/// (kinematics only).
 pub(crate) const REACHABLE_REGION: super::registry::Kind = super::registry::Kind {
     name: "reachable_region",
-    doc: "the CoM positions where every stance foot stays reachable within joint limits (kinematics only)",
     keys: super::registry::fields_of::<ReachSpec>,
     resolve: |v| {
         let s: ReachSpec = super::registry::typed(v)?;
-        ReachSettings::resolve(s.directions, s.epsilon, s.max_iterations).map(super::Analysis::Reachable)
+        ReachSettings::resolve(s.directions, s.epsilon, s.max_iterations)
+            .map(super::Analysis::Reachable)
     },
 };

@@ -1,8 +1,7 @@
 //! The one registry of analysis kinds, shared by `eval` problems, job `[[analysis]]` tables
 //! and the Python package.
 //!
-//! A kind is its name, a line of what it computes, the keys of its settings struct and the
-//! function that validates those settings into an [`Analysis`]; each kind's module declares
+//! A kind is its name, the keys of its settings struct and the function that validates those settings into an [`Analysis`]; each kind's module declares
 //! its own [`Kind`] beside its settings struct (with `deny_unknown_fields`), its row and its
 //! run. This file only lists them ([`KINDS`]) and looks a name up: adding a kind is its own
 //! file plus one line here.
@@ -27,8 +26,6 @@ pub struct Kind {
     /// The `kind` value (and the `analysis` column of its rows, but for the region-specific
     /// names of global regions and volumes: [`Analysis::name`]).
     pub name: &'static str,
-    /// What it computes, in a few words.
-    pub doc: &'static str,
     /// The keys of its settings.
     pub keys: fn() -> &'static [&'static str],
     /// Its settings as written (without `kind`), validated; errors keyed within them.
@@ -51,7 +48,13 @@ const FORMER: &[(&str, &str)] = &[("fwp", "wrench_polytope")];
 
 /// The names of the kinds, as a message lists them (`"friction", … or "reachable_region"`).
 pub fn names() -> String {
-    or_list(KINDS.iter().map(|k| k.name))
+    choices(&[])
+}
+
+/// The names of the kinds and then `more` (a caller's kinds that are not analyses, as
+/// `eval`'s `kinematics`), as a message lists them.
+pub fn choices(more: &[&str]) -> String {
+    or_list(KINDS.iter().map(|k| k.name).chain(more.iter().copied()))
 }
 
 /// Names quoted and listed as a message lists choices: `"a", "b" or "c"`.
@@ -79,15 +82,19 @@ pub fn kind(name: &str, more: &[&str]) -> Result<(&'static Kind, Option<String>)
     if let Some(k) = KINDS.iter().find(|k| k.name == name) {
         return Ok((k, note));
     }
-    let mut all: Vec<String> = KINDS.iter().map(|k| k.name.to_string()).collect();
-    all.extend(more.iter().map(|m| m.to_string()));
+    let all: Vec<String> = KINDS
+        .iter()
+        .map(|k| k.name)
+        .chain(more.iter().copied())
+        .map(String::from)
+        .collect();
     Err(InputError::new(
         "kind",
         format!(
             "unknown analysis \"{}\"{}; use {}",
             echo(name),
             did_you_mean(name, &all),
-            or_list(all.iter().map(String::as_str))
+            choices(more)
         ),
     ))
 }

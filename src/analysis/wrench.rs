@@ -163,9 +163,10 @@ pub struct WrenchSettings {
     pub solver: Option<String>,
 }
 
+/// The kind: the FWP's vertices and the feasibility factor of the static gravito-inertial
+/// wrench.
 pub(crate) const WRENCH_POLYTOPE: super::registry::Kind = super::registry::Kind {
     name: "wrench_polytope",
-    doc: "the FWP's vertices and the feasibility factor of the static gravito-inertial wrench",
     keys: super::registry::fields_of::<WrenchSettings>,
     resolve: |v| {
         let s: WrenchSettings = super::registry::typed(v)?;

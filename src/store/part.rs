@@ -1,12 +1,12 @@
 //! One part file, written by the parquet crate's `ArrowWriter`: a table's records appended
-//! chunk by chunk into Arrow builders ([`PartWriter::append`]), and the builders written as
-//! one `RecordBatch` and one row group whenever they hold [`ROW_GROUP_BYTES`] of values, and
-//! at the end. A chunk's rows are gathered while they are in cache and its records dropped
+//! chunk by chunk into plain column vectors ([`PartWriter::append`]), which become one
+//! `RecordBatch` and one row group whenever they hold [`ROW_GROUP_BYTES`] of values, and at
+//! the end. A chunk's rows are gathered while they are in cache and its records dropped
 //! then; the row groups bound the memory a long part holds.
 //!
 //! Each row group is one batch handed to the writer at once, not one batch per chunk: each
-//! `write` costs every column a pass through the crate's encoder (~20 k instructions), which
-//! on chunks of a few rows would cost more than the rows' encoding itself.
+//! `write` costs every column a fixed pass through the crate's encoder, which on chunks of a
+//! few rows would cost more than the rows' encoding itself.
 
 use super::schema::{Column, Get};
 use arrow_array::types::{ArrowPrimitiveType, Float64Type, UInt32Type, UInt64Type};
@@ -38,9 +38,8 @@ impl Table {
     /// distinct floats), statistics per column chunk for the scalar columns (what readers
     /// prune on; none for the vertex lists). The vertex lists (three quarters of a part's
     /// bytes) are not compressed: five of their eight byte streams are the mantissas' noise,
-    /// and LZ4 saved a quarter of their bytes for a tenth of the engine's instructions
-    /// (benches/README, session 21). Parts written with zstd or with compressed vertex lists
-    /// by earlier versions still read.
+    /// so LZ4 saves little of them for much of the write's time (benches/README). Parts
+    /// written with zstd or with compressed vertex lists by earlier versions still read.
     pub fn new(schema: SchemaRef, meta: Vec<KeyValue>) -> Result<Table, ParquetError> {
         let parquet_schema = parquet::arrow::ArrowSchemaConverter::new().convert(&schema)?;
         let mut b = WriterProperties::builder()
